@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.21)
+project(tendon VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Header-only real-time control for n+1 tendon-driven fingers")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(TENDON_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(TENDON_BUILD_BENCHMARKS "Build the Google Benchmark executables" ${PROJECT_IS_TOP_LEVEL})
+option(TENDON_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+option(TENDON_BUILD_TOOLS "Build the tendon-sim command-line program" ${PROJECT_IS_TOP_LEVEL})
+option(TENDON_WERROR "Treat warnings as errors in the project's own targets" ${PROJECT_IS_TOP_LEVEL})
+
+if(NOT TARGET Eigen3::Eigen)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+endif()
+
+# ---------------------------------------------------------------- the library
+add_library(tendon INTERFACE)
+add_library(tendon::tendon ALIAS tendon)
+target_compile_features(tendon INTERFACE cxx_std_17)
+target_include_directories(tendon INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(tendon INTERFACE Eigen3::Eigen)
+
+# Warning set for the project's own targets (never pushed onto consumers).
+add_library(tendon_warnings INTERFACE)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(tendon_warnings INTERFACE
+    -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow
+    -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
+    $<$<BOOL:${TENDON_WERROR}>:-Werror>)
+endif()
+
+# ---------------------------------------------------------------- install
+install(TARGETS tendon EXPORT tendonTargets)
+install(DIRECTORY include/tendon DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(TENDON_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/tendon/cmake)
+install(EXPORT tendonTargets NAMESPACE tendon:: DESTINATION ${TENDON_CMAKE_DIR})
+configure_package_config_file(cmake/tendonConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/tendonConfig.cmake
+  INSTALL_DESTINATION ${TENDON_CMAKE_DIR})
+# ARCH_INDEPENDENT: a header-only package installed from a 64-bit host must
+# still be accepted by a 32-bit firmware build.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tendonConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tendonConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/tendonConfigVersion.cmake
+        DESTINATION ${TENDON_CMAKE_DIR})
+
+# ---------------------------------------------------------------- host parts
+if(TENDON_BUILD_TOOLS)
+  add_subdirectory(src)
+endif()
+if(TENDON_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TENDON_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(TENDON_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
