@@ -1,0 +1,24 @@
+/// \file
+/// A deliberately bad image: it allocates, computes in double and returns 1.
+/// The firmware tests run their checks on it and expect them to fail, which
+/// shows the checks can fail.
+#include <cstdio>
+#include <cstdlib>
+
+extern "C" {
+void initialise_monitor_handles();
+void _init() {}
+void _fini() {}
+__attribute__((noreturn)) void tendon_fw_after_main(int rc) { std::exit(rc); }
+}
+
+volatile double tendon_fw_canary_value = 1.5;
+
+int main() {
+  initialise_monitor_handles();
+  void* p = std::malloc(16);
+  const double x = tendon_fw_canary_value * 3.0;
+  std::printf("canary: %s and computed %d\n", p != nullptr ? "allocated" : "failed to allocate", static_cast<int>(x));
+  std::free(p);
+  return 1;
+}

@@ -1,0 +1,41 @@
+# Fails if an image's symbol table holds something a heap-free, exception-free,
+# single-precision image must not link:
+#   malloc free _sbrk (and newlib's reentrant _malloc_r _free_r), operator new
+#   and delete, __cxa_allocate_exception __cxa_throw, and, with
+#   FORBID_DOUBLE, double-precision soft-float helpers (__aeabi_d*, the
+#   conversions to double __aeabi_*2d, and libgcc's *df* routines).
+#   cmake -DNM=arm-none-eabi-nm -DELF=fw_control.elf [-DFORBID_DOUBLE=ON] -P check_symbols.cmake
+execute_process(COMMAND ${NM} -C ${ELF} RESULT_VARIABLE rc OUTPUT_VARIABLE symbols ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${NM} failed on ${ELF}: ${err}")
+endif()
+string(REGEX MATCHALL "[^\n]+" lines "${symbols}")
+list(LENGTH lines count)
+if(count LESS 10)
+  message(FATAL_ERROR "${ELF}: only ${count} symbols; is it stripped?")
+endif()
+
+set(patterns
+  " (_?_?malloc|_malloc_r|free|_free_r|calloc|realloc|_sbrk|_sbrk_r)$"
+  " operator new"
+  " operator delete"
+  " __cxa_allocate_exception$"
+  " __cxa_throw$"
+  " __cxa_guard_acquire$"
+  " __gxx_personality_v0$")
+if(FORBID_DOUBLE)
+  list(APPEND patterns " __aeabi_d[a-z0-9]+$" " __aeabi_[a-z0-9]+2d$" " __[a-z]+df[0-9a-z]*$")
+endif()
+
+set(found "")
+foreach(line IN LISTS lines)
+  foreach(p IN LISTS patterns)
+    if(line MATCHES "${p}")
+      string(APPEND found "\n  ${line}")
+    endif()
+  endforeach()
+endforeach()
+if(found)
+  message(FATAL_ERROR "${ELF} links forbidden symbols:${found}")
+endif()
+message(STATUS "${ELF}: ${count} symbols, none forbidden (double helpers ${FORBID_DOUBLE})")

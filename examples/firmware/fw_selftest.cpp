@@ -1,0 +1,181 @@
+/// \file
+/// Semihosting self-test image: runs the scenario of scenario.hpp on the
+/// target, checks every invariant there, compares each value with the one
+/// the host computed with the same library (tendon_fw_expected.hpp, generated
+/// at build time), prints the comparison and instruction counts, and exits 0
+/// only if everything agreed.
+///
+///   qemu-system-arm -M mps2-an386 -nographic -monitor none -serial none
+///     -semihosting-config enable=on,target=native -icount shift=10,sleep=off
+///     -kernel fw_selftest.elf
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+
+#include "icount.hpp"
+#include "scenario.hpp"
+#include "tendon_fw_expected.hpp"
+
+#ifndef TENDON_FW_SCALAR
+#define TENDON_FW_SCALAR float
+#endif
+
+extern "C" {
+void initialise_monitor_handles();
+// newlib's exit() runs __libc_fini_array, which calls _fini; the C runtime
+// here has no crti/crtn, so both hooks are empty.
+void _init() {}
+void _fini() {}
+__attribute__((noreturn)) void tendon_fw_after_main(int rc) { std::exit(rc); }
+__attribute__((noreturn)) void HardFault_Handler() {
+  std::fputs("fw_selftest: HardFault\n", stdout);
+  std::fflush(stdout);
+  std::_Exit(3);
+}
+}
+
+namespace {
+
+using S = TENDON_FW_SCALAR;
+using E = fw::Expected<S>;
+using fw::Kind;
+
+double d(S x) { return static_cast<double>(x); }
+
+/// Scale of each kind of value, in its unit: the largest magnitude the
+/// scenario produces, rounded up.
+S scale(Kind kind) {
+  switch (kind) {
+    case Kind::exact: return S(0);
+    case Kind::unit: return S(1);
+    case Kind::inverse: return S(300);   // |R^+| <= 1 / 0.0038 m ~ 263 1/m
+    case Kind::tension: return S(200);   // f_max = 178 N
+    case Kind::torque: return S(4);      // |tau| <= 3.5 N·m here
+    case Kind::command: return S(10);    // |u| <= u_max
+  }
+  return S(0);
+}
+
+/// Host and target run the same code, but not the same instructions: the
+/// host vectorises (SSE) and so sums in another order, the target contracts
+/// a*b+c into one fused multiply-add. Each operation rounds within eps/2, a
+/// value here goes through a few tens of operations and a 3x3 or 2x2 solve
+/// whose condition number is below 10 for the R2 map, so 64 eps of the
+/// value's scale bounds the difference with a wide margin while still
+/// catching any real error (one wrong term is far larger).
+S tolerance(Kind kind) { return S(64) * std::numeric_limits<S>::epsilon() * scale(kind); }
+
+const char* kind_name(Kind kind) {
+  switch (kind) {
+    case Kind::exact: return "exact";
+    case Kind::unit: return "unit";
+    case Kind::inverse: return "inverse";
+    case Kind::tension: return "tension";
+    case Kind::torque: return "torque";
+    case Kind::command: return "command";
+  }
+  return "?";
+}
+
+class Checker {
+ public:
+  // ------------------------------------------------------------ comparison
+  void compare(const char* name, int index, Kind kind, S value) {
+    if (next_ >= E::kCount) {
+      fail("%s[%d]: the host produced only %d values", name, index, E::kCount);
+      return;
+    }
+    const int k = next_++;
+    if (std::strcmp(name, E::kName[k]) != 0 || index != E::kIndex[k]) {
+      fail("value %d is %s[%d] on the target but %s[%d] on the host", k, name, index, E::kName[k], E::kIndex[k]);
+      return;
+    }
+    const S expected = E::kValue[k];
+    const S diff = std::fabs(value - expected);
+    const S tol = tolerance(kind);
+    const bool ok = (std::isnan(value) && std::isnan(expected)) || (kind == Kind::exact ? value == expected : diff <= tol);
+    const int ki = static_cast<int>(kind);
+    if (std::isfinite(diff) && diff > worst_[ki]) worst_[ki] = diff;
+    ++compared_;
+    std::printf("  %-22s[%2d] %-8s target %+.9e host %+.9e diff %.2e%s\n", name, index, kind_name(kind), d(value),
+                d(expected), d(diff), ok ? "" : "  <-- MISMATCH");
+    if (!ok) ++failures_;
+  }
+
+  // ------------------------------------------------------------ invariants
+  void expect(bool condition, const char* what) {
+    ++invariants_;
+    if (!condition) fail("invariant: %s", what);
+  }
+
+  template <class... Args>
+  void fail(const char* format, Args... args) {
+    ++failures_;
+    std::printf("FAIL ");
+    std::printf(format, args...);
+    std::printf("\n");
+  }
+
+  // ------------------------------------------------------------ scenario observer
+  void map(const tendon::TendonMap<3, S>& m) {
+    std::printf("map (R2 index finger, (18))\n");
+    const S u = tolerance(Kind::unit);
+    expect((m.R() * m.W().transpose()).cwiseAbs().maxCoeff() <= u * S(0.01), "R W^T = 0");
+    expect(std::fabs(m.W().norm() - S(1)) <= u, "|W| = 1");
+    expect(m.W().minCoeff() > S(0), "W > 0");
+    expect((m.P() * m.P_inverse() - Eigen::Matrix<S, 4, 4>::Identity()).cwiseAbs().maxCoeff() <= u, "P P^-1 = I");
+    expect((m.R() * m.pseudo_inverse() - Eigen::Matrix<S, 3, 3>::Identity()).cwiseAbs().maxCoeff() <= u, "R R^+ = I");
+    expect(m.w_ratio() >= S(1), "w_ratio >= 1");
+    fw::visit_map(m, [this](const char* n, int i, Kind k, S v) { compare(n, i, k, v); });
+  }
+
+  // ------------------------------------------------------------ summary
+  int finish() {
+    if (next_ != E::kCount) fail("the target produced %d values, the host %d", next_, E::kCount);
+    std::printf("compared %d values with the host, checked %d invariants\n", compared_, invariants_);
+    for (int k = 1; k < kKinds; ++k) {
+      const Kind kind = static_cast<Kind>(k);
+      std::printf("  worst |target - host| %-8s %.3e (tolerance %.3e)\n", kind_name(kind), d(worst_[k]),
+                  d(tolerance(kind)));
+    }
+    return failures_;
+  }
+
+ private:
+  static constexpr int kKinds = 6;
+  int next_ = 0;
+  int compared_ = 0;
+  int invariants_ = 0;
+  int failures_ = 0;
+  S worst_[kKinds] = {};
+};
+
+}  // namespace
+
+int main() {
+  initialise_monitor_handles();
+  std::printf("fw_selftest: tendon on %s, Scalar = %s\n",
+#if defined(__ARM_ARCH_7EM__) && defined(__ARM_FP) && (__ARM_FP & 8)
+              "Cortex-M7 (double-precision FPU)",
+#elif defined(__ARM_ARCH_7EM__)
+              "Cortex-M4F",
+#else
+              "unknown core",
+#endif
+              sizeof(S) == sizeof(float) ? "float" : "double");
+
+  fw::InstructionCounter counter;
+  counter.calibrate();
+  std::printf("instruction counter: %s (%u timer ticks per 10000 instructions)\n",
+              counter.deterministic() ? "exact (QEMU -icount)" : "inexact, counts are meaningless (run QEMU with -icount)",
+              static_cast<unsigned>(counter.ticks_per_ten_thousand()));
+
+  Checker checker;
+  if (!fw::run_scenario<S>(checker)) checker.fail("the scenario was refused on the target");
+  const int failures = checker.finish();
+  std::printf("fw_selftest: %s (%d failures)\n", failures == 0 ? "PASS" : "FAIL", failures);
+  return failures == 0 ? 0 : 1;
+}

@@ -1,0 +1,32 @@
+#pragma once
+/// \file
+/// One fixed order in which the firmware self-test and the host generator
+/// walk the results they compare: the host writes the values in this order
+/// into a generated header, the target recomputes them and checks each one
+/// against its counterpart. Shared by host and target code; no I/O here.
+
+#include <tendon/tendon.hpp>
+
+namespace fw {
+
+/// What a value is, which selects its comparison tolerance.
+enum class Kind {
+  exact,    ///< a status or a count: must be equal
+  unit,     ///< dimensionless, of order 1 (W, alpha)
+  inverse,  ///< entries of R^+ and P^-1 [1/m], of order 100
+  tension,  ///< tendon tension [N], up to f_max
+  torque,   ///< joint torque [N·m]
+  command,  ///< motor command u [controller units]
+};
+
+/// Calls sink(name, index, kind, value) for every value of the map that the
+/// target must reproduce.
+template <class S, class Sink>
+void visit_map(const tendon::TendonMap<3, S>& map, Sink&& sink) {
+  for (int i = 0; i < 4; ++i) sink("map.W", i, Kind::unit, map.W()(i));
+  for (int i = 0; i < 16; ++i) sink("map.P_inverse", i, Kind::inverse, map.P_inverse()(i % 4, i / 4));
+  for (int i = 0; i < 12; ++i) sink("map.pseudo_inverse", i, Kind::inverse, map.pseudo_inverse()(i % 4, i / 4));
+  sink("map.w_ratio", 0, Kind::unit, map.w_ratio());
+}
+
+}  // namespace fw
