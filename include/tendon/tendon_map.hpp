@@ -125,7 +125,12 @@ class TendonMap {
     const Scalar rank_tol = Scalar(64) * detail::eps<Scalar>();
     if (!(dmax > Scalar(0)) || !(dmin > rank_tol * dmax)) return MapStatus::rank_deficient;
 
-    const PseudoInverse pinv = ldlt.solve(radii).transpose();  // R^T (R R^T)^-1
+    // R^+ = R^T (R R^T)^-1, one column of R at a time: Eigen solves a small
+    // fixed-size vector right-hand side fully unrolled, whereas a matrix
+    // right-hand side goes through its blocked solver, whose code references
+    // malloc (never called at these sizes, but linked into firmware images).
+    PseudoInverse pinv;
+    for (int j = 0; j < N + 1; ++j) pinv.row(j) = ldlt.solve(radii.col(j)).transpose();
     // I - R^+ R projects onto the null space of R, which is one-dimensional:
     // it equals w w^T. Its column with the largest diagonal is the best
     // conditioned multiple of w.
