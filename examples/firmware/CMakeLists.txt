@@ -70,6 +70,11 @@ function(tendon_fw_image name)
   set_property(TARGET ${name} APPEND PROPERTY LINK_DEPENDS ${linker_script})
 endfunction()
 
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+find_program(TENDON_ARM_SIZE NAMES arm-none-eabi-size REQUIRED)
+# The main stack that mps2.ld reserves (its __stack_size default).
+set(stack_size 8192)
+
 # fw_control at -O2 and -Os. -fstack-usage and -fcallgraph-info give each
 # function's frame and the call graph, from which stack_report.py bounds the
 # stack of one SysTick tick.
@@ -82,6 +87,10 @@ foreach(variant IN ITEMS O2 Os)
   tendon_fw_image(${name} OPT -${variant} SOURCES fw_control.cpp)
   target_compile_options(${name} PRIVATE -fstack-usage -fcallgraph-info=su)
 
+  add_test(NAME fw.control_${variant}.stack
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stack_report.py --name ${name}
+      --root SysTick_Handler --elf $<TARGET_FILE:${name}> --objdump ${CMAKE_OBJDUMP} --size ${TENDON_ARM_SIZE}
+      --stack-size ${stack_size} ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/${name}.dir/fw_control.cpp.ci)
   add_test(NAME fw.control_${variant}.symbols
     COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:${name}> -DFORBID_DOUBLE=${forbid_double}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
