@@ -6,3 +6,4 @@
 #include "tendon/status.hpp"
 #include "tendon/tendon_map.hpp"
 #include "tendon/presets.hpp"
+#include "tendon/tension_distribution.hpp"

@@ -1,0 +1,57 @@
+#pragma once
+/// \file
+/// The exact tension distribution solver (internal): the optimum of
+/// Problem 1 in closed form, in constant time.
+///
+/// In the (alpha, t) plane the constraints f_min <= alpha v_i + t w_i <= f_max
+/// are, after division by w_i > 0, a_i <= alpha u_i + t <= b_i. For a given
+/// alpha the feasible t is therefore [L(alpha), U(alpha)] with
+///   L(alpha) = max_i (a_i - alpha u_i)   (convex, piecewise linear),
+///   U(alpha) = min_j (b_j - alpha u_j)   (concave, piecewise linear),
+/// and alpha is feasible iff L(alpha) <= U(alpha), i.e. iff for every pair
+///   a_i - alpha u_i <= b_j - alpha u_j  <=>  alpha (u_j - u_i) <= b_j - a_i.
+/// (15) makes every right-hand side c_ij = b_j - a_i non-negative, so alpha = 0
+/// is feasible and each pair with d = u_j - u_i > 0 bounds alpha by c_ij / d;
+/// pairs with d <= 0 never bind. Hence
+///   alpha* = min(1, min_{i,j: u_j > u_i} c_ij / (u_j - u_i)),   t* = L(alpha*).
+/// For alpha* = 1 this t* is the least internal tension (the second stage
+/// of Problem 1); for alpha* < 1 the feasible t at alpha* is the single
+/// point L = U, as the paper notes. An unordered pair {i, j} contributes only
+/// in the direction where its d is positive: (n+1) n / 2 candidates, a fixed
+/// double loop with no data-dependent trip count.
+
+#include <cmath>
+
+#include "tendon/detail/tda_tables.hpp"
+
+namespace tendon::detail {
+
+template <int N, class Scalar>
+SolveStatus solve_exact(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scalar, N, 1>& tau,
+                        TdaResult<N, Scalar>& out) noexcept {
+  constexpr int kM = N + 1;
+  using TendonVector = typename TdaTables<N, Scalar>::TendonVector;
+  const TendonVector u = tb.G * tau;
+  // A non-finite tau* makes every u_i non-finite (each u_i mixes all of
+  // tau*); a finite tau* so large that R^+ tau* overflows is treated alike.
+  if (!all_finite(u)) return tb.invalid(out);
+
+  Scalar alpha = Scalar(1);
+  for (int i = 0; i < kM; ++i) {
+    for (int j = i + 1; j < kM; ++j) {
+      const Scalar d = u(j) - u(i);
+      const Scalar num = d > Scalar(0) ? tb.C(i, j) : tb.C(j, i);
+      const Scalar den = std::abs(d);
+      // num / den < alpha, without dividing by den = 0 (num >= 0 then makes
+      // the test false). An overflowed d = inf gives num / inf = 0.
+      if (num < alpha * den) alpha = num / den;
+    }
+  }
+  Scalar t = tb.a(0) - alpha * u(0);
+  for (int i = 1; i < kM; ++i) t = std::max(t, tb.a(i) - alpha * u(i));
+  const TendonVector f = (tb.w.array() * ((alpha * u).array() + t)).matrix();
+  // f meets the bounds up to rounding (a few ulps of f_max): accept() clamps.
+  return tb.accept(alpha, t, f, 1, out);
+}
+
+}  // namespace tendon::detail

@@ -1,0 +1,76 @@
+#pragma once
+/// \file
+/// Algorithm 2 of the paper (internal), with its iteration cap.
+///
+/// Line 1: alpha = 1, t = max_i (f_min - v_i) / w_i. Line 2: f = alpha v + t w.
+/// Line 3: while a bound is violated: line 4, h = argmax f, l = argmin f
+/// (ties: the lowest index); line 5, solve
+///   v_h alpha + w_h t = f_max,  v_l alpha + w_l t = f_min;
+/// line 6, f = alpha v + t w. Lines 1-2 are iteration 1, each pass of the
+/// loop one more; the loop stops when the cap is reached.
+///
+/// Two departures of arithmetic, not of the algorithm: the rows of the 2 x 2
+/// system are divided by w_h and w_l (see tda_tables.hpp), which gives
+///   alpha = (b_h - a_l) / (u_h - u_l),  t = a_l - alpha u_l,
+/// without overflow for large torques; and the test of line 3 allows
+/// bound_tol (16 ulps of f_max) for the rounding of f, since an iterate that
+/// lies on a bound in exact arithmetic may be computed one ulp outside it,
+/// and the published test would then spend the remaining iterations
+/// re-solving the same pair.
+
+#include <algorithm>
+
+#include "tendon/detail/tda_tables.hpp"
+
+namespace tendon::detail {
+
+template <int N, class Scalar>
+SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scalar, N, 1>& tau, int max_iterations,
+                        TdaResult<N, Scalar>& out) noexcept {
+  constexpr int kM = N + 1;
+  // Alpha decreases strictly and a pair (h, l) is never revisited (section
+  // 5.1), so no run needs more than 1 + (n+1) n iterations; that also bounds
+  // the loop whatever cap is asked for.
+  constexpr int kUseful = 1 + kM * (kM - 1);
+  using TendonVector = typename TdaTables<N, Scalar>::TendonVector;
+  const TendonVector u = tb.G * tau;
+  if (!all_finite(u)) return tb.invalid(out);
+
+  const int cap = std::min(std::max(max_iterations, 1), kUseful);
+  Scalar alpha = Scalar(1);                                     // line 1
+  Scalar t = (tb.a - u).maxCoeff();
+  TendonVector f = (tb.w.array() * (u.array() + t)).matrix();  // line 2
+  int iterations = 1;
+  bool inside = tb.within(f);                                   // line 3
+  while (!inside && iterations < cap) {
+    int h = 0;                                                  // line 4
+    int l = 0;
+    for (int i = 1; i < kM; ++i) {
+      if (f(i) > f(h)) h = i;
+      if (f(i) < f(l)) l = i;
+    }
+    const Scalar den = u(h) - u(l);                             // line 5
+    // A violated bound implies u_h > u_l (from (15) and w > 0); the guard
+    // only keeps a degenerate rounding from dividing by zero.
+    if (!(den > Scalar(0))) break;
+    alpha = (tb.b(h) - tb.a(l)) / den;
+    t = tb.a(l) - alpha * u(l);
+    f = (tb.w.array() * ((alpha * u).array() + t)).matrix();   // line 6
+    ++iterations;
+    inside = tb.within(f);
+  }
+  // Only a torque near the overflow threshold can make an iterate
+  // non-finite; it gets the safe output rather than infinities.
+  if (!all_finite(f)) return tb.invalid(out);
+  if (!inside) {
+    out.alpha = alpha;
+    out.t = t;
+    out.f = f;
+    out.iterations = iterations;
+    out.status = SolveStatus::capped;
+    return out.status;
+  }
+  return tb.accept(std::min(std::max(alpha, Scalar(0)), Scalar(1)), t, f, iterations, out);
+}
+
+}  // namespace tendon::detail
