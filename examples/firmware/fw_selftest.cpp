@@ -80,8 +80,27 @@ const char* kind_name(Kind kind) {
   return "?";
 }
 
+using JointVector = tendon::TendonMap<3, S>::JointVector;
+using Result = tendon::TdaResult<3, S>;
+// Algorithm 2 never needs more than 1 + (n+1) n iterations; the simplex
+// has C(2 (n+1) + 2, n+1) = 210 bases at most, far more than it visits.
+constexpr int kMaxIterations = 210;
+
+/// One solve, called through a plain function pointer by the counter.
+struct SolveCall {
+  const tendon::TensionDistribution<3, S>* tda;
+  const JointVector* tau;
+  Result out;
+  static void run(void* self) {
+    auto* c = static_cast<SolveCall*>(self);
+    static_cast<void>(c->tda->solve(*c->tau, c->out));
+  }
+};
+
 class Checker {
  public:
+  explicit Checker(const fw::InstructionCounter& counter) : counter_(&counter) {}
+
   // ------------------------------------------------------------ comparison
   void compare(const char* name, int index, Kind kind, S value) {
     if (next_ >= E::kCount) {
@@ -132,8 +151,66 @@ class Checker {
     fw::visit_map(m, [this](const char* n, int i, Kind k, S v) { compare(n, i, k, v); });
   }
 
+  void tda(int a, int k, const tendon::TensionDistribution<3, S>& tda, const JointVector& tau, const Result& r) {
+    const char* alg = tendon::to_string(fw::kAlgorithms[a]);
+    // Instructions of this solve, on the same input.
+    SolveCall call{&tda, &tau, Result{}};
+    const std::uint32_t insns = counter_->count(&SolveCall::run, &call);
+    expect(call.out.f == r.f && call.out.alpha == r.alpha && call.out.status == r.status,
+           "a repeated solve gives the same result");
+    if (r.status != tendon::SolveStatus::invalid_input && insns > worst_insns_[a]) worst_insns_[a] = insns;
+    std::printf("tda %s case %d: tau* = (%+.4g, %+.4g, %+.4g) N m -> %s, alpha %.6g, %d iterations, %u instructions\n",
+                alg, k, d(tau(0)), d(tau(1)), d(tau(2)), tendon::to_string(r.status), d(r.alpha), r.iterations,
+                static_cast<unsigned>(insns));
+    check_tda_invariants(tda, tau, r);
+    // The three algorithms agree (exact is solved first).
+    if (a == 0) {
+      exact_[k] = r;
+    } else {
+      const Result& e = exact_[k];
+      expect(r.status == e.status, "the algorithms agree on the status");
+      expect(std::fabs(r.alpha - e.alpha) <= tolerance(Kind::unit), "the algorithms agree on alpha");
+      expect((r.f - e.f).cwiseAbs().maxCoeff() <= tolerance(Kind::tension), "the algorithms agree on f");
+      expect(std::fabs(r.t - e.t) <= tolerance(Kind::tension), "the algorithms agree on t");
+    }
+    fw::visit_tda(fw::kAlgorithms[a], r, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
+  }
+
+  /// What the host tests check of every solve: Problem 1's constraints for
+  /// a valid torque, the safe output for an invalid one.
+  void check_tda_invariants(const tendon::TensionDistribution<3, S>& tda, const JointVector& tau, const Result& r) {
+    const auto lim = tda.limits();
+    const auto& w = tda.w();
+    const bool finite = tendon::detail::all_finite(tau);
+    if (!finite) expect(r.status == tendon::SolveStatus::invalid_input, "a non-finite torque is invalid input");
+    if (r.status == tendon::SolveStatus::ok || r.status == tendon::SolveStatus::scaled) {
+      expect(finite, "only a finite torque is solved");
+      expect(r.f.minCoeff() >= lim.f_min && r.f.maxCoeff() <= lim.f_max, "f_min <= f <= f_max");
+      expect(r.alpha >= S(0) && r.alpha <= S(1), "0 <= alpha <= 1");
+      expect((r.status == tendon::SolveStatus::ok) == (r.alpha == S(1)), "ok exactly when alpha = 1");
+      const JointVector residual = tda.map().R() * r.f - r.alpha * tau;
+      expect(residual.cwiseAbs().maxCoeff() <= tolerance(Kind::torque), "R f = alpha tau*");
+      expect(std::fabs(tda.map().W().dot(r.f.transpose()) - r.t) <= tolerance(Kind::tension), "t = W f");
+      expect(r.f.minCoeff() - lim.f_min <= tolerance(Kind::tension), "t least: some tendon at f_min");
+      expect(r.iterations >= 1 && r.iterations <= kMaxIterations, "1 <= iterations (pivots) <= bound");
+    } else if (r.status == tendon::SolveStatus::invalid_input) {
+      expect(!finite || !tendon::detail::all_finite(tda.v(tau)), "invalid input only for a non-finite tau* or R^+ tau*");
+      expect(r.alpha == S(0) && r.iterations == 0, "invalid input: alpha = 0, no iterations");
+      expect((r.f - r.t * w).cwiseAbs().maxCoeff() <= tolerance(Kind::tension), "invalid input: f = t w");
+      expect(std::fabs(r.f.minCoeff() - lim.f_min) <= tolerance(Kind::tension), "invalid input: min f = f_min");
+      expect(r.f.maxCoeff() <= lim.f_max, "invalid input: max f <= f_max");
+    } else {
+      fail("status %s: the fixed torques must all be solved", tendon::to_string(r.status));
+    }
+  }
+
   // ------------------------------------------------------------ summary
   int finish() {
+    for (int a = 0; a < 3; ++a) {
+      std::printf("tda %-7s worst case over the valid torques: %5u instructions = %.2f us at 168 MHz, 1 IPC\n",
+                  tendon::to_string(fw::kAlgorithms[a]), static_cast<unsigned>(worst_insns_[a]),
+                  static_cast<double>(worst_insns_[a]) / 168.0);
+    }
     if (next_ != E::kCount) fail("the target produced %d values, the host %d", next_, E::kCount);
     std::printf("compared %d values with the host, checked %d invariants\n", compared_, invariants_);
     for (int k = 1; k < kKinds; ++k) {
@@ -146,6 +223,9 @@ class Checker {
 
  private:
   static constexpr int kKinds = 6;
+  const fw::InstructionCounter* counter_;
+  Result exact_[fw::kTorqueCases];
+  std::uint32_t worst_insns_[3] = {};
   int next_ = 0;
   int compared_ = 0;
   int invariants_ = 0;
@@ -173,7 +253,7 @@ int main() {
               counter.deterministic() ? "exact (QEMU -icount)" : "inexact, counts are meaningless (run QEMU with -icount)",
               static_cast<unsigned>(counter.ticks_per_ten_thousand()));
 
-  Checker checker;
+  Checker checker(counter);
   if (!fw::run_scenario<S>(checker)) checker.fail("the scenario was refused on the target");
   const int failures = checker.finish();
   std::printf("fw_selftest: %s (%d failures)\n", failures == 0 ? "PASS" : "FAIL", failures);

@@ -29,4 +29,19 @@ void visit_map(const tendon::TendonMap<3, S>& map, Sink&& sink) {
   sink("map.w_ratio", 0, Kind::unit, map.w_ratio());
 }
 
+/// Calls sink(...) for every value of one tension distribution result.
+/// The simplex's pivot count is left out: the R2 map has w_3 = w_4, and on
+/// torques with symmetric structure (pure flexion, say) its ratio test meets
+/// ties that host and target rounding break differently; the solution is
+/// the same, the pivot count may not be. Algorithm 2's iteration count is
+/// compared: it is part of what the paper specifies.
+template <class S, class Sink>
+void visit_tda(tendon::Algorithm algorithm, const tendon::TdaResult<3, S>& r, Sink&& sink) {
+  for (int i = 0; i < 4; ++i) sink("tda.f", i, Kind::tension, r.f(i));
+  sink("tda.alpha", 0, Kind::unit, r.alpha);
+  sink("tda.t", 0, Kind::tension, r.t);
+  if (algorithm != tendon::Algorithm::simplex) sink("tda.iterations", 0, Kind::exact, static_cast<S>(r.iterations));
+  sink("tda.status", 0, Kind::exact, static_cast<S>(static_cast<int>(r.status)));
+}
+
 }  // namespace fw

@@ -26,6 +26,10 @@ struct Recorder {
   void map(const tendon::TendonMap<3, S>& m) {
     fw::visit_map(m, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
   }
+  void tda(int a, int, const tendon::TensionDistribution<3, S>&, const typename tendon::TendonMap<3, S>::JointVector&,
+           const tendon::TdaResult<3, S>& r) {
+    fw::visit_tda(fw::kAlgorithms[a], r, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
+  }
 };
 
 std::string literal(double v, bool is_float) {
