@@ -7,3 +7,7 @@
 #include "tendon/tendon_map.hpp"
 #include "tendon/presets.hpp"
 #include "tendon/tension_distribution.hpp"
+#include "tendon/stiffness_law.hpp"
+#include "tendon/controller_common.hpp"
+#include "tendon/joint_space_controller.hpp"
+#include "tendon/tendon_space_controller.hpp"

@@ -1,0 +1,244 @@
+#pragma once
+/// \file
+/// Types shared by the tendon-space (20)(21) and joint-space (30) torque
+/// controllers: gains, sensor input, reference, output and statuses, and the
+/// per-tick logic both laws share (input checks, the stiffness law (22)
+/// with an optional limited-range integrator, saturation, the fault hold).
+
+#include <Eigen/Core>
+#include <cmath>
+
+#include "tendon/detail/numeric.hpp"
+#include "tendon/stiffness_law.hpp"
+#include "tendon/tension_distribution.hpp"
+
+namespace tendon {
+
+/// How the desired joint torque of a tick is formed.
+enum class ControlMode {
+  stiffness,  ///< tau_d = -K (q - q_d) (22), plus the integrator when enabled
+  torque,     ///< tau_d given directly
+};
+
+/// Outcome of one controller tick.
+enum class ControlStatus {
+  ok,               ///< command computed, torque met in full (alpha = 1)
+  scaled,           ///< command computed, the TDA scaled the torque (alpha < 1)
+  capped,           ///< command computed, the paper TDA hit its iteration cap
+  sensor_fault,     ///< a reading was not finite or out of range: fault hold
+  reference_fault,  ///< the reference was not finite: fault hold
+};
+
+/// Why a controller configuration was refused.
+enum class ControllerConfigStatus {
+  ok,
+  not_finite,         ///< a gain or setting is NaN or infinite
+  negative_gain,      ///< kp, kp_internal, kd, stiffness or ki below zero
+  bad_voltage_limit,  ///< u_max <= 0
+  bad_period,         ///< dt <= 0
+  bad_fault_limits,   ///< reading limits or the fault decay time <= 0, or integrator limit < 0
+};
+
+constexpr const char* to_string(ControlMode m) noexcept {
+  switch (m) {
+    case ControlMode::stiffness: return "stiffness";
+    case ControlMode::torque: return "torque";
+  }
+  return "unknown";
+}
+
+constexpr const char* to_string(ControlStatus s) noexcept {
+  switch (s) {
+    case ControlStatus::ok: return "ok";
+    case ControlStatus::scaled: return "scaled";
+    case ControlStatus::capped: return "capped";
+    case ControlStatus::sensor_fault: return "sensor_fault";
+    case ControlStatus::reference_fault: return "reference_fault";
+  }
+  return "unknown";
+}
+
+constexpr const char* to_string(ControllerConfigStatus s) noexcept {
+  switch (s) {
+    case ControllerConfigStatus::ok: return "ok";
+    case ControllerConfigStatus::not_finite: return "not_finite";
+    case ControllerConfigStatus::negative_gain: return "negative_gain";
+    case ControllerConfigStatus::bad_voltage_limit: return "bad_voltage_limit";
+    case ControllerConfigStatus::bad_period: return "bad_period";
+    case ControllerConfigStatus::bad_fault_limits: return "bad_fault_limits";
+  }
+  return "unknown";
+}
+
+/// Gains and settings of a torque controller. The units of kp differ
+/// between the laws because (21) acts on tensions and (30) on P f.
+template <int N, class Scalar = double>
+struct ControllerGains {
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;
+  /// Torque-loop gain: tendon space (21) [V/N]; joint space (30), joint
+  /// rows of K_p [V/(N·m^2)] (it multiplies R^T (tau - tau_d)).
+  Scalar kp = Scalar(0);
+  /// Joint space only: internal-tension gain k_pi of K_p (30) [V/N].
+  Scalar kp_internal = Scalar(0);
+  /// Damping on the actuator velocity, (21) and (30) [V·s/m].
+  Scalar kd = Scalar(0);
+  /// Diagonal of the joint stiffness K of (22) [N·m/rad].
+  JointVector stiffness = JointVector::Zero();
+  /// Rated motor voltage: every command is clamped to [-u_max, u_max] [V].
+  Scalar u_max = Scalar(0);
+  /// Controller period [s] (the integrator and the fault hold use it).
+  Scalar dt = Scalar(0.001);
+  /// Integral gain of the limited-range integrator on q_d - q [N·m/(rad·s)];
+  /// 0 (the default) turns it off.
+  Scalar ki = Scalar(0);
+  /// Bound on each joint's integral torque [N·m].
+  Scalar integrator_limit = Scalar(0);
+  /// Tension readings outside [-max, max] count as a sensor fault [N].
+  Scalar max_tension_reading = Scalar(1000);
+  /// Actuator velocity readings outside [-max, max] count as a fault [m/s].
+  Scalar max_velocity_reading = Scalar(10);
+  /// Joint angle readings outside [-max, max] count as a fault [rad].
+  Scalar max_angle_reading = Scalar(10);
+  /// During a fault the last good command decays with this time constant [s].
+  Scalar fault_decay_time = Scalar(0.02);
+};
+
+/// Sensor readings of one tick.
+template <int N, class Scalar = double>
+struct ControllerInput {
+  Eigen::Matrix<Scalar, N + 1, 1> tension = Eigen::Matrix<Scalar, N + 1, 1>::Zero();            ///< f [N]
+  Eigen::Matrix<Scalar, N + 1, 1> actuator_velocity = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< xdot [m/s]
+  Eigen::Matrix<Scalar, N, 1> joint_angle = Eigen::Matrix<Scalar, N, 1>::Zero();                ///< q [rad]
+};
+
+/// Reference of one tick.
+template <int N, class Scalar = double>
+struct ControllerReference {
+  ControlMode mode = ControlMode::stiffness;
+  Eigen::Matrix<Scalar, N, 1> q_d = Eigen::Matrix<Scalar, N, 1>::Zero();    ///< stiffness mode [rad]
+  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< torque mode [N·m]
+};
+
+/// Everything one tick produces.
+template <int N, class Scalar = double>
+struct ControllerOutput {
+  Eigen::Matrix<Scalar, N + 1, 1> u = Eigen::Matrix<Scalar, N + 1, 1>::Zero();    ///< motor voltages [V]
+  Eigen::Matrix<Scalar, N + 1, 1> f_d = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions [N]
+  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();        ///< requested torque before the TDA [N·m]
+  TdaResult<N, Scalar> tda{};          ///< the TDA's solution for tau_d
+  int saturated = 0;                   ///< commands clamped at u_max this tick
+  ControlStatus status = ControlStatus::ok;
+};
+
+namespace detail {
+
+/// State and logic shared by both laws. Not part of the public API.
+template <int N, class Scalar>
+class ControllerCore {
+ public:
+  using Gains = ControllerGains<N, Scalar>;
+  using Input = ControllerInput<N, Scalar>;
+  using Reference = ControllerReference<N, Scalar>;
+  using Output = ControllerOutput<N, Scalar>;
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;
+  using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
+
+  static ControllerConfigStatus check(const Gains& g) noexcept {
+    const Scalar scalars[] = {g.kp, g.kp_internal, g.kd, g.u_max, g.dt, g.ki, g.integrator_limit,
+                              g.max_tension_reading, g.max_velocity_reading, g.max_angle_reading,
+                              g.fault_decay_time};
+    for (Scalar s : scalars)
+      if (!std::isfinite(s)) return ControllerConfigStatus::not_finite;
+    if (!all_finite(g.stiffness)) return ControllerConfigStatus::not_finite;
+    if (g.kp < Scalar(0) || g.kp_internal < Scalar(0) || g.kd < Scalar(0) || g.ki < Scalar(0) ||
+        g.stiffness.minCoeff() < Scalar(0))
+      return ControllerConfigStatus::negative_gain;
+    if (!(g.u_max > Scalar(0))) return ControllerConfigStatus::bad_voltage_limit;
+    if (!(g.dt > Scalar(0))) return ControllerConfigStatus::bad_period;
+    if (!(g.max_tension_reading > Scalar(0)) || !(g.max_velocity_reading > Scalar(0)) ||
+        !(g.max_angle_reading > Scalar(0)) || !(g.fault_decay_time > Scalar(0)) ||
+        g.integrator_limit < Scalar(0))
+      return ControllerConfigStatus::bad_fault_limits;
+    return ControllerConfigStatus::ok;
+  }
+
+  explicit ControllerCore(const Gains& g) noexcept
+      : gains_(g), hold_decay_(std::exp(-g.dt / g.fault_decay_time)) {}
+
+  const Gains& gains() const noexcept { return gains_; }
+
+  void reset() noexcept {
+    integral_.setZero();
+    last_u_.setZero();
+  }
+
+  /// Checks the readings and the reference; on a fault fills the hold
+  /// command and returns false.
+  bool accept(const Input& in, const Reference& ref, Output& out) noexcept {
+    const bool sane = within(in.tension, gains_.max_tension_reading) &&
+                      within(in.actuator_velocity, gains_.max_velocity_reading) &&
+                      within(in.joint_angle, gains_.max_angle_reading);
+    const bool ref_ok = ref.mode == ControlMode::stiffness ? all_finite(ref.q_d) : all_finite(ref.tau_d);
+    if (sane && ref_ok) return true;
+    // Fault hold: the last good command decays towards zero volts, which
+    // lets the actuators settle instead of driving on stale or bad data.
+    last_u_ *= hold_decay_;
+    out.u = last_u_;
+    out.saturated = 0;
+    out.status = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
+    return false;
+  }
+
+  /// tau_d of the tick: the stiffness law (22) with the integrator, or the
+  /// reference torque.
+  JointVector desired_torque(const Input& in, const Reference& ref) const noexcept {
+    if (ref.mode == ControlMode::torque) return ref.tau_d;
+    return stiffness_torque<N, Scalar>(gains_.stiffness, in.joint_angle, ref.q_d) + integral_;
+  }
+
+  /// Clamps u to the rated voltage, records it as the last good command,
+  /// advances the integrator (only while neither the voltage nor the TDA
+  /// saturates, so it cannot wind up), and sets the status.
+  void finish(const Input& in, const Reference& ref, Output& out) noexcept {
+    int clamped = 0;
+    for (int i = 0; i < N + 1; ++i) {
+      if (out.u(i) > gains_.u_max) {
+        out.u(i) = gains_.u_max;
+        ++clamped;
+      } else if (out.u(i) < -gains_.u_max) {
+        out.u(i) = -gains_.u_max;
+        ++clamped;
+      }
+    }
+    out.saturated = clamped;
+    last_u_ = out.u;
+    switch (out.tda.status) {
+      case SolveStatus::ok: out.status = ControlStatus::ok; break;
+      case SolveStatus::scaled: out.status = ControlStatus::scaled; break;
+      case SolveStatus::capped: out.status = ControlStatus::capped; break;
+      case SolveStatus::invalid_input: out.status = ControlStatus::reference_fault; break;
+    }
+    if (ref.mode == ControlMode::stiffness && gains_.ki > Scalar(0) && clamped == 0 &&
+        out.tda.status == SolveStatus::ok) {
+      integral_ += gains_.ki * gains_.dt * (ref.q_d - in.joint_angle);
+      const Scalar lim = gains_.integrator_limit;
+      integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
+    }
+  }
+
+ private:
+  template <class V>
+  static bool within(const V& v, Scalar limit) noexcept {
+    for (int i = 0; i < v.size(); ++i)
+      if (!(std::abs(v(i)) <= limit)) return false;  // false for NaN too
+    return true;
+  }
+
+  Gains gains_;
+  Scalar hold_decay_;
+  JointVector integral_ = JointVector::Zero();
+  TendonVector last_u_ = TendonVector::Zero();
+};
+
+}  // namespace detail
+}  // namespace tendon

@@ -1,0 +1,94 @@
+#include "analysis.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+namespace tendon_cli {
+
+const char* law_name(Law law) { return law == Law::joint_space ? "joint" : "tendon"; }
+
+namespace {
+
+// A of the first-order system q' = -A (q - q_d).
+Eigen::MatrixXd system_matrix(const LoopModel& m, Law law, double kp) {
+  const double scale = kp / (1.0 / m.dc_gain + m.kd);
+  const Eigen::MatrixXd Kt = (scale * m.K).asDiagonal();
+  if (law == Law::joint_space) return Kt;
+  const Eigen::MatrixXd rrt = m.R * m.R.transpose();
+  return rrt.inverse() * Kt;
+}
+
+}  // namespace
+
+Eigen::VectorXd analytic_poles(const LoopModel& m, Law law, double kp) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(system_matrix(m, law, kp));
+  Eigen::VectorXd p = es.eigenvalues().real();
+  std::sort(p.data(), p.data() + p.size());
+  return p;
+}
+
+GainChoice choose_gains(const LoopModel& m, double fastest_pole) {
+  GainChoice g;
+  g.fastest_pole = fastest_pole;
+  const double denom = 1.0 / m.dc_gain + m.kd;
+  // Poles scale linearly with k_p: find each law's fastest pole at k_p = 1.
+  g.kp_joint = fastest_pole / analytic_poles(m, Law::joint_space, 1.0).maxCoeff();
+  g.kp_tendon = fastest_pole / analytic_poles(m, Law::tendon_space, 1.0).maxCoeff();
+  g.kp_internal = g.kp_tendon;
+  g.tension_pole = m.tendon_stiffness * g.kp_tendon / denom;
+  std::ostringstream os;
+  os << "same k_d and K for both laws; each law's k_p puts the fastest pole of its analytic closed loop "
+        "((27) tendon space, (35) joint space) at "
+     << fastest_pole << " rad/s; joint-space k_pi = tendon-space k_p (internal and tension loops at "
+     << g.tension_pole << " rad/s)";
+  g.rule = os.str();
+  return g;
+}
+
+Eigen::VectorXd analytic_response(const LoopModel& m, Law law, double kp, const Eigen::VectorXd& q0,
+                                  const Eigen::VectorXd& q_d, double t) {
+  const Eigen::MatrixXd A = system_matrix(m, law, kp);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+  const Eigen::MatrixXd V = es.eigenvectors().real();
+  const Eigen::VectorXd lambda = es.eigenvalues().real();
+  const Eigen::VectorXd decay = (-lambda * t).array().exp();
+  return q_d + V * decay.asDiagonal() * V.inverse() * (q0 - q_d);
+}
+
+JointStepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& q, double t0, double t1,
+                              double start, double target) {
+  JointStepMetrics r;
+  r.start = start;
+  r.target = target;
+  const double step = target - start;
+  const double dir = step > 0 ? 1.0 : (step < 0 ? -1.0 : 0.0);
+  const double band = std::abs(step) > 0 ? 0.02 * std::abs(step) : M_PI / 180.0;
+  double last_outside = t0;
+  bool any = false;
+  bool outside_at_end = false;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (t[k] < t0 || t[k] >= t1) continue;
+    any = true;
+    const double e = q[k] - target;
+    if (std::abs(e) > band) {
+      last_outside = t[k];
+      outside_at_end = true;
+    } else {
+      outside_at_end = false;
+    }
+    if (dir != 0) {
+      r.overshoot = std::max(r.overshoot, dir * e);
+      r.wrong_way = std::max(r.wrong_way, -dir * (q[k] - start));
+    } else {
+      r.max_deviation = std::max(r.max_deviation, std::abs(q[k] - start));
+    }
+  }
+  if (any && !outside_at_end) r.settling_time = last_outside - t0;
+  return r;
+}
+
+}  // namespace tendon_cli
