@@ -1,0 +1,85 @@
+# Plots of the tendon-sim experiments (matplotlib). tendon-sim passes this
+# script to /usr/bin/python3 on stdin; it can also be run by hand:
+#   /usr/bin/python3 scripts/plot.py compare out/step_joint.csv out/step_tendon.csv out
+#   /usr/bin/python3 scripts/plot.py torque-ramp out/torque_ramp.csv out 4.4 36
+import csv
+import math
+import sys
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+JOINTS = ["yaw", "proximal", "medial"]
+
+
+def read(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: [float(r[k]) for r in rows] for k in rows[0].keys()}
+
+
+def deg(v):
+    return [x * 180.0 / math.pi for x in v]
+
+
+def compare(joint_csv, tendon_csv, outdir):
+    js, ts = read(joint_csv), read(tendon_csv)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, data, title in ((axes[0], ts, "tendon space (20)(21)"), (axes[1], js, "joint space (30)")):
+        for j, name in enumerate(JOINTS):
+            line, = ax.plot(data["t"], deg(data["q%d" % j]), label=name)
+            ax.plot(data["t"], deg(data["qref%d" % j]), "--", color=line.get_color(), linewidth=0.8)
+        ax.set_title(title)
+        ax.set_xlabel("time [s]")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("joint angle [deg]")
+    axes[1].legend(loc="center right")
+    fig.suptitle("Step to q = (0, 45, 90) deg and back (dashed: reference)")
+    fig.tight_layout()
+    fig.savefig(outdir + "/step_compare.png", dpi=120)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(ts["t"], deg(ts["q1"]), label="tendon space")
+    ax.plot(js["t"], deg(js["q1"]), label="joint space")
+    ax.plot(js["t"], deg(js["qref1"]), "k--", linewidth=0.8, label="reference")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("proximal joint angle [deg]")
+    ax.set_title("Proximal joint under both laws")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(outdir + "/step_proximal.png", dpi=120)
+
+
+def torque_ramp(path, outdir, f_min, f_max):
+    d = read(path)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for i in range(4):
+        a1.plot(d["t"], d["f%d" % i], label="tendon %d" % i)
+    a1.axhline(f_min, color="k", linestyle=":", label="f_min")
+    a1.axhline(f_max, color="k", linestyle="--", label="f_max")
+    a1.set_ylabel("tension [N]")
+    a1.set_title("Tensions stay in [f_min, f_max]")
+    a1.grid(True, alpha=0.3)
+    a1.legend(ncol=3, fontsize=8)
+    scaled = [a * r for a, r in zip(d["alpha"], d["tauref1"])]
+    for j, name in enumerate(JOINTS):
+        a2.plot(d["t"], d["tau%d" % j], label=name + " (from tensions, (4))")
+    a2.plot(d["t"], d["tauref1"], "k-", linewidth=0.8, label="proximal reference")
+    a2.plot(d["t"], scaled, "k--", linewidth=0.8, label="scaled solution alpha * reference")
+    a2.set_xlabel("time [s]")
+    a2.set_ylabel("joint torque [N m]")
+    a2.grid(True, alpha=0.3)
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(outdir + "/torque_ramp.png", dpi=120)
+
+
+if __name__ == "__main__":
+    if sys.argv[1] == "compare":
+        compare(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif sys.argv[1] == "torque-ramp":
+        torque_ramp(sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5]))
+    else:
+        sys.exit("unknown plot " + sys.argv[1])

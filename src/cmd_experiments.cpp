@@ -1,0 +1,230 @@
+// tendon-sim step | compare | torque-ramp: the experiments of section 8.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "experiments.hpp"
+
+namespace tendon_cli {
+
+namespace {
+
+Eigen::Vector3d parse_target(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    char* end = nullptr;
+    const double d = std::strtod(cell.c_str(), &end);
+    if (cell.empty() || *end != '\0' || !std::isfinite(d))
+      throw UsageError("--target-deg: '" + cell + "' is not a number (expected three angles in degrees, e.g. 0,45,90)");
+    v.push_back(d);
+  }
+  if (v.size() != 3) throw UsageError("--target-deg: expected 3 angles in degrees (yaw,proximal,medial), got " + std::to_string(v.size()));
+  return Eigen::Vector3d(v[0], v[1], v[2]) * (M_PI / 180.0);
+}
+
+void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target) {
+  cmd.add_option("--target-deg", target, "Step target (yaw,proximal,medial) [deg]")->capture_default_str();
+  cmd.add_option("--duration", s.duration, "Run length [s]; the reference returns to zero at half of it")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--fmin", s.f_min, "Lower tension limit [N]")->capture_default_str();
+  cmd.add_option("--fmax", s.f_max, "Upper tension limit [N]")->capture_default_str();
+  cmd.add_option("--pole", s.fastest_pole, "Gain rule: fastest analytic closed-loop pole [rad/s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_flag("--ideal-sensors", s.ideal_sensors, "No sensor noise or quantisation");
+}
+
+std::string fmt(double v, int prec = 2) {
+  if (v < 0) return "never";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.*f", prec, v);
+  return b;
+}
+
+void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
+  static const char* names[3] = {"yaw", "proximal", "medial"};
+  os << "Step to (0, 45, 90) deg at t = 0 and back at t = " << js.settings.duration / 2 << " s; "
+     << js.report["gain_rule"].get<std::string>() << "\n\n";
+  char line[256];
+  std::snprintf(line, sizeof line, "%-8s %-9s | %-29s | %-29s\n", "segment", "joint", "joint space (30)",
+                "tendon space (20)(21)");
+  os << line;
+  std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", "", "", "settle s", "(35) s",
+                "wrong deg", "settle s", "(27) s", "wrong deg");
+  os << line << std::string(80, '-') << "\n";
+  for (int sg = 0; sg < 2; ++sg) {
+    for (int j = 0; j < 3; ++j) {
+      const auto& a = js.report["segments"][sg]["joints"][j];
+      const auto& b = ts.report["segments"][sg]["joints"][j];
+      const bool moving = a["start_deg"].get<double>() != a["target_deg"].get<double>();
+      auto wrong = [&](const nlohmann::json& x) {
+        return moving ? fmt(x["wrong_way_deg"].get<double>(), 2) : fmt(x["max_deviation_deg"].get<double>(), 2) + "*";
+      };
+      std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back",
+                    names[j], fmt(a["settling_time"].get<double>()).c_str(),
+                    fmt(a["analytic_settling_time"].get<double>()).c_str(), wrong(a).c_str(),
+                    fmt(b["settling_time"].get<double>()).c_str(),
+                    fmt(b["analytic_settling_time"].get<double>()).c_str(), wrong(b).c_str());
+      os << line;
+    }
+    std::snprintf(line, sizeof line, "%-8s %-9s | %29s | %29s\n", "", "tensions",
+                  (fmt(js.report["segments"][sg]["tension_min"].get<double>(), 1) + " .. " +
+                   fmt(js.report["segments"][sg]["tension_max"].get<double>(), 1) + " N")
+                      .c_str(),
+                  (fmt(ts.report["segments"][sg]["tension_min"].get<double>(), 1) + " .. " +
+                   fmt(ts.report["segments"][sg]["tension_max"].get<double>(), 1) + " N")
+                      .c_str());
+    os << line;
+  }
+  os << "(settle: 2% band; (35)/(27): the analytic prediction; wrong: motion against the step;\n"
+        " * for the yaw joint, which is not stepped: its largest excursion)\n";
+}
+
+}  // namespace
+
+void add_experiment_commands(CLI::App& app, int& exit_code) {
+  // ---- step
+  {
+    struct Args {
+      StepSettings s;
+      std::string target = "0,45,90";
+      std::string controller = "joint";
+      std::string csv;
+      bool json = false;
+    };
+    auto a = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand("step", "The step of sections 8.1-8.2 on the simulated R2 index finger");
+    cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
+        ->check(CLI::IsMember({"joint", "tendon"}))
+        ->capture_default_str();
+    add_step_options(*cmd, a->s, a->target);
+    cmd->add_option("--csv", a->csv, "Write one row per controller tick to FILE");
+    cmd->add_flag("--json", a->json, "Print the report as JSON");
+    cmd->add_flag("--realtime", a->s.realtime, "Run on the wall clock at 1 kHz and report period lateness");
+    cmd->callback([a, &exit_code] {
+      a->s.target = parse_target(a->target);
+      a->s.law = a->controller == "joint" ? Law::joint_space : Law::tendon_space;
+      if (a->s.realtime) std::cerr << "tendon-sim: running " << a->s.duration << " s on the wall clock...\n";
+      const StepRun run = run_step(a->s);
+      if (!a->csv.empty()) write_step_csv(run, a->csv);
+      if (a->json) {
+        std::cout << run.report.dump(2) << "\n";
+      } else {
+        static const char* names[3] = {"yaw", "proximal", "medial"};
+        std::cout << run.report["controller"].get<std::string>() << "-space law; "
+                  << run.report["gain_rule"].get<std::string>() << "\n";
+        for (int sg = 0; sg < 2; ++sg)
+          for (int j = 0; j < 3; ++j) {
+            const auto& m = run.report["segments"][sg]["joints"][j];
+            std::printf("  %s %-8s settling %s s (analytic %s s), wrong-way %.2f deg, overshoot %.2f deg\n",
+                        sg == 0 ? "out " : "back", names[j], fmt(m["settling_time"].get<double>()).c_str(),
+                        fmt(m["analytic_settling_time"].get<double>()).c_str(), m["wrong_way_deg"].get<double>(),
+                        m["overshoot_deg"].get<double>());
+          }
+        if (a->s.realtime) std::cout << "  timing: " << run.report["timing"].dump() << "\n";
+      }
+      exit_code = 0;
+    });
+  }
+  // ---- compare
+  {
+    struct Args {
+      StepSettings s;
+      std::string target = "0,45,90";
+      std::string out = "out";
+      bool json = false;
+      bool no_plots = false;
+    };
+    auto a = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand("compare", "Both laws on the same step: a table, CSVs and plots (Fig. 9, Fig. 11)");
+    add_step_options(*cmd, a->s, a->target);
+    cmd->add_option("--out", a->out, "Folder for the CSV, JSON and PNG files")->capture_default_str();
+    cmd->add_flag("--json", a->json, "Print both reports as one JSON object instead of the table");
+    cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plots");
+    cmd->callback([a, &exit_code] {
+      a->s.target = parse_target(a->target);
+      std::filesystem::create_directories(a->out);
+      std::cerr << "tendon-sim: simulating the joint-space law...\n";
+      StepSettings sj = a->s;
+      sj.law = Law::joint_space;
+      const StepRun js = run_step(sj);
+      std::cerr << "tendon-sim: simulating the tendon-space law...\n";
+      StepSettings st = a->s;
+      st.law = Law::tendon_space;
+      const StepRun ts = run_step(st);
+      write_step_csv(js, a->out + "/step_joint.csv");
+      write_step_csv(ts, a->out + "/step_tendon.csv");
+      nlohmann::json both = {{"joint", js.report}, {"tendon", ts.report}};
+      std::ofstream(a->out + "/compare.json") << both.dump(2) << "\n";
+      if (a->json) {
+        std::cout << both.dump(2) << "\n";
+      } else {
+        print_table(js, ts, std::cout);
+      }
+      bool plotted = false;
+      if (!a->no_plots) plotted = plot({"compare", a->out + "/step_joint.csv", a->out + "/step_tendon.csv", a->out});
+      std::cerr << "tendon-sim: wrote " << a->out << "/step_joint.csv, step_tendon.csv, compare.json"
+                << (plotted ? ", step_compare.png, step_proximal.png" : "") << "\n";
+      exit_code = 0;
+    });
+  }
+  // ---- torque-ramp
+  {
+    struct Args {
+      RampSettings s;
+      std::string csv;
+      std::string out = "out";
+      bool json = false;
+      bool no_plots = false;
+    };
+    auto a = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand("torque-ramp",
+                                   "Section 8.3: joint-space torque mode against a hard surface, proximal torque "
+                                   "ramped 0 -> 3 in-lb -> 0 with f in [4.4, 36] N (Fig. 12)");
+    cmd->add_option("--csv", a->csv, "CSV file (default: OUT/torque_ramp.csv)");
+    cmd->add_option("--out", a->out, "Folder for the CSV and PNG files")->capture_default_str();
+    cmd->add_option("--duration", a->s.duration, "Ramp up for half, down for half [s]")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_option("--fmin", a->s.f_min, "Lower tension limit [N]")->capture_default_str();
+    cmd->add_option("--fmax", a->s.f_max, "Upper tension limit [N]")->capture_default_str();
+    cmd->add_flag("--ideal-sensors", a->s.ideal_sensors, "No sensor noise or quantisation");
+    cmd->add_flag("--json", a->json, "Print the report as JSON");
+    cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
+    cmd->callback([a, &exit_code] {
+      std::filesystem::create_directories(a->out);
+      const RampRun run = run_torque_ramp(a->s);
+      const std::string csv = a->csv.empty() ? a->out + "/torque_ramp.csv" : a->csv;
+      write_ramp_csv(run, csv);
+      const auto& r = run.report;
+      if (a->json) {
+        std::cout << r.dump(2) << "\n";
+      } else {
+        std::printf(
+            "Torque ramp (section 8.3), joint-space torque mode, f in [%.1f, %.1f] N:\n"
+            "  saturation began at a proximal reference of %.3f N*m (the TDA predicts %.3f N*m)\n"
+            "  tensions %.2f .. %.2f N\n"
+            "  largest |yaw| torque %.4f N*m, largest |medial| torque %.4f N*m\n"
+            "  proximal torque within %.4f N*m of the scaled solution alpha * reference\n",
+            a->s.f_min, a->s.f_max, r["saturation_reference_torque"].get<double>(),
+            r["saturation_reference_torque_predicted"].get<double>(), r["tension_min"].get<double>(),
+            r["tension_max"].get<double>(), r["max_abs_yaw_torque"].get<double>(),
+            r["max_abs_medial_torque"].get<double>(), r["max_proximal_error_to_scaled_solution"].get<double>());
+      }
+      bool plotted = false;
+      if (!a->no_plots)
+        plotted = plot({"torque-ramp", csv, a->out, std::to_string(a->s.f_min), std::to_string(a->s.f_max)});
+      std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a->out + "/torque_ramp.png" : std::string()) << "\n";
+      exit_code = 0;
+    });
+  }
+}
+
+}  // namespace tendon_cli

@@ -1,0 +1,338 @@
+#include "experiments.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <tendon/sim/loop.hpp>
+#include <tendon/sim/plant.hpp>
+#include <tendon/tendon.hpp>
+
+#include "common.hpp"
+#include "plot_script.hpp"
+
+namespace tendon_cli {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+using Map = tendon::TendonMap<3, double>;
+using Tda = tendon::TensionDistribution<3, double>;
+using Gains = tendon::ControllerGains<3, double>;
+
+// Stiffness of Table 1 of the paper, read as N·m/rad: the yaw joint is
+// stiffer because its radii are smaller.
+const Eigen::Vector3d kStiffness(0.3, 0.2, 0.2);
+
+struct Setup {
+  tendon::sim::PlantConfig<3> plant;
+  Map map;
+  Tda tda;
+  LoopModel model;
+  GainChoice choice;
+  Gains joint_gains, tendon_gains;
+};
+
+Setup make_setup(double f_min, double f_max, double fastest_pole, bool ideal_sensors) {
+  auto cfg = tendon::sim::r2_index_plant_config();
+  if (ideal_sensors) cfg.sensors = tendon::sim::ideal_sensors<3>();
+  const Map map = *tendon::presets::r2_index<double>();
+  tendon::LimitsStatus ls = tendon::LimitsStatus::ok;
+  const auto tda = Tda::create(map, {f_min, f_max}, tendon::Algorithm::exact, Tda::kDefaultMaxIterations, &ls);
+  if (!tda) {
+    std::ostringstream os;
+    os << "tension limits [" << f_min << ", " << f_max << "] N refused: " << tendon::to_string(ls);
+    if (ls == tendon::LimitsStatus::breaks_condition_15)
+      os << " (the smallest f_max that (15) allows for f_min = " << f_min << " N is " << map.min_f_max(f_min)
+         << " N)";
+    throw UsageError(os.str());
+  }
+  LoopModel m;
+  m.R = map.R();
+  m.K = kStiffness;
+  m.tendon_stiffness = cfg.tendon_stiffness(0);
+  m.dc_gain = tendon::sim::dc_gain(cfg.motors[0]);
+  // k_d equal to G(0)^-1: the controller doubles the velocity damping the
+  // motor's back EMF already gives (collocated, so it cannot destabilise).
+  m.kd = 1.0 / m.dc_gain;
+  const GainChoice choice = choose_gains(m, fastest_pole);
+  Gains g;
+  g.kd = m.kd;
+  g.stiffness = kStiffness;
+  g.u_max = cfg.motors[0].rated_voltage;
+  g.dt = 1e-3;
+  Gains jg = g, tg = g;
+  jg.kp = choice.kp_joint;
+  jg.kp_internal = choice.kp_internal;
+  tg.kp = choice.kp_tendon;
+  return Setup{cfg, map, *tda, m, choice, jg, tg};
+}
+
+// Starts the plant at rest with the TDA's zero-torque preload.
+void preload(tendon::sim::Plant<3>& plant, const Setup& s) {
+  const auto r = s.tda.solve(Eigen::Vector3d::Zero());
+  Eigen::Vector4d x;
+  for (int i = 0; i < 4; ++i) x(i) = r.f(i) / s.plant.tendon_stiffness(i);
+  plant.set_actuator_position(x);
+}
+
+nlohmann::json model_json(const Setup& s, double kp, double kp_internal) {
+  nlohmann::json j;
+  j["R"] = to_json(s.map.R());
+  j["tendon_stiffness"] = s.model.tendon_stiffness;
+  j["motor_dc_gain"] = s.model.dc_gain;
+  j["kp"] = kp;
+  j["kp_internal"] = kp_internal;
+  j["kd"] = s.model.kd;
+  j["K"] = to_json(Eigen::Vector3d(s.model.K));
+  j["units"] = {{"R", "m"}, {"tendon_stiffness", "N/m"}, {"motor_dc_gain", "m/s/V"},
+                {"kp", "joint space V/(N*m^2), tendon space V/N"}, {"kp_internal", "V/N"},
+                {"kd", "V*s/m"}, {"K", "N*m/rad"}};
+  return j;
+}
+
+template <class Controller>
+StepRun step_with(const StepSettings& st, const Setup& s, Controller controller, double kp, double kp_internal) {
+  tendon::sim::Plant<3> plant(s.plant);
+  preload(plant, s);
+  StepRun run;
+  run.settings = st;
+  const double half = st.duration / 2.0;
+  const auto n = static_cast<std::size_t>(st.duration * st.rate_hz + 0.5);
+  run.rows.reserve(n);
+  auto reference = [&](std::int64_t, double t) {
+    typename Controller::Reference ref;
+    ref.mode = tendon::ControlMode::stiffness;
+    ref.q_d = t < half ? st.target : Eigen::Vector3d::Zero();
+    return ref;
+  };
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<3>& p, const typename Controller::Input&,
+                 const typename Controller::Output& out) {
+    StepRow r;
+    r.t = t + 1.0 / st.rate_hz;  // the plant state after the tick's period
+    r.q = p.state().q;
+    r.q_ref = t < half ? st.target : Eigen::Vector3d::Zero();
+    r.f = p.state().f;
+    r.u = out.u;
+    r.alpha = out.tda.alpha;
+    run.rows.push_back(r);
+  };
+  tendon::sim::LoopConfig lc;
+  lc.rate_hz = st.rate_hz;
+  lc.duration = st.duration;
+  nlohmann::json timing;
+  if (st.realtime) {
+    const auto ls = tendon::sim::run_wall_clock(plant, controller, lc, reference, log, true);
+    timing = {{"clock", "wall"}, {"ticks", ls.ticks}, {"overruns", ls.overruns}, {"skipped", ls.skipped},
+              {"lateness_p50_us", ls.p50 * 1e6}, {"lateness_p99_us", ls.p99 * 1e6},
+              {"lateness_max_us", ls.max * 1e6}, {"tick_p50_us", ls.tick_p50 * 1e6},
+              {"tick_max_us", ls.tick_max * 1e6}, {"sched_fifo", ls.fifo}, {"mlockall", ls.locked}};
+  } else {
+    tendon::sim::run_simulated(plant, controller, lc, reference, log);
+    timing = {{"clock", "simulated"}};
+  }
+
+  // Metrics per segment and joint, beside the analytic prediction.
+  std::vector<double> t(run.rows.size());
+  for (std::size_t k = 0; k < run.rows.size(); ++k) t[k] = run.rows[k].t;
+  nlohmann::json& rep = run.report;
+  rep["controller"] = law_name(st.law);
+  rep["rate_hz"] = st.rate_hz;
+  rep["duration"] = st.duration;
+  rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
+  rep["model"] = model_json(s, kp, kp_internal);
+  rep["gain_rule"] = s.choice.rule;
+  rep["analytic_poles"] = to_json(Eigen::VectorXd(analytic_poles(s.model, st.law, kp)));
+  rep["timing"] = timing;
+  rep["segments"] = nlohmann::json::array();
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  struct Seg {
+    double t0, t1;
+    Eigen::Vector3d from, to;
+  };
+  const Seg segs[2] = {{0.0, half + 0.5 / st.rate_hz, zero, st.target},
+                       {half + 0.5 / st.rate_hz, st.duration + 1.0, st.target, zero}};
+  double worst_dev = 0.0;
+  for (const Seg& sg : segs) {
+    nlohmann::json js;
+    js["t_start"] = sg.t0;
+    js["joints"] = nlohmann::json::array();
+    double fmin = 1e300, fmax = -1e300;
+    for (std::size_t k = 0; k < run.rows.size(); ++k) {
+      if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
+      fmin = std::min(fmin, run.rows[k].f.minCoeff());
+      fmax = std::max(fmax, run.rows[k].f.maxCoeff());
+    }
+    // The analytic response starts from the simulated state at the step.
+    Eigen::Vector3d q0 = sg.from;
+    for (std::size_t k = 0; k < run.rows.size(); ++k)
+      if (t[k] < sg.t0) q0 = run.rows[k].q;
+    std::vector<Eigen::Vector3d> analytic(run.rows.size(), q0);
+    for (std::size_t k = 0; k < run.rows.size(); ++k) {
+      if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
+      analytic[k] = analytic_response(s.model, st.law, kp, q0, sg.to, t[k] - sg.t0);
+      worst_dev = std::max(worst_dev, (run.rows[k].q - analytic[k]).cwiseAbs().maxCoeff());
+    }
+    for (int j = 0; j < 3; ++j) {
+      std::vector<double> q(run.rows.size()), qa(run.rows.size());
+      for (std::size_t k = 0; k < run.rows.size(); ++k) {
+        q[k] = run.rows[k].q(j);
+        qa[k] = analytic[k](j);
+      }
+      const JointStepMetrics m = step_metrics(t, q, sg.t0, sg.t1, sg.from(j), sg.to(j));
+      const JointStepMetrics ma = step_metrics(t, qa, sg.t0, sg.t1, sg.from(j), sg.to(j));
+      js["joints"].push_back({{"joint", j},
+                              {"start_deg", sg.from(j) / kDeg},
+                              {"target_deg", sg.to(j) / kDeg},
+                              {"settling_time", m.settling_time},
+                              {"analytic_settling_time", ma.settling_time},
+                              {"overshoot_deg", m.overshoot / kDeg},
+                              {"wrong_way_deg", m.wrong_way / kDeg},
+                              {"analytic_wrong_way_deg", ma.wrong_way / kDeg},
+                              {"max_deviation_deg", m.max_deviation / kDeg}});
+    }
+    js["tension_min"] = fmin;
+    js["tension_max"] = fmax;
+    rep["segments"].push_back(js);
+  }
+  rep["max_deviation_from_analytic_deg"] = worst_dev / kDeg;
+  return run;
+}
+
+}  // namespace
+
+StepRun run_step(const StepSettings& st) {
+  const Setup s = make_setup(st.f_min, st.f_max, st.fastest_pole, st.ideal_sensors);
+  if (st.law == Law::joint_space) {
+    auto c = *tendon::JointSpaceController<3>::create(s.tda, s.joint_gains);
+    return step_with(st, s, c, s.joint_gains.kp, s.joint_gains.kp_internal);
+  }
+  auto c = *tendon::TendonSpaceController<3>::create(s.tda, s.tendon_gains);
+  return step_with(st, s, c, s.tendon_gains.kp, 0.0);
+}
+
+void write_step_csv(const StepRun& run, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw UsageError(path + ": cannot write the CSV file");
+  out << "t,q0,q1,q2,qref0,qref1,qref2,f0,f1,f2,f3,u0,u1,u2,u3,alpha\n";
+  out << std::setprecision(9);
+  for (const StepRow& r : run.rows) {
+    out << r.t;
+    for (int i = 0; i < 3; ++i) out << ',' << r.q(i);
+    for (int i = 0; i < 3; ++i) out << ',' << r.q_ref(i);
+    for (int i = 0; i < 4; ++i) out << ',' << r.f(i);
+    for (int i = 0; i < 4; ++i) out << ',' << r.u(i);
+    out << ',' << r.alpha << '\n';
+  }
+}
+
+RampRun run_torque_ramp(const RampSettings& st) {
+  Setup s = make_setup(st.f_min, st.f_max, st.fastest_pole, st.ideal_sensors);
+  // The finger rests on a hard surface; flexing the proximal joint presses into it.
+  s.plant.surface.enabled = true;
+  s.plant.surface.offset = 0.0;
+  auto controller = *tendon::JointSpaceController<3>::create(s.tda, s.joint_gains);
+  tendon::sim::Plant<3> plant(s.plant);
+  preload(plant, s);
+  RampRun run;
+  run.settings = st;
+  const double half = st.duration / 2.0;
+  auto ref_torque = [&](double t) {
+    const double a = t < half ? t / half : std::max(0.0, (st.duration - t) / half);
+    return Eigen::Vector3d(0.0, st.peak * a, 0.0);
+  };
+  auto reference = [&](std::int64_t, double t) {
+    tendon::ControllerReference<3, double> ref;
+    ref.mode = tendon::ControlMode::torque;
+    ref.tau_d = ref_torque(t);
+    return ref;
+  };
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<3>& p, const tendon::ControllerInput<3, double>& in,
+                 const tendon::ControllerOutput<3, double>& out) {
+    RampRow r;
+    r.t = t;
+    r.tau_ref = ref_torque(t);
+    r.f = in.tension;                      // measured, as the controller saw it
+    r.tau = s.map.joint_torques(r.f);      // (4), from measured tensions
+    r.alpha = out.tda.alpha;
+    (void)p;
+    run.rows.push_back(r);
+  };
+  tendon::sim::LoopConfig lc;
+  lc.rate_hz = st.rate_hz;
+  lc.duration = st.duration;
+  tendon::sim::run_simulated(plant, controller, lc, reference, log);
+
+  nlohmann::json& rep = run.report;
+  rep["controller"] = "joint";
+  rep["mode"] = "torque";
+  rep["rate_hz"] = st.rate_hz;
+  rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
+  rep["peak_reference_torque"] = st.peak;
+  rep["model"] = model_json(s, s.joint_gains.kp, s.joint_gains.kp_internal);
+  rep["gain_rule"] = s.choice.rule;
+  double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, yaw = 0.0, medial = 0.0, track = 0.0;
+  for (const RampRow& r : run.rows) {
+    if (sat_ref < 0 && r.alpha < 1.0) sat_ref = r.tau_ref(1);
+    if (r.t < 0.2) continue;  // skip the first 0.2 s while the loop settles on the preload
+    fmin = std::min(fmin, r.f.minCoeff());
+    fmax = std::max(fmax, r.f.maxCoeff());
+    yaw = std::max(yaw, std::abs(r.tau(0)));
+    medial = std::max(medial, std::abs(r.tau(2)));
+    track = std::max(track, std::abs(r.tau(1) - r.alpha * r.tau_ref(1)));
+  }
+  // Where (15) and the limits say saturation must begin, from the TDA alone.
+  double predicted = -1.0;
+  for (int k = 0; k <= 10000; ++k) {
+    const double tau = st.peak * k / 10000.0;
+    if (s.tda.solve(Eigen::Vector3d(0.0, tau, 0.0)).alpha < 1.0) {
+      predicted = tau;
+      break;
+    }
+  }
+  rep["saturation_reference_torque"] = sat_ref;
+  rep["saturation_reference_torque_predicted"] = predicted;
+  rep["tension_min"] = fmin;
+  rep["tension_max"] = fmax;
+  rep["max_abs_yaw_torque"] = yaw;
+  rep["max_abs_medial_torque"] = medial;
+  rep["max_proximal_error_to_scaled_solution"] = track;
+  return run;
+}
+
+void write_ramp_csv(const RampRun& run, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw UsageError(path + ": cannot write the CSV file");
+  out << "t,tauref0,tauref1,tauref2,tau0,tau1,tau2,f0,f1,f2,f3,alpha\n";
+  out << std::setprecision(9);
+  for (const RampRow& r : run.rows) {
+    out << r.t;
+    for (int i = 0; i < 3; ++i) out << ',' << r.tau_ref(i);
+    for (int i = 0; i < 3; ++i) out << ',' << r.tau(i);
+    for (int i = 0; i < 4; ++i) out << ',' << r.f(i);
+    out << ',' << r.alpha << '\n';
+  }
+}
+
+bool plot(const std::vector<std::string>& args) {
+  std::string cmd = "/usr/bin/python3 - 2>&1";
+  for (const std::string& a : args) cmd += " '" + a + "'";
+  // The script comes in on stdin, so the program needs no installed files.
+  std::FILE* py = popen(cmd.c_str(), "w");
+  if (py == nullptr) {
+    std::cerr << "tendon-sim: cannot start /usr/bin/python3; no plots\n";
+    return false;
+  }
+  std::fputs(kPlotScript, py);
+  const int rc = pclose(py);
+  if (rc != 0) {
+    std::cerr << "tendon-sim: plotting failed (is python3-matplotlib installed? scripts/setup.sh installs it); "
+                 "the CSV files are written\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace tendon_cli
