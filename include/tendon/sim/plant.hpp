@@ -1,0 +1,569 @@
+#pragma once
+/// \file
+/// The simulated n+1 tendon-driven finger with its n+1 actuators (host
+/// only). What the controllers run against on a desktop.
+///
+/// Physics (SI units, per tendon k, per joint j):
+///  - actuator k: voltage -> brushless motor (R, L, Kt, Ke, J, b) ->
+///    gearhead -> ball screw -> tendon position x_k (see actuator.hpp),
+///    with the command saturated at +-rated_voltage and the current held
+///    within the amplifier's current limit;
+///  - tendon k: stretch s_k = x_k - (R^T q)_k (zero at x = 0, q = 0 as for
+///    (10)); tension f_k = max(0, k_k s_k + c_k ds_k/dt) while s_k > 0 and 0
+///    when slack: (11) with a little damping, never compressive;
+///  - finger: J_q qdd = R f + tau_e - b_q qd + limit and surface contact
+///    torques (the joint inertias diagonal and constant); as J_q -> 0 this
+///    tends to the quasi-static balance tau + tau_e = 0 of (12).
+///
+/// Integration: classical fourth-order Runge-Kutta with a fixed sub-step h,
+/// the voltage held constant over each call of step(u, dt) (dt is split
+/// into ceil(dt / h) equal sub-steps). h is the smaller of
+/// PlantConfig::max_substep and 1 / lambda_bound, where lambda_bound is an
+/// upper bound on the magnitude of the fastest eigenvalue of the linearised
+/// plant with every tendon taut and every contact engaged; RK4 is stable
+/// for h |lambda| up to 2.78 on the negative real axis and 2.83 on the
+/// imaginary one, so h |lambda| <= 1 leaves a margin of almost three. With
+/// the R2 defaults the fastest mode is the motors' electrical pole
+/// (-12994 rad/s) and the bound gives 60 us; the 25 us default max_substep
+/// (40 sub-steps per 1 ms tick) keeps h |lambda| at 0.33 for accuracy.
+///
+/// One step performs no heap allocation and throws nothing.
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "tendon/sim/actuator.hpp"
+#include "tendon/sim/plant_config.hpp"
+
+namespace tendon::sim {
+
+/// What the controllers see, refreshed at the end of every step.
+template <int N>
+struct SensorReadings {
+  Eigen::Matrix<double, N + 1, 1> tension = Eigen::Matrix<double, N + 1, 1>::Zero();            ///< load cells f [N]
+  Eigen::Matrix<double, N + 1, 1> actuator_position = Eigen::Matrix<double, N + 1, 1>::Zero();  ///< x [m]
+  Eigen::Matrix<double, N + 1, 1> actuator_velocity = Eigen::Matrix<double, N + 1, 1>::Zero();  ///< xdot [m/s]
+  Eigen::Matrix<double, N, 1> joint_angle = Eigen::Matrix<double, N, 1>::Zero();                ///< q [rad]
+  double time = 0.0;                                                                            ///< [s]
+};
+
+/// The true state of the plant and quantities derived from it, for logging.
+template <int N>
+struct PlantState {
+  using JointVector = Eigen::Matrix<double, N, 1>;
+  using TendonVector = Eigen::Matrix<double, N + 1, 1>;
+  double time = 0.0;                                ///< simulated time [s]
+  TendonVector x = TendonVector::Zero();            ///< actuator (tendon-side) position [m]
+  TendonVector xdot = TendonVector::Zero();         ///< actuator velocity [m/s]
+  TendonVector current = TendonVector::Zero();      ///< motor current [A]
+  TendonVector voltage = TendonVector::Zero();      ///< command after saturation [V]
+  TendonVector tension = TendonVector::Zero();      ///< true tension f [N]
+  TendonVector stretch = TendonVector::Zero();      ///< x - R^T q [m]; negative when slack
+  JointVector q = JointVector::Zero();              ///< joint angles [rad]
+  JointVector qdot = JointVector::Zero();           ///< joint velocities [rad/s]
+  JointVector tendon_torque = JointVector::Zero();  ///< tau = R f (1) [N*m]
+  JointVector external_torque = JointVector::Zero();  ///< tau_e [N*m]
+  JointVector contact_torque = JointVector::Zero();   ///< joint limits + surface [N*m]
+  double surface_force = 0.0;                       ///< surface reaction lambda [N]
+  std::array<bool, static_cast<std::size_t>(N) + 1> current_limited{};        ///< at the amplifier current limit
+  std::uint64_t steps = 0;                          ///< accepted step calls
+  std::uint64_t rejected_steps = 0;                 ///< step calls with dt not positive and finite
+  std::uint64_t nonfinite_inputs = 0;               ///< non-finite voltages (or torques) replaced by 0
+};
+
+/// Sensor groups, for fault injection.
+enum class SensorChannel { tension, actuator_position, actuator_velocity, joint_angle };
+
+/// What a faulty sensor does.
+enum class SensorFaultKind {
+  none,          ///< healthy
+  stuck,         ///< repeats the reading it had when the fault was set
+  not_a_number,  ///< reads NaN
+  offset         ///< reads the healthy value plus SensorFault::offset
+};
+
+/// One sensor's fault.
+struct SensorFault {
+  SensorFaultKind kind = SensorFaultKind::none;
+  double offset = 0.0;  ///< for SensorFaultKind::offset [unit of the channel]
+};
+
+/// Name of a fault kind.
+inline const char* to_string(SensorFaultKind k) noexcept {
+  switch (k) {
+    case SensorFaultKind::none: return "none";
+    case SensorFaultKind::stuck: return "stuck";
+    case SensorFaultKind::not_a_number: return "not_a_number";
+    case SensorFaultKind::offset: return "offset";
+  }
+  return "unknown";
+}
+
+/// The plant: N joints, N + 1 tendons and actuators.
+template <int N>
+class Plant {
+ public:
+  static constexpr int kJoints = N;
+  static constexpr int kTendons = N + 1;
+  using Config = PlantConfig<N>;
+  using State = PlantState<N>;
+  using Readings = SensorReadings<N>;
+  using JointVector = Eigen::Matrix<double, N, 1>;
+  using TendonVector = Eigen::Matrix<double, N + 1, 1>;
+  using HoldMask = std::array<bool, static_cast<std::size_t>(N) + 1>;
+
+  /// Builds the plant at its initial state (q = 0, x = 0: zero stretch).
+  /// Throws std::invalid_argument naming the fault if validate(config)
+  /// finds one (construction is setup, not the real-time path).
+  explicit Plant(const Config& config) : cfg_(config) {
+    const std::string why = validate(config);
+    if (!why.empty()) throw std::invalid_argument("tendon::sim::Plant: " + why);
+    for (int k = 0; k < kTendons; ++k) {
+      const MotorParams& m = cfg_.motors[static_cast<std::size_t>(k)];
+      rho_(k) = transmission_ratio(m);
+      inertia_(k) = shaft_inertia(m);
+      resistance_(k) = m.resistance;
+      inductance_(k) = m.inductance;
+      kt_(k) = m.torque_constant;
+      ke_(k) = m.back_emf_constant;
+      friction_(k) = m.viscous_friction;
+      vmax_(k) = m.rated_voltage;
+      imax_(k) = m.current_limit;
+    }
+    substep_ = cfg_.max_substep;
+    const double lambda = eigenvalue_bound();
+    if (lambda > 0.0 && 1.0 / lambda < substep_) substep_ = 1.0 / lambda;
+    reset();
+  }
+
+  /// Back to the initial state (q = 0, zero stretch, at rest), the external
+  /// torque of the configuration, no holds, no sensor faults, and the noise
+  /// generator reseeded: a reset plant repeats its trace bit for bit.
+  void reset() noexcept {
+    y_.setZero();
+    voltage_.setZero();
+    tau_e_ = cfg_.external_torque;
+    held_.fill(false);
+    for (auto& ch : faults_) ch.fill(SensorFault{});
+    rng_.seed(cfg_.seed);
+    has_spare_normal_ = false;
+    state_ = State{};
+    update_derived();
+    refresh_sensors(0.0);
+  }
+
+  /// Puts the actuators at x [m] at rest (zero velocity and current), the
+  /// finger unchanged: with q = 0 this sets a preload f = k x. Non-finite
+  /// entries are left unchanged.
+  void set_actuator_position(const TendonVector& x) noexcept {
+    for (int k = 0; k < kTendons; ++k) {
+      if (std::isfinite(x(k))) y_(kX + k) = x(k);
+      y_(kV + k) = 0.0;
+      y_(kI + k) = 0.0;
+    }
+    update_derived();
+    refresh_sensors(0.0);
+  }
+
+  /// Sets the primary state from s: x, xdot, current, q, qdot and time (the
+  /// derived fields of s are ignored and recomputed). Velocities of held
+  /// actuators are set to zero; non-finite entries are left unchanged.
+  void set_state(const State& s) noexcept {
+    auto copy = [](double v, double& dst) {
+      if (std::isfinite(v)) dst = v;
+    };
+    for (int k = 0; k < kTendons; ++k) {
+      copy(s.x(k), y_(kX + k));
+      copy(s.xdot(k), y_(kV + k));
+      copy(s.current(k), y_(kI + k));
+      if (held_[static_cast<std::size_t>(k)]) y_(kV + k) = 0.0;
+    }
+    for (int j = 0; j < kJoints; ++j) {
+      copy(s.q(j), y_(kQ + j));
+      copy(s.qdot(j), y_(kQd + j));
+    }
+    if (std::isfinite(s.time)) state_.time = s.time;
+    update_derived();
+    refresh_sensors(0.0);
+  }
+
+  /// Locks (true) or frees actuators, as a brake on the motor shaft would:
+  /// a held actuator stops at once and keeps its position whatever the
+  /// tension; its winding still answers the voltage.
+  void set_hold(const HoldMask& held) noexcept {
+    held_ = held;
+    for (int k = 0; k < kTendons; ++k)
+      if (held_[static_cast<std::size_t>(k)]) y_(kV + k) = 0.0;
+    update_derived();
+  }
+  /// Locks or frees every actuator.
+  void set_hold(bool held) noexcept {
+    HoldMask m;
+    m.fill(held);
+    set_hold(m);
+  }
+  const HoldMask& hold() const noexcept { return held_; }
+
+  /// Advances the plant by dt [s] with the motor voltages u [V] held
+  /// constant (saturated at +-rated_voltage; a non-finite entry counts as 0
+  /// and is counted in State::nonfinite_inputs). A dt that is not positive
+  /// and finite leaves the plant unchanged (State::rejected_steps).
+  void step(const TendonVector& u, double dt) noexcept {
+    if (!(dt > 0.0) || !std::isfinite(dt)) {
+      ++state_.rejected_steps;
+      return;
+    }
+    for (int k = 0; k < kTendons; ++k) {
+      double v = u(k);
+      if (!std::isfinite(v)) {
+        v = 0.0;
+        ++state_.nonfinite_inputs;
+      }
+      voltage_(k) = v > vmax_(k) ? vmax_(k) : (v < -vmax_(k) ? -vmax_(k) : v);
+    }
+    double count = std::ceil(dt / substep_ * (1.0 - 1e-12));
+    if (count < 1.0) count = 1.0;
+    if (count > kMaxSubsteps) count = kMaxSubsteps;
+    const auto n = static_cast<std::int64_t>(count);
+    const double h = dt / static_cast<double>(n);
+    for (std::int64_t s = 0; s < n; ++s) rk4(h);
+    state_.time += dt;
+    ++state_.steps;
+    update_derived();
+    refresh_sensors(dt);
+  }
+
+  /// The readings of the last step (or of the last reset / set_*).
+  const Readings& sensors() const noexcept { return readings_; }
+  /// The true state after the last step.
+  const State& state() const noexcept { return state_; }
+  /// The configuration the plant was built with.
+  const Config& config() const noexcept { return cfg_; }
+  /// Internal integration sub-step bound actually used [s].
+  double substep() const noexcept { return substep_; }
+
+  /// Sets the external joint torque tau_e [N*m], held until changed
+  /// (non-finite entries count as 0).
+  void set_external_torque(const JointVector& tau_e) noexcept {
+    for (int j = 0; j < kJoints; ++j) {
+      if (std::isfinite(tau_e(j))) {
+        tau_e_(j) = tau_e(j);
+      } else {
+        tau_e_(j) = 0.0;
+        ++state_.nonfinite_inputs;
+      }
+    }
+    state_.external_torque = tau_e_;
+  }
+
+  /// Makes sensor `index` of `channel` faulty from the next reading on (a
+  /// stuck sensor repeats its present reading). False, and nothing changed,
+  /// if index is out of range.
+  bool set_sensor_fault(SensorChannel channel, int index, const SensorFault& fault) noexcept {
+    const int size = channel == SensorChannel::joint_angle ? kJoints : kTendons;
+    if (index < 0 || index >= size) return false;
+    const auto c = static_cast<std::size_t>(channel);
+    const auto i = static_cast<std::size_t>(index);
+    faults_[c][i] = fault;
+    stuck_[c][i] = reading(channel, index);
+    return true;
+  }
+  /// Heals every sensor.
+  void clear_sensor_faults() noexcept {
+    for (auto& ch : faults_) ch.fill(SensorFault{});
+  }
+  /// The fault of one sensor (a healthy one if index is out of range).
+  SensorFault sensor_fault(SensorChannel channel, int index) const noexcept {
+    const int size = channel == SensorChannel::joint_angle ? kJoints : kTendons;
+    if (index < 0 || index >= size) return SensorFault{};
+    return faults_[static_cast<std::size_t>(channel)][static_cast<std::size_t>(index)];
+  }
+
+  /// Energy stored in the plant [J]: magnetic (L i^2 / 2), kinetic of the
+  /// motors and the finger, elastic of the taut tendons, the engaged joint
+  /// limits and the surface. With u = 0 and no external torque it never
+  /// increases.
+  double energy() const noexcept {
+    double e = 0.0;
+    for (int k = 0; k < kTendons; ++k) {
+      const double i = y_(kI + k);
+      const double w = y_(kV + k) / rho_(k);
+      e += 0.5 * inductance_(k) * i * i + 0.5 * inertia_(k) * w * w;
+      const double s = state_.stretch(k);
+      if (s > 0.0) e += 0.5 * cfg_.tendon_stiffness(k) * s * s;
+    }
+    for (int j = 0; j < kJoints; ++j) {
+      const double q = y_(kQ + j);
+      const double qd = y_(kQd + j);
+      e += 0.5 * cfg_.joint_inertia(j) * qd * qd;
+      if (q < cfg_.q_min(j)) e += 0.5 * cfg_.limit_stiffness(j) * (cfg_.q_min(j) - q) * (cfg_.q_min(j) - q);
+      if (q > cfg_.q_max(j)) e += 0.5 * cfg_.limit_stiffness(j) * (q - cfg_.q_max(j)) * (q - cfg_.q_max(j));
+    }
+    if (cfg_.surface.enabled) {
+      const double p = cfg_.surface.normal.dot(y_.template segment<N>(kQ)) - cfg_.surface.offset;
+      if (p > 0.0) e += 0.5 * cfg_.surface.stiffness * p * p;
+    }
+    return e;
+  }
+
+ private:
+  static constexpr int kM = N + 1;
+  static constexpr int kI = 0;
+  static constexpr int kX = kM;
+  static constexpr int kV = 2 * kM;
+  static constexpr int kQ = 3 * kM;
+  static constexpr int kQd = 3 * kM + N;
+  static constexpr int kSize = 3 * kM + 2 * N;
+  static constexpr double kMaxSubsteps = 1.0e7;  // per step call
+  using StateVector = Eigen::Matrix<double, kSize, 1>;
+
+  // Tensions of (11) with damping while taut, never compressive.
+  void tensions(const TendonVector& s, const TendonVector& sd, TendonVector& f) const noexcept {
+    for (int k = 0; k < kTendons; ++k) {
+      double t = 0.0;
+      if (s(k) > 0.0) {
+        t = cfg_.tendon_stiffness(k) * s(k) + cfg_.tendon_damping(k) * sd(k);
+        if (t < 0.0) t = 0.0;
+      }
+      f(k) = t;
+    }
+  }
+
+  // Joint-limit and surface torques; lambda gets the surface force.
+  void contact(const JointVector& q, const JointVector& qd, JointVector& tau, double& lambda) const noexcept {
+    for (int j = 0; j < kJoints; ++j) {
+      double t = 0.0;
+      if (q(j) < cfg_.q_min(j)) {
+        const double push = cfg_.limit_stiffness(j) * (cfg_.q_min(j) - q(j)) - cfg_.limit_damping(j) * qd(j);
+        if (push > 0.0) t = push;
+      } else if (q(j) > cfg_.q_max(j)) {
+        const double push = cfg_.limit_stiffness(j) * (q(j) - cfg_.q_max(j)) + cfg_.limit_damping(j) * qd(j);
+        if (push > 0.0) t = -push;
+      }
+      tau(j) = t;
+    }
+    lambda = 0.0;
+    if (cfg_.surface.enabled) {
+      const double p = cfg_.surface.normal.dot(q) - cfg_.surface.offset;
+      if (p > 0.0) {
+        const double l = cfg_.surface.stiffness * p + cfg_.surface.damping * cfg_.surface.normal.dot(qd);
+        if (l > 0.0) {
+          lambda = l;
+          tau -= cfg_.surface.normal * l;
+        }
+      }
+    }
+  }
+
+  // The amplifier's voltage: the command, lowered in magnitude when the
+  // current is at its limit so that the current does not grow further.
+  double applied_voltage(int k, double i, double omega) const noexcept {
+    const double v = voltage_(k);
+    const double hold = resistance_(k) * i + ke_(k) * omega;
+    if (i >= imax_(k) && v > hold) return hold;
+    if (i <= -imax_(k) && v < hold) return hold;
+    return v;
+  }
+
+  void derivative(const StateVector& y, StateVector& dy) const noexcept {
+    const JointVector q = y.template segment<N>(kQ);
+    const JointVector qd = y.template segment<N>(kQd);
+    const TendonVector s = y.template segment<kM>(kX) - cfg_.R.transpose() * q;
+    const TendonVector sd = y.template segment<kM>(kV) - cfg_.R.transpose() * qd;
+    TendonVector f;
+    tensions(s, sd, f);
+    for (int k = 0; k < kTendons; ++k) {
+      const double i = y(kI + k);
+      const double v = y(kV + k);
+      const double omega = v / rho_(k);
+      dy(kI + k) = (applied_voltage(k, i, omega) - resistance_(k) * i - ke_(k) * omega) / inductance_(k);
+      if (held_[static_cast<std::size_t>(k)]) {
+        dy(kX + k) = 0.0;
+        dy(kV + k) = 0.0;
+      } else {
+        dy(kX + k) = v;
+        dy(kV + k) = rho_(k) * (kt_(k) * i - friction_(k) * omega - rho_(k) * f(k)) / inertia_(k);
+      }
+    }
+    JointVector tau_c;
+    double lambda = 0.0;
+    contact(q, qd, tau_c, lambda);
+    const JointVector tau = cfg_.R * f + tau_e_ - cfg_.joint_damping.cwiseProduct(qd) + tau_c;
+    dy.template segment<N>(kQ) = qd;
+    dy.template segment<N>(kQd) = tau.cwiseQuotient(cfg_.joint_inertia);
+  }
+
+  void rk4(double h) noexcept {
+    derivative(y_, k1_);
+    tmp_ = y_ + (0.5 * h) * k1_;
+    derivative(tmp_, k2_);
+    tmp_ = y_ + (0.5 * h) * k2_;
+    derivative(tmp_, k3_);
+    tmp_ = y_ + h * k3_;
+    derivative(tmp_, k4_);
+    y_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
+    for (int k = 0; k < kTendons; ++k) {
+      if (y_(kI + k) > imax_(k)) y_(kI + k) = imax_(k);
+      if (y_(kI + k) < -imax_(k)) y_(kI + k) = -imax_(k);
+    }
+  }
+
+  void update_derived() noexcept {
+    state_.x = y_.template segment<kM>(kX);
+    state_.xdot = y_.template segment<kM>(kV);
+    state_.current = y_.template segment<kM>(kI);
+    state_.voltage = voltage_;
+    state_.q = y_.template segment<N>(kQ);
+    state_.qdot = y_.template segment<N>(kQd);
+    state_.stretch = state_.x - cfg_.R.transpose() * state_.q;
+    const TendonVector sd = state_.xdot - cfg_.R.transpose() * state_.qdot;
+    tensions(state_.stretch, sd, state_.tension);
+    state_.tendon_torque = cfg_.R * state_.tension;
+    state_.external_torque = tau_e_;
+    contact(state_.q, state_.qdot, state_.contact_torque, state_.surface_force);
+    for (int k = 0; k < kTendons; ++k)
+      state_.current_limited[static_cast<std::size_t>(k)] = std::abs(y_(kI + k)) >= imax_(k);
+  }
+
+  // Standard normal deviate (Box-Muller; the generator's output is fixed by
+  // the standard, so traces repeat across platforms up to libm).
+  double normal() noexcept {
+    if (has_spare_normal_) {
+      has_spare_normal_ = false;
+      return spare_normal_;
+    }
+    constexpr double kScale = 1.0 / 9007199254740992.0;  // 2^-53
+    const double u1 = 1.0 - static_cast<double>(rng_() >> 11) * kScale;  // (0, 1]
+    const double u2 = static_cast<double>(rng_() >> 11) * kScale;
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    spare_normal_ = r * std::sin(2.0 * kPi * u2);
+    has_spare_normal_ = true;
+    return r * std::cos(2.0 * kPi * u2);
+  }
+
+  static double quantize(double v, double step) noexcept { return step > 0.0 ? step * std::round(v / step) : v; }
+
+  template <int Size>
+  double imperfect(double truth, const SensorChannelConfig<Size>& c, int i) noexcept {
+    double v = truth + c.bias(i);
+    if (c.noise_stddev(i) > 0.0) v += c.noise_stddev(i) * normal();
+    return v;
+  }
+
+  double apply_fault(SensorChannel channel, int index, double healthy) const noexcept {
+    const auto c = static_cast<std::size_t>(channel);
+    const auto i = static_cast<std::size_t>(index);
+    switch (faults_[c][i].kind) {
+      case SensorFaultKind::none: return healthy;
+      case SensorFaultKind::stuck: return stuck_[c][i];
+      case SensorFaultKind::not_a_number: return std::numeric_limits<double>::quiet_NaN();
+      case SensorFaultKind::offset: return healthy + faults_[c][i].offset;
+    }
+    return healthy;
+  }
+
+  double reading(SensorChannel channel, int index) const noexcept {
+    switch (channel) {
+      case SensorChannel::tension: return readings_.tension(index);
+      case SensorChannel::actuator_position: return readings_.actuator_position(index);
+      case SensorChannel::actuator_velocity: return readings_.actuator_velocity(index);
+      case SensorChannel::joint_angle: return readings_.joint_angle(index);
+    }
+    return 0.0;
+  }
+
+  // New readings from the true state; dt > 0 is the time since the last
+  // readings (for the velocity by position difference).
+  void refresh_sensors(double dt) noexcept {
+    const SensorConfig<N>& sc = cfg_.sensors;
+    const TendonVector previous_position = readings_.actuator_position;
+    const double fs = sc.tension_full_scale;
+    for (int k = 0; k < kTendons; ++k) {
+      double f = imperfect(state_.tension(k), sc.tension, k);
+      f = f > fs ? fs : (f < -fs ? -fs : f);
+      readings_.tension(k) = apply_fault(SensorChannel::tension, k, quantize(f, sc.tension.resolution(k)));
+      const double x = imperfect(state_.x(k), sc.actuator_position, k);
+      readings_.actuator_position(k) =
+          apply_fault(SensorChannel::actuator_position, k, quantize(x, sc.actuator_position.resolution(k)));
+    }
+    for (int k = 0; k < kTendons; ++k) {
+      double truth = state_.xdot(k);
+      if (sc.velocity_from_position && dt > 0.0)
+        truth = (readings_.actuator_position(k) - previous_position(k)) / dt;
+      const double v = imperfect(truth, sc.actuator_velocity, k);
+      readings_.actuator_velocity(k) =
+          apply_fault(SensorChannel::actuator_velocity, k, quantize(v, sc.actuator_velocity.resolution(k)));
+    }
+    for (int j = 0; j < kJoints; ++j) {
+      const double q = imperfect(state_.q(j), sc.joint_angle, j);
+      readings_.joint_angle(j) = apply_fault(SensorChannel::joint_angle, j, quantize(q, sc.joint_angle.resolution(j)));
+    }
+    readings_.time = state_.time;
+  }
+
+  // Upper bound on |eigenvalue| of the linearised plant, every tendon taut
+  // and every contact engaged: per actuator, the exact poles of the motor
+  // (with the tendon damping reflected into b) plus the tendon spring's
+  // frequency against the shaft inertia; for the finger, the infinity norms
+  // (which bound the spectral radius) of M^-1/2 D M^-1/2 plus the square root
+  // of that of M^-1/2 K M^-1/2 (the roots of m s^2 + d s + k never exceed
+  // d/m + sqrt(k/m) in magnitude).
+  double eigenvalue_bound() const {
+    double lambda = 0.0;
+    for (int k = 0; k < kTendons; ++k) {
+      MotorParams m = cfg_.motors[static_cast<std::size_t>(k)];
+      m.viscous_friction += cfg_.tendon_damping(k) * rho_(k) * rho_(k);
+      const auto poles = actuator_poles(m);
+      const double spring = std::sqrt(cfg_.tendon_stiffness(k) * rho_(k) * rho_(k) / inertia_(k));
+      const double fastest = std::max(std::abs(poles[0]), std::abs(poles[1])) + spring;
+      lambda = std::max(lambda, fastest);
+    }
+    using JointMatrix = Eigen::Matrix<double, N, N>;
+    JointMatrix kq = cfg_.R * cfg_.tendon_stiffness.asDiagonal() * cfg_.R.transpose();
+    JointMatrix dq = cfg_.R * cfg_.tendon_damping.asDiagonal() * cfg_.R.transpose();
+    dq.diagonal() += cfg_.joint_damping;
+    for (int j = 0; j < kJoints; ++j) {
+      if (std::isfinite(cfg_.q_min(j)) || std::isfinite(cfg_.q_max(j))) {
+        kq(j, j) += cfg_.limit_stiffness(j);
+        dq(j, j) += cfg_.limit_damping(j);
+      }
+    }
+    if (cfg_.surface.enabled) {
+      kq += cfg_.surface.stiffness * cfg_.surface.normal * cfg_.surface.normal.transpose();
+      dq += cfg_.surface.damping * cfg_.surface.normal * cfg_.surface.normal.transpose();
+    }
+    const JointVector scale = cfg_.joint_inertia.cwiseSqrt().cwiseInverse();
+    const JointMatrix ks = scale.asDiagonal() * kq * scale.asDiagonal();
+    const JointMatrix ds = scale.asDiagonal() * dq * scale.asDiagonal();
+    const double kn = ks.cwiseAbs().rowwise().sum().maxCoeff();
+    const double dn = ds.cwiseAbs().rowwise().sum().maxCoeff();
+    return std::max(lambda, dn + std::sqrt(kn));
+  }
+
+  Config cfg_;
+  TendonVector rho_, inertia_, resistance_, inductance_, kt_, ke_, friction_, vmax_, imax_;
+  double substep_ = 0.0;
+  StateVector y_ = StateVector::Zero();
+  StateVector k1_, k2_, k3_, k4_, tmp_;
+  TendonVector voltage_ = TendonVector::Zero();
+  JointVector tau_e_ = JointVector::Zero();
+  HoldMask held_{};
+  std::array<std::array<SensorFault, static_cast<std::size_t>(N) + 1>, 4> faults_{};
+  std::array<std::array<double, static_cast<std::size_t>(N) + 1>, 4> stuck_{};
+  std::mt19937_64 rng_;
+  double spare_normal_ = 0.0;
+  bool has_spare_normal_ = false;
+  State state_;
+  Readings readings_;
+};
+
+}  // namespace tendon::sim
