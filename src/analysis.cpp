@@ -31,20 +31,33 @@ Eigen::VectorXd analytic_poles(const LoopModel& m, Law law, double kp) {
   return p;
 }
 
-GainChoice choose_gains(const LoopModel& m, double fastest_pole) {
+const char* rule_name(GainRule r) { return r == GainRule::fastest_pole ? "fastest-pole" : "tension-gain"; }
+
+GainChoice choose_gains(const LoopModel& m, GainRule rule, double value) {
   GainChoice g;
-  g.fastest_pole = fastest_pole;
   const double denom = 1.0 / m.dc_gain + m.kd;
-  // Poles scale linearly with k_p: find each law's fastest pole at k_p = 1.
-  g.kp_joint = fastest_pole / analytic_poles(m, Law::joint_space, 1.0).maxCoeff();
-  g.kp_tendon = fastest_pole / analytic_poles(m, Law::tendon_space, 1.0).maxCoeff();
-  g.kp_internal = g.kp_tendon;
-  g.tension_pole = m.tendon_stiffness * g.kp_tendon / denom;
   std::ostringstream os;
-  os << "same k_d and K for both laws; each law's k_p puts the fastest pole of its analytic closed loop "
-        "((27) tendon space, (35) joint space) at "
-     << fastest_pole << " rad/s; joint-space k_pi = tendon-space k_p (internal and tension loops at "
-     << g.tension_pole << " rad/s)";
+  os << "same k_d and K for both laws; ";
+  if (rule == GainRule::fastest_pole) {
+    // Poles scale linearly with k_p: find each law's fastest pole at k_p = 1.
+    g.kp_joint = value / analytic_poles(m, Law::joint_space, 1.0).maxCoeff();
+    g.kp_tendon = value / analytic_poles(m, Law::tendon_space, 1.0).maxCoeff();
+    os << "each law's k_p puts the fastest pole of its analytic closed loop ((27) tendon space, (35) joint "
+          "space) at "
+       << value << " rad/s";
+  } else {
+    g.kp_tendon = value * denom / m.tendon_stiffness;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m.R * m.R.transpose());
+    g.kp_joint = g.kp_tendon / es.eigenvalues().maxCoeff();
+    os << "equal peak tension-feedback gain: tendon space k_p I and joint space P^T K_p P have the same largest "
+          "eigenvalue (k_p,joint = k_p,tendon / lambda_max(R R^T)), with the tendon tension loop at "
+       << value << " rad/s";
+  }
+  g.kp_internal = g.kp_tendon;
+  g.fastest_pole = std::max(analytic_poles(m, Law::joint_space, g.kp_joint).maxCoeff(),
+                            analytic_poles(m, Law::tendon_space, g.kp_tendon).maxCoeff());
+  g.tension_pole = m.tendon_stiffness * g.kp_tendon / denom;
+  os << "; joint-space k_pi = tendon-space k_p";
   g.rule = os.str();
   return g;
 }
@@ -57,6 +70,25 @@ Eigen::VectorXd analytic_response(const LoopModel& m, Law law, double kp, const 
   const Eigen::VectorXd lambda = es.eigenvalues().real();
   const Eigen::VectorXd decay = (-lambda * t).array().exp();
   return q_d + V * decay.asDiagonal() * V.inverse() * (q0 - q_d);
+}
+
+double analytic_settling_time(const LoopModel& m, Law law, double kp, const Eigen::VectorXd& q0,
+                              const Eigen::VectorXd& q_d, int j) {
+  const double step = q_d(j) - q0(j);
+  const double band = std::abs(step) > 0 ? 0.02 * std::abs(step) : M_PI / 180.0;
+  const Eigen::MatrixXd A = system_matrix(m, law, kp);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+  const Eigen::MatrixXd V = es.eigenvectors().real();
+  const Eigen::VectorXd lambda = es.eigenvalues().real();
+  const Eigen::VectorXd c = V.inverse() * (q0 - q_d);
+  double last_outside = 0.0;
+  const double dt = 1e-3, horizon = 120.0;
+  for (double t = 0.0; t <= horizon; t += dt) {
+    double e = 0.0;
+    for (Eigen::Index i = 0; i < lambda.size(); ++i) e += V(j, i) * c(i) * std::exp(-lambda(i) * t);
+    if (std::abs(e) > band) last_outside = t + dt;
+  }
+  return last_outside >= horizon ? -1.0 : last_outside;
 }
 
 JointStepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& q, double t0, double t1,

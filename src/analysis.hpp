@@ -31,11 +31,22 @@ struct GainChoice {
   std::string rule;          // the rule in words
 };
 
-/// The gain rule: both laws get the same k_d and K, and k_p such that the
-/// fastest joint pole of their analytic closed loops, (27) and (35), is
-/// fastest_pole; the joint-space internal gain k_pi equals the tendon-space
-/// k_p, so the internal-tension loop is as fast as the tendon tension loop.
-GainChoice choose_gains(const LoopModel& m, double fastest_pole);
+/// How both laws' gains are chosen from one number. Both get the same k_d
+/// and K; the joint-space internal gain k_pi always equals the tendon-space
+/// k_p (internal-tension loop as fast as the tendon tension loop).
+enum class GainRule {
+  /// each law's k_p puts the fastest joint pole of its analytic closed loop,
+  /// (27) or (35), at the given value [rad/s]
+  fastest_pole,
+  /// the largest eigenvalue of the tension-feedback matrix is the same:
+  /// tendon space k_p I, joint space P^T K_p P (since tau_bar - tau_bar_d =
+  /// P (f - f_d)), so k_p,joint = k_p,tendon / lambda_max(R R^T); the value
+  /// is the tendon tension-loop pole k_t k_p / (G(0)^-1 + k_d) [rad/s]
+  tension_gain,
+};
+const char* rule_name(GainRule r);
+
+GainChoice choose_gains(const LoopModel& m, GainRule rule, double value);
 
 /// Closed-loop joint poles [rad/s] of the analytic model of a law:
 /// (35): K~_ii; (27): eigenvalues of (R R^T)^-1 K~, K~ = k_p K / (G(0)^-1 + k_d).
@@ -45,6 +56,12 @@ Eigen::VectorXd analytic_poles(const LoopModel& m, Law law, double kp);
 /// q(t) = q_d + exp(-A t) (q0 - q_d), A = (R R^T)^-1 K~ or K~.
 Eigen::VectorXd analytic_response(const LoopModel& m, Law law, double kp, const Eigen::VectorXd& q0,
                                   const Eigen::VectorXd& q_d, double t);
+
+/// 2% settling time of joint j in the analytic step response from q0 to
+/// q_d, over an unbounded horizon (sampled every millisecond up to 120 s;
+/// -1 if it has not settled by then) [s].
+double analytic_settling_time(const LoopModel& m, Law law, double kp, const Eigen::VectorXd& q0,
+                              const Eigen::VectorXd& q_d, int j);
 
 /// Metrics of one joint over one step segment.
 struct JointStepMetrics {

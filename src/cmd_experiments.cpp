@@ -35,14 +35,25 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target) {
       ->capture_default_str();
   cmd.add_option("--fmin", s.f_min, "Lower tension limit [N]")->capture_default_str();
   cmd.add_option("--fmax", s.f_max, "Upper tension limit [N]")->capture_default_str();
-  cmd.add_option("--pole", s.fastest_pole, "Gain rule: fastest analytic closed-loop pole [rad/s]")
+  cmd.add_option("--gain-rule", s.rule,
+                 "How both laws' gains follow from --pole: tension-gain (equal peak tension-feedback gain, --pole "
+                 "is the tendon tension-loop pole) or fastest-pole (equal fastest analytic joint pole)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, GainRule>{{"tension-gain", GainRule::tension_gain},
+                                                                          {"fastest-pole", GainRule::fastest_pole}}))
+      ->capture_default_str();
+  cmd.add_option("--pole", s.rule_value, "The gain rule's target pole [rad/s]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_flag("--ideal-sensors", s.ideal_sensors, "No sensor noise or quantisation");
 }
 
-std::string fmt(double v, int prec = 2) {
-  if (v < 0) return "never";
+// A settling time of -1 means not settled within the segment.
+std::string fmt(double v, int prec = 2, double horizon = 0.0) {
+  if (v < 0) {
+    char b[32];
+    std::snprintf(b, sizeof b, "> %.1f", horizon);
+    return horizon > 0 ? std::string(b) : std::string("never");
+  }
   char b[32];
   std::snprintf(b, sizeof b, "%.*f", prec, v);
   return b;
@@ -52,6 +63,7 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
   static const char* names[3] = {"yaw", "proximal", "medial"};
   os << "Step to (0, 45, 90) deg at t = 0 and back at t = " << js.settings.duration / 2 << " s; "
      << js.report["gain_rule"].get<std::string>() << "\n\n";
+  const double half = js.settings.duration / 2;
   char line[256];
   std::snprintf(line, sizeof line, "%-8s %-9s | %-29s | %-29s\n", "segment", "joint", "joint space (30)",
                 "tendon space (20)(21)");
@@ -59,8 +71,8 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
   std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", "", "", "settle s", "(35) s",
                 "wrong deg", "settle s", "(27) s", "wrong deg");
   os << line << std::string(80, '-') << "\n";
-  for (int sg = 0; sg < 2; ++sg) {
-    for (int j = 0; j < 3; ++j) {
+  for (std::size_t sg = 0; sg < 2; ++sg) {
+    for (std::size_t j = 0; j < 3; ++j) {
       const auto& a = js.report["segments"][sg]["joints"][j];
       const auto& b = ts.report["segments"][sg]["joints"][j];
       const bool moving = a["start_deg"].get<double>() != a["target_deg"].get<double>();
@@ -68,9 +80,9 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
         return moving ? fmt(x["wrong_way_deg"].get<double>(), 2) : fmt(x["max_deviation_deg"].get<double>(), 2) + "*";
       };
       std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back",
-                    names[j], fmt(a["settling_time"].get<double>()).c_str(),
+                    names[j], fmt(a["settling_time"].get<double>(), 2, half).c_str(),
                     fmt(a["analytic_settling_time"].get<double>()).c_str(), wrong(a).c_str(),
-                    fmt(b["settling_time"].get<double>()).c_str(),
+                    fmt(b["settling_time"].get<double>(), 2, half).c_str(),
                     fmt(b["analytic_settling_time"].get<double>()).c_str(), wrong(b).c_str());
       os << line;
     }
@@ -83,7 +95,7 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
                       .c_str());
     os << line;
   }
-  os << "(settle: 2% band; (35)/(27): the analytic prediction; wrong: motion against the step;\n"
+  os << "(settle: 2% band, simulated; (35)/(27): the analytic model's settling time; wrong: motion against the step;\n"
         " * for the yaw joint, which is not stepped: its largest excursion)\n";
 }
 
@@ -120,8 +132,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         static const char* names[3] = {"yaw", "proximal", "medial"};
         std::cout << run.report["controller"].get<std::string>() << "-space law; "
                   << run.report["gain_rule"].get<std::string>() << "\n";
-        for (int sg = 0; sg < 2; ++sg)
-          for (int j = 0; j < 3; ++j) {
+        for (std::size_t sg = 0; sg < 2; ++sg)
+          for (std::size_t j = 0; j < 3; ++j) {
             const auto& m = run.report["segments"][sg]["joints"][j];
             std::printf("  %s %-8s settling %s s (analytic %s s), wrong-way %.2f deg, overshoot %.2f deg\n",
                         sg == 0 ? "out " : "back", names[j], fmt(m["settling_time"].get<double>()).c_str(),

@@ -35,7 +35,7 @@ struct Setup {
   Gains joint_gains, tendon_gains;
 };
 
-Setup make_setup(double f_min, double f_max, double fastest_pole, bool ideal_sensors) {
+Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, bool ideal_sensors) {
   auto cfg = tendon::sim::r2_index_plant_config();
   if (ideal_sensors) cfg.sensors = tendon::sim::ideal_sensors<3>();
   const Map map = *tendon::presets::r2_index<double>();
@@ -57,7 +57,7 @@ Setup make_setup(double f_min, double f_max, double fastest_pole, bool ideal_sen
   // k_d equal to G(0)^-1: the controller doubles the velocity damping the
   // motor's back EMF already gives (collocated, so it cannot destabilise).
   m.kd = 1.0 / m.dc_gain;
-  const GainChoice choice = choose_gains(m, fastest_pole);
+  const GainChoice choice = choose_gains(m, rule, rule_value);
   Gains g;
   g.kd = m.kd;
   g.stiffness = kStiffness;
@@ -114,7 +114,7 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
     r.t = t + 1.0 / st.rate_hz;  // the plant state after the tick's period
     r.q = p.state().q;
     r.q_ref = t < half ? st.target : Eigen::Vector3d::Zero();
-    r.f = p.state().f;
+    r.f = p.state().tension;
     r.u = out.u;
     r.alpha = out.tda.alpha;
     run.rows.push_back(r);
@@ -144,6 +144,7 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
   rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
   rep["model"] = model_json(s, kp, kp_internal);
   rep["gain_rule"] = s.choice.rule;
+  rep["gain_rule_name"] = rule_name(st.rule);
   rep["analytic_poles"] = to_json(Eigen::VectorXd(analytic_poles(s.model, st.law, kp)));
   rep["timing"] = timing;
   rep["segments"] = nlohmann::json::array();
@@ -187,7 +188,8 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
                               {"start_deg", sg.from(j) / kDeg},
                               {"target_deg", sg.to(j) / kDeg},
                               {"settling_time", m.settling_time},
-                              {"analytic_settling_time", ma.settling_time},
+                              {"analytic_settling_time",
+                               analytic_settling_time(s.model, st.law, kp, q0, sg.to, static_cast<int>(j))},
                               {"overshoot_deg", m.overshoot / kDeg},
                               {"wrong_way_deg", m.wrong_way / kDeg},
                               {"analytic_wrong_way_deg", ma.wrong_way / kDeg},
@@ -204,7 +206,7 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
 }  // namespace
 
 StepRun run_step(const StepSettings& st) {
-  const Setup s = make_setup(st.f_min, st.f_max, st.fastest_pole, st.ideal_sensors);
+  const Setup s = make_setup(st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (st.law == Law::joint_space) {
     auto c = *tendon::JointSpaceController<3>::create(s.tda, s.joint_gains);
     return step_with(st, s, c, s.joint_gains.kp, s.joint_gains.kp_internal);
@@ -229,7 +231,7 @@ void write_step_csv(const StepRun& run, const std::string& path) {
 }
 
 RampRun run_torque_ramp(const RampSettings& st) {
-  Setup s = make_setup(st.f_min, st.f_max, st.fastest_pole, st.ideal_sensors);
+  Setup s = make_setup(st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   // The finger rests on a hard surface; flexing the proximal joint presses into it.
   s.plant.surface.enabled = true;
   s.plant.surface.offset = 0.0;

@@ -21,7 +21,8 @@ struct StepSettings {
   double rate_hz = 1000.0;     // [Hz]
   double f_min = 8.9;          // [N] (section 5.2)
   double f_max = 178.0;        // [N]
-  double fastest_pole = 4.0;   // [rad/s], the gain rule's target
+  GainRule rule = GainRule::fastest_pole;
+  double rule_value = 4.0;     // [rad/s], the gain rule's target (see GainRule)
   bool realtime = false;       // run on the wall clock
   bool ideal_sensors = false;  // no noise or quantisation
 };
@@ -51,7 +52,8 @@ struct RampSettings {
   double rate_hz = 1000.0;
   double f_min = 4.4;             // 1 lb [N]
   double f_max = 36.0;            // 8 lb [N]
-  double fastest_pole = 4.0;      // gain rule as for the step [rad/s]
+  GainRule rule = GainRule::fastest_pole;  // as for the step
+  double rule_value = 4.0;
   bool ideal_sensors = false;
 };
 
