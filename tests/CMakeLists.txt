@@ -37,3 +37,9 @@ add_test(NAME consumer.add_subdirectory
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-add_subdirectory
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
+
+# The experiments of section 8, against the analytic closed loops.
+if(TARGET tendon_cli)
+  tendon_add_test(test_closed_loop test_closed_loop.cpp)
+  target_link_libraries(test_closed_loop PRIVATE tendon_cli)
+endif()
