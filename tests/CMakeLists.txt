@@ -22,6 +22,7 @@ endfunction()
 
 tendon_add_test(test_support test_support.cpp)
 tendon_add_test(test_map test_map.cpp test_instantiation.cpp)
+tendon_add_test(test_controllers test_controllers.cpp)
 
 # An outside project consumes the package both ways, compiled with
 # -fno-exceptions -fno-rtti -Werror.
@@ -36,3 +37,9 @@ add_test(NAME consumer.add_subdirectory
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-add_subdirectory
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
+
+# The experiments of section 8, against the analytic closed loops.
+if(TARGET tendon_cli)
+  tendon_add_test(test_closed_loop test_closed_loop.cpp)
+  target_link_libraries(test_closed_loop PRIVATE tendon_cli)
+endif()
