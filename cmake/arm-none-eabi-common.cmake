@@ -28,7 +28,10 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 #   fixed-size types to 16 bytes for SIMD the core does not have).
 # NDEBUG and EIGEN_NO_DEBUG in every configuration: newlib's __assert_func
 #   pulls fiprintf and malloc.
-set(_tendon_arm_common "${TENDON_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections")
+# -fno-math-errno: the library never reads errno; with it sqrt is one
+#   VSQRT instruction instead of a call into newlib, whose errno drags in
+#   its 1 KiB reentrancy structure (.data).
+set(_tendon_arm_common "${TENDON_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-math-errno")
 set(_tendon_arm_defs "-DNDEBUG -DEIGEN_NO_DEBUG -DEIGEN_MAX_STATIC_ALIGN_BYTES=0")
 set(CMAKE_C_FLAGS_INIT "${_tendon_arm_common} ${_tendon_arm_defs} -Wdouble-promotion")
 set(CMAKE_CXX_FLAGS_INIT "${_tendon_arm_common} ${_tendon_arm_defs} -Wdouble-promotion -fno-exceptions -fno-rtti -fno-threadsafe-statics")

@@ -1,8 +1,10 @@
 #pragma once
 /// \file
-/// One 1 kHz control tick on the R2 index finger: what the SysTick handler
-/// of fw_control runs, and what the self-test runs and compares with the
-/// host. Host and target code; no I/O, no heap.
+/// One 1 kHz control tick on the R2 index finger: the joint-space
+/// controller (30) in stiffness mode (22), the exact tension distribution
+/// inside, on the next reading of the fixed sensor log. It is what the
+/// SysTick handler of fw_control runs, and what the self-test runs and
+/// compares with the host. Host and target code; no I/O, no heap.
 
 #include <optional>
 
@@ -12,37 +14,69 @@
 
 namespace fw {
 
-/// The controller of the firmware images and its fixed sensor log.
+/// Tension limits of the paper's R2 simulation, section 5.2 [N].
+template <class S>
+tendon::TensionLimits<S> r2_limits() noexcept {
+  return {S(8.9f), S(178.0f)};
+}
+
+/// Gains of the joint-space law for the R2 index finger (those of the
+/// library's controller benchmark), with the limited-range integrator on.
+template <class S>
+tendon::ControllerGains<3, S> r2_joint_gains() noexcept {
+  tendon::ControllerGains<3, S> g;
+  g.kp = S(8529.0f);        // [V/(N·m^2)]
+  g.kp_internal = S(0.27f); // [V/N]
+  g.kd = S(320.0f);         // [V·s/m]
+  g.stiffness << S(0.3f), S(0.2f), S(0.2f);  // [N·m/rad]
+  g.u_max = S(24.0f);       // [V]
+  g.dt = S(0.001f);         // [s]
+  g.ki = S(0.5f);           // [N·m/(rad·s)]
+  g.integrator_limit = S(0.05f);  // [N·m]
+  return g;
+}
+
+/// The controller of the firmware images and its place in the sensor log.
 template <class S>
 class ControlLoop {
  public:
-  using Map = tendon::TendonMap<3, S>;
-  using JointVector = typename Map::JointVector;
-  using TendonVector = typename Map::TendonVector;
+  using Controller = tendon::JointSpaceController<3, S>;
+  using Output = typename Controller::Output;
 
-  /// Builds the map; false if it was refused (it never is for (18)).
+  /// Builds map, tension distribution and controller; false if any was
+  /// refused (none is, for these constants).
   bool init() noexcept {
-    map_ = tendon::presets::r2_index<S>();
     sample_ = 0;
-    return map_.has_value();
+    const auto map = tendon::presets::r2_index<S>();
+    if (!map) return false;
+    const auto tda = tendon::TensionDistribution<3, S>::create(*map, r2_limits<S>());
+    if (!tda) return false;
+    controller_ = Controller::create(*tda, r2_joint_gains<S>());
+    reference_.mode = tendon::ControlMode::stiffness;
+    reference_.q_d << S(0.0f), S(0.785f), S(1.571f);  // [rad]
+    return controller_.has_value();
   }
 
-  /// One tick: reads the next sensor sample, writes the motor commands
-  /// into u. Returns false for a tick that could not run.
-  bool tick(TendonVector& u) noexcept {
-    if (!map_) return false;
-    const SensorSample<S> s = sensor_sample<S>(sample_);
-    sample_ = (sample_ + 1) % kSensorSamples;
-    JointVector q_d;
-    q_d << S(0.1), S(0.4), S(0.3);
-    const JointVector tau = S(2) * (q_d - s.joint_angle);
-    const TendonVector f_d = map_->tensions(tau, S(30));
-    u = (S(0.05) * (f_d - s.tension)).cwiseMax(S(-10)).cwiseMin(S(10));
-    return true;
+  /// One tick: reads the next sensor sample, runs the controller, writes
+  /// everything it produced (motor voltages in out.u) and returns its status.
+  tendon::ControlStatus tick(Output& out) noexcept {
+    if (!controller_) {
+      out = Output{};
+      out.status = tendon::ControlStatus::reference_fault;
+      return out.status;
+    }
+    const auto in = sensor_sample<S>(sample_);
+    sample_ = sample_ + 1 == kSensorSamples ? 0 : sample_ + 1;
+    return controller_->update(in, reference_, out);
   }
+
+  const Controller& controller() const noexcept { return *controller_; }
+  const tendon::ControllerReference<3, S>& reference() const noexcept { return reference_; }
+  int next_sample() const noexcept { return sample_; }
 
  private:
-  std::optional<Map> map_;
+  std::optional<Controller> controller_;
+  tendon::ControllerReference<3, S> reference_;
   int sample_ = 0;
 };
 

@@ -54,7 +54,7 @@ S scale(Kind kind) {
     case Kind::inverse: return S(300);   // |R^+| <= 1 / 0.0038 m ~ 263 1/m
     case Kind::tension: return S(200);   // f_max = 178 N
     case Kind::torque: return S(4);      // |tau| <= 3.5 N·m here
-    case Kind::command: return S(10);    // |u| <= u_max
+    case Kind::command: return S(32);    // |u| <= u_max = 24 V
   }
   return S(0);
 }
@@ -81,6 +81,9 @@ const char* kind_name(Kind kind) {
 }
 
 using JointVector = tendon::TendonMap<3, S>::JointVector;
+using TendonVector = tendon::TendonMap<3, S>::TendonVector;
+using Loop = fw::ControlLoop<S>;
+using Output = Loop::Output;
 using Result = tendon::TdaResult<3, S>;
 // Algorithm 2 never needs more than 1 + (n+1) n iterations; the simplex
 // has C(2 (n+1) + 2, n+1) = 210 bases at most, far more than it visits.
@@ -96,6 +99,12 @@ struct SolveCall {
     static_cast<void>(c->tda->solve(*c->tau, c->out));
   }
 };
+
+/// Calls a callable through a plain function pointer, for the counter.
+template <class F>
+void call_thunk(void* f) {
+  (*static_cast<F*>(f))();
+}
 
 class Checker {
  public:
@@ -204,6 +213,70 @@ class Checker {
     }
   }
 
+  template <class Step>
+  void tick(int k, Step& step, const Loop& loop, const Output& out) {
+    const std::uint32_t insns = counter_->count(&call_thunk<Step>, &step);
+    const bool fault = out.status == tendon::ControlStatus::sensor_fault;
+    if (!fault && insns > worst_tick_insns_) worst_tick_insns_ = insns;
+    if (fault && insns > worst_fault_insns_) worst_fault_insns_ = insns;
+    std::printf("tick %2d (sensor sample %d): %s, alpha %.6g, %d saturated, u = (%+.4f, %+.4f, %+.4f, %+.4f) V, "
+                "%u instructions\n",
+                k, k % fw::kSensorSamples, tendon::to_string(out.status), d(out.tda.alpha), out.saturated, d(out.u(0)),
+                d(out.u(1)), d(out.u(2)), d(out.u(3)), static_cast<unsigned>(insns));
+    check_tick_invariants(k, loop, out);
+    ticks_[k] = out;
+    fw::visit_tick(out, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
+  }
+
+  /// What the controller must guarantee on every tick, and law (30)
+  /// recomputed here from the readings for every command it did not clamp.
+  void check_tick_invariants(int k, const Loop& loop, const Output& out) {
+    const auto& ctl = loop.controller();
+    const auto& g = ctl.gains();
+    const auto& map = ctl.tda().map();
+    const auto lim = ctl.tda().limits();
+    const auto in = fw::sensor_sample<S>(k % fw::kSensorSamples);
+    const bool readings_ok = tendon::detail::all_finite(in.tension);
+    expect(tendon::detail::all_finite(out.u), "u finite");
+    expect(out.u.cwiseAbs().maxCoeff() <= g.u_max, "|u| <= u_max");
+    if (!readings_ok) {
+      expect(out.status == tendon::ControlStatus::sensor_fault, "a NaN reading is a sensor fault");
+      const S decay = std::exp(-g.dt / g.fault_decay_time);
+      expect((out.u - decay * prev_u_).cwiseAbs().maxCoeff() <= tolerance(Kind::command),
+             "fault hold: the last command decays");
+      prev_u_ = out.u;
+      return;
+    }
+    expect(out.status == tendon::ControlStatus::ok || out.status == tendon::ControlStatus::scaled,
+           "a good reading is served (ok or scaled)");
+    expect(tendon::detail::all_finite(out.f_d) && tendon::detail::all_finite(out.tau_d), "f_d, tau_d finite");
+    expect(out.f_d.minCoeff() >= lim.f_min && out.f_d.maxCoeff() <= lim.f_max, "f_min <= f_d <= f_max");
+    const JointVector spring = -g.stiffness.cwiseProduct(in.joint_angle - loop.reference().q_d);
+    expect((out.tau_d - spring).cwiseAbs().maxCoeff() <= g.integrator_limit + tolerance(Kind::torque),
+           "tau_d = (22) + a bounded integral");
+    // (30): u = -P^T K_p (P f - (alpha tau_d; t_d)) - k_d xdot.
+    TendonVector e = map.P() * in.tension;
+    e.head(3) -= out.tda.alpha * out.tau_d;
+    e(3) -= out.tda.t;
+    e.head(3) *= g.kp;
+    e(3) *= g.kp_internal;
+    const TendonVector law = -(map.P().transpose() * e) - g.kd * in.actuator_velocity;
+    int clamped = 0;
+    for (int i = 0; i < 4; ++i) {
+      if (std::fabs(law(i)) > g.u_max) {
+        ++clamped;
+        expect(out.u(i) == (law(i) > S(0) ? g.u_max : -g.u_max), "a command beyond u_max is clamped to it");
+      } else {
+        expect(std::fabs(out.u(i) - law(i)) <= tolerance(Kind::command), "u follows (30)");
+      }
+    }
+    expect(out.saturated == clamped, "saturated counts the clamped commands");
+    prev_u_ = out.u;
+  }
+
+  /// The direct run's output of tick k.
+  const Output& tick_output(int k) const { return ticks_[k]; }
+
   // ------------------------------------------------------------ summary
   int finish() {
     for (int a = 0; a < 3; ++a) {
@@ -211,6 +284,10 @@ class Checker {
                   tendon::to_string(fw::kAlgorithms[a]), static_cast<unsigned>(worst_insns_[a]),
                   static_cast<double>(worst_insns_[a]) / 168.0);
     }
+    std::printf("controller tick worst case: %5u instructions = %.2f us at 168 MHz, 1 IPC"
+                " (fault-hold tick: %u)\n",
+                static_cast<unsigned>(worst_tick_insns_), static_cast<double>(worst_tick_insns_) / 168.0,
+                static_cast<unsigned>(worst_fault_insns_));
     if (next_ != E::kCount) fail("the target produced %d values, the host %d", next_, E::kCount);
     std::printf("compared %d values with the host, checked %d invariants\n", compared_, invariants_);
     for (int k = 1; k < kKinds; ++k) {
@@ -226,6 +303,10 @@ class Checker {
   const fw::InstructionCounter* counter_;
   Result exact_[fw::kTorqueCases];
   std::uint32_t worst_insns_[3] = {};
+  std::uint32_t worst_tick_insns_ = 0;
+  std::uint32_t worst_fault_insns_ = 0;
+  TendonVector prev_u_ = TendonVector::Zero();
+  Output ticks_[fw::kScenarioTicks];
   int next_ = 0;
   int compared_ = 0;
   int invariants_ = 0;
@@ -233,7 +314,102 @@ class Checker {
   S worst_[kKinds] = {};
 };
 
+// ---------------------------------------------------------------- SysTick run
+// The same ticks again, this time from the SysTick interrupt as in
+// fw_control, while the main thread keeps floating-point values live in
+// registers: the handler's results must match the direct run, the main
+// thread's must match an uninterrupted run (the exception entry stacked and
+// restored the FPU context), and the painted stack shows how deep a tick went.
+
+// SysTick period for this run [core clock cycles]: far longer than a tick
+// (under -icount shift=10 a cycle is 40 ns, an instruction 1024 ns), so the
+// main thread runs between ticks.
+constexpr std::uint32_t kIrqPeriod = 1u << 20;
+constexpr std::uint32_t kPaint = 0x5AC3E7A1u;
+constexpr int kPaintWords = 1024;  // 4 KiB below main's frame
+
+Loop irq_loop;
+Output irq_out[fw::kScenarioTicks];
+volatile int irq_ticks = 0;
+
+/// Four recurrences kept in FPU registers for n steps.
+__attribute__((noinline)) void spin(S* state, int n) {
+  S a = state[0], b = state[1], c = state[2], e = state[3];
+  for (int i = 0; i < n; ++i) {
+    a = a * S(0.99991f) + S(0.25f);
+    b = b * S(1.00003f) - a * S(0.0001f);
+    c = c + a * b * S(0.001f);
+    e = e * S(0.9998f) + c * S(0.0002f);
+  }
+  state[0] = a;
+  state[1] = b;
+  state[2] = c;
+  state[3] = e;
+}
+
+__attribute__((noinline)) std::uint32_t* stack_pointer() {
+  std::uint32_t* sp;
+  asm volatile("mov %0, sp" : "=r"(sp));
+  return sp;
+}
+
+__attribute__((noinline)) void paint(std::uint32_t* from, std::uint32_t* to) {
+  for (volatile std::uint32_t* p = from; p < to; ++p) *p = kPaint;
+}
+
+void interrupt_run(Checker& checker) {
+  std::printf("SysTick run: %d ticks from the interrupt, FPU registers live in the main thread\n", fw::kScenarioTicks);
+  checker.expect(irq_loop.init(), "the interrupt loop initialises");
+  std::uint32_t* const sp = stack_pointer();
+  std::uint32_t* const bottom = sp - kPaintWords;
+  paint(bottom, sp - 64);  // leave paint()'s own frame alone
+
+  S state[4] = {S(1), S(2), S(3), S(4)};
+  int rounds = 0;
+  fw::board::start_systick(kIrqPeriod);
+  fw::board::enable_interrupts();
+  while (irq_ticks < fw::kScenarioTicks && rounds < 1000000) {
+    spin(state, 64);
+    ++rounds;
+  }
+  fw::board::disable_interrupts();
+  fw::board::stop_systick();
+
+  std::uint32_t* p = bottom;
+  while (p < sp && *p == kPaint) ++p;
+  const long used = (sp - p) * 4;
+  std::printf("  %d ticks ran while the main thread did %d rounds; stack used below main's frame: %ld bytes"
+              " (spin's frame, the exception frame and the tick)\n",
+              irq_ticks, rounds, used);
+  checker.expect(irq_ticks == fw::kScenarioTicks, "every tick ran from SysTick");
+  checker.expect(used < (kPaintWords - 64) * 4, "the tick stayed inside the painted stack");
+
+  S again[4] = {S(1), S(2), S(3), S(4)};
+  for (int r = 0; r < rounds; ++r) spin(again, 64);
+  bool same = true;
+  for (int i = 0; i < 4; ++i) same = same && again[i] == state[i];
+  checker.expect(same, "the main thread's FPU registers survived the interrupts");
+
+  for (int k = 0; k < fw::kScenarioTicks; ++k) {
+    const Output& a = irq_out[k];
+    const Output& b = checker.tick_output(k);
+    const bool agree = a.status == b.status && a.saturated == b.saturated &&
+                       (a.u - b.u).cwiseAbs().maxCoeff() <= tolerance(Kind::command) &&
+                       (a.f_d - b.f_d).cwiseAbs().maxCoeff() <= tolerance(Kind::tension);
+    if (!agree) checker.fail("tick %d from SysTick differs from the direct run", k);
+  }
+}
+
 }  // namespace
+
+extern "C" void SysTick_Handler() {
+  const int k = irq_ticks;
+  if (k < fw::kScenarioTicks) {
+    static_cast<void>(irq_loop.tick(irq_out[k]));
+    irq_ticks = k + 1;
+  }
+  if (k + 1 >= fw::kScenarioTicks) fw::board::stop_systick();
+}
 
 int main() {
   initialise_monitor_handles();
@@ -255,6 +431,7 @@ int main() {
 
   Checker checker(counter);
   if (!fw::run_scenario<S>(checker)) checker.fail("the scenario was refused on the target");
+  interrupt_run(checker);
   const int failures = checker.finish();
   std::printf("fw_selftest: %s (%d failures)\n", failures == 0 ? "PASS" : "FAIL", failures);
   return failures == 0 ? 0 : 1;

@@ -11,15 +11,10 @@
 
 #include <tendon/tendon.hpp>
 
+#include "control_loop.hpp"
 #include "values.hpp"
 
 namespace fw {
-
-/// Tension limits of the paper's R2 simulation, section 5.2 [N].
-template <class S>
-tendon::TensionLimits<S> r2_limits() noexcept {
-  return {S(8.9f), S(178.0f)};
-}
 
 inline constexpr tendon::Algorithm kAlgorithms[3] = {tendon::Algorithm::exact, tendon::Algorithm::paper,
                                                      tendon::Algorithm::simplex};
@@ -55,9 +50,16 @@ typename tendon::TendonMap<3, S>::JointVector torque_case(int k) noexcept {
   return tau;
 }
 
+/// Control ticks of the scenario: the sensor log twice over, so that the
+/// integrator and the fault hold carry state across its wrap.
+inline constexpr int kScenarioTicks = 2 * kSensorSamples;
+
 /// Runs the scenario in Scalar S and reports to `observer`:
 ///   observer.map(map)
 ///   observer.tda(algorithm_index, case_index, tda, tau, result)
+///   observer.tick(tick_index, step, loop, out): step() runs the tick (the
+///     observer calls it exactly once), which writes out
+
 /// Returns false if a configuration step was refused (then the observer saw
 /// only what came before).
 template <class S, class Observer>
@@ -75,6 +77,14 @@ bool run_scenario(Observer& observer) {
       static_cast<void>(tda->solve(tau, result));
       observer.tda(a, k, *tda, tau, result);
     }
+  }
+
+  ControlLoop<S> loop;
+  if (!loop.init()) return false;
+  for (int k = 0; k < kScenarioTicks; ++k) {
+    typename ControlLoop<S>::Output out;
+    auto step = [&loop, &out] { static_cast<void>(loop.tick(out)); };
+    observer.tick(k, step, loop, out);
   }
   return true;
 }

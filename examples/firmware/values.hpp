@@ -16,7 +16,7 @@ enum class Kind {
   inverse,  ///< entries of R^+ and P^-1 [1/m], of order 100
   tension,  ///< tendon tension [N], up to f_max
   torque,   ///< joint torque [N·m]
-  command,  ///< motor command u [controller units]
+  command,  ///< motor command u [V], up to u_max
 };
 
 /// Calls sink(name, index, kind, value) for every value of the map that the
@@ -42,6 +42,18 @@ void visit_tda(tendon::Algorithm algorithm, const tendon::TdaResult<3, S>& r, Si
   sink("tda.t", 0, Kind::tension, r.t);
   if (algorithm != tendon::Algorithm::simplex) sink("tda.iterations", 0, Kind::exact, static_cast<S>(r.iterations));
   sink("tda.status", 0, Kind::exact, static_cast<S>(static_cast<int>(r.status)));
+}
+
+/// Calls sink(...) for every value of one controller tick.
+template <class S, class Sink>
+void visit_tick(const tendon::ControllerOutput<3, S>& out, Sink&& sink) {
+  for (int i = 0; i < 4; ++i) sink("tick.u", i, Kind::command, out.u(i));
+  for (int i = 0; i < 4; ++i) sink("tick.f_d", i, Kind::tension, out.f_d(i));
+  for (int i = 0; i < 3; ++i) sink("tick.tau_d", i, Kind::torque, out.tau_d(i));
+  sink("tick.alpha", 0, Kind::unit, out.tda.alpha);
+  sink("tick.t", 0, Kind::tension, out.tda.t);
+  sink("tick.saturated", 0, Kind::exact, static_cast<S>(out.saturated));
+  sink("tick.status", 0, Kind::exact, static_cast<S>(static_cast<int>(out.status)));
 }
 
 }  // namespace fw

@@ -30,6 +30,11 @@ struct Recorder {
            const tendon::TdaResult<3, S>& r) {
     fw::visit_tda(fw::kAlgorithms[a], r, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
   }
+  template <class Step>
+  void tick(int, Step& step, const fw::ControlLoop<S>&, const typename fw::ControlLoop<S>::Output& out) {
+    step();
+    fw::visit_tick(out, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
+  }
 };
 
 std::string literal(double v, bool is_float) {
