@@ -1,8 +1,15 @@
 #!/usr/bin/env bash
-# Builds and runs the whole test suite: the release build, then the
-# sanitizer build. Each step stops the run if it fails.
+# Builds and runs the whole test suite: the release build, the sanitizer
+# build, then the Cortex-M4F firmware images under QEMU (when the
+# arm-none-eabi toolchain is installed, which setup.sh does unless
+# TENDON_FIRMWARE=0). Each step stops the run if it fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cmake --workflow --preset release
 cmake --workflow --preset asan
+if command -v arm-none-eabi-g++ >/dev/null && command -v qemu-system-arm >/dev/null; then
+  cmake --workflow --preset firmware-m4
+else
+  echo "test: arm-none-eabi-g++ or qemu-system-arm missing, firmware-m4 skipped" >&2
+fi

@@ -10,11 +10,6 @@ endif()
 
 set(TENDON_FIRMWARE_SCALAR float CACHE STRING "Scalar of the firmware images: float (Cortex-M4F) or double (Cortex-M7 fpv5-d16)")
 set_property(CACHE TENDON_FIRMWARE_SCALAR PROPERTY STRINGS float double)
-if(TENDON_FIRMWARE_SCALAR STREQUAL "float")
-  set(forbid_double ON)
-else()
-  set(forbid_double OFF)
-endif()
 
 # ------------------------------------------------ expected values, from the host
 # A host program built with the host compiler and this library computes the
@@ -91,12 +86,17 @@ foreach(variant IN ITEMS O2 Os)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stack_report.py --name ${name}
       --root SysTick_Handler --elf $<TARGET_FILE:${name}> --objdump ${CMAKE_OBJDUMP} --size ${TENDON_ARM_SIZE}
       --stack-size ${stack_size} ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/${name}.dir/fw_control.cpp.ci)
+  # No heap, no exceptions, no stdio or semihosting, and no double-precision
+  # soft-float helper: on
+  # the M4F float stays in the FPU; on the M7 (double) double runs in its
+  # FPU, so the helpers must be absent there too.
   add_test(NAME fw.control_${variant}.symbols
-    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:${name}> -DFORBID_DOUBLE=${forbid_double}
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:${name}> -DFORBID_DOUBLE=ON
       -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 endforeach()
 
-tendon_fw_image(fw_selftest SEMIHOSTING SOURCES fw_selftest.cpp icount.cpp ${expected})
+set(TENDON_FIRMWARE_SELFTEST_OPT -O2 CACHE STRING "Optimisation level of fw_selftest (its instruction counts are at this level)")
+tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp icount.cpp ${expected})
 target_include_directories(fw_selftest PRIVATE ${expected_dir})
 add_dependencies(fw_selftest tendon_fw_expected)
 # Runs through CMAKE_CROSSCOMPILING_EMULATOR (qemu-system-arm, see the
@@ -111,8 +111,9 @@ set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "
 tendon_fw_image(fw_canary SEMIHOSTING SOURCES canary.cpp)
 add_test(NAME fw.canary.symbol_check_rejects_it
   COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_canary> -DFORBID_DOUBLE=ON
+    "-DEXPECT_FORBIDDEN=malloc|free|_sbrk|__aeabi_dmul|printf|initialise_monitor_handles"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
-set_tests_properties(fw.canary.symbol_check_rejects_it PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
+set_tests_properties(fw.canary.symbol_check_rejects_it PROPERTIES TIMEOUT 30)
 string(REPLACE ";" "|" emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
 add_test(NAME fw.canary.exit_code_reaches_ctest
   COMMAND ${CMAKE_COMMAND} "-DEMULATOR=${emulator}" -DELF=$<TARGET_FILE:fw_canary>

@@ -1,10 +1,15 @@
 # Fails if an image's symbol table holds something a heap-free, exception-free,
-# single-precision image must not link:
+# I/O-free, single-precision image must not link:
 #   malloc free _sbrk (and newlib's reentrant _malloc_r _free_r), operator new
-#   and delete, __cxa_allocate_exception __cxa_throw, and, with
+#   and delete, __cxa_allocate_exception __cxa_throw (and the guard and
+#   personality routines that come with them), stdio and the semihosting
+#   layer (printf puts fwrite _write initialise_monitor_handles), and, with
 #   FORBID_DOUBLE, double-precision soft-float helpers (__aeabi_d*, the
 #   conversions to double __aeabi_*2d, and libgcc's *df* routines).
 #   cmake -DNM=arm-none-eabi-nm -DELF=fw_control.elf [-DFORBID_DOUBLE=ON] -P check_symbols.cmake
+# With -DEXPECT_FORBIDDEN=sym1|sym2 the check is turned round (for an image
+# built to break the rules): it passes only if each of those symbols is
+# found and reported.
 execute_process(COMMAND ${NM} -C ${ELF} RESULT_VARIABLE rc OUTPUT_VARIABLE symbols ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "${NM} failed on ${ELF}: ${err}")
@@ -22,7 +27,8 @@ set(patterns
   " __cxa_allocate_exception$"
   " __cxa_throw$"
   " __cxa_guard_acquire$"
-  " __gxx_personality_v0$")
+  " __gxx_personality_v0$"
+  " (printf|iprintf|puts|fputs|fwrite|_write|_write_r|_vfprintf_r|initialise_monitor_handles)$")
 if(FORBID_DOUBLE)
   list(APPEND patterns " __aeabi_d[a-z0-9]+$" " __aeabi_[a-z0-9]+2d$" " __[a-z]+df[0-9a-z]*$")
 endif()
@@ -35,6 +41,16 @@ foreach(line IN LISTS lines)
     endif()
   endforeach()
 endforeach()
+if(DEFINED EXPECT_FORBIDDEN)
+  string(REPLACE "|" ";" expected "${EXPECT_FORBIDDEN}")
+  foreach(sym IN LISTS expected)
+    if(NOT found MATCHES " ${sym}\n| ${sym}$")
+      message(FATAL_ERROR "${ELF}: the check did not report ${sym}; it reported:${found}")
+    endif()
+  endforeach()
+  message(STATUS "${ELF}: the check reports, as it must:${found}")
+  return()
+endif()
 if(found)
   message(FATAL_ERROR "${ELF} links forbidden symbols:${found}")
 endif()
