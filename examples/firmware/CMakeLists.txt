@@ -111,7 +111,7 @@ set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "
 tendon_fw_image(fw_canary SEMIHOSTING SOURCES canary.cpp)
 add_test(NAME fw.canary.symbol_check_rejects_it
   COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_canary> -DFORBID_DOUBLE=ON
-    "-DEXPECT_FORBIDDEN=malloc|free|_sbrk|__aeabi_dmul|printf|initialise_monitor_handles"
+    "-DEXPECT_FORBIDDEN=malloc|free|_sbrk|__aeabi_d2lz|printf|initialise_monitor_handles"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 set_tests_properties(fw.canary.symbol_check_rejects_it PROPERTIES TIMEOUT 30)
 string(REPLACE ";" "|" emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")

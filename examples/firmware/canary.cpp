@@ -17,7 +17,9 @@ volatile double tendon_fw_canary_value = 1.5;
 int main() {
   initialise_monitor_handles();
   void* p = std::malloc(16);
-  const double x = tendon_fw_canary_value * 3.0;
+  // double to 64-bit integer is a library call (__aeabi_d2lz) on both
+  // cores, even the M7 whose FPU does double arithmetic.
+  const long long x = static_cast<long long>(tendon_fw_canary_value * 3.0);
   std::printf("canary: %s and computed %d\n", p != nullptr ? "allocated" : "failed to allocate", static_cast<int>(x));
   std::free(p);
   return 1;
