@@ -85,9 +85,9 @@ using TendonVector = tendon::TendonMap<3, S>::TendonVector;
 using Loop = fw::ControlLoop<S>;
 using Output = Loop::Output;
 using Result = tendon::TdaResult<3, S>;
-// Algorithm 2 never needs more than 1 + (n+1) n iterations; the simplex
-// has C(2 (n+1) + 2, n+1) = 210 bases at most, far more than it visits.
-constexpr int kMaxIterations = 210;
+// A sanity bound on the simplex's pivots (it takes 1 to 3 here); Algorithm
+// 2 is held to its own bound, TensionDistribution::kMaxUsefulIterations.
+constexpr int kMaxPivots = 64;
 
 /// One solve, called through a plain function pointer by the counter.
 struct SolveCall {
@@ -201,7 +201,10 @@ class Checker {
       expect(residual.cwiseAbs().maxCoeff() <= tolerance(Kind::torque), "R f = alpha tau*");
       expect(std::fabs(tda.map().W().dot(r.f.transpose()) - r.t) <= tolerance(Kind::tension), "t = W f");
       expect(r.f.minCoeff() - lim.f_min <= tolerance(Kind::tension), "t least: some tendon at f_min");
-      expect(r.iterations >= 1 && r.iterations <= kMaxIterations, "1 <= iterations (pivots) <= bound");
+      const int bound = tda.algorithm() == tendon::Algorithm::paper ? tda.max_iterations()
+                        : tda.algorithm() == tendon::Algorithm::simplex ? kMaxPivots
+                                                                          : 1;
+      expect(r.iterations >= 1 && r.iterations <= bound, "1 <= iterations <= the algorithm's bound");
     } else if (r.status == tendon::SolveStatus::invalid_input) {
       expect(!finite || !tendon::detail::all_finite(tda.v(tau)), "invalid input only for a non-finite tau* or R^+ tau*");
       expect(r.alpha == S(0) && r.iterations == 0, "invalid input: alpha = 0, no iterations");
