@@ -8,6 +8,11 @@ if(NOT CMAKE_CROSSCOMPILING OR NOT CMAKE_CXX_COMPILER MATCHES "arm-none-eabi")
     "e.g. --toolchain cmake/arm-none-eabi-m4f.cmake, or: cmake --workflow --preset firmware-m4")
 endif()
 
+if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
+  message(FATAL_ERROR "TENDON_BUILD_FIRMWARE runs its tests under QEMU: install qemu-system-arm "
+    "(./scripts/setup.sh does) or set CMAKE_CROSSCOMPILING_EMULATOR")
+endif()
+
 set(TENDON_FIRMWARE_SCALAR float CACHE STRING "Scalar of the firmware images: float (Cortex-M4F) or double (Cortex-M7 fpv5-d16)")
 set_property(CACHE TENDON_FIRMWARE_SCALAR PROPERTY STRINGS float double)
 
