@@ -22,6 +22,7 @@ endfunction()
 
 tendon_add_test(test_support test_support.cpp)
 tendon_add_test(test_map test_map.cpp test_instantiation.cpp)
+tendon_add_test(test_plant test_plant.cpp)
 
 # An outside project consumes the package both ways, compiled with
 # -fno-exceptions -fno-rtti -Werror.

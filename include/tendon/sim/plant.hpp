@@ -364,16 +364,6 @@ class Plant {
     }
   }
 
-  // The amplifier's voltage: the command, lowered in magnitude when the
-  // current is at its limit so that the current does not grow further.
-  double applied_voltage(int k, double i, double omega) const noexcept {
-    const double v = voltage_(k);
-    const double hold = resistance_(k) * i + ke_(k) * omega;
-    if (i >= imax_(k) && v > hold) return hold;
-    if (i <= -imax_(k) && v < hold) return hold;
-    return v;
-  }
-
   void derivative(const StateVector& y, StateVector& dy) const noexcept {
     const JointVector q = y.template segment<N>(kQ);
     const JointVector qd = y.template segment<N>(kQd);
@@ -385,13 +375,20 @@ class Plant {
       const double i = y(kI + k);
       const double v = y(kV + k);
       const double omega = v / rho_(k);
-      dy(kI + k) = (applied_voltage(k, i, omega) - resistance_(k) * i - ke_(k) * omega) / inductance_(k);
+      // The amplifier holds the current within its limit: at the limit it
+      // lowers its voltage just enough that the current stops growing. The
+      // torque uses the limited current, so that a Runge-Kutta stage that
+      // overshoots the limit never pushes harder than the limit allows.
+      double di = (voltage_(k) - resistance_(k) * i - ke_(k) * omega) / inductance_(k);
+      if ((i >= imax_(k) && di > 0.0) || (i <= -imax_(k) && di < 0.0)) di = 0.0;
+      dy(kI + k) = di;
+      const double torque_current = i > imax_(k) ? imax_(k) : (i < -imax_(k) ? -imax_(k) : i);
       if (held_[static_cast<std::size_t>(k)]) {
         dy(kX + k) = 0.0;
         dy(kV + k) = 0.0;
       } else {
         dy(kX + k) = v;
-        dy(kV + k) = rho_(k) * (kt_(k) * i - friction_(k) * omega - rho_(k) * f(k)) / inertia_(k);
+        dy(kV + k) = rho_(k) * (kt_(k) * torque_current - friction_(k) * omega - rho_(k) * f(k)) / inertia_(k);
       }
     }
     JointVector tau_c;
