@@ -7,3 +7,4 @@ function(tendon_add_benchmark name)
 endfunction()
 
 tendon_add_benchmark(bench_map bench_map.cpp)
+tendon_add_benchmark(bench_plant bench_plant.cpp)

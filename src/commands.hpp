@@ -6,4 +6,5 @@
 
 namespace tendon_cli {
 void add_map_command(CLI::App& app, int& exit_code);
+void add_plant_command(CLI::App& app, int& exit_code);
 }  // namespace tendon_cli

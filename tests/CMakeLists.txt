@@ -37,3 +37,11 @@ add_test(NAME consumer.add_subdirectory
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-add_subdirectory
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
+
+# The program prints the default plant.
+if(TARGET tendon-sim)
+  add_test(NAME cli.plant COMMAND tendon-sim plant)
+  set_tests_properties(cli.plant PROPERTIES PASS_REGULAR_EXPRESSION "G\\(0\\) \\[m/\\(s\\*V\\)\\]")
+  add_test(NAME cli.plant_json COMMAND tendon-sim plant --json)
+  set_tests_properties(cli.plant_json PROPERTIES PASS_REGULAR_EXPRESSION "\"dc_gain\": 0\\.0031")
+endif()

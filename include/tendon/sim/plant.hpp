@@ -24,8 +24,9 @@
 /// for h |lambda| up to 2.78 on the negative real axis and 2.83 on the
 /// imaginary one, so h |lambda| <= 1 leaves a margin of almost three. With
 /// the R2 defaults the fastest mode is the motors' electrical pole
-/// (-12994 rad/s) and the bound gives 60 us; the 25 us default max_substep
-/// (40 sub-steps per 1 ms tick) keeps h |lambda| at 0.33 for accuracy.
+/// (-12994 rad/s) and the bound gives 77 us; the 25 us default max_substep
+/// (40 sub-steps per 1 ms tick) keeps h |lambda| at 0.33 for accuracy
+/// (the actuators' step response then matches its analytic form to 2e-6).
 ///
 /// One step performs no heap allocation and throws nothing.
 
@@ -139,9 +140,9 @@ class Plant {
       vmax_(k) = m.rated_voltage;
       imax_(k) = m.current_limit;
     }
-    substep_ = cfg_.max_substep;
     const double lambda = eigenvalue_bound();
-    if (lambda > 0.0 && 1.0 / lambda < substep_) substep_ = 1.0 / lambda;
+    stable_substep_ = lambda > 0.0 ? 1.0 / lambda : std::numeric_limits<double>::infinity();
+    substep_ = std::min(cfg_.max_substep, stable_substep_);
     reset();
   }
 
@@ -248,8 +249,12 @@ class Plant {
   const State& state() const noexcept { return state_; }
   /// The configuration the plant was built with.
   const Config& config() const noexcept { return cfg_; }
-  /// Internal integration sub-step bound actually used [s].
+  /// Largest internal integration sub-step actually used [s]: the smaller
+  /// of PlantConfig::max_substep and stable_substep().
   double substep() const noexcept { return substep_; }
+  /// The stability bound on the sub-step, 1 / lambda_bound [s] (see the
+  /// file comment).
+  double stable_substep() const noexcept { return stable_substep_; }
 
   /// Sets the external joint torque tau_e [N*m], held until changed
   /// (non-finite entries count as 0).
@@ -549,6 +554,7 @@ class Plant {
   Config cfg_;
   TendonVector rho_, inertia_, resistance_, inductance_, kt_, ke_, friction_, vmax_, imax_;
   double substep_ = 0.0;
+  double stable_substep_ = 0.0;
   StateVector y_ = StateVector::Zero();
   StateVector k1_, k2_, k3_, k4_, tmp_;
   TendonVector voltage_ = TendonVector::Zero();
