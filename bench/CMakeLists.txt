@@ -8,3 +8,4 @@ endfunction()
 
 tendon_add_benchmark(bench_map bench_map.cpp)
 tendon_add_benchmark(bench_control bench_control.cpp)
+tendon_add_benchmark(bench_plant bench_plant.cpp)

@@ -12,6 +12,7 @@ target_link_libraries(tendon_cli PUBLIC tendon::tendon CLI11::CLI11 nlohmann_jso
 add_executable(tendon-sim
   main.cpp
   cmd_map.cpp
+  cmd_plant.cpp
   cmd_experiments.cpp)
 
 # The plotting script travels inside the program (it is fed to python3 on

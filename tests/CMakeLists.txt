@@ -23,6 +23,7 @@ endfunction()
 tendon_add_test(test_support test_support.cpp)
 tendon_add_test(test_map test_map.cpp test_instantiation.cpp)
 tendon_add_test(test_controllers test_controllers.cpp)
+tendon_add_test(test_plant test_plant.cpp)
 
 # An outside project consumes the package both ways, compiled with
 # -fno-exceptions -fno-rtti -Werror.
@@ -42,4 +43,12 @@ set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES 
 if(TARGET tendon_cli)
   tendon_add_test(test_closed_loop test_closed_loop.cpp)
   target_link_libraries(test_closed_loop PRIVATE tendon_cli)
+endif()
+
+# The program prints the default plant.
+if(TARGET tendon-sim)
+  add_test(NAME cli.plant COMMAND tendon-sim plant)
+  set_tests_properties(cli.plant PROPERTIES PASS_REGULAR_EXPRESSION "G\\(0\\) \\[m/\\(s\\*V\\)\\]")
+  add_test(NAME cli.plant_json COMMAND tendon-sim plant --json)
+  set_tests_properties(cli.plant_json PROPERTIES PASS_REGULAR_EXPRESSION "\"dc_gain\": 0\\.0031")
 endif()

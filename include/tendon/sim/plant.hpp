@@ -24,8 +24,9 @@
 /// for h |lambda| up to 2.78 on the negative real axis and 2.83 on the
 /// imaginary one, so h |lambda| <= 1 leaves a margin of almost three. With
 /// the R2 defaults the fastest mode is the motors' electrical pole
-/// (-12994 rad/s) and the bound gives 60 us; the 25 us default max_substep
-/// (40 sub-steps per 1 ms tick) keeps h |lambda| at 0.33 for accuracy.
+/// (-12994 rad/s) and the bound gives 77 us; the 25 us default max_substep
+/// (40 sub-steps per 1 ms tick) keeps h |lambda| at 0.33 for accuracy
+/// (the actuators' step response then matches its analytic form to 2e-6).
 ///
 /// One step performs no heap allocation and throws nothing.
 
@@ -139,9 +140,9 @@ class Plant {
       vmax_(k) = m.rated_voltage;
       imax_(k) = m.current_limit;
     }
-    substep_ = cfg_.max_substep;
     const double lambda = eigenvalue_bound();
-    if (lambda > 0.0 && 1.0 / lambda < substep_) substep_ = 1.0 / lambda;
+    stable_substep_ = lambda > 0.0 ? 1.0 / lambda : std::numeric_limits<double>::infinity();
+    substep_ = std::min(cfg_.max_substep, stable_substep_);
     reset();
   }
 
@@ -248,8 +249,12 @@ class Plant {
   const State& state() const noexcept { return state_; }
   /// The configuration the plant was built with.
   const Config& config() const noexcept { return cfg_; }
-  /// Internal integration sub-step bound actually used [s].
+  /// Largest internal integration sub-step actually used [s]: the smaller
+  /// of PlantConfig::max_substep and stable_substep().
   double substep() const noexcept { return substep_; }
+  /// The stability bound on the sub-step, 1 / lambda_bound [s] (see the
+  /// file comment).
+  double stable_substep() const noexcept { return stable_substep_; }
 
   /// Sets the external joint torque tau_e [N*m], held until changed
   /// (non-finite entries count as 0).
@@ -364,16 +369,6 @@ class Plant {
     }
   }
 
-  // The amplifier's voltage: the command, lowered in magnitude when the
-  // current is at its limit so that the current does not grow further.
-  double applied_voltage(int k, double i, double omega) const noexcept {
-    const double v = voltage_(k);
-    const double hold = resistance_(k) * i + ke_(k) * omega;
-    if (i >= imax_(k) && v > hold) return hold;
-    if (i <= -imax_(k) && v < hold) return hold;
-    return v;
-  }
-
   void derivative(const StateVector& y, StateVector& dy) const noexcept {
     const JointVector q = y.template segment<N>(kQ);
     const JointVector qd = y.template segment<N>(kQd);
@@ -385,13 +380,20 @@ class Plant {
       const double i = y(kI + k);
       const double v = y(kV + k);
       const double omega = v / rho_(k);
-      dy(kI + k) = (applied_voltage(k, i, omega) - resistance_(k) * i - ke_(k) * omega) / inductance_(k);
+      // The amplifier holds the current within its limit: at the limit it
+      // lowers its voltage just enough that the current stops growing. The
+      // torque uses the limited current, so that a Runge-Kutta stage that
+      // overshoots the limit never pushes harder than the limit allows.
+      double di = (voltage_(k) - resistance_(k) * i - ke_(k) * omega) / inductance_(k);
+      if ((i >= imax_(k) && di > 0.0) || (i <= -imax_(k) && di < 0.0)) di = 0.0;
+      dy(kI + k) = di;
+      const double torque_current = i > imax_(k) ? imax_(k) : (i < -imax_(k) ? -imax_(k) : i);
       if (held_[static_cast<std::size_t>(k)]) {
         dy(kX + k) = 0.0;
         dy(kV + k) = 0.0;
       } else {
         dy(kX + k) = v;
-        dy(kV + k) = rho_(k) * (kt_(k) * i - friction_(k) * omega - rho_(k) * f(k)) / inertia_(k);
+        dy(kV + k) = rho_(k) * (kt_(k) * torque_current - friction_(k) * omega - rho_(k) * f(k)) / inertia_(k);
       }
     }
     JointVector tau_c;
@@ -552,6 +554,7 @@ class Plant {
   Config cfg_;
   TendonVector rho_, inertia_, resistance_, inductance_, kt_, ke_, friction_, vmax_, imax_;
   double substep_ = 0.0;
+  double stable_substep_ = 0.0;
   StateVector y_ = StateVector::Zero();
   StateVector k1_, k2_, k3_, k4_, tmp_;
   TendonVector voltage_ = TendonVector::Zero();
