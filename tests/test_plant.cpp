@@ -24,6 +24,9 @@
 // Every member of the plant compiles, not only those a test calls.
 template class tendon::sim::Plant<1>;
 template class tendon::sim::Plant<3>;
+template struct tendon::sim::PlantConfig<1>;
+template struct tendon::sim::PlantState<1>;
+template struct tendon::sim::SensorReadings<1>;
 
 namespace {
 

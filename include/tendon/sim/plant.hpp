@@ -128,17 +128,31 @@ class Plant {
   explicit Plant(const Config& config) : cfg_(config) {
     const std::string why = validate(config);
     if (!why.empty()) throw std::invalid_argument("tendon::sim::Plant: " + why);
-    for (int k = 0; k < kTendons; ++k) {
+    for (int k = 0; k < kM; ++k) {
       const MotorParams& m = cfg_.motors[static_cast<std::size_t>(k)];
-      rho_(k) = transmission_ratio(m);
-      inertia_(k) = shaft_inertia(m);
-      resistance_(k) = m.resistance;
-      inductance_(k) = m.inductance;
-      kt_(k) = m.torque_constant;
-      ke_(k) = m.back_emf_constant;
-      friction_(k) = m.viscous_friction;
-      vmax_(k) = m.rated_voltage;
-      imax_(k) = m.current_limit;
+      Motor& a = motor_[k];
+      a.rho = transmission_ratio(m);
+      a.inertia = shaft_inertia(m);
+      a.resistance = m.resistance;
+      a.inductance = m.inductance;
+      a.kt = m.torque_constant;
+      a.ke = m.back_emf_constant;
+      a.friction = m.viscous_friction;
+      a.vmax = m.rated_voltage;
+      a.imax = m.current_limit;
+      a.stiffness = cfg_.tendon_stiffness(k);
+      a.damping = cfg_.tendon_damping(k);
+      for (int j = 0; j < N; ++j) r_[k][j] = cfg_.R(j, k);
+    }
+    for (int j = 0; j < N; ++j) {
+      Joint& b = joint_[j];
+      b.inertia = cfg_.joint_inertia(j);
+      b.damping = cfg_.joint_damping(j);
+      b.q_min = cfg_.q_min(j);
+      b.q_max = cfg_.q_max(j);
+      b.limit_stiffness = cfg_.limit_stiffness(j);
+      b.limit_damping = cfg_.limit_damping(j);
+      b.normal = cfg_.surface.normal(j);
     }
     const double lambda = eigenvalue_bound();
     stable_substep_ = lambda > 0.0 ? 1.0 / lambda : std::numeric_limits<double>::infinity();
@@ -150,9 +164,9 @@ class Plant {
   /// torque of the configuration, no holds, no sensor faults, and the noise
   /// generator reseeded: a reset plant repeats its trace bit for bit.
   void reset() noexcept {
-    y_.setZero();
-    voltage_.setZero();
-    tau_e_ = cfg_.external_torque;
+    for (double& v : y_) v = 0.0;
+    for (double& v : voltage_) v = 0.0;
+    for (int j = 0; j < N; ++j) tau_e_[j] = cfg_.external_torque(j);
     held_.fill(false);
     for (auto& ch : faults_) ch.fill(SensorFault{});
     rng_.seed(cfg_.seed);
@@ -166,10 +180,10 @@ class Plant {
   /// finger unchanged: with q = 0 this sets a preload f = k x. Non-finite
   /// entries are left unchanged.
   void set_actuator_position(const TendonVector& x) noexcept {
-    for (int k = 0; k < kTendons; ++k) {
-      if (std::isfinite(x(k))) y_(kX + k) = x(k);
-      y_(kV + k) = 0.0;
-      y_(kI + k) = 0.0;
+    for (int k = 0; k < kM; ++k) {
+      if (std::isfinite(x(k))) y_[kX + k] = x(k);
+      y_[kV + k] = 0.0;
+      y_[kI + k] = 0.0;
     }
     update_derived();
     refresh_sensors(0.0);
@@ -182,15 +196,15 @@ class Plant {
     auto copy = [](double v, double& dst) {
       if (std::isfinite(v)) dst = v;
     };
-    for (int k = 0; k < kTendons; ++k) {
-      copy(s.x(k), y_(kX + k));
-      copy(s.xdot(k), y_(kV + k));
-      copy(s.current(k), y_(kI + k));
-      if (held_[static_cast<std::size_t>(k)]) y_(kV + k) = 0.0;
+    for (int k = 0; k < kM; ++k) {
+      copy(s.x(k), y_[kX + k]);
+      copy(s.xdot(k), y_[kV + k]);
+      copy(s.current(k), y_[kI + k]);
+      if (held(k)) y_[kV + k] = 0.0;
     }
-    for (int j = 0; j < kJoints; ++j) {
-      copy(s.q(j), y_(kQ + j));
-      copy(s.qdot(j), y_(kQd + j));
+    for (int j = 0; j < N; ++j) {
+      copy(s.q(j), y_[kQ + j]);
+      copy(s.qdot(j), y_[kQd + j]);
     }
     if (std::isfinite(s.time)) state_.time = s.time;
     update_derived();
@@ -200,16 +214,16 @@ class Plant {
   /// Locks (true) or frees actuators, as a brake on the motor shaft would:
   /// a held actuator stops at once and keeps its position whatever the
   /// tension; its winding still answers the voltage.
-  void set_hold(const HoldMask& held) noexcept {
-    held_ = held;
-    for (int k = 0; k < kTendons; ++k)
-      if (held_[static_cast<std::size_t>(k)]) y_(kV + k) = 0.0;
+  void set_hold(const HoldMask& mask) noexcept {
+    held_ = mask;
+    for (int k = 0; k < kM; ++k)
+      if (held(k)) y_[kV + k] = 0.0;
     update_derived();
   }
   /// Locks or frees every actuator.
-  void set_hold(bool held) noexcept {
+  void set_hold(bool all) noexcept {
     HoldMask m;
-    m.fill(held);
+    m.fill(all);
     set_hold(m);
   }
   const HoldMask& hold() const noexcept { return held_; }
@@ -223,13 +237,14 @@ class Plant {
       ++state_.rejected_steps;
       return;
     }
-    for (int k = 0; k < kTendons; ++k) {
+    for (int k = 0; k < kM; ++k) {
       double v = u(k);
       if (!std::isfinite(v)) {
         v = 0.0;
         ++state_.nonfinite_inputs;
       }
-      voltage_(k) = v > vmax_(k) ? vmax_(k) : (v < -vmax_(k) ? -vmax_(k) : v);
+      const double vmax = motor_[k].vmax;
+      voltage_[k] = v > vmax ? vmax : (v < -vmax ? -vmax : v);
     }
     double count = std::ceil(dt / substep_ * (1.0 - 1e-12));
     if (count < 1.0) count = 1.0;
@@ -259,22 +274,22 @@ class Plant {
   /// Sets the external joint torque tau_e [N*m], held until changed
   /// (non-finite entries count as 0).
   void set_external_torque(const JointVector& tau_e) noexcept {
-    for (int j = 0; j < kJoints; ++j) {
+    for (int j = 0; j < N; ++j) {
       if (std::isfinite(tau_e(j))) {
-        tau_e_(j) = tau_e(j);
+        tau_e_[j] = tau_e(j);
       } else {
-        tau_e_(j) = 0.0;
+        tau_e_[j] = 0.0;
         ++state_.nonfinite_inputs;
       }
+      state_.external_torque(j) = tau_e_[j];
     }
-    state_.external_torque = tau_e_;
   }
 
   /// Makes sensor `index` of `channel` faulty from the next reading on (a
   /// stuck sensor repeats its present reading). False, and nothing changed,
   /// if index is out of range.
   bool set_sensor_fault(SensorChannel channel, int index, const SensorFault& fault) noexcept {
-    const int size = channel == SensorChannel::joint_angle ? kJoints : kTendons;
+    const int size = channel == SensorChannel::joint_angle ? N : kM;
     if (index < 0 || index >= size) return false;
     const auto c = static_cast<std::size_t>(channel);
     const auto i = static_cast<std::size_t>(index);
@@ -288,7 +303,7 @@ class Plant {
   }
   /// The fault of one sensor (a healthy one if index is out of range).
   SensorFault sensor_fault(SensorChannel channel, int index) const noexcept {
-    const int size = channel == SensorChannel::joint_angle ? kJoints : kTendons;
+    const int size = channel == SensorChannel::joint_angle ? N : kM;
     if (index < 0 || index >= size) return SensorFault{};
     return faults_[static_cast<std::size_t>(channel)][static_cast<std::size_t>(index)];
   }
@@ -299,28 +314,33 @@ class Plant {
   /// increases.
   double energy() const noexcept {
     double e = 0.0;
-    for (int k = 0; k < kTendons; ++k) {
-      const double i = y_(kI + k);
-      const double w = y_(kV + k) / rho_(k);
-      e += 0.5 * inductance_(k) * i * i + 0.5 * inertia_(k) * w * w;
-      const double s = state_.stretch(k);
-      if (s > 0.0) e += 0.5 * cfg_.tendon_stiffness(k) * s * s;
+    for (int k = 0; k < kM; ++k) {
+      const Motor& a = motor_[k];
+      const double i = y_[kI + k];
+      const double w = y_[kV + k] / a.rho;
+      e += 0.5 * a.inductance * i * i + 0.5 * a.inertia * w * w;
+      const double s = stretch(y_, k);
+      if (s > 0.0) e += 0.5 * a.stiffness * s * s;
     }
-    for (int j = 0; j < kJoints; ++j) {
-      const double q = y_(kQ + j);
-      const double qd = y_(kQd + j);
-      e += 0.5 * cfg_.joint_inertia(j) * qd * qd;
-      if (q < cfg_.q_min(j)) e += 0.5 * cfg_.limit_stiffness(j) * (cfg_.q_min(j) - q) * (cfg_.q_min(j) - q);
-      if (q > cfg_.q_max(j)) e += 0.5 * cfg_.limit_stiffness(j) * (q - cfg_.q_max(j)) * (q - cfg_.q_max(j));
+    double p = -cfg_.surface.offset;
+    for (int j = 0; j < N; ++j) {
+      const Joint& b = joint_[j];
+      const double q = y_[kQ + j];
+      const double qd = y_[kQd + j];
+      e += 0.5 * b.inertia * qd * qd;
+      if (q < b.q_min) e += 0.5 * b.limit_stiffness * (b.q_min - q) * (b.q_min - q);
+      if (q > b.q_max) e += 0.5 * b.limit_stiffness * (q - b.q_max) * (q - b.q_max);
+      p += b.normal * q;
     }
-    if (cfg_.surface.enabled) {
-      const double p = cfg_.surface.normal.dot(y_.template segment<N>(kQ)) - cfg_.surface.offset;
-      if (p > 0.0) e += 0.5 * cfg_.surface.stiffness * p * p;
-    }
+    if (cfg_.surface.enabled && p > 0.0) e += 0.5 * cfg_.surface.stiffness * p * p;
     return e;
   }
 
  private:
+  // The state vector y: currents, positions, velocities of the actuators,
+  // then joint angles and velocities. The hot path works on plain arrays of
+  // scalars: it is what the 1 kHz loop pays for, and it stays fast in an
+  // unoptimised sanitizer build too.
   static constexpr int kM = N + 1;
   static constexpr int kI = 0;
   static constexpr int kX = kM;
@@ -329,111 +349,137 @@ class Plant {
   static constexpr int kQd = 3 * kM + N;
   static constexpr int kSize = 3 * kM + 2 * N;
   static constexpr double kMaxSubsteps = 1.0e7;  // per step call
-  using StateVector = Eigen::Matrix<double, kSize, 1>;
+  // The same sizes as array bounds.
+  static constexpr std::size_t kMz = static_cast<std::size_t>(kM);
+  static constexpr std::size_t kNz = static_cast<std::size_t>(N);
+  static constexpr std::size_t kSizez = static_cast<std::size_t>(kSize);
 
-  // Tensions of (11) with damping while taut, never compressive.
-  void tensions(const TendonVector& s, const TendonVector& sd, TendonVector& f) const noexcept {
-    for (int k = 0; k < kTendons; ++k) {
-      double t = 0.0;
-      if (s(k) > 0.0) {
-        t = cfg_.tendon_stiffness(k) * s(k) + cfg_.tendon_damping(k) * sd(k);
-        if (t < 0.0) t = 0.0;
-      }
-      f(k) = t;
-    }
+  struct Motor {
+    double rho, inertia, resistance, inductance, kt, ke, friction, vmax, imax, stiffness, damping;
+  };
+  struct Joint {
+    double inertia, damping, q_min, q_max, limit_stiffness, limit_damping, normal;
+  };
+
+  bool held(int k) const noexcept { return held_[static_cast<std::size_t>(k)]; }
+
+  // x_k - (R^T q)_k of state y.
+  double stretch(const double* y, int k) const noexcept {
+    double rq = 0.0;
+    for (int j = 0; j < N; ++j) rq += r_[k][j] * y[kQ + j];
+    return y[kX + k] - rq;
+  }
+  double stretch_rate(const double* y, int k) const noexcept {
+    double rqd = 0.0;
+    for (int j = 0; j < N; ++j) rqd += r_[k][j] * y[kQd + j];
+    return y[kV + k] - rqd;
   }
 
-  // Joint-limit and surface torques; lambda gets the surface force.
-  void contact(const JointVector& q, const JointVector& qd, JointVector& tau, double& lambda) const noexcept {
-    for (int j = 0; j < kJoints; ++j) {
-      double t = 0.0;
-      if (q(j) < cfg_.q_min(j)) {
-        const double push = cfg_.limit_stiffness(j) * (cfg_.q_min(j) - q(j)) - cfg_.limit_damping(j) * qd(j);
-        if (push > 0.0) t = push;
-      } else if (q(j) > cfg_.q_max(j)) {
-        const double push = cfg_.limit_stiffness(j) * (q(j) - cfg_.q_max(j)) + cfg_.limit_damping(j) * qd(j);
-        if (push > 0.0) t = -push;
-      }
-      tau(j) = t;
-    }
-    lambda = 0.0;
-    if (cfg_.surface.enabled) {
-      const double p = cfg_.surface.normal.dot(q) - cfg_.surface.offset;
-      if (p > 0.0) {
-        const double l = cfg_.surface.stiffness * p + cfg_.surface.damping * cfg_.surface.normal.dot(qd);
-        if (l > 0.0) {
-          lambda = l;
-          tau -= cfg_.surface.normal * l;
-        }
-      }
-    }
+  // Tension of (11) with damping while taut, never compressive.
+  double tension(int k, double s, double sd) const noexcept {
+    if (!(s > 0.0)) return 0.0;
+    const double t = motor_[k].stiffness * s + motor_[k].damping * sd;
+    return t > 0.0 ? t : 0.0;
   }
 
-  void derivative(const StateVector& y, StateVector& dy) const noexcept {
-    const JointVector q = y.template segment<N>(kQ);
-    const JointVector qd = y.template segment<N>(kQd);
-    const TendonVector s = y.template segment<kM>(kX) - cfg_.R.transpose() * q;
-    const TendonVector sd = y.template segment<kM>(kV) - cfg_.R.transpose() * qd;
-    TendonVector f;
-    tensions(s, sd, f);
-    for (int k = 0; k < kTendons; ++k) {
-      const double i = y(kI + k);
-      const double v = y(kV + k);
-      const double omega = v / rho_(k);
+  // Adds the joint-limit and surface torques of state y to tau; returns the
+  // surface force.
+  double add_contact(const double* y, double* tau) const noexcept {
+    double p = -cfg_.surface.offset;
+    double pd = 0.0;
+    for (int j = 0; j < N; ++j) {
+      const Joint& b = joint_[j];
+      const double q = y[kQ + j];
+      const double qd = y[kQd + j];
+      if (q < b.q_min) {
+        const double push = b.limit_stiffness * (b.q_min - q) - b.limit_damping * qd;
+        if (push > 0.0) tau[j] += push;
+      } else if (q > b.q_max) {
+        const double push = b.limit_stiffness * (q - b.q_max) + b.limit_damping * qd;
+        if (push > 0.0) tau[j] -= push;
+      }
+      p += b.normal * q;
+      pd += b.normal * qd;
+    }
+    if (!cfg_.surface.enabled || !(p > 0.0)) return 0.0;
+    const double lambda = cfg_.surface.stiffness * p + cfg_.surface.damping * pd;
+    if (!(lambda > 0.0)) return 0.0;
+    for (int j = 0; j < N; ++j) tau[j] -= joint_[j].normal * lambda;
+    return lambda;
+  }
+
+  void derivative(const double* y, double* dy) const noexcept {
+    double tau[kNz];
+    for (int j = 0; j < N; ++j) tau[j] = tau_e_[j] - joint_[j].damping * y[kQd + j];
+    for (int k = 0; k < kM; ++k) {
+      const Motor& a = motor_[k];
+      const double f = tension(k, stretch(y, k), stretch_rate(y, k));
+      for (int j = 0; j < N; ++j) tau[j] += r_[k][j] * f;
+      const double i = y[kI + k];
+      const double v = y[kV + k];
+      const double omega = v / a.rho;
       // The amplifier holds the current within its limit: at the limit it
       // lowers its voltage just enough that the current stops growing. The
       // torque uses the limited current, so that a Runge-Kutta stage that
       // overshoots the limit never pushes harder than the limit allows.
-      double di = (voltage_(k) - resistance_(k) * i - ke_(k) * omega) / inductance_(k);
-      if ((i >= imax_(k) && di > 0.0) || (i <= -imax_(k) && di < 0.0)) di = 0.0;
-      dy(kI + k) = di;
-      const double torque_current = i > imax_(k) ? imax_(k) : (i < -imax_(k) ? -imax_(k) : i);
-      if (held_[static_cast<std::size_t>(k)]) {
-        dy(kX + k) = 0.0;
-        dy(kV + k) = 0.0;
+      double di = (voltage_[k] - a.resistance * i - a.ke * omega) / a.inductance;
+      if ((i >= a.imax && di > 0.0) || (i <= -a.imax && di < 0.0)) di = 0.0;
+      dy[kI + k] = di;
+      if (held(k)) {
+        dy[kX + k] = 0.0;
+        dy[kV + k] = 0.0;
       } else {
-        dy(kX + k) = v;
-        dy(kV + k) = rho_(k) * (kt_(k) * torque_current - friction_(k) * omega - rho_(k) * f(k)) / inertia_(k);
+        const double i_torque = i > a.imax ? a.imax : (i < -a.imax ? -a.imax : i);
+        dy[kX + k] = v;
+        dy[kV + k] = a.rho * (a.kt * i_torque - a.friction * omega - a.rho * f) / a.inertia;
       }
     }
-    JointVector tau_c;
-    double lambda = 0.0;
-    contact(q, qd, tau_c, lambda);
-    const JointVector tau = cfg_.R * f + tau_e_ - cfg_.joint_damping.cwiseProduct(qd) + tau_c;
-    dy.template segment<N>(kQ) = qd;
-    dy.template segment<N>(kQd) = tau.cwiseQuotient(cfg_.joint_inertia);
+    add_contact(y, tau);
+    for (int j = 0; j < N; ++j) {
+      dy[kQ + j] = y[kQd + j];
+      dy[kQd + j] = tau[j] / joint_[j].inertia;
+    }
   }
 
   void rk4(double h) noexcept {
+    const double half = 0.5 * h;
     derivative(y_, k1_);
-    tmp_ = y_ + (0.5 * h) * k1_;
+    for (int i = 0; i < kSize; ++i) tmp_[i] = y_[i] + half * k1_[i];
     derivative(tmp_, k2_);
-    tmp_ = y_ + (0.5 * h) * k2_;
+    for (int i = 0; i < kSize; ++i) tmp_[i] = y_[i] + half * k2_[i];
     derivative(tmp_, k3_);
-    tmp_ = y_ + h * k3_;
+    for (int i = 0; i < kSize; ++i) tmp_[i] = y_[i] + h * k3_[i];
     derivative(tmp_, k4_);
-    y_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
-    for (int k = 0; k < kTendons; ++k) {
-      if (y_(kI + k) > imax_(k)) y_(kI + k) = imax_(k);
-      if (y_(kI + k) < -imax_(k)) y_(kI + k) = -imax_(k);
+    const double sixth = h / 6.0;
+    for (int i = 0; i < kSize; ++i) y_[i] += sixth * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i]);
+    for (int k = 0; k < kM; ++k) {
+      const double imax = motor_[k].imax;
+      if (y_[kI + k] > imax) y_[kI + k] = imax;
+      if (y_[kI + k] < -imax) y_[kI + k] = -imax;
     }
   }
 
   void update_derived() noexcept {
-    state_.x = y_.template segment<kM>(kX);
-    state_.xdot = y_.template segment<kM>(kV);
-    state_.current = y_.template segment<kM>(kI);
-    state_.voltage = voltage_;
-    state_.q = y_.template segment<N>(kQ);
-    state_.qdot = y_.template segment<N>(kQd);
-    state_.stretch = state_.x - cfg_.R.transpose() * state_.q;
-    const TendonVector sd = state_.xdot - cfg_.R.transpose() * state_.qdot;
-    tensions(state_.stretch, sd, state_.tension);
-    state_.tendon_torque = cfg_.R * state_.tension;
-    state_.external_torque = tau_e_;
-    contact(state_.q, state_.qdot, state_.contact_torque, state_.surface_force);
-    for (int k = 0; k < kTendons; ++k)
-      state_.current_limited[static_cast<std::size_t>(k)] = std::abs(y_(kI + k)) >= imax_(k);
+    double tau[kNz];
+    for (int j = 0; j < N; ++j) {
+      state_.q(j) = y_[kQ + j];
+      state_.qdot(j) = y_[kQd + j];
+      state_.external_torque(j) = tau_e_[j];
+      state_.tendon_torque(j) = 0.0;
+      tau[j] = 0.0;
+    }
+    for (int k = 0; k < kM; ++k) {
+      state_.x(k) = y_[kX + k];
+      state_.xdot(k) = y_[kV + k];
+      state_.current(k) = y_[kI + k];
+      state_.voltage(k) = voltage_[k];
+      state_.stretch(k) = stretch(y_, k);
+      state_.tension(k) = tension(k, state_.stretch(k), stretch_rate(y_, k));
+      for (int j = 0; j < N; ++j) state_.tendon_torque(j) += r_[k][j] * state_.tension(k);
+      state_.current_limited[static_cast<std::size_t>(k)] = std::abs(y_[kI + k]) >= motor_[k].imax;
+    }
+    state_.surface_force = add_contact(y_, tau);
+    for (int j = 0; j < N; ++j) state_.contact_torque(j) = tau[j];
   }
 
   // Standard normal deviate (Box-Muller; the generator's output is fixed by
@@ -487,25 +533,22 @@ class Plant {
   // readings (for the velocity by position difference).
   void refresh_sensors(double dt) noexcept {
     const SensorConfig<N>& sc = cfg_.sensors;
-    const TendonVector previous_position = readings_.actuator_position;
     const double fs = sc.tension_full_scale;
-    for (int k = 0; k < kTendons; ++k) {
+    for (int k = 0; k < kM; ++k) {
       double f = imperfect(state_.tension(k), sc.tension, k);
       f = f > fs ? fs : (f < -fs ? -fs : f);
       readings_.tension(k) = apply_fault(SensorChannel::tension, k, quantize(f, sc.tension.resolution(k)));
+      const double previous_position = readings_.actuator_position(k);
       const double x = imperfect(state_.x(k), sc.actuator_position, k);
       readings_.actuator_position(k) =
           apply_fault(SensorChannel::actuator_position, k, quantize(x, sc.actuator_position.resolution(k)));
-    }
-    for (int k = 0; k < kTendons; ++k) {
       double truth = state_.xdot(k);
-      if (sc.velocity_from_position && dt > 0.0)
-        truth = (readings_.actuator_position(k) - previous_position(k)) / dt;
+      if (sc.velocity_from_position && dt > 0.0) truth = (readings_.actuator_position(k) - previous_position) / dt;
       const double v = imperfect(truth, sc.actuator_velocity, k);
       readings_.actuator_velocity(k) =
           apply_fault(SensorChannel::actuator_velocity, k, quantize(v, sc.actuator_velocity.resolution(k)));
     }
-    for (int j = 0; j < kJoints; ++j) {
+    for (int j = 0; j < N; ++j) {
       const double q = imperfect(state_.q(j), sc.joint_angle, j);
       readings_.joint_angle(j) = apply_fault(SensorChannel::joint_angle, j, quantize(q, sc.joint_angle.resolution(j)));
     }
@@ -521,19 +564,19 @@ class Plant {
   // d/m + sqrt(k/m) in magnitude).
   double eigenvalue_bound() const {
     double lambda = 0.0;
-    for (int k = 0; k < kTendons; ++k) {
+    for (int k = 0; k < kM; ++k) {
+      const Motor& a = motor_[k];
       MotorParams m = cfg_.motors[static_cast<std::size_t>(k)];
-      m.viscous_friction += cfg_.tendon_damping(k) * rho_(k) * rho_(k);
+      m.viscous_friction += a.damping * a.rho * a.rho;
       const auto poles = actuator_poles(m);
-      const double spring = std::sqrt(cfg_.tendon_stiffness(k) * rho_(k) * rho_(k) / inertia_(k));
-      const double fastest = std::max(std::abs(poles[0]), std::abs(poles[1])) + spring;
-      lambda = std::max(lambda, fastest);
+      const double spring = std::sqrt(a.stiffness * a.rho * a.rho / a.inertia);
+      lambda = std::max(lambda, std::max(std::abs(poles[0]), std::abs(poles[1])) + spring);
     }
     using JointMatrix = Eigen::Matrix<double, N, N>;
     JointMatrix kq = cfg_.R * cfg_.tendon_stiffness.asDiagonal() * cfg_.R.transpose();
     JointMatrix dq = cfg_.R * cfg_.tendon_damping.asDiagonal() * cfg_.R.transpose();
     dq.diagonal() += cfg_.joint_damping;
-    for (int j = 0; j < kJoints; ++j) {
+    for (int j = 0; j < N; ++j) {
       if (std::isfinite(cfg_.q_min(j)) || std::isfinite(cfg_.q_max(j))) {
         kq(j, j) += cfg_.limit_stiffness(j);
         dq(j, j) += cfg_.limit_damping(j);
@@ -552,13 +595,15 @@ class Plant {
   }
 
   Config cfg_;
-  TendonVector rho_, inertia_, resistance_, inductance_, kt_, ke_, friction_, vmax_, imax_;
+  Motor motor_[kMz] = {};
+  Joint joint_[kNz] = {};
+  double r_[kMz][kNz] = {};  // R transposed: r_[k][j] = R(j, k)
   double substep_ = 0.0;
   double stable_substep_ = 0.0;
-  StateVector y_ = StateVector::Zero();
-  StateVector k1_, k2_, k3_, k4_, tmp_;
-  TendonVector voltage_ = TendonVector::Zero();
-  JointVector tau_e_ = JointVector::Zero();
+  double y_[kSizez] = {};
+  double k1_[kSizez] = {}, k2_[kSizez] = {}, k3_[kSizez] = {}, k4_[kSizez] = {}, tmp_[kSizez] = {};
+  double voltage_[kMz] = {};
+  double tau_e_[kNz] = {};
   HoldMask held_{};
   std::array<std::array<SensorFault, static_cast<std::size_t>(N) + 1>, 4> faults_{};
   std::array<std::array<double, static_cast<std::size_t>(N) + 1>, 4> stuck_{};

@@ -42,8 +42,10 @@ struct SensorConfig {
   double tension_full_scale = std::numeric_limits<double>::infinity();
   /// True: the velocity reading is the difference of the last two position
   /// readings over the step (what a 1 kHz controller gets from an encoder),
-  /// plus the velocity channel's noise and bias. False: the true velocity at
-  /// the end of the step plus noise and bias.
+  /// plus the velocity channel's noise and bias; a faulty position sensor
+  /// therefore spoils its velocity too. False: the true velocity at the end
+  /// of the step plus noise and bias. After a reset or a set_* call (no
+  /// step to difference over) the true velocity is used.
   bool velocity_from_position = true;
 };
 
