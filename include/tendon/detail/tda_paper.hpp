@@ -12,11 +12,12 @@
 /// Two departures of arithmetic, not of the algorithm: the rows of the 2 x 2
 /// system are divided by w_h and w_l (see tda_tables.hpp), which gives
 ///   alpha = (b_h - a_l) / (u_h - u_l),  t = a_l - alpha u_l,
-/// without overflow for large torques; and the test of line 3 allows
-/// bound_tol (16 ulps of f_max) for the rounding of f, since an iterate that
-/// lies on a bound in exact arithmetic may be computed one ulp outside it,
-/// and the published test would then spend the remaining iterations
-/// re-solving the same pair.
+/// without overflow for large torques; and the test of line 3 allows for
+/// the rounding of f (16 ulps of f_max and of the terms of f_i), since an
+/// iterate that
+/// lies on a bound in exact arithmetic may be computed an ulp
+/// outside it, and the published test would then spend the remaining
+/// iterations re-solving the same pair.
 
 #include <algorithm>
 
@@ -41,7 +42,7 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
   Scalar t = (tb.a - u).maxCoeff();
   TendonVector f = (tb.w.array() * (u.array() + t)).matrix();  // line 2
   int iterations = 1;
-  bool inside = tb.within(f);                                   // line 3
+  bool inside = tb.within(f, alpha, u, t);                      // line 3
   while (!inside && iterations < cap) {
     int h = 0;                                                  // line 4
     int l = 0;
@@ -57,7 +58,7 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
     t = tb.a(l) - alpha * u(l);
     f = (tb.w.array() * ((alpha * u).array() + t)).matrix();   // line 6
     ++iterations;
-    inside = tb.within(f);
+    inside = tb.within(f, alpha, u, t);
   }
   // Only a torque near the overflow threshold can make an iterate
   // non-finite; it gets the safe output rather than infinities.

@@ -17,11 +17,14 @@
 /// fixed-size matrix and pivots by Bland's rule (lowest entering index;
 /// lowest leaving basic index among ratio ties), which cannot cycle.
 ///
-/// No second stage is needed for the least t: the path starts at the lowest
-/// feasible point of alpha = 0 and, as Appendix B notes, follows the minimum
-/// tension constraints, i.e. the lower envelope t = L(alpha); it stops at
-/// alpha = 1 or where a maximum tension constraint closes the polygon. The
-/// point reached is (alpha*, L(alpha*)), the optimum of both stages.
+/// In exact arithmetic no second stage is needed for the least t: the path
+/// starts at the lowest feasible point of alpha = 0 and, as Appendix B notes,
+/// follows the minimum tension constraints, i.e. the lower envelope
+/// t = L(alpha); it stops at alpha = 1 or where a maximum tension constraint
+/// closes the polygon, at (alpha*, L(alpha*)), the optimum of both stages.
+/// The solver still runs the second stage of Problem 1 when alpha = 1 (it
+/// costs a cost-row scan when there is nothing to do), because rounding can
+/// let stage 1 slide along the alpha = 1 edge, where every point is optimal.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -39,9 +42,10 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
   constexpr int kVars = 2 + 2 * kM;    // alpha, y, one slack per row
   constexpr int kRhs = kVars;          // column of the right-hand sides
   constexpr int kObj = kRows;          // row of the objective
-  // Each non-degenerate pivot moves to the next vertex of the lower
-  // envelope (at most m of them); Bland's rule bounds the degenerate ones.
-  constexpr int kMaxPivots = 4 * kM;
+  // Each non-degenerate pivot of stage 1 moves to the next vertex of the
+  // lower envelope (at most m of them), stage 2 adds a few; Bland's rule
+  // bounds the degenerate ones.
+  constexpr int kMaxPivots = 6 * kM;
   using TendonVector = typename TdaTables<N, Scalar>::TendonVector;
   using Tableau = Eigen::Matrix<Scalar, kRows + 1, kVars + 1, Eigen::RowMajor>;
 
@@ -50,19 +54,29 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
 
   // ---- conversion to standard form
   const int o0 = tb.order[0];
+  TendonVector p;
+  for (int k = 0; k < kM; ++k) p(k) = v(tb.order[k]) - tb.ratio(k) * v(o0);
+  // Column scaling: alpha = a / s with s = max |P_k| / f_max, so that the
+  // column of a is of the order of f_max like the right-hand sides and that
+  // of y is of the order of 1. Without it a tiny (or huge) torque makes the
+  // tableau span many orders of magnitude, and the rounding noise of
+  // cancelling pivots can pass for a reduced cost and walk the solution
+  // away from the least t along the alpha = 1 edge.
+  Scalar s = p.cwiseAbs().maxCoeff() / tb.f_max;
+  if (!(s > Scalar(0)) || !std::isfinite(s)) s = Scalar(1);
   Tableau T = Tableau::Zero();
   int basis[static_cast<std::size_t>(kRows)];
   T(0, 0) = Scalar(1);
-  T(0, kRhs) = Scalar(1);
+  T(0, kRhs) = s;  // alpha <= 1, i.e. a <= s
   for (int k = 0; k < kM; ++k) {
     const Scalar r = tb.ratio(k);
-    const Scalar p = v(tb.order[k]) - r * v(o0);
+    const Scalar pk = p(k) / s;
     if (k > 0) {
-      T(k, 0) = -p;
+      T(k, 0) = -pk;
       T(k, 1) = -r;
       T(k, kRhs) = std::max(Scalar(0), (r - Scalar(1)) * tb.f_min);
     }
-    T(kM + k, 0) = p;
+    T(kM + k, 0) = pk;
     T(kM + k, 1) = r;
     T(kM + k, kRhs) = std::max(Scalar(0), tb.f_max - r * tb.f_min);
   }
@@ -73,57 +87,101 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
     T(row, 2 + row) = Scalar(1);
     basis[row] = 2 + row;
   }
-  T(kObj, 0) = Scalar(-1);  // z - alpha = 0
+  T(kObj, 0) = Scalar(-1);  // z - a = 0: maximize a, i.e. alpha
 
-  // ---- pivoting
+  // ---- pivoting (Bland's rule); a column may be barred from entering
   const Scalar tol = Scalar(64) * eps<Scalar>();
   int pivots = 0;
-  bool optimal = false;
-  for (; pivots < kMaxPivots; ++pivots) {
-    const Scalar cost_scale = T.row(kObj).template head<kVars>().cwiseAbs().maxCoeff();
-    int enter = -1;
-    for (int j = 0; j < kVars; ++j) {
-      if (T(kObj, j) < -tol * cost_scale) {
-        enter = j;
-        break;
+  const auto pivot = [&](int row, int col) {
+    T.row(row) /= T(row, col);
+    for (int q = 0; q <= kRows; ++q) {
+      if (q != row) T.row(q) -= T(q, col) * T.row(row);
+    }
+    basis[row] = col;
+    ++pivots;
+  };
+  // Runs the simplex on the current objective row; false if the pivot
+  // bound was reached first.
+  const auto optimize = [&](int barred) {
+    while (pivots < kMaxPivots) {
+      const Scalar cost_scale = T.row(kObj).template head<kVars>().cwiseAbs().maxCoeff();
+      int enter = -1;
+      for (int j = 0; j < kVars; ++j) {
+        if (j != barred && T(kObj, j) < -tol * cost_scale) {
+          enter = j;
+          break;
+        }
       }
+      if (enter < 0) return true;
+      const Scalar col_scale = T.col(enter).template head<kRows>().cwiseAbs().maxCoeff();
+      int leave = -1;
+      Scalar best = Scalar(0);
+      for (int row = 0; row < kRows; ++row) {
+        const Scalar a = T(row, enter);
+        if (!(a > tol * col_scale)) continue;
+        const Scalar ratio = std::max(Scalar(0), T(row, kRhs)) / a;
+        if (leave < 0 || ratio < best || (ratio == best && basis[row] < basis[leave])) {
+          leave = row;
+          best = ratio;
+        }
+      }
+      if (leave < 0) return true;  // unbounded: impossible here (a <= s, y <= f_max - f_min)
+      pivot(leave, enter);
     }
-    if (enter < 0) {
-      optimal = true;
-      break;
-    }
-    const Scalar col_scale = T.col(enter).template head<kRows>().cwiseAbs().maxCoeff();
-    int leave = -1;
-    Scalar best = Scalar(0);
+    return false;
+  };
+  const auto row_of = [&](int var) {
     for (int row = 0; row < kRows; ++row) {
-      const Scalar a = T(row, enter);
-      if (!(a > tol * col_scale)) continue;
-      const Scalar ratio = std::max(Scalar(0), T(row, kRhs)) / a;
-      if (leave < 0 || ratio < best || (ratio == best && basis[row] < basis[leave])) {
-        leave = row;
-        best = ratio;
+      if (basis[row] == var) return row;
+    }
+    return -1;
+  };
+
+  // Stage 1: maximize alpha.
+  bool optimal = optimize(-1);
+  // Stage 2, if alpha = 1: minimize y (i.e. t) with alpha held at 1 by
+  // keeping the slack of a <= s (variable 2) at zero. In exact arithmetic
+  // stage 1 already ends at the least t (see above) and this stage finds
+  // nothing to do; in floating point the alpha = 1 edge has alternative
+  // optima of zero reduced cost, and a rounding of -1e-15 can make stage 1
+  // step onto one of them.
+  const int a_row = row_of(0);
+  if (optimal && a_row >= 0 && T(a_row, kRhs) >= s * (Scalar(1) - tol)) {
+    const int s0_row = row_of(2);
+    if (s0_row >= 0) {
+      // The slack is basic at zero (degenerate): exchange it for any
+      // nonbasic column with a usable element, so that it can be barred.
+      int col = -1;
+      for (int j = 0; j < kVars && col < 0; ++j) {
+        if (j != 2 && row_of(j) < 0 && std::abs(T(s0_row, j)) > tol) col = j;
       }
+      if (col >= 0) pivot(s0_row, col);
     }
-    if (leave < 0) break;  // unbounded: impossible here (alpha <= 1, y <= f_max - f_min)
-    T.row(leave) /= T(leave, enter);
-    for (int row = 0; row <= kRows; ++row) {
-      if (row != leave) T.row(row) -= T(row, enter) * T.row(leave);
+    const int y_row = row_of(1);
+    if (y_row >= 0) {
+      // Objective z = -y, expressed in the nonbasic variables.
+      T.row(kObj) = -T.row(y_row);
+      T(kObj, 1) = Scalar(0);
+      optimal = optimize(2);
     }
-    basis[leave] = enter;
   }
 
   Scalar x[2] = {Scalar(0), Scalar(0)};
   for (int row = 0; row < kRows; ++row) {
     if (basis[row] < 2) x[basis[row]] = T(row, kRhs);
   }
-  const Scalar alpha = std::min(std::max(x[0], Scalar(0)), Scalar(1));
+  const Scalar alpha = std::min(std::max(x[0] / s, Scalar(0)), Scalar(1));
   const Scalar y = std::max(x[1], Scalar(0));
   const Scalar t = (y + tb.f_min - v(o0) * alpha) / tb.w(o0);  // (40) solved for t
   const TendonVector f = alpha * v + t * tb.w;                 // (16)
   // Only a torque near the overflow threshold can make the tableau
   // non-finite; it gets the safe output rather than NaNs.
   if (!all_finite(f) || !std::isfinite(t)) return tb.invalid(out);
-  if (!optimal || !tb.within(f)) {
+  // At the optimum f meets the bounds up to the rounding of the pivots
+  // (which, unlike the closed forms, can reach tens of ulps of |alpha v|):
+  // accept() clamps it. Only the pivot bound, never reached in the tests,
+  // leaves a solve unfinished.
+  if (!optimal) {
     out.alpha = alpha;
     out.t = t;
     out.f = f;

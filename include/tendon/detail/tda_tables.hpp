@@ -41,16 +41,15 @@ struct TdaTables {
   PairMatrix C = PairMatrix::Zero();
   Scalar f_min = Scalar(0);                 // [N]
   Scalar f_max = Scalar(0);                 // [N]
-  Scalar bound_tol = Scalar(0);             // [N], rounding allowance of a computed tension
+  Scalar bound_tol = Scalar(0);             // [N], 16 ulps of f_max (see within())
   Scalar t_safe = Scalar(0);                // [N], max_i a_i: the least t at alpha = 0
   // Appendix B renumbers the tendons by ascending w.
   int order[static_cast<std::size_t>(N) + 1] = {};                    // order[k]: the tendon with the k-th smallest w (ties: lowest index first)
   TendonVector ratio = TendonVector::Zero();  // w_order[k] / w_order[0] >= 1
 
-  /// Rounding allowance: a tension computed as w_i (alpha u_i + t) carries
-  /// an error of a few ulps of the largest term, which is of the order of
-  /// f_max at any feasible point (|alpha v| <= |f| + |t w|). 16 ulps of
-  /// f_max covers it with margin (3.2e-12 N at f_max = 100 N in double).
+  /// Rounding allowance of a computed tension f_i = w_i (alpha u_i + t):
+  /// 16 ulps of f_max plus 16 ulps of the terms it is summed from (which
+  /// cancel when f_i sits on a bound). 3.2e-12 N at f_max = 100 N in double.
   static constexpr Scalar kBoundUlps = Scalar(16);
 
   void build(const TendonMap<N, Scalar>& map, const TensionLimits<Scalar>& limits) noexcept {
@@ -81,16 +80,19 @@ struct TdaTables {
     for (int k = 0; k < kM; ++k) ratio(k) = w(order[k]) / w(order[0]);
   }
 
-  /// True when every tension is within the limits, up to bound_tol.
-  bool within(const TendonVector& f) const noexcept {
+  /// True when every tension f_i = w_i (alpha u_i + t) is within the
+  /// limits, up to the rounding allowance.
+  bool within(const TendonVector& f, Scalar alpha, const TendonVector& u, Scalar t) const noexcept {
+    const Scalar rel = kBoundUlps * eps<Scalar>();
     for (int i = 0; i < kM; ++i) {
-      if (!(f(i) >= f_min - bound_tol) || !(f(i) <= f_max + bound_tol)) return false;
+      const Scalar tol = bound_tol + rel * w(i) * (std::abs(alpha * u(i)) + std::abs(t));
+      if (!(f(i) >= f_min - tol) || !(f(i) <= f_max + tol)) return false;
     }
     return true;
   }
 
   /// f clamped into [f_min, f_max]; for an f that within() accepts this
-  /// moves each element by at most bound_tol.
+  /// moves each element by no more than its rounding allowance.
   TendonVector clamped(const TendonVector& f) const noexcept { return f.cwiseMax(f_min).cwiseMin(f_max); }
 
   /// The defined output for an input that cannot be solved: alpha = 0 and
@@ -105,7 +107,7 @@ struct TdaTables {
     return out.status;
   }
 
-  /// Stores a solution that meets the bounds (up to bound_tol): f is
+  /// Stores a solution that meets the bounds up to rounding: f is
   /// clamped into the box and the status says whether alpha was reduced.
   SolveStatus accept(Scalar alpha, Scalar t, const TendonVector& f, int iterations,
                      TdaResult<N, Scalar>& out) const noexcept {
