@@ -36,3 +36,20 @@ add_test(NAME consumer.add_subdirectory
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-add_subdirectory
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
+
+# Tension distribution. GLPK (Debian's libglpk-dev) is the LP cross-check.
+include(${PROJECT_SOURCE_DIR}/cmake/glpk.cmake)
+tendon_add_test(test_tda test_tda.cpp)
+tendon_add_test(test_tda_double test_tda_double.cpp)
+tendon_add_test(test_tda_float test_tda_float.cpp)
+foreach(t test_tda test_tda_double test_tda_float)
+  target_link_libraries(${t} PRIVATE tendon_glpk)
+endforeach()
+
+# The tda and tda-grid subcommands of tendon-sim.
+if(TARGET tendon-sim)
+  add_test(NAME cli.tda
+    COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-tda
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/tda.cmake)
+  set_tests_properties(cli.tda PROPERTIES TIMEOUT 120)
+endif()

@@ -1,0 +1,401 @@
+// TensionDistribution on the R2 index finger and its edge cases: limits
+// validation, statuses, the safe output, huge and non-finite torques, the
+// iteration cap of Algorithm 2, and the section 5.2 study on a subgrid.
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <tendon/tendon.hpp>
+
+#include "alloc_probe.hpp"
+
+namespace {
+
+using tendon::Algorithm;
+using tendon::LimitsStatus;
+using tendon::SolveStatus;
+using tendon::TensionDistribution3d;
+using tendon::TensionDistribution3f;
+using tendon::TensionLimits;
+
+constexpr double kInLb = 0.1129848;  // N·m per in-lb
+constexpr Algorithm kAlgorithms[] = {Algorithm::exact, Algorithm::paper, Algorithm::simplex};
+
+tendon::TendonMap3d r2() { return *tendon::presets::r2_index<double>(); }
+
+// ---------------------------------------------------------------- names
+
+TEST(TdaNames, ToStringNamesEveryValue) {
+  EXPECT_STREQ(tendon::to_string(LimitsStatus::ok), "ok");
+  EXPECT_STREQ(tendon::to_string(LimitsStatus::not_finite), "not_finite");
+  EXPECT_STREQ(tendon::to_string(LimitsStatus::negative_f_min), "negative_f_min");
+  EXPECT_STREQ(tendon::to_string(LimitsStatus::f_min_not_below_f_max), "f_min_not_below_f_max");
+  EXPECT_STREQ(tendon::to_string(LimitsStatus::breaks_condition_15), "breaks_condition_15");
+  EXPECT_STREQ(tendon::to_string(SolveStatus::ok), "ok");
+  EXPECT_STREQ(tendon::to_string(SolveStatus::scaled), "scaled");
+  EXPECT_STREQ(tendon::to_string(SolveStatus::capped), "capped");
+  EXPECT_STREQ(tendon::to_string(SolveStatus::invalid_input), "invalid_input");
+  EXPECT_STREQ(tendon::to_string(Algorithm::exact), "exact");
+  EXPECT_STREQ(tendon::to_string(Algorithm::paper), "paper");
+  EXPECT_STREQ(tendon::to_string(Algorithm::simplex), "simplex");
+  static_assert(tendon::to_string(Algorithm::paper)[0] == 'p', "to_string is constexpr");
+}
+
+// ---------------------------------------------------------------- limits
+
+TEST(TdaLimits, EachRuleIsReportedInOrder) {
+  const auto map = r2();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{8.9, 178.0}), LimitsStatus::ok);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{nan, 178.0}), LimitsStatus::not_finite);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{8.9, inf}), LimitsStatus::not_finite);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{-inf, 1.0}), LimitsStatus::not_finite);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{-0.1, 178.0}), LimitsStatus::negative_f_min);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{-5.0, -10.0}), LimitsStatus::negative_f_min);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{10.0, 10.0}), LimitsStatus::f_min_not_below_f_max);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{20.0, 10.0}), LimitsStatus::f_min_not_below_f_max);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{0.0, 0.0}), LimitsStatus::f_min_not_below_f_max);
+  // (15): the paper's "a solution always exists given f_max > 16 N" at f_min = 8.9 N.
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{8.9, 16.0}), LimitsStatus::breaks_condition_15);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{8.9, 16.3}), LimitsStatus::ok);
+  // The boundary of (15) itself is accepted; one ulp below it is not.
+  const double edge = map.min_f_max(8.9);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{8.9, edge}), LimitsStatus::ok);
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{8.9, std::nextafter(edge, 0.0)}),
+            LimitsStatus::breaks_condition_15);
+  // f_min = 0 satisfies (15) for any f_max > 0.
+  EXPECT_EQ(tendon::check_limits(map, TensionLimits<double>{0.0, 1e-3}), LimitsStatus::ok);
+}
+
+TEST(TdaLimits, CreateRefusesBadLimitsAndSaysWhy) {
+  const auto map = r2();
+  LimitsStatus st = LimitsStatus::ok;
+  EXPECT_FALSE(TensionDistribution3d::create(map, {8.9, 10.0}, Algorithm::exact, 3, &st).has_value());
+  EXPECT_EQ(st, LimitsStatus::breaks_condition_15);
+  EXPECT_FALSE(TensionDistribution3d::create(map, {-1.0, 10.0}, Algorithm::paper, 3, &st).has_value());
+  EXPECT_EQ(st, LimitsStatus::negative_f_min);
+  const auto tda = TensionDistribution3d::create(map, {8.9, 178.0}, Algorithm::simplex, 3, &st);
+  ASSERT_TRUE(tda.has_value());
+  EXPECT_EQ(st, LimitsStatus::ok);
+  EXPECT_EQ(tda->algorithm(), Algorithm::simplex);
+  EXPECT_EQ(tda->limits().f_min, 8.9);
+  EXPECT_EQ(tda->limits().f_max, 178.0);
+  EXPECT_EQ(tda->map().R(), map.R());
+  // No status pointer is fine.
+  EXPECT_FALSE(TensionDistribution3d::create(map, {1.0, 1.0}).has_value());
+  // Float limits are checked with the float map's ratio.
+  EXPECT_EQ(tendon::check_limits(*tendon::presets::r2_index<float>(), TensionLimits<float>{8.9f, 16.0f}),
+            LimitsStatus::breaks_condition_15);
+}
+
+TEST(TdaLimits, DefaultsAndIterationCap) {
+  const auto map = r2();
+  const auto tda = TensionDistribution3d::create(map, {8.9, 178.0});
+  ASSERT_TRUE(tda.has_value());
+  EXPECT_EQ(tda->algorithm(), Algorithm::exact);
+  EXPECT_EQ(tda->max_iterations(), 3);
+  EXPECT_EQ(TensionDistribution3d::kDefaultMaxIterations, 3);
+  EXPECT_EQ(TensionDistribution3d::kMaxUsefulIterations, 13);
+  // A cap below 1 acts as 1: lines 1-2 always run.
+  const auto zero = TensionDistribution3d::create(map, {8.9, 178.0}, Algorithm::paper, 0);
+  ASSERT_TRUE(zero.has_value());
+  EXPECT_EQ(zero->max_iterations(), 1);
+  const auto r = zero->solve(Eigen::Vector3d(100 * kInLb, 100 * kInLb, 100 * kInLb));
+  EXPECT_EQ(r.iterations, 1);
+  EXPECT_EQ(r.status, SolveStatus::capped);
+  // A huge cap is bounded by the algorithm itself.
+  const auto huge = TensionDistribution3d::create(map, {8.9, 178.0}, Algorithm::paper, 1 << 30);
+  EXPECT_EQ(huge->max_iterations(), 1 << 30);
+  EXPECT_LE(huge->solve(Eigen::Vector3d(100 * kInLb, -50 * kInLb, 100 * kInLb)).iterations, 13);
+}
+
+// ---------------------------------------------------------------- R2 solutions
+
+TEST(TdaR2, ZeroTorqueGivesTheLeastPreload) {
+  const auto map = r2();
+  for (Algorithm alg : kAlgorithms) {
+    const auto tda = TensionDistribution3d::create(map, {8.9, 178.0}, alg);
+    const auto r = tda->solve(Eigen::Vector3d::Zero());
+    EXPECT_EQ(r.status, SolveStatus::ok) << tendon::to_string(alg);
+    EXPECT_EQ(r.alpha, 1.0);
+    // f = t w with the smallest element at f_min: t = f_min / min w.
+    EXPECT_NEAR(r.t, 8.9 / map.W().minCoeff(), 1e-12);
+    EXPECT_NEAR(r.f.minCoeff(), 8.9, 1e-12);
+    EXPECT_LT((r.f - r.t * map.w()).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+TEST(TdaR2, FeasibleTorqueIsMetExactlyWithLeastTension) {
+  const auto map = r2();
+  // 1 N·m of proximal flexion is well inside the finger's 2.9 N·m.
+  const Eigen::Vector3d tau(0.1, 1.0, -0.2);
+  for (Algorithm alg : kAlgorithms) {
+    const auto tda = TensionDistribution3d::create(map, {8.9, 178.0}, alg);
+    const auto r = tda->solve(tau);
+    EXPECT_EQ(r.status, SolveStatus::ok) << tendon::to_string(alg);
+    EXPECT_EQ(r.alpha, 1.0);
+    EXPECT_LT((map.R() * r.f - tau).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_NEAR(r.f.minCoeff(), 8.9, 1e-10);  // t least: one tendon at f_min
+    EXPECT_LE(r.f.maxCoeff(), 178.0);
+    EXPECT_NEAR(r.t, map.internal_tension(r.f), 1e-10);
+  }
+}
+
+TEST(TdaR2, SaturatedTorqueIsScaledKeepingItsDirection) {
+  const auto map = r2();
+  const Eigen::Vector3d tau(100 * kInLb, -50 * kInLb, 100 * kInLb);  // a corner of the 5.2 grid
+  double alpha[3];
+  int k = 0;
+  for (Algorithm alg : kAlgorithms) {
+    const auto tda = TensionDistribution3d::create(map, {8.9, 178.0}, alg, 13);
+    const auto r = tda->solve(tau);
+    EXPECT_EQ(r.status, SolveStatus::scaled) << tendon::to_string(alg);
+    EXPECT_GT(r.alpha, 0.0);
+    EXPECT_LT(r.alpha, 1.0);
+    EXPECT_LT((map.R() * r.f - r.alpha * tau).cwiseAbs().maxCoeff(), 1e-12);
+    // At the greatest alpha both a lower and an upper bound are active.
+    EXPECT_NEAR(r.f.minCoeff(), 8.9, 1e-10);
+    EXPECT_NEAR(r.f.maxCoeff(), 178.0, 1e-10);
+    EXPECT_GE(r.f.minCoeff(), 8.9);
+    EXPECT_LE(r.f.maxCoeff(), 178.0);
+    alpha[k++] = r.alpha;
+  }
+  EXPECT_NEAR(alpha[0], alpha[1], 1e-12);
+  EXPECT_NEAR(alpha[0], alpha[2], 1e-12);
+}
+
+TEST(TdaR2, ExactReportsOneIteration) {
+  const auto tda = TensionDistribution3d::create(r2(), {8.9, 178.0});
+  EXPECT_EQ(tda->solve(Eigen::Vector3d(0.1, 0.2, 0.3)).iterations, 1);
+  EXPECT_EQ(tda->solve(Eigen::Vector3d(10, 20, 30)).iterations, 1);
+}
+
+TEST(TdaR2, CappedReturnsTheLastIterateAsComputed) {
+  const auto map = r2();
+  const Eigen::Vector3d tau(100 * kInLb, 100 * kInLb, 100 * kInLb);
+  // Cap 1: lines 1-2 only, alpha = 1 and t = max_i (f_min - v_i) / w_i.
+  const auto one = TensionDistribution3d::create(map, {8.9, 178.0}, Algorithm::paper, 1);
+  const auto r = one->solve(tau);
+  EXPECT_EQ(r.status, SolveStatus::capped);
+  EXPECT_EQ(r.iterations, 1);
+  EXPECT_EQ(r.alpha, 1.0);
+  EXPECT_LT((map.R() * r.f - tau).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_NEAR(r.f.minCoeff(), 8.9, 1e-10);
+  EXPECT_GT(r.f.maxCoeff(), 178.0);
+  const Eigen::Vector4d v = map.pseudo_inverse() * tau;
+  EXPECT_NEAR(r.t, ((8.9 - v.array()) / map.w().array()).maxCoeff(), 1e-10);
+  EXPECT_LT((r.f - (v + r.t * map.w())).cwiseAbs().maxCoeff(), 1e-10);
+}
+
+TEST(TdaR2, FloatAgreesWithDouble) {
+  const auto md = r2();
+  const auto mf = *tendon::presets::r2_index<float>();
+  for (Algorithm alg : kAlgorithms) {
+    const auto td = TensionDistribution3d::create(md, {8.9, 178.0}, alg, 13);
+    const auto tf = TensionDistribution3f::create(mf, {8.9f, 178.0f}, alg, 13);
+    ASSERT_TRUE(td && tf);
+    for (const Eigen::Vector3d& tau : {Eigen::Vector3d(0.1, 1.0, -0.2), Eigen::Vector3d(11.3, -5.6, 11.3),
+                                       Eigen::Vector3d(-1.0, 2.0, 0.5)}) {
+      const auto rd = td->solve(tau);
+      const auto rf = tf->solve(tau.cast<float>());
+      EXPECT_EQ(rd.status, rf.status) << tendon::to_string(alg);
+      // float: R^+ to ~1e-6 relative; f_max = 178 N.
+      EXPECT_NEAR(rd.alpha, static_cast<double>(rf.alpha), 1e-5);
+      EXPECT_LT((rd.f - rf.f.cast<double>()).cwiseAbs().maxCoeff(), 2e-3);
+      EXPECT_GE(rf.f.minCoeff(), 8.9f);
+      EXPECT_LE(rf.f.maxCoeff(), 178.0f);
+    }
+  }
+}
+
+// ---------------------------------------------------------------- bad and extreme inputs
+
+template <class Tda>
+void expect_safe_output(const Tda& tda, const typename Tda::Result& r, const std::string& what) {
+  using S = typename Tda::scalar_type;
+  EXPECT_EQ(r.status, SolveStatus::invalid_input) << what;
+  EXPECT_EQ(r.alpha, S(0)) << what;
+  EXPECT_EQ(r.iterations, 0) << what;
+  EXPECT_EQ(r.t, tda.limits().f_min / tda.w().minCoeff()) << what;
+  EXPECT_LT((r.f - r.t * tda.w()).cwiseAbs().maxCoeff(), 4 * std::numeric_limits<S>::epsilon() * tda.limits().f_max)
+      << what;
+  EXPECT_GE(r.f.minCoeff(), tda.limits().f_min) << what;
+  EXPECT_NEAR(r.f.minCoeff(), tda.limits().f_min, 2 * std::numeric_limits<S>::epsilon() * tda.limits().f_min) << what;
+  EXPECT_LE(r.f.maxCoeff(), tda.limits().f_max) << what;
+}
+
+template <class Tda>
+void non_finite_inputs_get_the_safe_output(const typename Tda::Map& map) {
+  using S = typename Tda::scalar_type;
+  const S values[] = {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(),
+                      -std::numeric_limits<S>::infinity()};
+  for (Algorithm alg : kAlgorithms) {
+    const auto tda = Tda::create(map, {S(8.9), S(178)}, alg);
+    for (S bad : values) {
+      for (int j = 0; j < 3; ++j) {
+        typename Tda::JointVector tau(S(0.1), S(-0.2), S(0.3));
+        tau(j) = bad;
+        typename Tda::Result r;
+        r.alpha = S(7);  // overwritten
+        EXPECT_EQ(tda->solve(tau, r), SolveStatus::invalid_input);
+        expect_safe_output(*tda, r, std::string(tendon::to_string(alg)) + " joint " + std::to_string(j));
+      }
+    }
+  }
+}
+
+TEST(TdaInput, NonFiniteTorqueGetsTheSafeOutput) {
+  non_finite_inputs_get_the_safe_output<TensionDistribution3d>(r2());
+  non_finite_inputs_get_the_safe_output<TensionDistribution3f>(*tendon::presets::r2_index<float>());
+}
+
+TEST(TdaInput, SafeOutputWithZeroFminIsSlack) {
+  const auto tda = TensionDistribution3d::create(r2(), {0.0, 50.0}, Algorithm::paper);
+  const auto r = tda->solve(Eigen::Vector3d(std::nan(""), 0, 0));
+  EXPECT_EQ(r.status, SolveStatus::invalid_input);
+  EXPECT_EQ(r.f, Eigen::Vector4d::Zero());
+  EXPECT_EQ(r.t, 0.0);
+}
+
+// A torque of 1e308 N·m overflows v = R^+ tau* (R^+ ~ 1e2 / m): invalid
+// input, the safe output. 1e300 does not: exact scales it into the bounds
+// with a tiny alpha, and no algorithm returns a NaN or an infinity.
+template <class Tda>
+void huge_torques_are_defined(const typename Tda::Map& map, typename Tda::scalar_type overflowing,
+                              typename Tda::scalar_type huge) {
+  using S = typename Tda::scalar_type;
+  using JV = typename Tda::JointVector;
+  for (Algorithm alg : kAlgorithms) {
+    const auto tda = Tda::create(map, {S(8.9), S(178)}, alg);
+    const std::string name = tendon::to_string(alg);
+    for (const JV& tau : {JV(overflowing, overflowing, -overflowing), JV(overflowing, S(0), S(0)),
+                          JV(std::numeric_limits<S>::max(), -std::numeric_limits<S>::max(), S(1))}) {
+      const auto r = tda->solve(tau);
+      expect_safe_output(*tda, r, name + " overflowing");
+    }
+    for (const JV& tau : {JV(huge, S(0), S(0)), JV(huge, -huge, huge), JV(S(0), S(0), -huge)}) {
+      const auto r = tda->solve(tau);
+      EXPECT_TRUE(tendon::detail::all_finite(r.f) && std::isfinite(r.alpha) && std::isfinite(r.t)) << name;
+      if (alg == Algorithm::exact) {
+        EXPECT_EQ(r.status, SolveStatus::scaled) << name;
+        EXPECT_GT(r.alpha, S(0));
+        EXPECT_LT(r.alpha, S(10) / huge);  // alpha tau* within the finger's ~3 N·m
+      }
+      if (r.status == SolveStatus::ok || r.status == SolveStatus::scaled) {
+        EXPECT_GE(r.f.minCoeff(), S(8.9)) << name;
+        EXPECT_LE(r.f.maxCoeff(), S(178)) << name;
+        // Direction kept: R f is parallel to tau* (relative to |R f| ~ 1 N·m).
+        const JV rf = map.R() * r.f;
+        const JV dir = tau.stableNormalized();  // |tau*|^2 overflows
+        EXPECT_LT((rf - rf.dot(dir) * dir).norm(), S(64) * std::numeric_limits<S>::epsilon() * S(178) * S(0.02))
+            << name;
+        EXPECT_GT(rf.dot(dir), S(0)) << name;
+      }
+    }
+  }
+}
+
+TEST(TdaInput, HugeTorquesAreDefined) {
+  huge_torques_are_defined<TensionDistribution3d>(r2(), 1e308, 1e300);
+  huge_torques_are_defined<TensionDistribution3f>(*tendon::presets::r2_index<float>(), 1e37f, 1e33f);
+}
+
+TEST(TdaInput, SubnormalTorquesAreMet) {
+  for (Algorithm alg : kAlgorithms) {
+    const auto tda = TensionDistribution3d::create(r2(), {8.9, 178.0}, alg);
+    const auto r = tda->solve(Eigen::Vector3d(1e-310, -3e-310, 5e-320));
+    EXPECT_EQ(r.status, SolveStatus::ok) << tendon::to_string(alg);
+    EXPECT_EQ(r.alpha, 1.0);
+    EXPECT_NEAR(r.f.minCoeff(), 8.9, 1e-12);
+  }
+}
+
+TEST(TdaInput, OutputArgumentFormDoesNotAllocate) {
+  const auto map = r2();
+  for (Algorithm alg : kAlgorithms) {
+    const auto tda = TensionDistribution3d::create(map, {8.9, 178.0}, alg);
+    TensionDistribution3d::Result r;
+    SolveStatus st = SolveStatus::ok;
+    TENDON_EXPECT_NO_ALLOCATION(st = tda->solve(Eigen::Vector3d(11.0, -5.0, 11.0), r));
+    EXPECT_EQ(st, SolveStatus::scaled);
+  }
+}
+
+// ---------------------------------------------------------------- section 5.2 on a subgrid
+
+struct GridStats {
+  long points = 0, outside = 0, scaled = 0, capped = 0, iterations = 0;
+  int max_iterations = 0;
+  double max_f = -1e300, min_f = 1e300;
+};
+
+// Every other point of the paper's grid ([-50, 100] in-lb in steps of 2:
+// 76^3 = 438,976 points; the full grid is tendon-sim tda-grid's job).
+GridStats run_subgrid(const TensionDistribution3d& tda, const TensionDistribution3d* exact, int* disagreements) {
+  GridStats s;
+  TensionDistribution3d::Result r, e;
+  for (int a = -50; a <= 100; a += 2) {
+    for (int b = -50; b <= 100; b += 2) {
+      for (int c = -50; c <= 100; c += 2) {
+        const Eigen::Vector3d tau(a * kInLb, b * kInLb, c * kInLb);
+        static_cast<void>(tda.solve(tau, r));
+        ++s.points;
+        if (r.f.maxCoeff() > 178.0 + 1e-9 || r.f.minCoeff() < 8.9 - 1e-9) ++s.outside;
+        if (r.alpha < 1.0) ++s.scaled;
+        if (r.status == SolveStatus::capped) ++s.capped;
+        s.iterations += r.iterations;
+        s.max_iterations = std::max(s.max_iterations, r.iterations);
+        s.max_f = std::max(s.max_f, r.f.maxCoeff());
+        s.min_f = std::min(s.min_f, r.f.minCoeff());
+        if (exact != nullptr && r.status != SolveStatus::capped) {
+          static_cast<void>(exact->solve(tau, e));
+          if (std::abs(e.alpha - r.alpha) > 1e-9 || (e.f - r.f).cwiseAbs().maxCoeff() > 1e-7 * 178.0) ++*disagreements;
+        }
+      }
+    }
+  }
+  return s;
+}
+
+TEST(TdaSection52, SubgridMatchesThePapersFigures) {
+  const auto map = r2();
+  const auto exact = TensionDistribution3d::create(map, {8.9, 178.0});
+  int disagreements = 0;
+  const GridStats ex = run_subgrid(*exact, nullptr, &disagreements);
+  EXPECT_EQ(ex.outside, 0);
+  EXPECT_LE(ex.max_f, 178.0);
+  EXPECT_GE(ex.min_f, 8.9);
+  EXPECT_EQ(ex.max_iterations, 1);
+  // The grid reaches 11.3 N·m per joint against a finger that makes 2.9:
+  // nearly every point is scaled.
+  EXPECT_GT(ex.scaled, ex.points * 99 / 100);
+
+  const auto paper = [&](int cap) {
+    return run_subgrid(*TensionDistribution3d::create(map, {8.9, 178.0}, Algorithm::paper, cap), &*exact,
+                       &disagreements);
+  };
+  // "less than 2%" outside with two iterations, extremes 183 N and 5.3 N.
+  const GridStats p2 = paper(2);
+  EXPECT_GT(p2.outside, 0);
+  EXPECT_LT(p2.outside, p2.points * 3 / 100);
+  EXPECT_EQ(p2.outside, p2.capped);
+  EXPECT_GT(p2.max_f, 180.0);
+  EXPECT_LT(p2.max_f, 184.0);
+  EXPECT_LT(p2.min_f, 6.5);
+  EXPECT_GT(p2.min_f, 5.0);
+  // "effectively 0%" with three, extremes 179 N and 8.9 N.
+  const GridStats p3 = paper(3);
+  EXPECT_LT(p3.outside, p3.points / 10000);
+  EXPECT_LT(p3.max_f, 179.5);
+  EXPECT_GT(p3.min_f, 8.5);
+  // Four are always enough on this grid.
+  const GridStats p4 = paper(4);
+  EXPECT_EQ(p4.outside, 0);
+  EXPECT_EQ(p4.capped, 0);
+  // Whenever the paper algorithm stops inside the bounds it has the optimum.
+  EXPECT_EQ(disagreements, 0);
+}
+
+}  // namespace
