@@ -6,4 +6,6 @@
 
 namespace tendon_cli {
 void add_map_command(CLI::App& app, int& exit_code);
+void add_tda_command(CLI::App& app, int& exit_code);
+void add_tda_grid_command(CLI::App& app, int& exit_code);
 }  // namespace tendon_cli

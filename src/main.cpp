@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "Print the help of every subcommand");
   int exit_code = 0;
   tendon_cli::add_map_command(app, exit_code);
+  tendon_cli::add_tda_command(app, exit_code);
+  tendon_cli::add_tda_grid_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,166 @@
+// tendon-sim tda: tension distribution of torque rows read from stdin or a
+// file, one CSV row out per row in, in order.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "tda_cli.hpp"
+
+namespace tendon_cli {
+
+std::vector<std::string> algorithm_names() { return {"exact", "paper", "simplex"}; }
+
+tendon::Algorithm parse_algorithm(const std::string& name) {
+  if (name == "exact") return tendon::Algorithm::exact;
+  if (name == "paper") return tendon::Algorithm::paper;
+  if (name == "simplex") return tendon::Algorithm::simplex;
+  throw UsageError("unknown algorithm '" + name + "' (known: exact, paper, simplex)");
+}
+
+std::string describe_limits_fault(tendon::LimitsStatus status, double f_min, double f_max, double w_ratio) {
+  char buf[400];
+  switch (status) {
+    case tendon::LimitsStatus::not_finite:
+      std::snprintf(buf, sizeof buf, "tension limits refused (not_finite): --fmin and --fmax must be finite numbers");
+      break;
+    case tendon::LimitsStatus::negative_f_min:
+      std::snprintf(buf, sizeof buf,
+                    "tension limits refused (negative_f_min): --fmin must be at least 0 N (a tendon cannot push), "
+                    "got %g N",
+                    f_min);
+      break;
+    case tendon::LimitsStatus::f_min_not_below_f_max:
+      std::snprintf(buf, sizeof buf,
+                    "tension limits refused (f_min_not_below_f_max): --fmin (%g N) must be below --fmax (%g N)", f_min,
+                    f_max);
+      break;
+    case tendon::LimitsStatus::breaks_condition_15:
+      std::snprintf(buf, sizeof buf,
+                    "tension limits refused (breaks_condition_15): condition (15) needs f_max / f_min >= "
+                    "max w_i / w_j = %.6g for this map; with --fmin %g N the smallest allowed --fmax is %.6g N, "
+                    "got %g N",
+                    w_ratio, f_min, f_min * w_ratio, f_max);
+      break;
+    case tendon::LimitsStatus::ok:
+      std::snprintf(buf, sizeof buf, "tension limits accepted");
+      break;
+  }
+  return buf;
+}
+
+namespace {
+
+struct TdaArgs {
+  MapOptions map;
+  double f_min = 0.0;
+  double f_max = 0.0;
+  std::string algorithm = "exact";
+  int max_iterations = 3;
+  std::string input;
+};
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+// Parses exactly n comma-separated finite numbers; false otherwise.
+bool parse_row(const std::string& line, int n, double* out) {
+  std::stringstream ss(line);
+  std::string cell;
+  int count = 0;
+  while (std::getline(ss, cell, ',')) {
+    if (count >= n) return false;
+    const std::string c = trim(cell);
+    if (c.empty()) return false;
+    char* end = nullptr;
+    const double v = std::strtod(c.c_str(), &end);
+    if (end == nullptr || *end != '\0' || !std::isfinite(v)) return false;
+    out[count++] = v;
+  }
+  // A trailing comma leaves an empty last cell that getline does not report.
+  if (!line.empty() && trim(line).back() == ',') return false;
+  return count == n;
+}
+
+template <int N>
+int run_tda(const TdaArgs& args, const MapSource& src) {
+  using Map = tendon::TendonMap<N, double>;
+  using Tda = tendon::TensionDistribution<N, double>;
+  const Map map = build_map<Map>(src, radii_matrix<N>(src));
+  require_limits(map, args.f_min, args.f_max);
+  const auto tda = Tda::create(map, {args.f_min, args.f_max}, parse_algorithm(args.algorithm), args.max_iterations);
+  if (!tda) throw UsageError("tension limits refused");
+
+  std::ifstream file;
+  std::istream* in = &std::cin;
+  if (!args.input.empty()) {
+    file.open(args.input);
+    if (!file) throw UsageError(args.input + ": cannot open the torque file");
+    in = &file;
+  }
+  std::string out;
+  for (int i = 0; i <= N; ++i) out += "f" + std::to_string(i) + ",";
+  out += "alpha,t,iterations,status\n";
+  std::fputs(out.c_str(), stdout);
+
+  std::string line;
+  typename Tda::Result r;
+  char buf[64];
+  while (std::getline(*in, line)) {
+    typename Tda::JointVector tau;
+    if (!parse_row(line, N, tau.data())) {
+      // Not N finite numbers: the solver's own safe output, invalid_input.
+      tau.setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+    static_cast<void>(tda->solve(tau, r));
+    out.clear();
+    for (int i = 0; i <= N; ++i) {
+      std::snprintf(buf, sizeof buf, "%.10g,", r.f(i));
+      out += buf;
+    }
+    std::snprintf(buf, sizeof buf, "%.10g,%.10g,%d,", r.alpha, r.t, r.iterations);
+    out += buf;
+    out += tendon::to_string(r.status);
+    out += '\n';
+    std::fputs(out.c_str(), stdout);
+  }
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace
+
+void add_tda_command(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<TdaArgs>();
+  auto* cmd = app.add_subcommand(
+      "tda",
+      "Tension distribution (Problem 1): read torque rows (N comma-separated values in N*m) from stdin or\n"
+      "--input and write CSV f0..fN [N], alpha, t [N], iterations, status; one row per input row. A row that\n"
+      "is not N finite numbers gets status invalid_input and the safe output (alpha = 0, least preload).");
+  add_map_options(*cmd, args->map);
+  cmd->add_option("--fmin", args->f_min, "Lower tension limit f_min [N]")->required();
+  cmd->add_option("--fmax", args->f_max, "Upper tension limit f_max [N]")->required();
+  cmd->add_option("--algorithm", args->algorithm, "exact (default), paper (Algorithm 2) or simplex (Appendix B)")
+      ->check(CLI::IsMember(algorithm_names()));
+  cmd->add_option("--max-iterations", args->max_iterations,
+                  "Iteration cap of the paper algorithm (default 3; lines 1-2 are the first)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--input", args->input, "Read torque rows from this file instead of stdin");
+  cmd->callback([args, &exit_code] {
+    const MapSource src = load_map(args->map);
+    exit_code = with_joints(src.n(), [&](auto n) { return run_tda<decltype(n)::value>(*args, src); });
+  });
+}
+
+}  // namespace tendon_cli
