@@ -7,3 +7,9 @@ function(tendon_add_benchmark name)
 endfunction()
 
 tendon_add_benchmark(bench_map bench_map.cpp)
+
+include(${PROJECT_SOURCE_DIR}/cmake/glpk.cmake)
+tendon_add_benchmark(bench_tda bench_tda.cpp)
+# The GLPK baseline and the random maps are shared with the tests.
+target_include_directories(bench_tda PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(bench_tda PRIVATE tendon_glpk)
