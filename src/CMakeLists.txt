@@ -13,7 +13,9 @@ add_executable(tendon-sim
   main.cpp
   cmd_map.cpp
   cmd_plant.cpp
-  cmd_experiments.cpp)
+  cmd_experiments.cpp
+  cmd_tda.cpp
+  cmd_tda_grid.cpp)
 
 # The plotting script travels inside the program (it is fed to python3 on
 # stdin), so an installed tendon-sim needs no data files.

@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   tendon_cli::add_map_command(app, exit_code);
   tendon_cli::add_experiment_commands(app, exit_code);
   tendon_cli::add_plant_command(app, exit_code);
+  tendon_cli::add_tda_command(app, exit_code);
+  tendon_cli::add_tda_grid_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
