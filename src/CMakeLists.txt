@@ -12,7 +12,10 @@ target_link_libraries(tendon_cli PUBLIC tendon::tendon CLI11::CLI11 nlohmann_jso
 add_executable(tendon-sim
   main.cpp
   cmd_map.cpp
-  cmd_experiments.cpp)
+  cmd_plant.cpp
+  cmd_experiments.cpp
+  cmd_tda.cpp
+  cmd_tda_grid.cpp)
 
 # The plotting script travels inside the program (it is fed to python3 on
 # stdin), so an installed tendon-sim needs no data files.

@@ -7,4 +7,7 @@
 namespace tendon_cli {
 void add_map_command(CLI::App& app, int& exit_code);
 void add_experiment_commands(CLI::App& app, int& exit_code);
+void add_plant_command(CLI::App& app, int& exit_code);
+void add_tda_command(CLI::App& app, int& exit_code);
+void add_tda_grid_command(CLI::App& app, int& exit_code);
 }  // namespace tendon_cli

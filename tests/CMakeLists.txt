@@ -23,6 +23,7 @@ endfunction()
 tendon_add_test(test_support test_support.cpp)
 tendon_add_test(test_map test_map.cpp test_instantiation.cpp)
 tendon_add_test(test_controllers test_controllers.cpp)
+tendon_add_test(test_plant test_plant.cpp)
 
 # An outside project consumes the package both ways, compiled with
 # -fno-exceptions -fno-rtti -Werror.
@@ -42,4 +43,29 @@ set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES 
 if(TARGET tendon_cli)
   tendon_add_test(test_closed_loop test_closed_loop.cpp)
   target_link_libraries(test_closed_loop PRIVATE tendon_cli)
+endif()
+
+# The program prints the default plant.
+if(TARGET tendon-sim)
+  add_test(NAME cli.plant COMMAND tendon-sim plant)
+  set_tests_properties(cli.plant PROPERTIES PASS_REGULAR_EXPRESSION "G\\(0\\) \\[m/\\(s\\*V\\)\\]")
+  add_test(NAME cli.plant_json COMMAND tendon-sim plant --json)
+  set_tests_properties(cli.plant_json PROPERTIES PASS_REGULAR_EXPRESSION "\"dc_gain\": 0\\.0031")
+endif()
+
+# Tension distribution. GLPK (Debian's libglpk-dev) is the LP cross-check.
+include(${PROJECT_SOURCE_DIR}/cmake/glpk.cmake)
+tendon_add_test(test_tda test_tda.cpp)
+tendon_add_test(test_tda_double test_tda_double.cpp)
+tendon_add_test(test_tda_float test_tda_float.cpp)
+foreach(t test_tda test_tda_double test_tda_float)
+  target_link_libraries(${t} PRIVATE tendon_glpk)
+endforeach()
+
+# The tda and tda-grid subcommands of tendon-sim.
+if(TARGET tendon-sim)
+  add_test(NAME cli.tda
+    COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-tda
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/tda.cmake)
+  set_tests_properties(cli.tda PROPERTIES TIMEOUT 120)
 endif()
