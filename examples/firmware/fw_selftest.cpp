@@ -50,6 +50,7 @@ double d(S x) { return static_cast<double>(x); }
 S scale(Kind kind) {
   switch (kind) {
     case Kind::exact: return S(0);
+    case Kind::status: return S(0);
     case Kind::unit: return S(1);
     case Kind::inverse: return S(300);   // |R^+| <= 1 / 0.0038 m ~ 263 1/m
     case Kind::tension: return S(200);   // f_max = 178 N
@@ -71,6 +72,7 @@ S tolerance(Kind kind) { return S(64) * std::numeric_limits<S>::epsilon() * scal
 const char* kind_name(Kind kind) {
   switch (kind) {
     case Kind::exact: return "exact";
+    case Kind::status: return "status";
     case Kind::unit: return "unit";
     case Kind::inverse: return "inverse";
     case Kind::tension: return "tension";
@@ -100,6 +102,17 @@ struct SolveCall {
   }
 };
 
+/// Statuses a and b (SolveStatus or ControlStatus: ok = 0, scaled = 1 in
+/// both) of two solutions with torque scales alpha_a and alpha_b say the
+/// same: equal, or ok against scaled when both alphas are 1 to within
+/// rounding (which side of alpha == 1 a computed alpha lands on depends on
+/// the order of its operations).
+bool same_status(int a, S alpha_a, int b, S alpha_b) {
+  if (a == b) return true;
+  const S tol = tolerance(Kind::unit);
+  return a + b == 1 && std::fabs(alpha_a - S(1)) <= tol && std::fabs(alpha_b - S(1)) <= tol;
+}
+
 /// Calls a callable through a plain function pointer, for the counter.
 template <class F>
 void call_thunk(void* f) {
@@ -124,12 +137,23 @@ class Checker {
     const S expected = E::kValue[k];
     const S diff = std::fabs(value - expected);
     const S tol = tolerance(kind);
-    const bool ok = (std::isnan(value) && std::isnan(expected)) || (kind == Kind::exact ? value == expected : diff <= tol);
+    bool ok = (std::isnan(value) && std::isnan(expected)) ||
+              (kind == Kind::exact || kind == Kind::status ? value == expected : diff <= tol);
+    const char* note = ok ? "" : "  <-- MISMATCH";
+    if (!ok && kind == Kind::status &&
+        same_status(static_cast<int>(value), alpha_target_, static_cast<int>(expected), alpha_host_)) {
+      ok = true;
+      note = "  (ok vs scaled: alpha is 1 to within rounding)";
+    }
+    if (std::strstr(name, ".alpha") != nullptr) {
+      alpha_target_ = value;
+      alpha_host_ = expected;
+    }
     const int ki = static_cast<int>(kind);
     if (std::isfinite(diff) && diff > worst_[ki]) worst_[ki] = diff;
     ++compared_;
     std::printf("  %-22s[%2d] %-8s target %+.9e host %+.9e diff %.2e%s\n", name, index, kind_name(kind), d(value),
-                d(expected), d(diff), ok ? "" : "  <-- MISMATCH");
+                d(expected), d(diff), note);
     if (!ok) ++failures_;
   }
 
@@ -177,7 +201,8 @@ class Checker {
       exact_[k] = r;
     } else {
       const Result& e = exact_[k];
-      expect(r.status == e.status, "the algorithms agree on the status");
+      expect(same_status(static_cast<int>(r.status), r.alpha, static_cast<int>(e.status), e.alpha),
+             "the algorithms agree on the status");
       expect(std::fabs(r.alpha - e.alpha) <= tolerance(Kind::unit), "the algorithms agree on alpha");
       expect((r.f - e.f).cwiseAbs().maxCoeff() <= tolerance(Kind::tension), "the algorithms agree on f");
       expect(std::fabs(r.t - e.t) <= tolerance(Kind::tension), "the algorithms agree on t");
@@ -293,7 +318,7 @@ class Checker {
                 static_cast<unsigned>(worst_fault_insns_));
     if (next_ != E::kCount) fail("the target produced %d values, the host %d", next_, E::kCount);
     std::printf("compared %d values with the host, checked %d invariants\n", compared_, invariants_);
-    for (int k = 1; k < kKinds; ++k) {
+    for (int k = 2; k < kKinds; ++k) {
       const Kind kind = static_cast<Kind>(k);
       std::printf("  worst |target - host| %-8s %.3e (tolerance %.3e)\n", kind_name(kind), d(worst_[k]),
                   d(tolerance(kind)));
@@ -302,7 +327,7 @@ class Checker {
   }
 
  private:
-  static constexpr int kKinds = 6;
+  static constexpr int kKinds = 7;  // the values of Kind
   const fw::InstructionCounter* counter_;
   Result exact_[fw::kTorqueCases];
   std::uint32_t worst_insns_[3] = {};
@@ -315,6 +340,8 @@ class Checker {
   int invariants_ = 0;
   int failures_ = 0;
   S worst_[kKinds] = {};
+  S alpha_target_ = S(0);  // the last alpha compared, for a status that follows it
+  S alpha_host_ = S(0);
 };
 
 // ---------------------------------------------------------------- SysTick run

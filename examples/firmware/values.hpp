@@ -11,7 +11,10 @@ namespace fw {
 
 /// What a value is, which selects its comparison tolerance.
 enum class Kind {
-  exact,    ///< a status or a count: must be equal
+  exact,    ///< a count: must be equal
+  status,   ///< a SolveStatus or ControlStatus, visited after its alpha: must be
+            ///< equal, except ok (0) against scaled (1) when both alphas are 1 to
+            ///< within rounding (the boundary alpha == 1 is rounding-sensitive)
   unit,     ///< dimensionless, of order 1 (W, alpha)
   inverse,  ///< entries of R^+ and P^-1 [1/m], of order 100
   tension,  ///< tendon tension [N], up to f_max
@@ -41,7 +44,7 @@ void visit_tda(tendon::Algorithm algorithm, const tendon::TdaResult<3, S>& r, Si
   sink("tda.alpha", 0, Kind::unit, r.alpha);
   sink("tda.t", 0, Kind::tension, r.t);
   if (algorithm != tendon::Algorithm::simplex) sink("tda.iterations", 0, Kind::exact, static_cast<S>(r.iterations));
-  sink("tda.status", 0, Kind::exact, static_cast<S>(static_cast<int>(r.status)));
+  sink("tda.status", 0, Kind::status, static_cast<S>(static_cast<int>(r.status)));
 }
 
 /// Calls sink(...) for every value of one controller tick.
@@ -53,7 +56,7 @@ void visit_tick(const tendon::ControllerOutput<3, S>& out, Sink&& sink) {
   sink("tick.alpha", 0, Kind::unit, out.tda.alpha);
   sink("tick.t", 0, Kind::tension, out.tda.t);
   sink("tick.saturated", 0, Kind::exact, static_cast<S>(out.saturated));
-  sink("tick.status", 0, Kind::exact, static_cast<S>(static_cast<int>(out.status)));
+  sink("tick.status", 0, Kind::status, static_cast<S>(static_cast<int>(out.status)));
 }
 
 }  // namespace fw
