@@ -23,6 +23,7 @@ endfunction()
 tendon_add_test(test_support test_support.cpp)
 tendon_add_test(test_map test_map.cpp test_instantiation.cpp)
 tendon_add_test(test_controllers test_controllers.cpp)
+tendon_add_test(test_bad_input test_bad_input.cpp)
 
 # An outside project consumes the package both ways, compiled with
 # -fno-exceptions -fno-rtti -Werror.

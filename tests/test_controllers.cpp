@@ -199,8 +199,10 @@ TEST(Controllers, FaultHoldDecaysAndRecovers) {
   (void)js.update(good, r, out);
   const Eigen::Vector4d u_good = out.u;
   ASSERT_GT(u_good.norm(), 0.0);
+  // Two bad load cells: the tension loop cannot run, the command decays.
   Input bad = good;
   bad.tension(2) = std::numeric_limits<double>::quiet_NaN();
+  bad.tension(3) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
   EXPECT_TRUE(out.u.allFinite());
   EXPECT_NEAR((out.u - std::exp(-0.1) * u_good).norm(), 0.0, 1e-12);  // dt/tau = 0.001/0.01

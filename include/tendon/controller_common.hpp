@@ -25,8 +25,8 @@ enum class ControlStatus {
   ok,               ///< command computed, torque met in full (alpha = 1)
   scaled,           ///< command computed, the TDA scaled the torque (alpha < 1)
   capped,           ///< command computed, the paper TDA hit its iteration cap
-  sensor_fault,     ///< a reading was not finite or out of range: fault hold
-  reference_fault,  ///< the reference was not finite: fault hold
+  sensor_fault,     ///< a reading was not finite or out of range (or the gains overflowed on it): fault hold (see ControllerGains::fault_decay_time)
+  reference_fault,  ///< the reference was not finite, or q_d beyond the angle-reading range: fault hold; or the TDA refused tau_d (invalid_input): the law drives to the preload
 };
 
 /// Why a controller configuration was refused.
@@ -97,9 +97,16 @@ struct ControllerGains {
   Scalar max_tension_reading = Scalar(1000);
   /// Actuator velocity readings outside [-max, max] count as a fault [m/s].
   Scalar max_velocity_reading = Scalar(10);
-  /// Joint angle readings outside [-max, max] count as a fault [rad].
+  /// Joint angle readings outside [-max, max] count as a sensor fault, and
+  /// a reference q_d outside it as a reference fault [rad].
   Scalar max_angle_reading = Scalar(10);
-  /// During a fault the last good command decays with this time constant [s].
+  /// Time constant of the fault hold [s]. During a fault the torque
+  /// request decays from its last good value towards zero (the TDA then
+  /// asks for the zero-torque preload) while the tension loop keeps
+  /// running, a bad tension reading replaced by that load cell's last good
+  /// one and a bad velocity reading by zero. With more than one bad tension
+  /// reading, or before the first sane tick, the last command decays
+  /// towards zero volts instead. The law resumes on the first sane tick.
   Scalar fault_decay_time = Scalar(0.02);
 };
 
@@ -170,36 +177,108 @@ class ControllerCore {
   void reset() noexcept {
     integral_.setZero();
     last_u_.setZero();
+    last_tau_d_.setZero();
+    last_tension_.setZero();
+    primed_ = false;
   }
 
-  /// Checks the readings and the reference; on a fault fills the hold
-  /// command and returns false.
-  bool accept(const Input& in, const Reference& ref, Output& out) noexcept {
-    const bool sane = within(in.tension, gains_.max_tension_reading) &&
-                      within(in.actuator_velocity, gains_.max_velocity_reading) &&
-                      within(in.joint_angle, gains_.max_angle_reading);
-    const bool ref_ok = ref.mode == ControlMode::stiffness ? all_finite(ref.q_d) : all_finite(ref.tau_d);
-    if (sane && ref_ok) return true;
-    // Fault hold: the last good command decays towards zero volts, which
-    // lets the actuators settle instead of driving on stale or bad data.
-    last_u_ *= hold_decay_;
-    out.u = last_u_;
-    out.saturated = 0;
-    out.status = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
-    return false;
+  /// How a tick runs, decided by accept().
+  enum class Tick {
+    normal,    ///< readings and reference sane: the law as written
+    degraded,  ///< a fault the tension loop rides through: the law on substituted readings, tau_d decaying to zero
+    held,      ///< the tension loop cannot run: out already holds the decaying last command
+  };
+
+  /// Checks the readings and the reference, writes into `use` the readings
+  /// the law is to use, and decides how the tick runs (see Tick):
+  /// - a tension reading that is not finite or beyond max_tension_reading
+  ///   is replaced by the last good reading of that load cell, a bad
+  ///   velocity reading by zero (no damping from that encoder; a stale
+  ///   velocity would act as a constant voltage offset);
+  /// - on any fault (bad reading or bad reference) the torque request
+  ///   decays from its last good value towards zero with fault_decay_time,
+  ///   so the TDA's request settles at the zero-torque preload while the
+  ///   tension loop keeps every tendon taut; the integrator is frozen;
+  /// - with more than one bad tension reading, or before any fully sane
+  ///   tick, the tension loop cannot run: the last good command decays
+  ///   towards zero volts instead.
+  Tick accept(const Input& in, const Reference& ref, Input& use, Output& out) noexcept {
+    use = in;
+    int bad_tensions = 0;
+    for (int i = 0; i < N + 1; ++i) {
+      if (within(in.tension(i), gains_.max_tension_reading)) {
+        last_tension_(i) = in.tension(i);
+      } else {
+        use.tension(i) = last_tension_(i);
+        ++bad_tensions;
+      }
+    }
+    bool sane = bad_tensions == 0;
+    for (int i = 0; i < N + 1; ++i) {
+      if (!within(in.actuator_velocity(i), gains_.max_velocity_reading)) {
+        use.actuator_velocity(i) = Scalar(0);
+        sane = false;
+      }
+    }
+    // The angles feed only the stiffness law, which a faulty tick does not
+    // evaluate.
+    for (int j = 0; j < N; ++j) {
+      if (!within(in.joint_angle(j), gains_.max_angle_reading)) {
+        use.joint_angle(j) = Scalar(0);
+        sane = false;
+      }
+    }
+    // A reference angle beyond the angle-reading range is refused like a
+    // non-finite one: far enough out, -K (q - q_d) overflows to infinity,
+    // and the law would then form 0 * inf = NaN.
+    bool ref_ok = true;
+    if (ref.mode == ControlMode::stiffness) {
+      for (int j = 0; j < N; ++j) ref_ok = ref_ok && within(ref.q_d(j), gains_.max_angle_reading);
+    } else {
+      ref_ok = all_finite(ref.tau_d);
+    }
+    if (sane && ref_ok) {
+      primed_ = true;
+      return Tick::normal;
+    }
+    fault_status_ = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
+    if (!primed_ || bad_tensions > 1) {
+      hold(out, fault_status_);
+      return Tick::held;
+    }
+    return Tick::degraded;
   }
 
   /// tau_d of the tick: the stiffness law (22) with the integrator, or the
-  /// reference torque.
-  JointVector desired_torque(const Input& in, const Reference& ref) const noexcept {
-    if (ref.mode == ControlMode::torque) return ref.tau_d;
-    return stiffness_torque<N, Scalar>(gains_.stiffness, in.joint_angle, ref.q_d) + integral_;
+  /// reference torque; on a degraded tick the last request, decayed.
+  JointVector desired_torque(const Input& in, const Reference& ref, Tick tick) noexcept {
+    if (tick == Tick::degraded) {
+      last_tau_d_ *= hold_decay_;
+      return last_tau_d_;
+    }
+    const JointVector tau = ref.mode == ControlMode::torque
+                                ? JointVector(ref.tau_d)
+                                : JointVector(stiffness_torque<N, Scalar>(gains_.stiffness, in.joint_angle, ref.q_d) +
+                                              integral_);
+    if (all_finite(tau)) last_tau_d_ = tau;
+    return tau;
   }
 
   /// Clamps u to the rated voltage, records it as the last good command,
-  /// advances the integrator (only while neither the voltage nor the TDA
-  /// saturates, so it cannot wind up), and sets the status.
-  void finish(const Input& in, const Reference& ref, Output& out) noexcept {
+  /// advances the integrator (on normal ticks only, and only while neither
+  /// the voltage nor the TDA saturates, so it cannot wind up), and sets the
+  /// status.
+  void finish(const Input& in, const Reference& ref, Output& out, Tick tick) noexcept {
+    // Accepted readings and references keep every term finite for sane
+    // gains; gains so large that gain * reading overflows (~1e300 in
+    // double, ~1e30 in float) would still give inf - inf = NaN. Such a
+    // command is never sent: the tick holds as for a sensor fault.
+    if (!all_finite(out.u)) {
+      hold(out, tick == Tick::degraded ? fault_status_
+                                       : (all_finite(out.tau_d) ? ControlStatus::sensor_fault
+                                                                : ControlStatus::reference_fault));
+      return;
+    }
     int clamped = 0;
     for (int i = 0; i < N + 1; ++i) {
       if (out.u(i) > gains_.u_max) {
@@ -212,6 +291,10 @@ class ControllerCore {
     }
     out.saturated = clamped;
     last_u_ = out.u;
+    if (tick == Tick::degraded) {
+      out.status = fault_status_;
+      return;
+    }
     switch (out.tda.status) {
       case SolveStatus::ok: out.status = ControlStatus::ok; break;
       case SolveStatus::scaled: out.status = ControlStatus::scaled; break;
@@ -227,17 +310,25 @@ class ControllerCore {
   }
 
  private:
-  template <class V>
-  static bool within(const V& v, Scalar limit) noexcept {
-    for (int i = 0; i < v.size(); ++i)
-      if (!(std::abs(v(i)) <= limit)) return false;  // false for NaN too
-    return true;
+  // Full hold: the last command decays towards zero volts, which lets the
+  // actuators settle instead of driving on stale or bad data.
+  void hold(Output& out, ControlStatus status) noexcept {
+    last_u_ *= hold_decay_;
+    out.u = last_u_;
+    out.saturated = 0;
+    out.status = status;
   }
+
+  static bool within(Scalar v, Scalar limit) noexcept { return std::abs(v) <= limit; }  // false for NaN too
 
   Gains gains_;
   Scalar hold_decay_;
   JointVector integral_ = JointVector::Zero();
   TendonVector last_u_ = TendonVector::Zero();
+  JointVector last_tau_d_ = JointVector::Zero();
+  TendonVector last_tension_ = TendonVector::Zero();
+  ControlStatus fault_status_ = ControlStatus::sensor_fault;
+  bool primed_ = false;
 };
 
 }  // namespace detail

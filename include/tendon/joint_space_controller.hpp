@@ -35,11 +35,14 @@ class JointSpaceController {
   }
 
   /// One tick of (30) (with (22) in stiffness mode).
-  [[nodiscard]] ControlStatus update(const Input& in, const Reference& ref, Output& out) noexcept {
-    if (!core_.accept(in, ref, out)) return out.status;
+  [[nodiscard]] ControlStatus update(const Input& reading, const Reference& ref, Output& out) noexcept {
+    using Tick = typename detail::ControllerCore<N, Scalar>::Tick;
+    Input in;  // the readings the law uses (a bad one replaced, see ControllerGains::fault_decay_time)
+    const Tick tick = core_.accept(reading, ref, in, out);
+    if (tick == Tick::held) return out.status;
     const auto& map = tda_.map();
     const Gains& g = core_.gains();
-    out.tau_d = core_.desired_torque(in, ref);
+    out.tau_d = core_.desired_torque(in, ref, tick);
     (void)tda_.solve(out.tau_d, out.tda);
     out.f_d = out.tda.f;
     // tau_bar - tau_bar_d = P f - (alpha tau_d; t_d)
@@ -49,7 +52,7 @@ class JointSpaceController {
     e.template head<N>() *= g.kp;
     e(N) *= g.kp_internal;
     out.u = -(map.P().transpose() * e) - g.kd * in.actuator_velocity;
-    core_.finish(in, ref, out);
+    core_.finish(in, ref, out, tick);
     return out.status;
   }
 

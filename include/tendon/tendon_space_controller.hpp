@@ -32,15 +32,18 @@ class TendonSpaceController {
   }
 
   /// One tick of (20)(21) (with (22) in stiffness mode).
-  [[nodiscard]] ControlStatus update(const Input& in, const Reference& ref, Output& out) noexcept {
-    if (!core_.accept(in, ref, out)) return out.status;
+  [[nodiscard]] ControlStatus update(const Input& reading, const Reference& ref, Output& out) noexcept {
+    using Tick = typename detail::ControllerCore<N, Scalar>::Tick;
+    Input in;  // the readings the law uses (a bad one replaced, see ControllerGains::fault_decay_time)
+    const Tick tick = core_.accept(reading, ref, in, out);
+    if (tick == Tick::held) return out.status;
     const Gains& g = core_.gains();
-    out.tau_d = core_.desired_torque(in, ref);
+    out.tau_d = core_.desired_torque(in, ref, tick);
     (void)tda_.solve(out.tau_d, out.tda);
     // (20): P^-1 (alpha tau_d; t_d) is exactly the TDA's f = alpha v + t w.
     out.f_d = out.tda.f;
     out.u = -g.kp * (in.tension - out.f_d) - g.kd * in.actuator_velocity;
-    core_.finish(in, ref, out);
+    core_.finish(in, ref, out, tick);
     return out.status;
   }
 
