@@ -5,14 +5,16 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(tendon_cli STATIC
   common.cpp
   analysis.cpp
-  experiments.cpp)
+  experiments.cpp
+  faults.cpp)
 target_include_directories(tendon_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(tendon_cli PUBLIC tendon::tendon CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE tendon_warnings)
 
 add_executable(tendon-sim
   main.cpp
   cmd_map.cpp
-  cmd_experiments.cpp)
+  cmd_experiments.cpp
+  cmd_faults.cpp)
 
 # The plotting script travels inside the program (it is fed to python3 on
 # stdin), so an installed tendon-sim needs no data files.

@@ -7,4 +7,5 @@
 namespace tendon_cli {
 void add_map_command(CLI::App& app, int& exit_code);
 void add_experiment_commands(CLI::App& app, int& exit_code);
+void add_faults_command(CLI::App& app, int& exit_code);
 }  // namespace tendon_cli

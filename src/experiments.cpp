@@ -18,22 +18,12 @@ namespace tendon_cli {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-using Map = tendon::TendonMap<3, double>;
-using Tda = tendon::TensionDistribution<3, double>;
-using Gains = tendon::ControllerGains<3, double>;
 
 // Stiffness of Table 1 of the paper, read as N·m/rad: the yaw joint is
 // stiffer because its radii are smaller.
 const Eigen::Vector3d kStiffness(0.3, 0.2, 0.2);
 
-struct Setup {
-  tendon::sim::PlantConfig<3> plant;
-  Map map;
-  Tda tda;
-  LoopModel model;
-  GainChoice choice;
-  Gains joint_gains, tendon_gains;
-};
+}  // namespace
 
 Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, bool ideal_sensors) {
   auto cfg = tendon::sim::r2_index_plant_config();
@@ -77,6 +67,8 @@ void preload(tendon::sim::Plant<3>& plant, const Setup& s) {
   for (int i = 0; i < 4; ++i) x(i) = r.f(i) / s.plant.tendon_stiffness(i);
   plant.set_actuator_position(x);
 }
+
+namespace {
 
 nlohmann::json model_json(const Setup& s, double kp, double kp_internal) {
   nlohmann::json j;

@@ -9,9 +9,35 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include <tendon/sim/plant.hpp>
+#include <tendon/tendon.hpp>
+
 #include "analysis.hpp"
 
 namespace tendon_cli {
+
+using Map = tendon::TendonMap<3, double>;
+using Tda = tendon::TensionDistribution<3, double>;
+using Gains = tendon::ControllerGains<3, double>;
+
+/// The simulated R2 index finger with its tension distribution (exact
+/// algorithm) and both laws' gains, as the experiments use them.
+struct Setup {
+  tendon::sim::PlantConfig<3> plant;
+  Map map;
+  Tda tda;
+  LoopModel model;
+  GainChoice choice;
+  Gains joint_gains, tendon_gains;
+};
+
+/// The R2 plant configuration (realistic sensors unless ideal_sensors),
+/// the limits [f_min, f_max] [N] (UsageError if refused), and gains from
+/// the rule: k_d = G(0)^-1, K of Table 1, u_max the rated voltage, 1 kHz.
+Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, bool ideal_sensors);
+
+/// Puts the plant at rest with the TDA's zero-torque preload.
+void preload(tendon::sim::Plant<3>& plant, const Setup& s);
 
 /// Settings of a step experiment.
 struct StepSettings {

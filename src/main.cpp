@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   tendon_cli::add_map_command(app, exit_code);
   tendon_cli::add_experiment_commands(app, exit_code);
+  tendon_cli::add_faults_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

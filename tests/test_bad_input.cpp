@@ -331,7 +331,7 @@ void expect_finite_and_bounded(const typename C::Output& out, const char* what) 
   EXPECT_LE(out.u.cwiseAbs().maxCoeff(), S(24)) << what;
 }
 
-// The degraded tick, independently: the same law in torque mode, run by a
+// The preload tick, independently: the same law in torque mode, run by a
 // fresh controller, on the substituted readings and the decayed torque.
 template <class C>
 typename C::Output torque_mode_tick(const typename C::Input& in,
@@ -386,9 +386,19 @@ TYPED_TEST(ControllerBadInput, NonFiniteOrOutOfRangeReadingsRaiseSensorFaultAndR
     EXPECT_EQ(c.update(in, ref, out), ControlStatus::sensor_fault) << b.channel << " " << b.index << " " << b.value;
     EXPECT_EQ(out.status, ControlStatus::sensor_fault);
     expect_finite_and_bounded<C>(out, "degraded");
-    const auto want = torque_mode_tick<C>(substituted, (decay * tau_good).eval());
-    EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>()) << b.channel << " " << b.index;
-    EXPECT_LT((out.tau_d - decay * tau_good).cwiseAbs().maxCoeff(), S(1e-6));
+    if (b.channel == 0) {
+      // A bad load cell: the whole law on its last good reading.
+      C fresh = make_controller<C>();
+      typename C::Output want;
+      (void)fresh.update(substituted, ref, want);
+      EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>()) << b.index;
+      EXPECT_EQ(out.tau_d, want.tau_d);
+    } else {
+      // Load cells sane: the torque request decays, the tension loop runs.
+      const auto want = torque_mode_tick<C>(substituted, (decay * tau_good).eval());
+      EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>()) << b.channel << " " << b.index;
+      EXPECT_LT((out.tau_d - decay * tau_good).cwiseAbs().maxCoeff(), S(1e-6));
+    }
     EXPECT_GE(out.f_d.minCoeff(), S(8.9) * (S(1) - S(1e-5)));
     EXPECT_LE(out.f_d.maxCoeff(), S(178));
   }
@@ -495,7 +505,7 @@ TYPED_TEST(ControllerBadInput, OverflowingGainsNeverGiveANonFiniteCommand) {
   }
 }
 
-TYPED_TEST(ControllerBadInput, DegradedTicksSettleAtThePreloadAndTheLawResumesWhenSane) {
+TYPED_TEST(ControllerBadInput, PreloadTicksSettleAtThePreloadAndTheLawResumesWhenSane) {
   using C = typename TypeParam::Controller;
   using S = typename C::Tda::scalar_type;
   C c = make_controller<C>();
@@ -508,10 +518,11 @@ TYPED_TEST(ControllerBadInput, DegradedTicksSettleAtThePreloadAndTheLawResumesWh
   ASSERT_GT(tau.cwiseAbs().maxCoeff(), S(0));
   const S decay = std::exp(S(-0.001) / S(0.01));
   for (int k = 0; k < 300; ++k) {
-    // Faults of every kind in turn: the ride-through continues through all.
+    // Every fault that leaves the load cells sane, in turn: the decay runs
+    // on through all of them.
     auto bad = in;
     auto r = ref;
-    if (k % 3 == 0) bad.tension(3) = kNaN<S>;
+    if (k % 3 == 0) bad.actuator_velocity(3) = kNaN<S>;
     if (k % 3 == 1) r.q_d(0) = kNaN<S>;
     if (k % 3 == 2) bad.joint_angle(1) = -kInf<S>;
     const ControlStatus st = c.update(bad, r, out);
@@ -520,13 +531,56 @@ TYPED_TEST(ControllerBadInput, DegradedTicksSettleAtThePreloadAndTheLawResumesWh
     ASSERT_TRUE(out.u.allFinite());
     ASSERT_LT((out.tau_d - tau).cwiseAbs().maxCoeff(), S(1e-5)) << k;
   }
-  // After 30 time constants the request is the zero-torque preload.
+  // After 30 time constants the request is the zero-torque preload (the
+  // last tick had sane velocities).
   const auto preload = torque_mode_tick<C>(in, Eigen::Matrix<S, 3, 1>::Zero());
   EXPECT_LT((out.f_d - preload.f_d).cwiseAbs().maxCoeff(), S(1e-3));
   EXPECT_LT((out.u - preload.u).cwiseAbs().maxCoeff(), S(100) * command_tolerance<S>());
   // Sane again: the very next tick is the law's own command.
   EXPECT_EQ(c.update(in, ref, out), fresh.update(in, ref, want));
   EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>());
+}
+
+TYPED_TEST(ControllerBadInput, OneBadLoadCellRunsTheLawOnItsLastGoodReading) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  C c = make_controller<C>();
+  typename C::Output out, want;
+  auto in = good_input<S>();
+  const auto ref = good_reference<S>();
+  (void)c.update(in, ref, out);
+  const S last = in.tension(2);
+  // The finger moves on; load cell 2 is lost, the others and the angles
+  // keep coming, and the law follows them.
+  for (int k = 0; k < 50; ++k) {
+    in.joint_angle(1) += S(0.01);
+    in.tension(0) += S(0.2);
+    auto bad = in;
+    bad.tension(2) = k % 2 ? kNaN<S> : -S(2) * gains<S>().max_tension_reading;
+    ASSERT_EQ(c.update(bad, ref, out), ControlStatus::sensor_fault);
+    auto substituted = in;
+    substituted.tension(2) = last;
+    C fresh = make_controller<C>();
+    (void)fresh.update(substituted, ref, want);
+    ASSERT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>()) << k;
+    ASSERT_EQ(out.tau_d, want.tau_d);
+  }
+  // Not with an angle or the reference bad too, nor in torque mode: there
+  // the position feedback that closes the loop is missing, and it holds.
+  for (int variant = 0; variant < 3; ++variant) {
+    C h = make_controller<C>();
+    (void)h.update(in, ref, out);
+    const auto u_last = out.u;
+    auto bad = in;
+    bad.tension(2) = kNaN<S>;
+    auto r = ref;
+    if (variant == 0) bad.joint_angle(0) = kNaN<S>;
+    if (variant == 1) r.q_d(0) = kInf<S>;
+    if (variant == 2) r.mode = ControlMode::torque;
+    EXPECT_EQ(h.update(bad, r, out), ControlStatus::sensor_fault) << variant;
+    const S decay = std::exp(S(-0.001) / S(0.01));
+    EXPECT_LT((out.u - decay * u_last).cwiseAbs().maxCoeff(), S(1e-5) * S(24)) << variant;
+  }
 }
 
 TYPED_TEST(ControllerBadInput, TwoBadTensionsHoldTheLastCommandDecayingToZeroVolts) {
@@ -586,13 +640,16 @@ TYPED_TEST(ControllerBadInput, FaultTicksDoNotAllocate) {
   rbad.q_d(0) = std::numeric_limits<S>::max();
   auto two_bad = good_input<S>();
   two_bad.tension.template head<2>().setConstant(kNaN<S>);
+  auto one_bad = good_input<S>();
+  one_bad.tension(1) = kNaN<S>;
   typename C::Output out;
   ControlStatus a = ControlStatus::ok, b = ControlStatus::ok, h = ControlStatus::ok, d = ControlStatus::ok;
   TENDON_EXPECT_NO_ALLOCATION({
     h = c.update(bad, good_reference<S>(), out);  // before any sane tick: held
     (void)c.update(good_input<S>(), good_reference<S>(), out);
-    a = c.update(bad, good_reference<S>(), out);  // degraded
-    b = c.update(good_input<S>(), rbad, out);     // degraded
+    a = c.update(bad, good_reference<S>(), out);  // preload
+    b = c.update(good_input<S>(), rbad, out);     // preload
+    (void)c.update(one_bad, good_reference<S>(), out);  // stale
     d = c.update(two_bad, good_reference<S>(), out);  // held
   });
   EXPECT_EQ(h, ControlStatus::sensor_fault);

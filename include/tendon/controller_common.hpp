@@ -100,13 +100,23 @@ struct ControllerGains {
   /// Joint angle readings outside [-max, max] count as a sensor fault, and
   /// a reference q_d outside it as a reference fault [rad].
   Scalar max_angle_reading = Scalar(10);
-  /// Time constant of the fault hold [s]. During a fault the torque
-  /// request decays from its last good value towards zero (the TDA then
-  /// asks for the zero-torque preload) while the tension loop keeps
-  /// running, a bad tension reading replaced by that load cell's last good
-  /// one and a bad velocity reading by zero. With more than one bad tension
-  /// reading, or before the first sane tick, the last command decays
-  /// towards zero volts instead. The law resumes on the first sane tick.
+  /// Time constant of the fault hold [s]. What a faulty tick does:
+  /// - one load cell bad (not finite or beyond max_tension_reading), in
+  ///   stiffness mode with sane angles and reference: the law runs in full
+  ///   on that load cell's last good reading (the stiffness law's position
+  ///   feedback closes the loop around the actuator that lost its tension
+  ///   feedback);
+  /// - every load cell sane, but a velocity or angle reading or the
+  ///   reference bad: the torque request decays from its last good value
+  ///   towards zero with this time constant, so the TDA asks for the
+  ///   zero-torque preload, and the tension loop runs on (a bad velocity
+  ///   reading counts as zero);
+  /// - otherwise (two or more load cells bad; a load cell and an angle or
+  ///   the reference bad; a load cell bad in torque mode; any fault before
+  ///   the first sane tick): the last command decays towards zero volts
+  ///   with this time constant.
+  /// The integrator is frozen on faulty ticks; the law resumes on the first
+  /// sane tick.
   Scalar fault_decay_time = Scalar(0.02);
 };
 
@@ -184,24 +194,25 @@ class ControllerCore {
 
   /// How a tick runs, decided by accept().
   enum class Tick {
-    normal,    ///< readings and reference sane: the law as written
-    degraded,  ///< a fault the tension loop rides through: the law on substituted readings, tau_d decaying to zero
-    held,      ///< the tension loop cannot run: out already holds the decaying last command
+    normal,       ///< readings and reference sane: the law as written
+    stale,        ///< a load cell is bad: the whole law (with (22)) on its last good reading
+    preload,      ///< the load cells are sane, something else is not: tau_d decays to zero, the tension loop runs
+    held,         ///< the tension loop cannot run: out already holds the decaying last command
   };
 
+  /// At most this many load cells may be replaced by their last good
+  /// reading at once; more, and the tick holds. (Measured on the R2 finger:
+  /// with one stale load cell the law keeps every tendon taut whenever the
+  /// fault strikes; with two it let a tendon go slack for about a second
+  /// when the fault struck during a fast motion. docs/faults.md.)
+  static constexpr int kMaxStale = 1;
+
   /// Checks the readings and the reference, writes into `use` the readings
-  /// the law is to use, and decides how the tick runs (see Tick):
-  /// - a tension reading that is not finite or beyond max_tension_reading
-  ///   is replaced by the last good reading of that load cell, a bad
-  ///   velocity reading by zero (no damping from that encoder; a stale
-  ///   velocity would act as a constant voltage offset);
-  /// - on any fault (bad reading or bad reference) the torque request
-  ///   decays from its last good value towards zero with fault_decay_time,
-  ///   so the TDA's request settles at the zero-torque preload while the
-  ///   tension loop keeps every tendon taut; the integrator is frozen;
-  /// - with more than one bad tension reading, or before any fully sane
-  ///   tick, the tension loop cannot run: the last good command decays
-  ///   towards zero volts instead.
+  /// the law is to use, and decides how the tick runs (see Tick and
+  /// ControllerGains::fault_decay_time). A tension reading that is not
+  /// finite or beyond max_tension_reading is replaced by the last good
+  /// reading of that load cell; a bad velocity reading by zero (a stale
+  /// velocity would act as a constant voltage offset).
   Tick accept(const Input& in, const Reference& ref, Input& use, Output& out) noexcept {
     use = in;
     int bad_tensions = 0;
@@ -213,19 +224,18 @@ class ControllerCore {
         ++bad_tensions;
       }
     }
-    bool sane = bad_tensions == 0;
+    bool bad_velocity = false;
     for (int i = 0; i < N + 1; ++i) {
       if (!within(in.actuator_velocity(i), gains_.max_velocity_reading)) {
         use.actuator_velocity(i) = Scalar(0);
-        sane = false;
+        bad_velocity = true;
       }
     }
-    // The angles feed only the stiffness law, which a faulty tick does not
-    // evaluate.
+    bool bad_angle = false;
     for (int j = 0; j < N; ++j) {
       if (!within(in.joint_angle(j), gains_.max_angle_reading)) {
         use.joint_angle(j) = Scalar(0);
-        sane = false;
+        bad_angle = true;
       }
     }
     // A reference angle beyond the angle-reading range is refused like a
@@ -237,22 +247,27 @@ class ControllerCore {
     } else {
       ref_ok = all_finite(ref.tau_d);
     }
+    const bool sane = bad_tensions == 0 && !bad_velocity && !bad_angle;
     if (sane && ref_ok) {
       primed_ = true;
       return Tick::normal;
     }
     fault_status_ = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
-    if (!primed_ || bad_tensions > 1) {
-      hold(out, fault_status_);
-      return Tick::held;
-    }
-    return Tick::degraded;
+    if (primed_ && bad_tensions == 0) return Tick::preload;
+    // A stale load cell leaves its actuator without tension feedback; the
+    // stiffness law's position feedback (through the finger) still closes
+    // the loop around it, so the law must keep running in full: this needs
+    // sane angles, a sane reference and stiffness mode.
+    if (primed_ && bad_tensions <= kMaxStale && !bad_angle && ref_ok && ref.mode == ControlMode::stiffness)
+      return Tick::stale;
+    hold(out, fault_status_);
+    return Tick::held;
   }
 
   /// tau_d of the tick: the stiffness law (22) with the integrator, or the
-  /// reference torque; on a degraded tick the last request, decayed.
+  /// reference torque; on a preload tick the last request, decayed.
   JointVector desired_torque(const Input& in, const Reference& ref, Tick tick) noexcept {
-    if (tick == Tick::degraded) {
+    if (tick == Tick::preload) {
       last_tau_d_ *= hold_decay_;
       return last_tau_d_;
     }
@@ -274,7 +289,7 @@ class ControllerCore {
     // double, ~1e30 in float) would still give inf - inf = NaN. Such a
     // command is never sent: the tick holds as for a sensor fault.
     if (!all_finite(out.u)) {
-      hold(out, tick == Tick::degraded ? fault_status_
+      hold(out, tick != Tick::normal ? fault_status_
                                        : (all_finite(out.tau_d) ? ControlStatus::sensor_fault
                                                                 : ControlStatus::reference_fault));
       return;
@@ -291,7 +306,7 @@ class ControllerCore {
     }
     out.saturated = clamped;
     last_u_ = out.u;
-    if (tick == Tick::degraded) {
+    if (tick != Tick::normal) {
       out.status = fault_status_;
       return;
     }

@@ -1,0 +1,81 @@
+// tendon-sim faults: the fault scenarios on the simulated R2 index finger.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "faults.hpp"
+
+namespace tendon_cli {
+
+void add_faults_command(CLI::App& app, int& exit_code) {
+  struct Args {
+    std::vector<std::string> only;
+    std::string csv_dir;
+    bool json = false;
+    FaultSettings st;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand(
+      "faults",
+      "Fault scenarios on the simulated R2 index finger: joint-space law (30) in stiffness mode, step to "
+      "(0, 45, 90) deg and back, sensor, actuator and contact faults (docs/faults.md)");
+  cmd->add_flag("--json", a->json, "Print one JSON object instead of the table");
+  cmd->add_option("--scenario", a->only, "Run only this scenario (repeatable)");
+  cmd->add_option("--csv-dir", a->csv_dir, "Write one CSV per scenario (one row per tick) into this folder");
+  cmd->add_option("--fault-start", a->st.fault_start, "When the transient faults are set [s]")->capture_default_str();
+  cmd->add_option("--fault-end", a->st.fault_end, "When they are cleared; recovery is judged from here [s]")
+      ->capture_default_str();
+  cmd->add_option("--step-back", a->st.step_back, "When the reference returns to zero [s]")->capture_default_str();
+  cmd->add_option("--duration", a->st.duration, "Run length [s]")->capture_default_str();
+  cmd->callback([a, &exit_code] {
+    const FaultSettings& st = a->st;
+    for (double v : {st.fault_start, st.fault_end, st.step_back, st.duration})
+      if (!std::isfinite(v) || v < 0) throw UsageError("--fault-start, --fault-end, --step-back and --duration must be finite and >= 0");
+    if (!(st.fault_start < st.fault_end) || !(st.fault_end + st.settle_hold <= st.duration))
+      throw UsageError("need --fault-start < --fault-end <= --duration - " + std::to_string(st.settle_hold) + " s");
+    std::vector<std::string> names = a->only.empty() ? fault_scenario_names() : a->only;
+    std::vector<FaultRun> runs;
+    for (const std::string& n : names) {
+      FaultRun run = run_fault_scenario(n, st);  // throws UsageError for an unknown name before any output
+      if (!a->csv_dir.empty()) {
+        std::filesystem::create_directories(a->csv_dir);
+        write_fault_csv(run, a->csv_dir + "/faults_" + n + ".csv");
+      }
+      run.rows.clear();
+      runs.push_back(std::move(run));
+    }
+    if (a->json) {
+      nlohmann::json j;
+      j["settings"] = settings_json(st);
+      j["scenarios"] = nlohmann::json::array();
+      for (const FaultRun& r : runs) j["scenarios"].push_back(to_json(r.result));
+      std::cout << j.dump(2) << "\n";
+    } else {
+      std::printf("Fault scenarios: joint-space law, stiffness mode, step to (0, 45, 90) deg at 0 s and back at %.1f s;\n"
+                  "transient faults during [%.1f, %.1f] s; f in [%.1f, %.1f] N; slack: f < %.2f N\n\n",
+                  st.step_back, st.fault_start, st.fault_end, st.f_min, st.f_max, st.f_min / 2);
+      std::printf("%-19s %8s %8s %8s %8s %9s %9s %10s\n", "scenario", "f min N", "f max N", "slack ms", "nonfin",
+                  "fault tk", "recovered", "dev deg");
+      for (const FaultRun& run : runs) {
+        const FaultResult& r = run.result;
+        char rec[32];
+        if (r.recovered)
+          std::snprintf(rec, sizeof rec, "%.2f s", r.recovery_s);
+        else
+          std::snprintf(rec, sizeof rec, "no");
+        std::printf("%-19s %8.2f %8.2f %8.0f %8lld %9lld %9s %10.2f\n", r.name.c_str(), r.tension_min, r.tension_max,
+                    r.slack_ms, static_cast<long long>(r.nonfinite_commands), static_cast<long long>(r.fault_ticks),
+                    rec, r.max_deviation_deg);
+      }
+      std::printf("\n(recovered: time after %.1f s until every joint stays within %.1f deg of the reference;\n"
+                  " dev: largest difference from the fault-free run)\n",
+                  st.fault_end, st.band * st.target.cwiseAbs().maxCoeff() * 180.0 / M_PI);
+    }
+    exit_code = 0;
+  });
+}
+
+}  // namespace tendon_cli
