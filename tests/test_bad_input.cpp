@@ -226,7 +226,11 @@ TYPED_TEST(TdaBadTorque, BadLimitsAreRefusedWithTheirRule) {
       {lo, std::nextafter(least, S(0)), LimitsStatus::breaks_condition_15},
       {lo, least, LimitsStatus::ok},
       {S(0), std::numeric_limits<S>::denorm_min(), LimitsStatus::ok},
-      {S(0), std::numeric_limits<S>::max(), LimitsStatus::ok},
+      // So close to the top of the range that f_max / w_i overflows: before
+      // this was refused, exact answered ok with an f clamped from infinity.
+      {S(0), std::numeric_limits<S>::max(), LimitsStatus::not_finite},
+      {S(1), std::numeric_limits<S>::max() / S(2), LimitsStatus::not_finite},
+      {S(0), std::numeric_limits<S>::max() / S(16), LimitsStatus::ok},
       {std::numeric_limits<S>::denorm_min(), S(1), LimitsStatus::ok},
   };
   for (const Case& c : cases) {
@@ -252,6 +256,62 @@ TYPED_TEST(TdaBadTorque, BadLimitsAreRefusedWithTheirRule) {
           EXPECT_LE(r.f.maxCoeff(), c.f_max);
         }
       }
+    }
+  }
+}
+
+TEST(TdaBadLimits, AnUpperLimitNearOverflowIsRefused) {
+  // Found by fuzz_tda_exact: f_max = FLT_MAX was accepted; f_max / w_i then
+  // overflowed to infinity, the upper bounds vanished, and this torque got
+  // status ok with f_0 clamped from infinity, so that R f was off by 1e36.
+  using Tda = tendon::TensionDistribution<3, float>;
+  LimitsStatus st = LimitsStatus::ok;
+  const auto tda = Tda::create(r2_map<float>(), {19.6107483f, std::numeric_limits<float>::max()}, Algorithm::exact,
+                               Tda::kDefaultMaxIterations, &st);
+  EXPECT_FALSE(tda.has_value());
+  EXPECT_EQ(st, LimitsStatus::not_finite);
+  // The largest accepted f_max still gives exact answers there.
+  const float top = std::numeric_limits<float>::max() / 4 * r2_map<float>().W().minCoeff();
+  const auto ok = Tda::create(r2_map<float>(), {19.6107483f, top}, Algorithm::exact);
+  ASSERT_TRUE(ok.has_value());
+  const Eigen::Vector3f tau(1.30578145e+36f, 9.99999994e+32f, -1.9997654f);
+  tendon::TdaResult<3, float> r;
+  (void)ok->solve(tau, r);
+  ASSERT_TRUE(r.f.allFinite());
+  EXPECT_GE(r.alpha, 0.0f);
+  EXPECT_LE(r.alpha, 1.0f);
+  EXPECT_LE(r.f.maxCoeff(), top);
+  if (r.status == SolveStatus::ok || r.status == SolveStatus::scaled) {
+    // Relative to the size of the torques a tension of f_max makes.
+    const Eigen::Vector3d err = r2_map<double>().R() * r.f.cast<double>() - double(r.alpha) * tau.cast<double>();
+    EXPECT_LT(err.cwiseAbs().maxCoeff(), 1e-5 * 0.0134 * double(top)) << tendon::to_string(r.status);
+  }
+}
+
+TEST(TdaBadTorque, SubnormalAlphaIsFlushedToZeroInExact) {
+  // Found by fuzz_tda_exact (the map and limits below, rounded to nine
+  // digits): when tau* is so large against f_max that alpha falls below the
+  // smallest normal number, alpha keeps only a few significant bits; the
+  // pair bound it came from was then missed by a relative 1e-7, and the
+  // clamp into the box broke R f = alpha tau* by that much (here w_1 = 6e-8
+  // makes G = diag(w)^-1 R^+ large enough for it to show).
+  tendon::TendonMap<3, double>::RMatrix R;
+  R << -0.00443365097, 2.22044605e-16, 0.000244102478, 0.01999506, 1.60592525e-295, 0.00999818802, -1e-09, 0,
+      0.0134089661, -2.22507386e-308, -0.0190882492, 0.0137277031;
+  const auto map = tendon::TendonMap<3, double>::create(R);
+  ASSERT_TRUE(map.has_value());
+  for (double f_max : {2.22507386e-308, 1e-300, 1e-100}) {
+    const auto tda = *tendon::TensionDistribution<3, double>::create(*map, {-0.0, f_max});
+    for (const Eigen::Vector3d& tau : {Eigen::Vector3d(1.99998474, -1.86785698, 0.0), Eigen::Vector3d(0.0, 1e12, 0.0),
+                                       Eigen::Vector3d(2e200, -1.9e200, 0.0), Eigen::Vector3d(-1e210, 3e209, 1e211)}) {
+      tendon::TdaResult<3, double> r;
+      (void)tda.solve(tau, r);
+      ASSERT_TRUE(r.f.allFinite());
+      ASSERT_TRUE(r.status == SolveStatus::scaled || r.status == SolveStatus::invalid_input);
+      EXPECT_TRUE(r.alpha == 0.0 || r.alpha >= std::numeric_limits<double>::min()) << r.alpha;
+      // Relative to the torques f_max makes (|R| < 0.03 m).
+      const Eigen::Vector3d err = R * r.f - r.alpha * tau;
+      EXPECT_LE(err.cwiseAbs().maxCoeff(), 1e-12 * 0.03 * f_max) << f_max << " alpha " << r.alpha;
     }
   }
 }

@@ -6,6 +6,7 @@
 /// The solver itself is in tension_distribution.hpp.
 
 #include <cmath>
+#include <limits>
 
 #include "tendon/tendon_map.hpp"
 
@@ -15,7 +16,7 @@ namespace tendon {
 /// A configuration error: checked once, when a TensionDistribution is made.
 enum class LimitsStatus {
   ok,                     ///< finite, 0 <= f_min < f_max, and (15) holds
-  not_finite,             ///< f_min or f_max is a NaN or an infinity
+  not_finite,             ///< f_min or f_max is a NaN or an infinity, or f_max so large (beyond max / 4 * min w) that the solvers' bounds f_max / w_i would overflow
   negative_f_min,         ///< f_min < 0: a tendon cannot push
   f_min_not_below_f_max,  ///< f_min >= f_max
   breaks_condition_15,    ///< f_max / f_min < max_{i,j} w_i / w_j, (15): not every torque direction has a solution at alpha = 0
@@ -76,13 +77,18 @@ struct TensionLimits {
   Scalar f_max;  ///< greatest tension [N]; protects the tendons (f_max > f_min)
 };
 
-/// Checks limits against a map: both finite, 0 <= f_min < f_max, and the
+/// Checks limits against a map: both finite (and f_max at most
+/// max / 4 * min w, far from overflow), 0 <= f_min < f_max, and the
 /// existence condition (15), f_max / f_min >= max_{i,j} w_i / w_j, tested
 /// as f_max >= f_min * map.w_ratio() (so f_max = map.min_f_max(f_min) is
 /// accepted). The rules are tried in the order of LimitsStatus.
 template <int N, class Scalar>
 LimitsStatus check_limits(const TendonMap<N, Scalar>& map, const TensionLimits<Scalar>& limits) noexcept {
   if (!std::isfinite(limits.f_min) || !std::isfinite(limits.f_max)) return LimitsStatus::not_finite;
+  // The solvers work with f_max / w_i (w_i < 1) and sums of a few such
+  // terms; a limit that close to the top of the range would overflow them.
+  if (!(limits.f_max <= std::numeric_limits<Scalar>::max() / Scalar(4) * map.W().minCoeff()))
+    return LimitsStatus::not_finite;
   if (limits.f_min < Scalar(0)) return LimitsStatus::negative_f_min;
   if (!(limits.f_min < limits.f_max)) return LimitsStatus::f_min_not_below_f_max;
   if (limits.f_max < map.min_f_max(limits.f_min)) return LimitsStatus::breaks_condition_15;

@@ -40,7 +40,8 @@ namespace tendon {
 ///   finite torque so large that v = R^+ tau* overflows (|tau*| of the
 ///   order of 1e306 N·m in double, 1e36 N·m in float, for centimetre
 ///   radii). Any smaller finite torque gets a finite, in-bounds answer from
-///   exact (alpha then is tiny: the direction of tau* is kept).
+///   exact (alpha then is tiny: the direction of tau* is kept, unless alpha
+///   would be subnormal, below f_max / |v| ~ 1e-308, when it is 0).
 ///
 /// \tparam N      number of joints (N+1 tendons)
 /// \tparam Scalar float or double

@@ -21,6 +21,7 @@
 /// double loop with no data-dependent trip count.
 
 #include <cmath>
+#include <limits>
 
 #include "tendon/detail/tda_tables.hpp"
 
@@ -47,6 +48,10 @@ SolveStatus solve_exact(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
       if (num < alpha * den) alpha = num / den;
     }
   }
+  // A subnormal alpha (tau* beyond f_max / the smallest normal number)
+  // keeps too few bits to meet the pair bound it came from: flush it to
+  // zero, which is feasible by (15) and physically the same answer.
+  if (alpha < std::numeric_limits<Scalar>::min()) alpha = Scalar(0);
   Scalar t = tb.a(0) - alpha * u(0);
   for (int i = 1; i < kM; ++i) t = std::max(t, tb.a(i) - alpha * u(i));
   const TendonVector f = (tb.w.array() * ((alpha * u).array() + t)).matrix();

@@ -1,0 +1,32 @@
+# libFuzzer harnesses (clang only): map construction, each tension
+# distribution algorithm, controller ticks. Each aborts on a broken
+# invariant. A short run of each is a ctest test; docs/fuzzing.md explains
+# long runs.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "TENDON_BUILD_FUZZERS needs clang (libFuzzer); configure with the fuzz preset")
+endif()
+
+set(TENDON_FUZZ_SECONDS 15 CACHE STRING "Length of each harness's ctest run [s]")
+set(TENDON_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+
+# tendon_add_fuzzer(<name> <source> [definitions...])
+function(tendon_add_fuzzer name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE tendon::tendon tendon_warnings)
+  target_compile_options(${name} PRIVATE ${TENDON_FUZZ_FLAGS})
+  target_link_options(${name} PRIVATE ${TENDON_FUZZ_FLAGS})
+  target_compile_definitions(${name} PRIVATE ${ARGN})
+  # The corpus lives in the build tree and grows from run to run.
+  set(corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
+  file(MAKE_DIRECTORY ${corpus})
+  add_test(NAME fuzz.${name}
+    COMMAND ${name} -max_total_time=${TENDON_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
+            -print_final_stats=1 -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/${name}- ${corpus})
+  set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 120)
+endfunction()
+
+tendon_add_fuzzer(fuzz_map fuzz_map.cpp)
+tendon_add_fuzzer(fuzz_tda_exact fuzz_tda.cpp TENDON_FUZZ_ALGORITHM=exact)
+tendon_add_fuzzer(fuzz_tda_paper fuzz_tda.cpp TENDON_FUZZ_ALGORITHM=paper)
+tendon_add_fuzzer(fuzz_tda_simplex fuzz_tda.cpp TENDON_FUZZ_ALGORITHM=simplex)
+tendon_add_fuzzer(fuzz_controller fuzz_controller.cpp)
