@@ -10,4 +10,5 @@ void add_experiment_commands(CLI::App& app, int& exit_code);
 void add_plant_command(CLI::App& app, int& exit_code);
 void add_tda_command(CLI::App& app, int& exit_code);
 void add_tda_grid_command(CLI::App& app, int& exit_code);
+void add_faults_command(CLI::App& app, int& exit_code);
 }  // namespace tendon_cli
