@@ -6,7 +6,10 @@
 //   paper    Algorithm 2, cap 3
 //   simplex  the simplex method of Appendix B
 //   glpk     the same two-stage LP through GLPK: one problem object, only
-//            the torque column, the objective and alpha's bounds change
+//            the torque column, the objective and alpha's bounds change,
+//            glp_simplex with its default settings
+//   glpk_dual  the same with the dual simplex and standard pricing, the
+//            fastest GLPK setting found for this LP
 // and INPUTS one of
 //   feasible   R f for f uniform in [f_min, f_max]: alpha = 1
 //   saturated  uniform over the section 5.2 range, [-50, 100] in-lb per joint
@@ -16,6 +19,8 @@
 //   tda/N<n>/{floor,exact}/random random maps with n joints, n = 1..6
 //   tda/grid/{exact,paper}        the full 151^3 grid of section 5.2 per iteration
 //   tda/exact/worst/<what>        the slowest single input a scan found
+//                                 (the scan runs unless --benchmark_filter
+//                                 is given without the word "worst")
 //   tda/exact/subnormal           a pool of subnormal torques
 #include <benchmark/benchmark.h>
 
@@ -93,10 +98,17 @@ void solver_bench(benchmark::State& state, tendon::Algorithm alg, bool feasible)
   state.counters["scaled_fraction"] = static_cast<double>(scaled) / static_cast<double>(state.iterations());
 }
 
-void glpk_bench(benchmark::State& state, bool feasible) {
+// dual = false: glp_simplex with its defaults (primal, projected steepest
+// edge), the way most users call it. dual = true: the fastest setting found
+// here for this LP, the dual simplex with standard pricing.
+void glpk_bench(benchmark::State& state, bool feasible, bool dual) {
   const auto map = *tendon::presets::r2_index<double>();
   const auto pool = r2_pool<double>(feasible);
   tendon_test::GlpkTda lp(map.R(), map.w(), kFmin, kFmax);
+  if (dual) {
+    lp.params().meth = GLP_DUALP;
+    lp.params().pricing = GLP_PT_STD;
+  }
   std::size_t i = 0;
   double alpha = 0, t = 0, f[4];
   long failures = 0;
@@ -263,7 +275,9 @@ void register_all() {
                                  [feasible](benchmark::State& s) { solver_bench<double>(s, Algorithm::paper, feasible); });
     benchmark::RegisterBenchmark(("tda/simplex/" + in).c_str(),
                                  [feasible](benchmark::State& s) { solver_bench<double>(s, Algorithm::simplex, feasible); });
-    benchmark::RegisterBenchmark(("tda/glpk/" + in).c_str(), [feasible](benchmark::State& s) { glpk_bench(s, feasible); });
+    benchmark::RegisterBenchmark(("tda/glpk/" + in).c_str(), [feasible](benchmark::State& s) { glpk_bench(s, feasible, false); });
+    benchmark::RegisterBenchmark(("tda/glpk_dual/" + in).c_str(),
+                                 [feasible](benchmark::State& s) { glpk_bench(s, feasible, true); });
   }
   for (bool feasible : {true, false}) {
     const std::string in = feasible ? "feasible" : "saturated";

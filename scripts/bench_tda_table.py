@@ -3,13 +3,16 @@
 
   build/release/bench/bench_tda --benchmark_repetitions=5 \
       --benchmark_report_aggregates_only=true --benchmark_format=json > tda.json
-  scripts/bench_tda_table.py tda.json
+  scripts/bench_tda_table.py tda.json [real_time|cpu_time]
+
+Uses cpu_time by default: on a shared machine the wall-clock time also
+counts the time the benchmark waited for a core.
 """
 import json
 import sys
 
 
-def main(path):
+def main(path, field):
     with open(path) as f:
         report = json.load(f)
     med = {}
@@ -18,9 +21,10 @@ def main(path):
         if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
             continue
         name = b.get("run_name", b["name"])
-        med[name] = b["real_time"]
+        med[name] = b[field]
         unit[name] = b.get("time_unit", "ns")
 
+    print(f"medians of {field}\n")
     print("| benchmark | median | unit |")
     print("|---|---:|---|")
     for name, t in med.items():
@@ -36,6 +40,7 @@ def main(path):
     print("|---|---:|---:|---|")
     rows = [
         ("glpk / exact", "tda/glpk/{}", "tda/exact/{}", ">= 500"),
+        ("glpk_dual / exact", "tda/glpk_dual/{}", "tda/exact/{}", ">= 500"),
         ("exact / floor", "tda/exact/{}", "tda/floor/{}", "<= 10"),
         ("simplex / paper", "tda/simplex/{}", "tda/paper/{}", ">= 6 (paper: ~4)"),
         ("paper / exact", "tda/paper/{}", "tda/exact/{}", ""),
@@ -52,4 +57,4 @@ def main(path):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "/dev/stdin")
+    main(sys.argv[1] if len(sys.argv) > 1 else "/dev/stdin", sys.argv[2] if len(sys.argv) > 2 else "cpu_time")

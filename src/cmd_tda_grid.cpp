@@ -21,7 +21,6 @@ namespace tendon_cli {
 namespace {
 
 constexpr double kNmPerInLb = 0.1129848;   // 1 in-lb = 0.1129848 N·m
-constexpr double kOutsideTolerance = 1e-9;  // [N] a tension beyond a limit by more than this counts as outside
 constexpr double kMaxPoints = 2e9;
 
 struct GridArgs {
@@ -32,6 +31,7 @@ struct GridArgs {
   double to = 100.0;
   double step = 1.0;
   std::string unit = "in-lb";
+  double tolerance = 1e-9;  // [N] a tension beyond a limit by more than this counts as outside
   bool json = false;
 };
 
@@ -46,13 +46,13 @@ struct RunStats {
 
 template <int N>
 RunStats run_grid(const tendon::TensionDistribution<N, double>& tda, const std::vector<double>& values,
-                  long long points, const std::string& label, bool progress_tty) {
+                  long long points, double tolerance, const std::string& label, bool progress_tty) {
   using Tda = tendon::TensionDistribution<N, double>;
   RunStats s;
   s.algorithm = tendon::to_string(tda.algorithm());
   s.cap = tda.algorithm() == tendon::Algorithm::paper ? tda.max_iterations() : 0;
-  const double f_min = tda.limits().f_min - kOutsideTolerance;
-  const double f_max = tda.limits().f_max + kOutsideTolerance;
+  const double f_min = tda.limits().f_min - tolerance;
+  const double f_max = tda.limits().f_max + tolerance;
   const int k = static_cast<int>(values.size());
   int idx[static_cast<std::size_t>(N)] = {};
   typename Tda::JointVector tau;
@@ -96,6 +96,7 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
   const Map map = build_map<Map>(src, radii_matrix<N>(src));
   require_limits(map, args.f_min, args.f_max);
   if (!(args.step > 0.0) || !std::isfinite(args.step)) throw UsageError("--step must be a positive number");
+  if (!(args.tolerance >= 0.0) || !std::isfinite(args.tolerance)) throw UsageError("--tolerance must be >= 0 N");
   if (!std::isfinite(args.from) || !std::isfinite(args.to) || args.to < args.from)
     throw UsageError("--from and --to must be finite with --from <= --to");
   const double unit = args.unit == "in-lb" ? kNmPerInLb : 1.0;
@@ -116,10 +117,10 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
   std::vector<RunStats> runs;
   for (int cap = 1; cap <= 4; ++cap) {
     const auto tda = Tda::create(map, {args.f_min, args.f_max}, tendon::Algorithm::paper, cap);
-    runs.push_back(run_grid<N>(*tda, values, points, "paper, cap " + std::to_string(cap), tty));
+    runs.push_back(run_grid<N>(*tda, values, points, args.tolerance, "paper, cap " + std::to_string(cap), tty));
   }
   const auto exact = Tda::create(map, {args.f_min, args.f_max}, tendon::Algorithm::exact);
-  runs.push_back(run_grid<N>(*exact, values, points, "exact", tty));
+  runs.push_back(run_grid<N>(*exact, values, points, args.tolerance, "exact", tty));
 
   if (args.json) {
     nlohmann::json j;
@@ -129,7 +130,7 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
     j["f_max"] = args.f_max;
     j["grid"] = {{"from", args.from}, {"to", args.to}, {"step", args.step}, {"unit", args.unit}, {"per_joint", k},
                  {"joints", N}};
-    j["outside_tolerance"] = kOutsideTolerance;
+    j["outside_tolerance"] = args.tolerance;
     j["runs"] = nlohmann::json::array();
     for (const RunStats& s : runs) {
       nlohmann::json r;
@@ -158,7 +159,7 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
                 "torques [%g, %g] %s in steps of %g %s on each joint: %lld points\n"
                 "(outside: a tension beyond a limit by more than %g N)\n\n",
                 src.name.c_str(), N, args.f_min, args.f_max, args.from, args.to, args.unit.c_str(), args.step,
-                args.unit.c_str(), points, kOutsideTolerance);
+                args.unit.c_str(), points, args.tolerance);
   std::cout << buf;
   std::snprintf(buf, sizeof buf, "%-9s %4s %12s %11s %11s %10s %8s %7s %9s\n", "algorithm", "cap", "outside[%]",
                 "max f [N]", "min f [N]", "scaled[%]", "mean it", "max it", "seconds");
@@ -192,6 +193,8 @@ void add_tda_grid_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--step", args->step, "Grid step, in --unit (default 1)");
   cmd->add_option("--unit", args->unit, "Unit of --from/--to/--step: in-lb (default) or Nm")
       ->check(CLI::IsMember({"in-lb", "Nm"}));
+  cmd->add_option("--tolerance", args->tolerance,
+                  "A tension beyond a limit by more than this counts as outside [N] (default 1e-9)");
   cmd->add_flag("--json", args->json, "Print one JSON object instead of the table");
   cmd->callback([args, &exit_code] {
     const MapSource src = load_map(args->map);

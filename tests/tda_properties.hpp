@@ -217,6 +217,10 @@ void run_random_agreement(std::uint64_t salt, int cases) {
                                " (kind " + std::to_string(static_cast<int>(kind)) + ", f_min " +
                                std::to_string(fmin) + ", f_max " + std::to_string(fmax) + ")";
       expect_solution<N, S>(*map, lim, tau, res, ref, vw, what, stats[a]);
+      // R f for an f 2% inside the box is met in full: alpha is exactly 1.
+      if (kind == TorqueKind::feasible) {
+        EXPECT_EQ(res.status, tendon::SolveStatus::ok) << what;
+      }
       ++stats[a].cases;
       if (res.status == tendon::SolveStatus::scaled) ++stats[a].scaled;
       if (::testing::Test::HasFailure()) {

@@ -159,6 +159,9 @@ class GlpkTda {
   GlpkTda& operator=(const GlpkTda&) = delete;
   ~GlpkTda() { glp_delete_prob(lp_); }
 
+  /// The simplex parameters (message level off, presolver off by default).
+  glp_smcp& params() { return parm_; }
+
   /// Solves for tau* (n values); writes alpha, t = W f and f (m values).
   /// Returns false if GLPK reports a failure.
   bool solve(const double* tau, double& alpha, double& t, double* f) {

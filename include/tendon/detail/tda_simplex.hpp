@@ -146,7 +146,8 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
   // optima of zero reduced cost, and a rounding of -1e-15 can make stage 1
   // step onto one of them.
   const int a_row = row_of(0);
-  if (optimal && a_row >= 0 && T(a_row, kRhs) >= s * (Scalar(1) - tol)) {
+  const bool at_one = optimal && a_row >= 0 && T(a_row, kRhs) >= s * (Scalar(1) - tol);
+  if (at_one) {
     const int s0_row = row_of(2);
     if (s0_row >= 0) {
       // The slack is basic at zero (degenerate): exchange it for any
@@ -170,7 +171,8 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
   for (int row = 0; row < kRows; ++row) {
     if (basis[row] < 2) x[basis[row]] = T(row, kRhs);
   }
-  const Scalar alpha = std::min(std::max(x[0] / s, Scalar(0)), Scalar(1));
+  // On the alpha = 1 edge alpha is 1, not the rounding of s / s.
+  const Scalar alpha = at_one ? Scalar(1) : std::min(std::max(x[0] / s, Scalar(0)), Scalar(1));
   const Scalar y = std::max(x[1], Scalar(0));
   const Scalar t = (y + tb.f_min - v(o0) * alpha) / tb.w(o0);  // (40) solved for t
   const TendonVector f = alpha * v + t * tb.w;                 // (16)

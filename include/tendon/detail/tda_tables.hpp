@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 
 #include "tendon/detail/numeric.hpp"
 #include "tendon/tda_types.hpp"
@@ -39,6 +40,9 @@ struct TdaTables {
   // constraint alpha (u_j - u_i) <= b_j - a_i. (15) makes it >= 0; the max
   // removes a rounding of -1 ulp when (15) holds with equality.
   PairMatrix C = PairMatrix::Zero();
+  // 1 / C(i, j) [1/N], +inf where C(i, j) = 0: the exact solver multiplies
+  // instead of dividing.
+  PairMatrix inv_C = PairMatrix::Zero();
   Scalar f_min = Scalar(0);                 // [N]
   Scalar f_max = Scalar(0);                 // [N]
   Scalar bound_tol = Scalar(0);             // [N], 16 ulps of f_max (see within())
@@ -63,7 +67,10 @@ struct TdaTables {
       b(i) = f_max / w(i);
     }
     for (int i = 0; i < kM; ++i)
-      for (int j = 0; j < kM; ++j) C(i, j) = std::max(Scalar(0), b(j) - a(i));
+      for (int j = 0; j < kM; ++j) {
+        C(i, j) = std::max(Scalar(0), b(j) - a(i));
+        inv_C(i, j) = C(i, j) > Scalar(0) ? Scalar(1) / C(i, j) : std::numeric_limits<Scalar>::infinity();
+      }
     bound_tol = kBoundUlps * eps<Scalar>() * f_max;
     t_safe = a.maxCoeff();
     // Insertion sort by ascending w: stable, bounded (kM <= 17).
