@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -30,6 +31,14 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--step-back", a->st.step_back, "When the reference returns to zero [s]")->capture_default_str();
   cmd->add_option("--duration", a->st.duration, "Run length [s]")->capture_default_str();
+  cmd->add_option("--gain-rule", a->st.rule,
+                  "How the gains follow from --pole (as for step): fastest-pole or tension-gain")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, GainRule>{{"tension-gain", GainRule::tension_gain},
+                                                                          {"fastest-pole", GainRule::fastest_pole}}))
+      ->capture_default_str();
+  cmd->add_option("--pole", a->st.rule_value, "The gain rule's target pole [rad/s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->callback([a, &exit_code] {
     const FaultSettings& st = a->st;
     for (double v : {st.fault_start, st.fault_end, st.step_back, st.duration})

@@ -44,6 +44,8 @@ set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES 
 if(TARGET tendon_cli)
   tendon_add_test(test_closed_loop test_closed_loop.cpp)
   target_link_libraries(test_closed_loop PRIVATE tendon_cli)
+  tendon_add_test(test_faults test_faults.cpp)
+  target_link_libraries(test_faults PRIVATE tendon_cli)
 endif()
 
 # The program prints the default plant.

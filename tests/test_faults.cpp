@@ -1,0 +1,186 @@
+// The promises of docs/faults.md, scenario by scenario: the joint-space law
+// on the simulated R2 finger never sends a non-finite command, never asks
+// the tendons for a tension outside [f_min, f_max], recovers from every
+// transient fault, and lets no tendon go slack except where no command
+// could prevent it, or where docs/faults.md states the gap. The exceptions
+// are shown, not assumed: the impacts are rerun with an oracle that drives
+// the slackening tendon's motor at full rated voltage from the instant of
+// the impact (more than any controller can do: it sees the impact a tick
+// late). Under the heavy impact the tendon still goes slack; under the
+// light one it does not, which makes that slack the law's limit.
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <Eigen/Core>
+#include <gtest/gtest.h>
+#include <tendon/sim/loop.hpp>
+#include <tendon/sim/plant.hpp>
+#include <tendon/tendon.hpp>
+
+#include "experiments.hpp"
+#include "faults.hpp"
+
+namespace {
+
+using tendon_cli::FaultResult;
+using tendon_cli::FaultRun;
+using tendon_cli::FaultSettings;
+
+// Scenarios in which a tendon may go slack, and why (docs/faults.md): the
+// heavy impact, because the oracle below shows no command can prevent it;
+// the light impact, a limit of the linear law at these gains (the oracle
+// shows a command exists); two load cells lost at once, a stated design
+// choice (the actuators are released rather than driven blind).
+bool slack_allowed(const std::string& name) {
+  return name == "impact" || name == "impact_light" || name == "tension_dropout_two";
+}
+
+class FaultScenario : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FaultScenario, KeepsItsPromises) {
+  const FaultSettings st;
+  const FaultRun run = tendon_cli::run_fault_scenario(GetParam(), st);
+  const FaultResult& r = run.result;
+  ASSERT_EQ(run.rows.size(), static_cast<std::size_t>(st.duration * 1000.0 + 0.5));
+
+  // Never a non-finite command, checked row by row as well as by the count.
+  EXPECT_EQ(r.nonfinite_commands, 0);
+  for (const auto& row : run.rows) ASSERT_TRUE(row.u.allFinite()) << "t = " << row.t;
+
+  // The tension requests stay inside the limits whatever the readings did.
+  const double tol = 1e-9 * st.f_max;
+  for (const auto& row : run.rows) {
+    ASSERT_GE(row.f_d.minCoeff(), st.f_min - tol) << "t = " << row.t;
+    ASSERT_LE(row.f_d.maxCoeff(), st.f_max + tol) << "t = " << row.t;
+  }
+
+  // Every scenario ends back on its reference: within the band for at
+  // least settle_hold before the end (recovered), independently rechecked
+  // here on the last row.
+  EXPECT_TRUE(r.recovered) << r.name;
+  const auto& last = run.rows.back();
+  const double band = st.band * st.target.cwiseAbs().maxCoeff();
+  EXPECT_LE((last.q - last.q_d).cwiseAbs().maxCoeff(), band) << r.name;
+
+  // No slack (any true tension below f_min / 2), except where allowed; and
+  // even there none once the fault has been cleared for a second.
+  double slack_late = 0;
+  for (const auto& row : run.rows)
+    if (row.t > r.fault_end + 1.0 && row.f.minCoeff() < st.f_min / 2) slack_late += 1;
+  EXPECT_EQ(slack_late, 0) << r.name;
+  if (!slack_allowed(r.name)) {
+    EXPECT_EQ(r.slack_ms, 0) << r.name << ": tension_min " << r.tension_min;
+    for (const auto& row : run.rows) ASSERT_GE(row.f.minCoeff(), st.f_min / 2) << r.name << " t = " << row.t;
+  }
+  // The true tension never exceeds f_max by more than the dynamics of a
+  // step can add (the request is capped at f_max; an impact adds its own).
+  EXPECT_LE(r.tension_max, st.f_max) << r.name;
+}
+
+INSTANTIATE_TEST_SUITE_P(All, FaultScenario, ::testing::ValuesIn(tendon_cli::fault_scenario_names()),
+                         [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
+
+TEST(FaultDetection, MissingReadingsRaiseAFaultForTheWholeWindow) {
+  const FaultSettings st;
+  const auto window = static_cast<std::int64_t>((st.fault_end - st.fault_start) * 1000.0 + 0.5);
+  for (const char* name : {"tension_dropout", "tension_dropout_two", "angle_dropout"}) {
+    const FaultResult r = tendon_cli::run_fault_scenario(name, st).result;
+    EXPECT_EQ(r.fault_ticks, window) << name;
+  }
+  // Plausible but wrong readings cannot be told from true ones.
+  for (const char* name : {"baseline", "tension_noise", "tension_bias", "tension_stuck"}) {
+    EXPECT_EQ(tendon_cli::run_fault_scenario(name, st).result.fault_ticks, 0) << name;
+  }
+}
+
+TEST(FaultDetection, OneLostLoadCellChangesTheMotionButKeepsEveryTendonTaut) {
+  const FaultSettings st;
+  const FaultResult base = tendon_cli::run_fault_scenario("baseline", st).result;
+  for (const char* name : {"tension_dropout", "tension_stuck"}) {
+    const FaultResult r = tendon_cli::run_fault_scenario(name, st).result;
+    EXPECT_EQ(r.slack_ms, 0) << name;
+    // The stale reading does matter (the motion differs from the fault-free
+    // run), so this test would notice a scenario that injected nothing.
+    EXPECT_GT(r.max_deviation_deg, 1.0) << name;
+    EXPECT_GE(r.tension_min, 0.75 * base.tension_min) << name;
+  }
+}
+
+// Reruns an impact scenario with the controller up to the impact, then an
+// oracle: every motor keeps the controller's last command except the motor
+// of `tendon`, which gets +rated voltage (positive voltage reels in, raising
+// the tension) from the first instant of the impact. Returns the least true
+// tension of that tendon over the impact and the 100 ms after it.
+double oracle_min_tension(double impact_torque, int tendon, int delay_ticks) {
+  const FaultSettings st;
+  tendon_cli::Setup setup = tendon_cli::make_setup(st.f_min, st.f_max, st.rule, st.rule_value, false);
+  tendon::sim::Plant<3> plant(setup.plant);
+  tendon_cli::preload(plant, setup);
+  auto controller = *tendon::JointSpaceController<3>::create(setup.tda, setup.joint_gains);
+  tendon::JointSpaceController<3>::Input in;
+  tendon::JointSpaceController<3>::Output out;
+  tendon::JointSpaceController<3>::Reference ref;
+  ref.mode = tendon::ControlMode::stiffness;
+  ref.q_d = st.target;
+  const double dt = 1e-3;
+  const auto k_on = static_cast<int>(st.fault_start / dt + 0.5);
+  for (int k = 0; k < k_on; ++k) (void)tendon::sim::tick(plant, controller, in, ref, out, dt);
+
+  Eigen::Vector4d u = out.u.cast<double>();
+  const double full = setup.plant.motors[static_cast<std::size_t>(tendon)].rated_voltage;
+  if (delay_ticks == 0) u(tendon) = full;
+  plant.set_external_torque(Eigen::Vector3d(0.0, impact_torque, 0.0));
+  double f_least = plant.state().tension(tendon);
+  for (int k = 0; k < 120; ++k) {
+    if (k == 20) plant.set_external_torque(Eigen::Vector3d::Zero());  // 20 ms, as in the scenario
+    if (k == delay_ticks) u(tendon) = full;
+    // Sub-stepped so that the oracle acts within the tick, not once per tick.
+    for (int s = 0; s < 10; ++s) {
+      plant.step(u, dt / 10);
+      f_least = std::min(f_least, plant.state().tension(tendon));
+    }
+  }
+  return f_least;
+}
+
+// The tendon that went slack under the controller in a scenario.
+int slackest_tendon(const FaultRun& run) {
+  int tendon = 0;
+  double least = 1e300;
+  for (const auto& row : run.rows) {
+    Eigen::Index i = 0;
+    const double m = row.f.minCoeff(&i);
+    if (m < least) {
+      least = m;
+      tendon = static_cast<int>(i);
+    }
+  }
+  return tendon;
+}
+
+TEST(ImpactSlack, TheHeavyImpactIsBeyondAnyCommand) {
+  const FaultSettings st;
+  const FaultRun run = tendon_cli::run_fault_scenario("impact", st);
+  ASSERT_GT(run.result.slack_ms, 0) << "the exception is no longer needed; update docs/faults.md";
+  const int tendon = slackest_tendon(run);
+  const double oracle = oracle_min_tension(0.5, tendon, 0);
+  EXPECT_LT(oracle, st.f_min / 2) << "full voltage at the impact keeps tendon " << tendon << " at " << oracle
+                                  << " N, so the slack is the controller's doing";
+}
+
+// The light impact's slack is the controller's, not physics: full voltage
+// one tick after the impact (what a 1 kHz controller could do at best)
+// keeps the tendon taut. docs/faults.md states this as a known limit of
+// the linear law (30) at these gains; this test keeps that statement true.
+TEST(ImpactSlack, TheLightImpactCouldBeRiddenOutOneTickLate) {
+  const FaultSettings st;
+  const FaultRun run = tendon_cli::run_fault_scenario("impact_light", st);
+  ASSERT_GT(run.result.slack_ms, 0) << "the controller now rides it out; update docs/faults.md and slack_allowed()";
+  const int tendon = slackest_tendon(run);
+  EXPECT_GT(oracle_min_tension(0.05, tendon, 1), st.f_min / 2);
+  // and the heavy impact stays beyond reach even with no delay at all.
+  EXPECT_LT(oracle_min_tension(0.5, slackest_tendon(tendon_cli::run_fault_scenario("impact", st)), 0), st.f_min / 2);
+}
+
+}  // namespace
