@@ -40,6 +40,10 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     g.integrator_limit = std::abs(rd.scalar<S>(S(0.05)));
   }
   if (rd.flag()) {
+    g.lock_gain = std::abs(rd.scalar<S>(S(3e4)));
+    g.slack_guard_gain = std::abs(rd.scalar<S>(S(2)));
+  }
+  if (rd.flag()) {
     g.max_tension_reading = rd.scalar<S>(S(1000));
     g.max_velocity_reading = rd.scalar<S>(S(10));
     g.max_angle_reading = rd.scalar<S>(S(10));

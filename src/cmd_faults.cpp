@@ -36,6 +36,14 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       ->transform(CLI::CheckedTransformer(std::map<std::string, GainRule>{{"tension-gain", GainRule::tension_gain},
                                                                           {"fastest-pole", GainRule::fastest_pole}}))
       ->capture_default_str();
+  cmd->add_option("--slack-guard", a->st.slack_guard,
+                  "Slack guard gain [V/N]: extra pull on a tendon read below f_min (0: the law as written)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--lock-pole", a->st.lock_pole,
+                  "Actuator lock when the tension loop cannot run: lock_gain = kd * this [rad/s] (0: release to 0 V)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--pole", a->st.rule_value, "The gain rule's target pole [rad/s]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -53,6 +53,11 @@ Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, b
   g.stiffness = kStiffness;
   g.u_max = cfg.motors[0].rated_voltage;
   g.dt = 1e-3;
+  // Actuator lock for when the tension loop cannot run: its slow pole at
+  // about 100 rad/s, well below the motor's mechanical pole (341 rad/s).
+  // It never acts in a fault-free run.
+  constexpr double kLockPole = 100.0;  // [rad/s]
+  g.lock_gain = m.kd * kLockPole;
   Gains jg = g, tg = g;
   jg.kp = choice.kp_joint;
   jg.kp_internal = choice.kp_internal;

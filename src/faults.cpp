@@ -141,6 +141,8 @@ const Scenario& find(const std::vector<Scenario>& all, const std::string& name) 
 
 FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<FaultRow>* baseline) {
   Setup setup = make_setup(st.f_min, st.f_max, st.rule, st.rule_value, false);
+  setup.joint_gains.slack_guard_gain = st.slack_guard;
+  setup.joint_gains.lock_gain = setup.joint_gains.kd * st.lock_pole;
   sc.configure(setup);
   Plant plant(setup.plant);
   preload(plant, setup);
@@ -280,6 +282,8 @@ nlohmann::json settings_json(const FaultSettings& s) {
           {"f_max", s.f_max},
           {"gain_rule", rule_name(s.rule)},
           {"pole", s.rule_value},
+          {"slack_guard_gain", s.slack_guard},
+          {"lock_pole", s.lock_pole},
           {"slack_threshold", s.f_min / 2},
           {"recovery_band_deg", s.band * s.target.cwiseAbs().maxCoeff() / kDeg},
           {"settle_hold", s.settle_hold},

@@ -222,6 +222,76 @@ TEST(Controllers, FaultHoldDecaysAndRecovers) {
   EXPECT_LT((out.u - u_good).norm(), 1e-12);
 }
 
+TEST(Controllers, ActuatorLockHoldsWhereTheTensionLoopCannotRun) {
+  const Tda tda = r2_tda();
+  Gains g = test_gains();
+  g.lock_gain = 3e4;  // [V/m]
+  auto js = *tendon::JointSpaceController<3>::create(tda, g);
+  Input good;
+  good.tension << 20, 30, 25, 25;
+  Reference r;
+  r.q_d << 0.0, 0.5, 0.5;
+  Output out;
+  (void)js.update(good, r, out);
+  const Eigen::Vector4d u_good = out.u;
+  ASSERT_GT(u_good.norm(), 0.0);
+  // Two lost load cells, the actuators moving: u = u0 - lock_gain dx - kd xdot,
+  // dx integrated from the velocity readings since the lock began.
+  Input bad = good;
+  bad.tension(0) = std::numeric_limits<double>::quiet_NaN();
+  bad.tension(3) = std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Vector4d v(1e-4, -2e-4, 3e-4, 0.0);  // [m/s]
+  bad.actuator_velocity = v;
+  Eigen::Vector4d dx = Eigen::Vector4d::Zero();
+  for (int k = 1; k <= 50; ++k) {
+    ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
+    dx += g.dt * v;
+    const Eigen::Vector4d want = (u_good - g.lock_gain * dx - g.kd * v).cwiseMax(-g.u_max).cwiseMin(g.u_max);
+    ASSERT_LT((out.u - want).norm(), 1e-9) << "tick " << k;
+  }
+  // A bad velocity reading as well: no position to hold, the command decays.
+  Input worse = bad;
+  worse.actuator_velocity(1) = std::numeric_limits<double>::infinity();
+  const Eigen::Vector4d before = out.u;
+  EXPECT_EQ(js.update(worse, r, out), ControlStatus::sensor_fault);
+  EXPECT_LT((out.u - std::exp(-g.dt / g.fault_decay_time) * before).norm(), 1e-12);
+  // Sane again: the law resumes as if nothing happened; a new lock starts afresh.
+  EXPECT_EQ(js.update(good, r, out), ControlStatus::ok);
+  EXPECT_LT((out.u - u_good).norm(), 1e-12);
+  bad.actuator_velocity.setZero();
+  EXPECT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
+  EXPECT_LT((out.u - u_good).norm(), 1e-12);
+}
+
+TEST(Controllers, SlackGuardAddsPullOnlyBelowFmin) {
+  const Tda tda = r2_tda();
+  Gains g = test_gains();
+  auto plain_js = *tendon::JointSpaceController<3>::create(tda, g);
+  auto plain_ts = *tendon::TendonSpaceController<3>::create(tda, g);
+  g.slack_guard_gain = 2.0;  // [V/N]
+  auto guarded_js = *tendon::JointSpaceController<3>::create(tda, g);
+  auto guarded_ts = *tendon::TendonSpaceController<3>::create(tda, g);
+  const double f_min = tda.limits().f_min;
+  Reference r;
+  r.q_d << 0.0, 0.5, 0.5;
+  Input in;
+  in.tension << 20, f_min - 3.0, 25, f_min + 1.0;  // tendon 1 below f_min
+  Output a, b;
+  Eigen::Vector4d extra = Eigen::Vector4d::Zero();
+  extra(1) = 2.0 * 3.0;
+  (void)plain_js.update(in, r, a);
+  (void)guarded_js.update(in, r, b);
+  EXPECT_LT((b.u - a.u - extra).norm(), 1e-12);
+  (void)plain_ts.update(in, r, a);
+  (void)guarded_ts.update(in, r, b);
+  EXPECT_LT((b.u - a.u - extra).norm(), 1e-12);
+  // Every tension at or above f_min: the law as written.
+  in.tension(1) = f_min;
+  (void)plain_js.update(in, r, a);
+  (void)guarded_js.update(in, r, b);
+  EXPECT_EQ(a.u, b.u);
+}
+
 TEST(Controllers, IntegratorIsOffByDefaultAndBounded) {
   const Tda tda = r2_tda();
   Gains g = test_gains();

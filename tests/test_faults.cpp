@@ -2,12 +2,12 @@
 // on the simulated R2 finger never sends a non-finite command, never asks
 // the tendons for a tension outside [f_min, f_max], recovers from every
 // transient fault, and lets no tendon go slack except where no command
-// could prevent it, or where docs/faults.md states the gap. The exceptions
-// are shown, not assumed: the impacts are rerun with an oracle that drives
-// the slackening tendon's motor at full rated voltage from the instant of
-// the impact (more than any controller can do: it sees the impact a tick
-// late). Under the heavy impact the tendon still goes slack; under the
-// light one it does not, which makes that slack the law's limit.
+// could prevent it. The exception is shown, not assumed: the impacts are
+// rerun with an oracle that drives the slackening tendon's motor at full
+// rated voltage from the instant of the impact (more than any controller
+// can do: it sees the impact a tick late). Under the heavy impact the
+// tendon still goes slack; under the light one it does not, and neither
+// does it under the controller with its slack guard.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -27,14 +27,9 @@ using tendon_cli::FaultResult;
 using tendon_cli::FaultRun;
 using tendon_cli::FaultSettings;
 
-// Scenarios in which a tendon may go slack, and why (docs/faults.md): the
-// heavy impact, because the oracle below shows no command can prevent it;
-// the light impact, a limit of the linear law at these gains (the oracle
-// shows a command exists); two load cells lost at once, a stated design
-// choice (the actuators are released rather than driven blind).
-bool slack_allowed(const std::string& name) {
-  return name == "impact" || name == "impact_light" || name == "tension_dropout_two";
-}
+// The one scenario in which a tendon may go slack (docs/faults.md): the
+// heavy impact, because the oracle below shows no command can prevent it.
+bool slack_allowed(const std::string& name) { return name == "impact"; }
 
 class FaultScenario : public ::testing::TestWithParam<std::string> {};
 
@@ -169,18 +164,28 @@ TEST(ImpactSlack, TheHeavyImpactIsBeyondAnyCommand) {
                                   << " N, so the slack is the controller's doing";
 }
 
-// The light impact's slack is the controller's, not physics: full voltage
+// The light impact's slack is the linear law's, not physics: full voltage
 // one tick after the impact (what a 1 kHz controller could do at best)
-// keeps the tendon taut. docs/faults.md states this as a known limit of
-// the linear law (30) at these gains; this test keeps that statement true.
-TEST(ImpactSlack, TheLightImpactCouldBeRiddenOutOneTickLate) {
-  const FaultSettings st;
-  const FaultRun run = tendon_cli::run_fault_scenario("impact_light", st);
-  ASSERT_GT(run.result.slack_ms, 0) << "the controller now rides it out; update docs/faults.md and slack_allowed()";
-  const int tendon = slackest_tendon(run);
-  EXPECT_GT(oracle_min_tension(0.05, tendon, 1), st.f_min / 2);
-  // and the heavy impact stays beyond reach even with no delay at all.
-  EXPECT_LT(oracle_min_tension(0.5, slackest_tendon(tendon_cli::run_fault_scenario("impact", st)), 0), st.f_min / 2);
+// keeps the tendon taut, and so does the slack guard; without the guard the
+// tendon goes slack.
+TEST(ImpactSlack, TheSlackGuardRidesOutTheLightImpact) {
+  FaultSettings st;
+  const FaultRun guarded = tendon_cli::run_fault_scenario("impact_light", st);
+  EXPECT_EQ(guarded.result.slack_ms, 0);
+  st.slack_guard = 0;
+  const FaultRun plain = tendon_cli::run_fault_scenario("impact_light", st);
+  EXPECT_GT(plain.result.slack_ms, 0) << "the law alone now rides it out; docs/faults.md says otherwise";
+  EXPECT_GT(oracle_min_tension(0.05, slackest_tendon(plain), 1), st.f_min / 2);
+}
+
+// With two load cells lost the tension loop cannot run; releasing the
+// actuators lets the preload back-drive them and the tendons go slack,
+// locking them keeps the tensions.
+TEST(FaultHold, TheActuatorLockKeepsTwoLostLoadCellsTaut) {
+  FaultSettings st;
+  EXPECT_EQ(tendon_cli::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 0);
+  st.lock_pole = 0;
+  EXPECT_GT(tendon_cli::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 100);
 }
 
 }  // namespace

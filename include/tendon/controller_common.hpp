@@ -112,12 +112,32 @@ struct ControllerGains {
   ///   zero-torque preload, and the tension loop runs on (a bad velocity
   ///   reading counts as zero);
   /// - otherwise (two or more load cells bad; a load cell and an angle or
-  ///   the reference bad; a load cell bad in torque mode; any fault before
-  ///   the first sane tick): the last command decays towards zero volts
-  ///   with this time constant.
+  ///   the reference bad; a load cell bad in torque mode), with the
+  ///   velocity readings sane and lock_gain > 0: the actuators are locked
+  ///   where they were at the first such tick (see lock_gain);
+  /// - otherwise (also any fault before the first sane tick): the last
+  ///   command decays towards zero volts with this time constant.
   /// The integrator is frozen on faulty ticks; the law resumes on the first
   /// sane tick.
   Scalar fault_decay_time = Scalar(0.02);
+  /// Position gain of the actuator lock [V/m]: when the tension loop cannot
+  /// run (two load cells lost, say) each actuator is held where it was at
+  /// the first such tick, u_i = u0_i - lock_gain dx_i - kd xdot_i, with u0
+  /// the last good command and dx_i the actuator displacement since then,
+  /// integrated from the velocity readings. Holding the actuators holds
+  /// the tendon lengths and so, roughly, the tensions, instead of letting
+  /// the preload back-drive the motors. With kd = G(0)^-1 (the usual
+  /// choice), lock_gain = kd w puts the slow pole of the locked motor near
+  /// w for w well below the motor's mechanical pole. 0 (the default)
+  /// turns the lock off: the command then decays to zero volts.
+  Scalar lock_gain = Scalar(0);
+  /// Slack guard [V/N]: a tendon whose tension reading is below f_min gets
+  /// slack_guard_gain (f_min - f_i) more pull on top of the law. It acts
+  /// only while a tension is below the limit the TDA keeps every request
+  /// above, so it leaves the law's steady state and its analysis alone and
+  /// answers a sudden unloading (an impact) harder than the linear law at
+  /// its gains can. 0 (the default) is the paper's law as written.
+  Scalar slack_guard_gain = Scalar(0);
 };
 
 /// Sensor readings of one tick.
@@ -163,12 +183,12 @@ class ControllerCore {
   static ControllerConfigStatus check(const Gains& g) noexcept {
     const Scalar scalars[] = {g.kp, g.kp_internal, g.kd, g.u_max, g.dt, g.ki, g.integrator_limit,
                               g.max_tension_reading, g.max_velocity_reading, g.max_angle_reading,
-                              g.fault_decay_time};
+                              g.fault_decay_time, g.lock_gain, g.slack_guard_gain};
     for (Scalar s : scalars)
       if (!std::isfinite(s)) return ControllerConfigStatus::not_finite;
     if (!all_finite(g.stiffness)) return ControllerConfigStatus::not_finite;
     if (g.kp < Scalar(0) || g.kp_internal < Scalar(0) || g.kd < Scalar(0) || g.ki < Scalar(0) ||
-        g.stiffness.minCoeff() < Scalar(0))
+        g.lock_gain < Scalar(0) || g.slack_guard_gain < Scalar(0) || g.stiffness.minCoeff() < Scalar(0))
       return ControllerConfigStatus::negative_gain;
     if (!(g.u_max > Scalar(0))) return ControllerConfigStatus::bad_voltage_limit;
     if (!(g.dt > Scalar(0))) return ControllerConfigStatus::bad_period;
@@ -189,6 +209,7 @@ class ControllerCore {
     last_u_.setZero();
     last_tau_d_.setZero();
     last_tension_.setZero();
+    locked_ = false;
     primed_ = false;
   }
 
@@ -250,6 +271,7 @@ class ControllerCore {
     const bool sane = bad_tensions == 0 && !bad_velocity && !bad_angle;
     if (sane && ref_ok) {
       primed_ = true;
+      locked_ = false;
       return Tick::normal;
     }
     fault_status_ = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
@@ -258,8 +280,15 @@ class ControllerCore {
     // stiffness law's position feedback (through the finger) still closes
     // the loop around it, so the law must keep running in full: this needs
     // sane angles, a sane reference and stiffness mode.
-    if (primed_ && bad_tensions <= kMaxStale && !bad_angle && ref_ok && ref.mode == ControlMode::stiffness)
+    if (primed_ && bad_tensions <= kMaxStale && !bad_angle && ref_ok && ref.mode == ControlMode::stiffness) {
+      locked_ = false;
       return Tick::stale;
+    }
+    if (primed_ && !bad_velocity && gains_.lock_gain > Scalar(0)) {
+      lock(in, out);
+      return Tick::held;
+    }
+    locked_ = false;
     hold(out, fault_status_);
     return Tick::held;
   }
@@ -277,6 +306,14 @@ class ControllerCore {
                                               integral_);
     if (all_finite(tau)) last_tau_d_ = tau;
     return tau;
+  }
+
+  /// Adds the slack guard (ControllerGains::slack_guard_gain) to u for
+  /// every tendon whose tension reading (as used) is below f_min.
+  void guard(const Input& in, Scalar f_min, Output& out) const noexcept {
+    if (!(gains_.slack_guard_gain > Scalar(0))) return;
+    for (int i = 0; i < N + 1; ++i)
+      out.u(i) += gains_.slack_guard_gain * std::max(Scalar(0), f_min - in.tension(i));
   }
 
   /// Clamps u to the rated voltage, records it as the last good command,
@@ -334,6 +371,26 @@ class ControllerCore {
     out.status = status;
   }
 
+  // Actuator lock (see ControllerGains::lock_gain): a position loop on the
+  // displacement since the lock began, integrated from the (sane) velocity
+  // readings, around the last good command.
+  void lock(const Input& in, Output& out) noexcept {
+    if (!locked_) {
+      locked_ = true;
+      lock_u0_ = last_u_;
+      lock_dx_.setZero();
+    }
+    lock_dx_ += gains_.dt * in.actuator_velocity;
+    TendonVector u = lock_u0_ - gains_.lock_gain * lock_dx_ - gains_.kd * in.actuator_velocity;
+    // Finite by the accepted readings and gains unless gain * reading
+    // overflows; then release instead.
+    if (!all_finite(u)) u = last_u_ * hold_decay_;
+    out.u = u.cwiseMax(-gains_.u_max).cwiseMin(gains_.u_max);
+    last_u_ = out.u;
+    out.saturated = 0;
+    out.status = fault_status_;
+  }
+
   static bool within(Scalar v, Scalar limit) noexcept { return std::abs(v) <= limit; }  // false for NaN too
 
   Gains gains_;
@@ -342,7 +399,10 @@ class ControllerCore {
   TendonVector last_u_ = TendonVector::Zero();
   JointVector last_tau_d_ = JointVector::Zero();
   TendonVector last_tension_ = TendonVector::Zero();
+  TendonVector lock_u0_ = TendonVector::Zero();
+  TendonVector lock_dx_ = TendonVector::Zero();
   ControlStatus fault_status_ = ControlStatus::sensor_fault;
+  bool locked_ = false;
   bool primed_ = false;
 };
 

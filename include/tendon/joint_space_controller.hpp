@@ -52,6 +52,7 @@ class JointSpaceController {
     e.template head<N>() *= g.kp;
     e(N) *= g.kp_internal;
     out.u = -(map.P().transpose() * e) - g.kd * in.actuator_velocity;
+    core_.guard(in, tda_.limits().f_min, out);
     core_.finish(in, ref, out, tick);
     return out.status;
   }

@@ -43,6 +43,7 @@ class TendonSpaceController {
     // (20): P^-1 (alpha tau_d; t_d) is exactly the TDA's f = alpha v + t w.
     out.f_d = out.tda.f;
     out.u = -g.kp * (in.tension - out.f_d) - g.kd * in.actuator_velocity;
+    core_.guard(in, tda_.limits().f_min, out);
     core_.finish(in, ref, out, tick);
     return out.status;
   }
