@@ -7,7 +7,10 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 set(TENDON_FUZZ_SECONDS 15 CACHE STRING "Length of each harness's ctest run [s]")
-set(TENDON_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+# Long runs go about 50 times faster with UBSan alone (the harnesses check
+# their invariants themselves): -DTENDON_FUZZ_SANITIZERS=undefined.
+set(TENDON_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers besides fuzzer for the harnesses")
+set(TENDON_FUZZ_FLAGS -fsanitize=fuzzer,${TENDON_FUZZ_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
 
 # tendon_add_fuzzer(<name> <source> [definitions...])
 function(tendon_add_fuzzer name source)
