@@ -10,7 +10,7 @@
 // - ok / scaled: f_min <= f <= f_max exactly and R f = alpha tau* to within
 //   a rounding allowance; ok means alpha = 1;
 // - invalid_input: alpha = 0, f = t w with min f = f_min; only for a torque
-//   that is not finite or that overflows v = R^+ tau*;
+//   that is not finite or that overflows v = R^+ tau* or u = v / w;
 // - exact never reports capped.
 #include <cmath>
 #include <cstdint>
@@ -80,15 +80,17 @@ void check_tda(Reader& rd) {
   if (kAlgorithm == tendon::Algorithm::exact)
     TENDON_FUZZ_CHECK(st != tendon::SolveStatus::capped, "exact reported capped");
 
-  // v = R^+ tau* in double: overflowing in S is what invalid_input is for.
+  // v = R^+ tau* and u_i = v_i / w_i in double: either overflowing in S is
+  // what invalid_input is for (u comes first on a map with a small w_i).
   const Eigen::Vector3d tau_d = tau.template cast<double>();
   const Eigen::Vector4d v = map->pseudo_inverse().template cast<double>() * tau_d;
+  const Eigen::Vector4d u = v.cwiseQuotient(map->W().transpose().template cast<double>());
   const double big = static_cast<double>(std::numeric_limits<S>::max()) / 1e3;
-  const bool solvable = tau_d.allFinite() && v.allFinite() && v.cwiseAbs().maxCoeff() < big;
+  const bool solvable = tau_d.allFinite() && u.allFinite() && u.cwiseAbs().maxCoeff() < big;
   if (!tau_d.allFinite()) TENDON_FUZZ_CHECK(st == tendon::SolveStatus::invalid_input, "non-finite torque gave %s", name);
   if (kAlgorithm == tendon::Algorithm::exact && solvable)
-    TENDON_FUZZ_CHECK(st != tendon::SolveStatus::invalid_input, "finite torque (|v| %g) refused",
-                      v.cwiseAbs().maxCoeff());
+    TENDON_FUZZ_CHECK(st != tendon::SolveStatus::invalid_input, "finite torque (|u| %g) refused",
+                      u.cwiseAbs().maxCoeff());
 
   const double f_min = static_cast<double>(lim.f_min), f_max = static_cast<double>(lim.f_max);
   const Eigen::Vector4d f = r.f.template cast<double>();

@@ -264,26 +264,41 @@ class Checker {
     const auto& map = ctl.tda().map();
     const auto lim = ctl.tda().limits();
     const auto in = fw::sensor_sample<S>(k % fw::kSensorSamples);
-    const bool readings_ok = tendon::detail::all_finite(in.tension);
+    // A NaN load cell is replaced by its last good reading (the controller
+    // then runs the whole law on it); with more than one, or before any
+    // good tick, the last command decays.
+    int bad = 0;
+    TendonVector used = in.tension;
+    for (int i = 0; i < 4; ++i) {
+      if (std::isfinite(in.tension(i))) {
+        last_tension_(i) = in.tension(i);
+      } else {
+        used(i) = last_tension_(i);
+        ++bad;
+      }
+    }
     expect(tendon::detail::all_finite(out.u), "u finite");
     expect(out.u.cwiseAbs().maxCoeff() <= g.u_max, "|u| <= u_max");
-    if (!readings_ok) {
-      expect(out.status == tendon::ControlStatus::sensor_fault, "a NaN reading is a sensor fault");
+    if (bad > 0) expect(out.status == tendon::ControlStatus::sensor_fault, "a NaN reading is a sensor fault");
+    if (bad > 1 || (bad == 1 && !primed_)) {
       const S decay = std::exp(-g.dt / g.fault_decay_time);
       expect((out.u - decay * prev_u_).cwiseAbs().maxCoeff() <= tolerance(Kind::command),
              "fault hold: the last command decays");
       prev_u_ = out.u;
       return;
     }
-    expect(out.status == tendon::ControlStatus::ok || out.status == tendon::ControlStatus::scaled,
-           "a good reading is served (ok or scaled)");
+    if (bad == 0) {
+      primed_ = true;
+      expect(out.status == tendon::ControlStatus::ok || out.status == tendon::ControlStatus::scaled,
+             "a good reading is served (ok or scaled)");
+    }
     expect(tendon::detail::all_finite(out.f_d) && tendon::detail::all_finite(out.tau_d), "f_d, tau_d finite");
     expect(out.f_d.minCoeff() >= lim.f_min && out.f_d.maxCoeff() <= lim.f_max, "f_min <= f_d <= f_max");
     const JointVector spring = -g.stiffness.cwiseProduct(in.joint_angle - loop.reference().q_d);
     expect((out.tau_d - spring).cwiseAbs().maxCoeff() <= g.integrator_limit + tolerance(Kind::torque),
            "tau_d = (22) + a bounded integral");
     // (30): u = -P^T K_p (P f - (alpha tau_d; t_d)) - k_d xdot.
-    TendonVector e = map.P() * in.tension;
+    TendonVector e = map.P() * used;  // (4), on the readings the law uses
     e.head(3) -= out.tda.alpha * out.tau_d;
     e(3) -= out.tda.t;
     e.head(3) *= g.kp;
@@ -334,6 +349,8 @@ class Checker {
   std::uint32_t worst_tick_insns_ = 0;
   std::uint32_t worst_fault_insns_ = 0;
   TendonVector prev_u_ = TendonVector::Zero();
+  TendonVector last_tension_ = TendonVector::Zero();
+  bool primed_ = false;
   Output ticks_[fw::kScenarioTicks];
   int next_ = 0;
   int compared_ = 0;

@@ -37,7 +37,7 @@ namespace tendon {
 /// - status invalid_input: alpha = 0, t = f_min / min w, f = t w (so
 ///   min f = f_min and, by (15), max f <= f_max), iterations = 0. It is
 ///   returned for a torque holding a NaN or an infinity, and also for a
-///   finite torque so large that v = R^+ tau* overflows (|tau*| of the
+///   finite torque so large that v = R^+ tau* or u_i = v_i / w_i overflows (|tau*| of the
 ///   order of 1e306 N·m in double, 1e36 N·m in float, for centimetre
 ///   radii). Any smaller finite torque gets a finite, in-bounds answer from
 ///   exact (alpha then is tiny: the direction of tau* is kept, unless alpha
