@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "tendon/detail/tda_exact.hpp"
 #include "tendon/detail/tda_tables.hpp"
 
 namespace tendon::detail {
@@ -179,6 +180,19 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
   // Only a torque near the overflow threshold can make the tableau
   // non-finite; it gets the safe output rather than NaNs.
   if (!all_finite(f) || !std::isfinite(t)) return tb.invalid(out);
+  // A tableau can lose the problem to rounding altogether: in float, with
+  // limits many orders of magnitude below |R^+ tau*| (f_max = 1e-8 N
+  // against 2 N·m, found by fuzzing), it ends at a vertex that is not
+  // one, far outside the box. The closed form answers instead; pivots
+  // still counts the simplex's work. Ordinary pivot rounding (tens of
+  // ulps) stays far below this allowance.
+  const Scalar gross = Scalar(1024) * eps<Scalar>() *
+                       (tb.f_max + (alpha * v).cwiseAbs().maxCoeff() + std::abs(t) * tb.w.maxCoeff());
+  if (optimal && (f.minCoeff() < tb.f_min - gross || f.maxCoeff() > tb.f_max + gross)) {
+    const SolveStatus st = solve_exact(tb, tau, out);
+    out.iterations = pivots;
+    return st;
+  }
   // At the optimum f meets the bounds up to the rounding of the pivots
   // (which, unlike the closed forms, can reach tens of ulps of |alpha v|):
   // accept() clamps it. Only the pivot bound, never reached in the tests,
