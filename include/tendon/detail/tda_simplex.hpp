@@ -183,11 +183,13 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
   // A tableau can lose the problem to rounding altogether: in float, with
   // limits many orders of magnitude below |R^+ tau*| (f_max = 1e-8 N
   // against 2 N·m, found by fuzzing), it ends at a vertex that is not
-  // one, far outside the box. The closed form answers instead; pivots
-  // still counts the simplex's work. Ordinary pivot rounding (tens of
-  // ulps) stays far below this allowance.
-  const Scalar gross = Scalar(1024) * eps<Scalar>() *
-                       (tb.f_max + (alpha * v).cwiseAbs().maxCoeff() + std::abs(t) * tb.w.maxCoeff());
+  // one, far outside the box; or, with f_max far above the tensions in
+  // play (1e14 N against 20 N), it keeps too few bits of them. The closed
+  // form answers instead; pivots still counts the simplex's work. The
+  // allowance is relative to the terms that form f, not to f_max; ordinary
+  // pivot rounding (tens of ulps of them) stays far below it.
+  const Scalar gross =
+      Scalar(1024) * eps<Scalar>() * ((alpha * v).cwiseAbs().maxCoeff() + std::abs(t) * tb.w.maxCoeff());
   if (optimal && (f.minCoeff() < tb.f_min - gross || f.maxCoeff() > tb.f_max + gross)) {
     const SolveStatus st = solve_exact(tb, tau, out);
     out.iterations = pivots;
