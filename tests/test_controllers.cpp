@@ -186,15 +186,25 @@ TEST(Controllers, BadGainsAreRefused) {
   EXPECT_EQ(st, tendon::ControllerConfigStatus::bad_period);
 }
 
+// The sane readings and stiffness reference the fault tests start from.
+Input sane_input() {
+  Input in;
+  in.tension << 20, 30, 25, 25;
+  return in;
+}
+Reference sane_reference() {
+  Reference r;
+  r.q_d << 0.0, 0.5, 0.5;
+  return r;
+}
+
 TEST(Controllers, FaultHoldDecaysAndRecovers) {
   const Tda tda = r2_tda();
   Gains g = test_gains();
   g.fault_decay_time = 0.01;
   auto js = *tendon::JointSpaceController<3>::create(tda, g);
-  Input good;
-  good.tension << 20, 30, 25, 25;
-  Reference r;
-  r.q_d << 0.0, 0.5, 0.5;
+  const Input good = sane_input();
+  const Reference r = sane_reference();
   Output out;
   (void)js.update(good, r, out);
   const Eigen::Vector4d u_good = out.u;
@@ -227,10 +237,8 @@ TEST(Controllers, ActuatorLockHoldsWhereTheTensionLoopCannotRun) {
   Gains g = test_gains();
   g.lock_gain = 3e4;  // [V/m]
   auto js = *tendon::JointSpaceController<3>::create(tda, g);
-  Input good;
-  good.tension << 20, 30, 25, 25;
-  Reference r;
-  r.q_d << 0.0, 0.5, 0.5;
+  const Input good = sane_input();
+  const Reference r = sane_reference();
   Output out;
   (void)js.update(good, r, out);
   const Eigen::Vector4d u_good = out.u;
