@@ -275,7 +275,10 @@ class ControllerCore {
       return Tick::normal;
     }
     fault_status_ = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
-    if (primed_ && bad_tensions == 0) return Tick::preload;
+    if (primed_ && bad_tensions == 0) {
+      locked_ = false;  // a later lock starts afresh: dx was not integrated meanwhile
+      return Tick::preload;
+    }
     // A stale load cell leaves its actuator without tension feedback; the
     // stiffness law's position feedback (through the finger) still closes
     // the loop around it, so the law must keep running in full: this needs
