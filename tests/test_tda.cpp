@@ -166,6 +166,33 @@ TEST(TdaR2, SaturatedTorqueIsScaledKeepingItsDirection) {
   EXPECT_NEAR(alpha[0], alpha[2], 1e-12);
 }
 
+// Fuzz findings: limits many orders of magnitude from the torque made the
+// simplex tableau stop far outside the box (status ok, R f != alpha tau*).
+// The simplex now answers with the closed form there; without that these
+// fail on the equality.
+TEST(TdaR2, SimplexKeepsTheAnswerWhenLimitsAndTorqueDifferByManyOrders) {
+  {
+    const auto map = *tendon::presets::r2_index<float>();
+    const auto simplex = TensionDistribution3f::create(map, {5.48442666e-19f, 9.99999994e-09f}, Algorithm::simplex);
+    const auto exact = TensionDistribution3f::create(map, {5.48442666e-19f, 9.99999994e-09f}, Algorithm::exact);
+    const Eigen::Vector3f tau(-1.99987602f, 0.0f, 0.0f);
+    const auto r = simplex->solve(tau);
+    const auto e = exact->solve(tau);
+    EXPECT_EQ(r.status, SolveStatus::scaled);
+    EXPECT_EQ(r.alpha, e.alpha);
+    EXPECT_LT((map.R() * r.f - r.alpha * tau).cwiseAbs().maxCoeff(), 1e-12f);
+  }
+  {
+    const auto map = r2();
+    const auto simplex = TensionDistribution3d::create(map, {19.9998474, 1e14}, Algorithm::simplex);
+    const Eigen::Vector3d tau(0.177728653, 0.0, 0.0);
+    const auto r = simplex->solve(tau);
+    EXPECT_EQ(r.status, SolveStatus::ok);
+    EXPECT_LT((map.R() * r.f - tau).cwiseAbs().maxCoeff(), 1e-10);
+    EXPECT_GE(r.f.minCoeff(), 19.9998474);
+  }
+}
+
 TEST(TdaR2, ExactReportsOneIteration) {
   const auto tda = TensionDistribution3d::create(r2(), {8.9, 178.0});
   EXPECT_EQ(tda->solve(Eigen::Vector3d(0.1, 0.2, 0.3)).iterations, 1);
