@@ -123,7 +123,16 @@ void check_tda(Reader& rd) {
   const double sub = static_cast<double>(std::numeric_limits<S>::denorm_min());
   const double floor = 16.0 * sub * R.template cast<double>().cwiseAbs().rowwise().sum().maxCoeff() +
                        16.0 * sub * tau_d.cwiseAbs().maxCoeff() + 4.0 * std::numeric_limits<double>::denorm_min();
-  const double tol = 64.0 * eps * cond * cond * svd.singularValues()(0) * terms + floor;
+  // The simplex's own f can lie outside the box by up to 1024 ulps of the
+  // terms that form it before it hands over to the closed form (its
+  // contract, include/tendon/tension_distribution.hpp); the clamp's move
+  // then shows in R f through R's largest row sum.
+  const double w_max = static_cast<double>(map->W().maxCoeff());
+  const double clamp = kAlgorithm == tendon::Algorithm::simplex
+                           ? 1024.0 * eps * (alpha * v.cwiseAbs().maxCoeff() + std::abs(static_cast<double>(r.t)) * w_max) *
+                                 R.template cast<double>().cwiseAbs().rowwise().sum().maxCoeff()
+                           : 0.0;
+  const double tol = 64.0 * eps * cond * cond * svd.singularValues()(0) * terms + floor + clamp;
   const Eigen::Vector3d err = R.template cast<double>() * f - alpha * tau_d;
   TENDON_FUZZ_CHECK(err.cwiseAbs().maxCoeff() <= tol, "|R f - alpha tau*| = %g > %g (%s, alpha %g, cond %g)",
                     err.cwiseAbs().maxCoeff(), tol, name, alpha, cond);

@@ -138,6 +138,15 @@ std::string describe_map_fault(const MapSource& src, const char* status) {
     return os.str();
   }
   if (st == "not_finite") return where(src, first) + ": R holds a value that is not finite";
+  if (st == "out_of_range") {
+    std::ostringstream os;
+    os << where(src, first);
+    if (last != first) os << "-" << last;
+    const double r_max = r.cwiseAbs().maxCoeff();
+    os << ": radii out of range: the largest |radius| is " << r_max << " m, so R R^T "
+       << (r_max > 1.0 ? "overflows" : "underflows") << " (radii are in metres)";
+    return os.str();
+  }
   return where(src, first) + ": map refused (" + st + ")";
 }
 

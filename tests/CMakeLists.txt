@@ -54,6 +54,9 @@ if(TARGET tendon-sim)
   set_tests_properties(cli.plant PROPERTIES PASS_REGULAR_EXPRESSION "G\\(0\\) \\[m/\\(s\\*V\\)\\]")
   add_test(NAME cli.plant_json COMMAND tendon-sim plant --json)
   set_tests_properties(cli.plant_json PROPERTIES PASS_REGULAR_EXPRESSION "\"dc_gain\": 0\\.0031")
+  add_test(NAME cli.map
+    COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-map
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
 endif()
 
 # Tension distribution. GLPK (Debian's libglpk-dev) is the LP cross-check.

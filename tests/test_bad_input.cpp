@@ -781,7 +781,7 @@ TEST(MapBadInput, ExtremeMagnitudesAreRefusedOrGiveAFiniteMap) {
       ADD_FAILURE() << s << " accepted";
       continue;
     }
-    EXPECT_NE(st, MapStatus::ok);
+    EXPECT_EQ(st, MapStatus::out_of_range) << s;
   }
   // Entries at the ends of the range.
   for (double v : {std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(),
@@ -799,6 +799,49 @@ TEST(MapBadInput, ExtremeMagnitudesAreRefusedOrGiveAFiniteMap) {
   Map::RMatrix all_max = Map::RMatrix::Constant(std::numeric_limits<double>::max());
   EXPECT_NE(Map::check(all_max), MapStatus::ok);
   EXPECT_EQ(Map::check(Map::RMatrix::Constant(kNaN<double>)), MapStatus::not_finite);
+}
+
+// Maps whose R R^T is a normal number but whose LDL^T pivots (smaller by
+// about cond(R)^2) would not be: create() works on R scaled by a power of
+// two, so W and R^+ are as accurate as for the same map in metres.
+template <class S>
+void expect_scale_free(const typename tendon::TendonMap<3, S>::RMatrix& r, double tol) {
+  using Map = tendon::TendonMap<3, S>;
+  const auto ref = Map::create(r);
+  ASSERT_TRUE(ref.has_value());
+  const S row = std::sqrt(r.rowwise().squaredNorm().maxCoeff());
+  const S lo = std::sqrt(std::numeric_limits<S>::min());
+  const S hi = std::sqrt(std::numeric_limits<S>::max() / S(4));
+  for (S target : {S(1.01) * lo, S(8) * lo, S(1e3) * lo, S(0.9) * hi, S(1e-3) * hi}) {
+    const S s = target / row;
+    MapStatus st = MapStatus::ok;
+    const auto map = Map::create(r * s, &st);
+    ASSERT_TRUE(map.has_value()) << "largest row norm " << target << ": " << tendon::to_string(st);
+    EXPECT_LT((map->W() - ref->W()).cwiseAbs().maxCoeff(), tol) << target;
+    const auto pinv = (map->pseudo_inverse() * s).eval();
+    EXPECT_LT((pinv - ref->pseudo_inverse()).cwiseAbs().maxCoeff(), tol * ref->pseudo_inverse().cwiseAbs().maxCoeff())
+        << target;
+    EXPECT_TRUE(map->RRt().allFinite() && map->P_inverse().allFinite()) << target;
+  }
+  // Just outside the normal range of R R^T: refused by name.
+  for (S target : {S(0.99) * lo, S(2.01) * std::sqrt(std::numeric_limits<S>::max())}) {
+    MapStatus st = MapStatus::ok;
+    EXPECT_FALSE(Map::create(r * (target / row), &st).has_value()) << target;
+    EXPECT_EQ(st, MapStatus::out_of_range) << target;
+  }
+}
+
+TEST(MapBadInput, TinyAndHugeMapsKeepTheirNullSpaceAndPseudoInverse) {
+  const auto r2 = tendon::presets::r2_index_radii<double>();
+  expect_scale_free<double>(r2, 1e-12);
+  // An ill-conditioned one (cond(R) about 114, null vector (0.55, 0.56,
+  // 0.52, 0.32)): its smallest pivot is about 1e4 times below its largest.
+  tendon::TendonMap<3, double>::RMatrix ill;
+  ill << 1.0, -1.0, 0.02, 0.01,  //
+      1.0, -0.97, 0.0, -0.01,    //
+      0.0, 0.5, -0.6, 0.1;
+  expect_scale_free<double>(ill, 1e-10);
+  expect_scale_free<float>(tendon::presets::r2_index_radii<float>(), 1e-5);
 }
 
 TEST(MapBadInput, FloatMapAtTheEdgesOfItsRange) {

@@ -253,7 +253,8 @@ TEST(RejectedMap, ZeroNullSpaceElementIsRefused) {
 }
 
 TEST(MapStatus, EveryValueHasAName) {
-  for (auto s : {MapStatus::ok, MapStatus::not_finite, MapStatus::rank_deficient, MapStatus::not_tendon_controllable}) {
+  for (auto s : {MapStatus::ok, MapStatus::not_finite, MapStatus::rank_deficient, MapStatus::not_tendon_controllable,
+                 MapStatus::out_of_range}) {
     EXPECT_STRNE(tendon::to_string(s), "unknown");
   }
 }

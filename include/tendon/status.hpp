@@ -12,6 +12,7 @@ enum class MapStatus {
   not_finite,               ///< R holds a NaN or an infinity
   rank_deficient,           ///< R is not full row rank
   not_tendon_controllable,  ///< the null space of R has no all-positive vector (Kobayashi et al. 1998)
+  out_of_range,             ///< R R^T overflows or underflows Scalar's normal range (|R| beyond ~1e154 m in double, ~1e19 m in float)
 };
 
 /// Human-readable name of a MapStatus (static storage, never null).
@@ -21,6 +22,7 @@ constexpr const char* to_string(MapStatus s) noexcept {
     case MapStatus::not_finite: return "not_finite";
     case MapStatus::rank_deficient: return "rank_deficient";
     case MapStatus::not_tendon_controllable: return "not_tendon_controllable";
+    case MapStatus::out_of_range: return "out_of_range";
   }
   return "unknown";
 }

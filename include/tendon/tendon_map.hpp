@@ -6,6 +6,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <cmath>
+#include <limits>
 #include <optional>
 
 #include "tendon/detail/numeric.hpp"
@@ -48,7 +50,9 @@ class TendonMap {
 
   /// Builds the map from R, the signed pulley radii [m] (N x N+1).
   ///
-  /// Refuses R when it holds a non-finite value, when it is not full row rank
+  /// Refuses R when it holds a non-finite value, when R R^T leaves Scalar's
+  /// normal range (its largest entry overflows or is below the smallest
+  /// normal number: physical radii are many orders inside), when it is not full row rank
   /// (numerically: the pivoted LDL^T factors of R R^T have
   /// d_min <= 64 eps d_max, so the threshold depends on Scalar; since
   /// d_min / d_max >= lambda_min / lambda_max, every map with
@@ -115,10 +119,26 @@ class TendonMap {
   MapStatus build(const RMatrix& radii) noexcept {
     if (!detail::all_finite(radii)) return MapStatus::not_finite;
     const JointMatrix rrt = radii * radii.transpose();
+    // R R^T must be a finite, normal number (its largest entry at least the
+    // smallest normal Scalar): beyond that the map's own R R^T and R^+ are
+    // infinities or subnormals that have lost their precision.
+    const Scalar r_max = radii.cwiseAbs().maxCoeff();
+    if (!(r_max > Scalar(0))) return MapStatus::rank_deficient;  // R = 0
+    if (!detail::all_finite(rrt)) return MapStatus::out_of_range;
+    if (!(rrt.diagonal().maxCoeff() >= std::numeric_limits<Scalar>::min())) return MapStatus::out_of_range;
+    // The rank test, the null space and R^+ are computed on R scaled by a
+    // power of two (exact) so that its largest entry lies in [1/2, 1): the
+    // products and pivots then stay far from underflow and overflow for
+    // every accepted magnitude. W is scale-free; R^+ scales back by the same
+    // factor (R = Rs / scale, so R^+ = scale Rs^+).
+    int exponent = 0;
+    static_cast<void>(std::frexp(r_max, &exponent));
+    const Scalar scale = std::ldexp(Scalar(1), -exponent);
+    const RMatrix rs = radii * scale;
     // One pivoted LDL^T factorisation serves as the rank test and as the
     // solver for R^+. (An eigenvalue solver would be exact here but costs
     // seconds of compile time per N; the pivots bound the conditioning.)
-    const Eigen::LDLT<JointMatrix> ldlt(rrt);
+    const Eigen::LDLT<JointMatrix> ldlt(rs * rs.transpose());
     if (ldlt.info() != Eigen::Success) return MapStatus::rank_deficient;
     const Scalar dmin = ldlt.vectorD().minCoeff();
     const Scalar dmax = ldlt.vectorD().maxCoeff();
@@ -130,11 +150,11 @@ class TendonMap {
     // right-hand side goes through its blocked solver, whose code references
     // malloc (never called at these sizes, but linked into firmware images).
     PseudoInverse pinv;
-    for (int j = 0; j < N + 1; ++j) pinv.row(j) = ldlt.solve(radii.col(j)).transpose();
+    for (int j = 0; j < N + 1; ++j) pinv.row(j) = ldlt.solve(rs.col(j)).transpose();
     // I - R^+ R projects onto the null space of R, which is one-dimensional:
     // it equals w w^T. Its column with the largest diagonal is the best
     // conditioned multiple of w.
-    const SquareMatrix proj = SquareMatrix::Identity() - pinv * radii;
+    const SquareMatrix proj = SquareMatrix::Identity() - pinv * rs;
     Eigen::Index j = 0;
     proj.diagonal().maxCoeff(&j);
     TendonVector w = proj.col(j);
@@ -143,7 +163,7 @@ class TendonMap {
     w /= norm;
     if (w.sum() < Scalar(0)) w = -w;  // fix the sign: the all-positive choice
     // One refinement step against the rounding of the projector.
-    w -= pinv * (radii * w);
+    w -= pinv * (rs * w);
     w.normalize();
 
     // w is known to within about eps * cond(R)^2 (unit length), and
@@ -152,6 +172,8 @@ class TendonMap {
     const Scalar cond2 = dmax / dmin;
     const Scalar positive_tol = Scalar(16) * detail::eps<Scalar>() * cond2;
     if (!(w.minCoeff() > positive_tol)) return MapStatus::not_tendon_controllable;
+
+    pinv *= scale;  // R^+ of R itself
 
     R_ = radii;
     W_ = w.transpose();

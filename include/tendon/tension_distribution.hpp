@@ -29,7 +29,9 @@ namespace tendon {
 /// Guarantees of solve(tau*, out), for every input:
 /// - status ok or scaled: f_min <= f_i <= f_max exactly (the computed f is
 ///   clamped into the box; the clamp moves an element by at most 16 ulps of
-///   f_max, the rounding allowance), 0 <= alpha <= 1, and
+///   f_max plus 16 ulps of the terms alpha v_i, t w_i that form it, the
+///   rounding allowance, or for simplex, whose pivots round more, 1024 ulps
+///   of those terms: beyond that it answers with exact's solution), 0 <= alpha <= 1, and
 ///   R f = alpha tau* up to rounding; with exact and simplex alpha is the
 ///   greatest such scale and t the least internal tension at it.
 /// - status capped (paper: the cap was reached; simplex: its pivot bound,
