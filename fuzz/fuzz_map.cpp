@@ -7,9 +7,11 @@
 // - an accepted map has finite members, W all-positive and of unit length,
 //   R W^T = 0, W R^+ = 0 and R R^+ = I (the blocks of P P^-1 = I) to within a rounding allowance
 //   that grows with cond(R)^2, and W agrees with an SVD null vector;
+// - out_of_range exactly when the largest entry of R R^T leaves the normal
+//   range of S (R is sometimes scaled by a power of two to reach its edges);
 // - a map that is clearly tendon-controllable by an independent SVD (well
-//   conditioned, null vector far from a sign change, entries of moderate
-//   magnitude) is accepted.
+//   conditioned, null vector far from a sign change, R R^T well inside the
+//   normal range) is accepted.
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -30,6 +32,14 @@ void check_map(Reader& rd) {
   typename Map::RMatrix R;
   for (int i = 0; i < N; ++i)
     for (int j = 0; j < N + 1; ++j) R(i, j) = rd.scalar<S>(S(0.01));
+  // Sometimes the whole map at another scale, a power of two (exact while
+  // in range), so that the edges of the accepted range are reached.
+  if (rd.flag()) {
+    constexpr int kExp = std::numeric_limits<S>::max_exponent;
+    const int k = static_cast<int>((unsigned(rd.byte()) | (unsigned(rd.byte()) << 8)) % unsigned(2 * kExp + 1)) - kExp;
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N + 1; ++j) R(i, j) = std::ldexp(R(i, j), k);
+  }
 
   tendon::MapStatus st = tendon::MapStatus::ok;
   const auto map = Map::create(R, &st);
@@ -43,10 +53,31 @@ void check_map(Reader& rd) {
     return;
   }
 
-  // The independent reference: a double SVD of R as given.
+  // out_of_range exactly when the largest row norm squared (the largest
+  // entry of R R^T, in long double: no overflow) leaves the normal range of
+  // S, up to the rounding of that sum.
+  long double rn2 = 0;
+  for (int i = 0; i < N; ++i) {
+    long double sum = 0;
+    for (int j = 0; j < N + 1; ++j) sum += static_cast<long double>(R(i, j)) * static_cast<long double>(R(i, j));
+    rn2 = std::max(rn2, sum);
+  }
+  const long double lo = std::numeric_limits<S>::min(), hi = std::numeric_limits<S>::max();
+  const bool outside = rn2 > hi * 1.001L || (rn2 > 0 && rn2 < lo * 0.999L);
+  const bool inside = rn2 < hi * 0.999L && rn2 > lo * 1.001L;
+  if (outside) TENDON_FUZZ_CHECK(st == tendon::MapStatus::out_of_range, "largest |row|^2 %Lg gave %s", rn2, name);
+  if (inside) TENDON_FUZZ_CHECK(st != tendon::MapStatus::out_of_range, "largest |row|^2 %Lg gave %s", rn2, name);
+  if (rn2 == 0) TENDON_FUZZ_CHECK(st == tendon::MapStatus::rank_deficient, "R = 0 gave %s", name);
+  if (st == tendon::MapStatus::out_of_range) return;
+
+  // The independent reference: a double SVD of R as given, scaled by a
+  // power of two (exact) so that its largest entry is about 1.
+  int e = 0;
+  static_cast<void>(std::frexp(static_cast<double>(R.cwiseAbs().maxCoeff()), &e));
+  const double unit = std::ldexp(1.0, -e);
   const Eigen::MatrixXd rd_ = R.template cast<double>();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(rd_, Eigen::ComputeFullV);
-  const Eigen::VectorXd sv = svd.singularValues();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(rd_ * unit, Eigen::ComputeFullV);
+  const Eigen::VectorXd sv = svd.singularValues() / unit;
   const double smax = sv(0);
   const double smin = sv(N - 1);
   const double cond = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
@@ -60,8 +91,7 @@ void check_map(Reader& rd) {
     // magnitudes far from under- and overflow of R R^T, cond(R)^2 well
     // inside the rank threshold (64 eps), and every null-vector element
     // well above the positivity threshold (16 eps cond^2).
-    const double range = std::is_same_v<S, float> ? 1e12 : 1e100;
-    const bool moderate = smax < range && smin > 1.0 / range;
+    const bool moderate = rn2 < hi / 1e3L && rn2 > lo * 1e3L;
     const bool clearly_full_rank = cond2 * 64.0 * eps < 1e-3;
     const bool clearly_positive = w_svd.minCoeff() > 1e3 * 16.0 * eps * cond2 && w_svd.minCoeff() > 1e-6;
     TENDON_FUZZ_CHECK(!(moderate && clearly_full_rank && clearly_positive),
@@ -84,7 +114,7 @@ void check_map(Reader& rd) {
   const double tol = 256.0 * eps * cond2;
   if (tol < 1e-2) {
     const Eigen::VectorXd w = map->W().transpose().template cast<double>();
-    const double rw = (rd_ * w).norm() / smax;
+    const double rw = (rd_ * unit * w).norm() / (smax * unit);
     TENDON_FUZZ_CHECK(rw < tol, "|R W^T| / |R| = %g, allowance %g (cond %g)", rw, tol, cond);
     TENDON_FUZZ_CHECK((w - w_svd).cwiseAbs().maxCoeff() < tol, "W differs from the SVD null vector by %g (cond %g)",
                       (w - w_svd).cwiseAbs().maxCoeff(), cond);
