@@ -1,5 +1,6 @@
 // libFuzzer harness: controller ticks. A joint-space (30) or tendon-space
-// (20)(21) controller on the R2 map, double or float, any TDA algorithm,
+// (20)(21) controller on the R2 map, double or float, any TDA algorithm
+// (the paper's with a cap of 1 to 3),
 // gains of arbitrary magnitude, then a short sequence of ticks (so the
 // fault hold's state is exercised) with arbitrary readings and references.
 //
@@ -8,8 +9,8 @@
 //   at most N+1 commands;
 // - a reading that is not finite or beyond its limit gives sensor_fault;
 //   sane readings with a bad reference give reference_fault;
-// - when the status is ok or scaled, the desired tensions are within
-//   [f_min, f_max] and the TDA's alpha is in [0, 1] (ok: alpha = 1).
+// - when the status is ok, scaled or capped, the desired tensions are
+//   within [f_min, f_max] and the TDA's alpha is in [0, 1] (ok: alpha = 1).
 #include <cmath>
 #include <cstdint>
 
@@ -92,12 +93,15 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     }
     if (!sane) TENDON_FUZZ_CHECK(st == tendon::ControlStatus::sensor_fault, "bad reading gave %s", name);
     if (sane && !ref_ok) TENDON_FUZZ_CHECK(st == tendon::ControlStatus::reference_fault, "bad reference gave %s", name);
-    if (st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled) {
+    if (st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled ||
+        st == tendon::ControlStatus::capped) {
       const auto& lim = tda.limits();
       TENDON_FUZZ_CHECK(out.f_d.allFinite() && out.f_d.minCoeff() >= lim.f_min && out.f_d.maxCoeff() <= lim.f_max,
                         "f_d outside the limits (%s)", name);
       TENDON_FUZZ_CHECK(out.tda.alpha >= S(0) && out.tda.alpha <= S(1), "alpha %g",
                         static_cast<double>(out.tda.alpha));
+    }
+    if (st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled) {
       TENDON_FUZZ_CHECK((st == tendon::ControlStatus::ok) == (out.tda.alpha == S(1)), "%s with alpha %g", name,
                         static_cast<double>(out.tda.alpha));
     }
@@ -111,7 +115,8 @@ void check_controller(Reader& rd) {
   const tendon::Algorithm a = algorithms[rd.choice(3)];
   const S f_min = S(1) + S(rd.choice(20));
   const S f_max = f_min * S(2) + S(rd.byte());
-  const auto tda = tendon::TensionDistribution<3, S>::create(*tendon::presets::r2_index<S>(), {f_min, f_max}, a);
+  const int cap = 1 + rd.choice(3);  // the paper algorithm's cap: 1 and 2 make capped ticks common
+  const auto tda = tendon::TensionDistribution<3, S>::create(*tendon::presets::r2_index<S>(), {f_min, f_max}, a, cap);
   TENDON_FUZZ_CHECK(tda.has_value(), "limits [%g, %g] refused", static_cast<double>(f_min), static_cast<double>(f_max));
   if (rd.flag())
     run<tendon::JointSpaceController<3, S>>(rd, *tda);

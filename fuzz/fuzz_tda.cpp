@@ -66,8 +66,8 @@ void check_tda(Reader& rd) {
   if (std::getenv("TENDON_FUZZ_VERBOSE") != nullptr) {
     std::fprintf(stderr, "%s R = [", sizeof(S) == 4 ? "float" : "double");
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 4; ++j) std::fprintf(stderr, " %.9g", static_cast<double>(R(i, j)));
-    std::fprintf(stderr, " ]\nlimits [%.9g, %.9g] cap %d\ntau = %.9g %.9g %.9g\n", static_cast<double>(lim.f_min),
+      for (int j = 0; j < 4; ++j) std::fprintf(stderr, " %.17g", static_cast<double>(R(i, j)));
+    std::fprintf(stderr, " ]\nlimits [%.17g, %.17g] cap %d\ntau = %.17g %.17g %.17g\n", static_cast<double>(lim.f_min),
                  static_cast<double>(lim.f_max), cap, static_cast<double>(tau(0)), static_cast<double>(tau(1)),
                  static_cast<double>(tau(2)));
     std::fprintf(stderr, "%s: alpha %.9g t %.9g iterations %d f = %.9g %.9g %.9g %.9g\n", name,

@@ -165,6 +165,43 @@ TEST(Controllers, ScaledTorqueIsReported) {
   EXPECT_LE(out.f_d.maxCoeff(), 36.0 + 1e-9);
 }
 
+// A capped paper iterate leaves the limits; both laws ask for it clamped
+// into them instead, and drive towards that: (21) with the clamped f_d,
+// and (30) with P f_d in place of (alpha tau_d; t_d).
+TEST(Controllers, CappedPaperIterateIsClampedIntoTheLimits) {
+  const auto map = *tendon::presets::r2_index<double>();
+  const Tda tda = *Tda::create(map, {8.9, 178.0}, tendon::Algorithm::paper, 1);
+  const Gains g = test_gains();
+  auto js = *tendon::JointSpaceController<3>::create(tda, g);
+  auto ts = *tendon::TendonSpaceController<3>::create(tda, g);
+  const Reference30 ref30(tendon::presets::r2_index_radii<double>());
+  Input in;
+  in.tension << 40, 60, 80, 100;
+  in.actuator_velocity << 0.01, -0.02, 0.03, -0.04;
+  Reference r;
+  r.mode = ControlMode::torque;
+  r.tau_d << 1.0, 1.0, 1.0;  // far beyond 178 N: line 2's iterate is outside the box
+  const auto raw = tda.solve(r.tau_d);
+  ASSERT_EQ(raw.status, tendon::SolveStatus::capped);
+  ASSERT_GT(raw.f.maxCoeff(), 178.0);
+  const Eigen::Vector4d clamped = raw.f.cwiseMax(8.9).cwiseMin(178.0);
+  const Eigen::Vector4d xdot = in.actuator_velocity;
+  Output a, b;
+  EXPECT_EQ(js.update(in, r, a), ControlStatus::capped);
+  EXPECT_EQ(ts.update(in, r, b), ControlStatus::capped);
+  for (const Output* o : {&a, &b}) {
+    EXPECT_EQ(o->f_d, clamped);
+    EXPECT_EQ(o->tda.f, raw.f);  // the TDA's own answer is reported as computed
+  }
+  const Eigen::Vector4d u21 = -g.kp * (Eigen::Vector4d(in.tension) - clamped) - g.kd * xdot;
+  EXPECT_LT((b.u - u21).cwiseAbs().maxCoeff(), 1e-9);
+  Eigen::VectorXd e = ref30.P * (Eigen::VectorXd(in.tension) - Eigen::VectorXd(clamped));
+  e.head(3) *= g.kp;
+  e(3) *= g.kp_internal;
+  const Eigen::VectorXd u30 = -ref30.P.transpose() * e - g.kd * Eigen::VectorXd(xdot);
+  EXPECT_LT((a.u - u30).cwiseAbs().maxCoeff(), 1e-9);
+}
+
 TEST(Controllers, BadGainsAreRefused) {
   const Tda tda = r2_tda();
   tendon::ControllerConfigStatus st = tendon::ControllerConfigStatus::ok;

@@ -193,6 +193,47 @@ TEST(TdaR2, SimplexKeepsTheAnswerWhenLimitsAndTorqueDifferByManyOrders) {
   }
 }
 
+// Two more fuzz findings (docs/fuzzing.md), on maps far from any finger.
+TEST(TdaFuzzFindings, PaperAlphaStaysInZeroOneWhenRoundingWouldCarryItOut) {
+  // Float, (15) met with equality (f_max / f_min = max w / min w = 10) and
+  // radii from 1e-38 to 1e8 m: the second iterate's 2 x 2 solve divides a
+  // rounding-sized numerator by a small den and gave alpha = -8.8e-5,
+  // which would have reversed the torque.
+  tendon::TendonMap<3, float>::RMatrix R;
+  R << -100000000.0f, 10000000.0f, 0.0078417398035526276f, -1.1754943508222875e-38f,  //
+      0.0015147399390116334f, 1000000.0f, 0.019998988136649132f, -1000000.0f,          //
+      9.999999424161284e-19f, -1000000.0f, 1000000.0f, 0.014196070842444897f;
+  const auto map = tendon::TendonMap<3, float>::create(R);
+  ASSERT_TRUE(map.has_value());
+  const auto tda = TensionDistribution3f::create(*map, {14.196033477783203f, 141.9603271484375f}, Algorithm::paper, 206);
+  ASSERT_TRUE(tda.has_value());
+  const auto r = tda->solve(Eigen::Vector3f(1.9483022237632569e-13f, -100000.0f, -100000000.0f));
+  EXPECT_GE(r.alpha, 0.0f);
+  EXPECT_LE(r.alpha, 1.0f);
+  EXPECT_TRUE(r.f.allFinite());
+}
+
+TEST(TdaFuzzFindings, SimplexHandingOverToAnInvalidInputKeepsZeroIterations) {
+  // Radii of 1e-40 to 1e-34 m and a torque of 1e270 N·m: v = R^+ tau* is
+  // finite in double but u = v / w is not, so the closed form the simplex
+  // hands over to answers invalid_input; that answer keeps its defined
+  // iterations = 0 (it had the simplex's pivot count).
+  tendon::TendonMap<3, double>::RMatrix R;
+  R << -9.9999999999999993e-41, 9.9999999999999993e-41, -9.9999999999999994e-37, 9.9999999999999993e-41,  //
+      -9.9999999999999994e-37, 9.9999999999999993e-41, 9.9999999999999993e-41, 9.9999999999999993e-41,     //
+      -9.9999999999999993e-41, 9.9999999999999993e-41, 9.9999999999999993e-41, -1.0000000000000001e-34;
+  const auto map = tendon::TendonMap<3, double>::create(R);
+  ASSERT_TRUE(map.has_value());
+  const tendon::TensionLimits<double> lim{1.0000000000000001e-29, 2.2204460492503131e-16};
+  const Eigen::Vector3d tau(-0.37061500549316406, -1.0565886352043736e+270, -9.9999999999999993e-40);
+  for (Algorithm a : {Algorithm::exact, Algorithm::simplex}) {
+    const auto r = TensionDistribution3d::create(*map, lim, a)->solve(tau);
+    EXPECT_EQ(r.status, SolveStatus::invalid_input) << tendon::to_string(a);
+    EXPECT_EQ(r.iterations, 0) << tendon::to_string(a);
+    EXPECT_EQ(r.alpha, 0.0) << tendon::to_string(a);
+  }
+}
+
 TEST(TdaR2, ExactReportsOneIteration) {
   const auto tda = TensionDistribution3d::create(r2(), {8.9, 178.0});
   EXPECT_EQ(tda->solve(Eigen::Vector3d(0.1, 0.2, 0.3)).iterations, 1);

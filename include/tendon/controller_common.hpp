@@ -24,7 +24,7 @@ enum class ControlMode {
 enum class ControlStatus {
   ok,               ///< command computed, torque met in full (alpha = 1)
   scaled,           ///< command computed, the TDA scaled the torque (alpha < 1)
-  capped,           ///< command computed, the paper TDA hit its iteration cap
+  capped,           ///< command computed, the paper TDA hit its iteration cap: the law drives to its last iterate clamped into [f_min, f_max]
   sensor_fault,     ///< a reading was not finite or out of range (or the gains overflowed on it): fault hold (see ControllerGains::fault_decay_time)
   reference_fault,  ///< the reference was not finite, or q_d beyond the angle-reading range: fault hold; or the TDA refused tau_d (invalid_input): the law drives to the preload
 };
@@ -160,7 +160,7 @@ struct ControllerReference {
 template <int N, class Scalar = double>
 struct ControllerOutput {
   Eigen::Matrix<Scalar, N + 1, 1> u = Eigen::Matrix<Scalar, N + 1, 1>::Zero();    ///< motor voltages [V]
-  Eigen::Matrix<Scalar, N + 1, 1> f_d = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions [N]
+  Eigen::Matrix<Scalar, N + 1, 1> f_d = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions [N], within [f_min, f_max] (a capped paper iterate clamped)
   Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();        ///< requested torque before the TDA [N·m]
   TdaResult<N, Scalar> tda{};          ///< the TDA's solution for tau_d
   int saturated = 0;                   ///< commands clamped at u_max this tick
@@ -309,6 +309,15 @@ class ControllerCore {
                                               integral_);
     if (all_finite(tau)) last_tau_d_ = tau;
     return tau;
+  }
+
+  /// The tensions the law asks for: the TDA's f, which meets the limits
+  /// except for a capped paper iterate; that one is clamped into them, so
+  /// that no tick ever requests a tension outside [f_min, f_max].
+  static Eigen::Matrix<Scalar, N + 1, 1> requested_tensions(const TdaResult<N, Scalar>& r,
+                                                            const TensionLimits<Scalar>& limits) noexcept {
+    if (r.status != SolveStatus::capped) return r.f;
+    return r.f.cwiseMax(limits.f_min).cwiseMin(limits.f_max);
   }
 
   /// Adds the slack guard (ControllerGains::slack_guard_gain) to u for

@@ -44,11 +44,16 @@ class JointSpaceController {
     const Gains& g = core_.gains();
     out.tau_d = core_.desired_torque(in, ref, tick);
     (void)tda_.solve(out.tau_d, out.tda);
-    out.f_d = out.tda.f;
-    // tau_bar - tau_bar_d = P f - (alpha tau_d; t_d)
+    out.f_d = core_.requested_tensions(out.tda, tda_.limits());
+    // tau_bar - tau_bar_d = P f - (alpha tau_d; t_d); for a capped paper
+    // iterate, whose tensions leave the limits, P f - P f_d with f_d clamped.
     typename Tda::Map::AugmentedVector e = map.augmented_torques(in.tension);
-    e.template head<N>() -= out.tda.alpha * out.tau_d;
-    e(N) -= out.tda.t;
+    if (out.tda.status == SolveStatus::capped) {
+      e -= map.augmented_torques(out.f_d);
+    } else {
+      e.template head<N>() -= out.tda.alpha * out.tau_d;
+      e(N) -= out.tda.t;
+    }
     e.template head<N>() *= g.kp;
     e(N) *= g.kp_internal;
     out.u = -(map.P().transpose() * e) - g.kd * in.actuator_velocity;

@@ -26,8 +26,8 @@ enum class LimitsStatus {
 enum class SolveStatus {
   ok,             ///< alpha = 1: R f = tau*, every bound met, t least
   scaled,         ///< alpha < 1: R f = alpha tau*, every bound met, alpha greatest
-  capped,         ///< the iteration cap of the paper algorithm (or the pivot bound of the simplex) was reached with a bound still violated; f is the last iterate, as computed
-  invalid_input,  ///< tau* (or v = R^+ tau*) is not finite: the safe output alpha = 0, f = t w with min f = f_min
+  capped,         ///< the iteration cap of the paper algorithm (or the pivot bound of the simplex) was reached with a bound still violated; f is the last iterate, as computed (alpha in [0, 1])
+  invalid_input,  ///< tau* (or v = R^+ tau*, or u = v / w) is not finite: the safe output alpha = 0, f = t w with min f = f_min
 };
 
 /// The algorithm that solves Problem 1.

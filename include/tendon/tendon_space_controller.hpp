@@ -40,8 +40,9 @@ class TendonSpaceController {
     const Gains& g = core_.gains();
     out.tau_d = core_.desired_torque(in, ref, tick);
     (void)tda_.solve(out.tau_d, out.tda);
-    // (20): P^-1 (alpha tau_d; t_d) is exactly the TDA's f = alpha v + t w.
-    out.f_d = out.tda.f;
+    // (20): P^-1 (alpha tau_d; t_d) is exactly the TDA's f = alpha v + t w
+    // (a capped paper iterate is clamped into the limits first).
+    out.f_d = core_.requested_tensions(out.tda, tda_.limits());
     out.u = -g.kp * (in.tension - out.f_d) - g.kd * in.actuator_velocity;
     core_.guard(in, tda_.limits().f_min, out);
     core_.finish(in, ref, out, tick);

@@ -12,7 +12,8 @@
 /// Two departures of arithmetic, not of the algorithm: the rows of the 2 x 2
 /// system are divided by w_h and w_l (see tda_tables.hpp), which gives
 ///   alpha = (b_h - a_l) / (u_h - u_l),  t = a_l - alpha u_l,
-/// without overflow for large torques; and the test of line 3 allows for
+/// without overflow for large torques, with alpha held in [0, 1] against
+/// rounding; and the test of line 3 allows for
 /// the rounding of f (16 ulps of f_max and of the terms of f_i), since an
 /// iterate that
 /// lies on a bound in exact arithmetic may be computed an ulp
@@ -54,7 +55,11 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
     // A violated bound implies u_h > u_l (from (15) and w > 0); the guard
     // only keeps a degenerate rounding from dividing by zero.
     if (!(den > Scalar(0))) break;
-    alpha = (tb.b(h) - tb.a(l)) / den;
+    // In exact arithmetic alpha lies in [0, 1] (b_h >= a_l by (15), and alpha
+    // only decreases from 1); rounding, with (15) met with equality and a
+    // small den, can carry it outside (found by fuzzing: -8.8e-5 in float),
+    // which would reverse the torque. It is held in [0, 1].
+    alpha = std::min(std::max((tb.b(h) - tb.a(l)) / den, Scalar(0)), Scalar(1));
     t = tb.a(l) - alpha * u(l);
     f = (tb.w.array() * ((alpha * u).array() + t)).matrix();   // line 6
     ++iterations;
@@ -71,7 +76,7 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
     out.status = SolveStatus::capped;
     return out.status;
   }
-  return tb.accept(std::min(std::max(alpha, Scalar(0)), Scalar(1)), t, f, iterations, out);
+  return tb.accept(alpha, t, f, iterations, out);
 }
 
 }  // namespace tendon::detail

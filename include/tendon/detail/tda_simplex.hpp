@@ -191,8 +191,10 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
   const Scalar gross =
       Scalar(1024) * eps<Scalar>() * ((alpha * v).cwiseAbs().maxCoeff() + std::abs(t) * tb.w.maxCoeff());
   if (optimal && (f.minCoeff() < tb.f_min - gross || f.maxCoeff() > tb.f_max + gross)) {
+    // (invalid_input keeps its iterations = 0: that torque is one whose
+    // u = v / w overflows, which exact refuses.)
     const SolveStatus st = solve_exact(tb, tau, out);
-    out.iterations = pivots;
+    if (st != SolveStatus::invalid_input) out.iterations = pivots;
     return st;
   }
   // At the optimum f meets the bounds up to the rounding of the pivots
