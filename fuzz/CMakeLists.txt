@@ -7,7 +7,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 set(TENDON_FUZZ_SECONDS 15 CACHE STRING "Length of each harness's ctest run [s]")
-# Long runs go about 50 times faster with UBSan alone (the harnesses check
+# Long runs go four to seven times faster with UBSan alone (the harnesses check
 # their invariants themselves): -DTENDON_FUZZ_SANITIZERS=undefined.
 set(TENDON_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers besides fuzzer for the harnesses")
 set(TENDON_FUZZ_FLAGS -fsanitize=fuzzer,${TENDON_FUZZ_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -19,12 +19,18 @@ function(tendon_add_fuzzer name source)
   target_compile_options(${name} PRIVATE ${TENDON_FUZZ_FLAGS})
   target_link_options(${name} PRIVATE ${TENDON_FUZZ_FLAGS})
   target_compile_definitions(${name} PRIVATE ${ARGN})
-  # The corpus lives in the build tree and grows from run to run.
+  # The working corpus lives in the build tree and grows from run to run;
+  # every run first replays the seed corpus of the source tree (the
+  # minimised corpus of the long runs, docs/fuzzing.md), read-only.
   set(corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
   file(MAKE_DIRECTORY ${corpus})
+  set(seeds)
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+    set(seeds ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  endif()
   add_test(NAME fuzz.${name}
     COMMAND ${name} -max_total_time=${TENDON_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
-            -print_final_stats=1 -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/${name}- ${corpus})
+            -print_final_stats=1 -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/${name}- ${corpus} ${seeds})
   set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 120)
 endfunction()
 

@@ -4,8 +4,8 @@
 # arm-none-eabi toolchain is installed, which setup.sh does unless
 # TENDON_FIRMWARE=0), then a short run of each libFuzzer harness (when
 # clang is installed, which setup.sh does unless TENDON_FUZZ=0; each run
-# lasts TENDON_FUZZ_SECONDS, 15 s by default; report-only, see below).
-# Each other step stops the run if it fails.
+# lasts TENDON_FUZZ_SECONDS, 15 s by default, starting from the seed
+# corpus in fuzz/corpus). Each step stops the run if it fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
@@ -19,12 +19,7 @@ fi
 if command -v clang++ >/dev/null; then
   cmake --preset fuzz -DTENDON_FUZZ_SECONDS="${TENDON_FUZZ_SECONDS:-15}"
   cmake --build --preset fuzz
-  # Report-only for now: two findings of the harnesses are open
-  # (docs/fuzzing.md, "Open findings"); a finding prints here and leaves
-  # its input as build/fuzz/fuzz/<harness>-crash-*, but does not fail the run.
-  ctest --preset fuzz ||
-    echo "test: FUZZ FINDINGS (not gating until the open findings of docs/fuzzing.md are fixed):" \
-         "$(ls build/fuzz/fuzz/*-crash-* 2>/dev/null | tr '\n' ' ')" >&2
+  ctest --preset fuzz
 else
   echo "test: clang++ missing, fuzz harnesses skipped" >&2
 fi
