@@ -12,7 +12,7 @@ enum class MapStatus {
   not_finite,               ///< R holds a NaN or an infinity
   rank_deficient,           ///< R is not full row rank
   not_tendon_controllable,  ///< the null space of R has no all-positive vector (Kobayashi et al. 1998)
-  out_of_range,             ///< R R^T overflows or underflows Scalar's normal range (|R| beyond ~1e154 m in double, ~1e19 m in float)
+  out_of_range,             ///< R R^T leaves Scalar's normal range: radii above ~1e154 m or below ~1e-154 m in double (1e19, 1e-19 m in float)
 };
 
 /// Human-readable name of a MapStatus (static storage, never null).
