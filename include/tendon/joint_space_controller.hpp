@@ -1,78 +1,67 @@
 #pragma once
 /// \file
-/// The joint-space torque controller of section 7, law (30):
+/// The joint-space law of section 7, (30):
 ///   u = -P^T K_p (tau_bar - tau_bar_d) - k_d xdot,
-/// with K_p = diag(k_p I, k_pi), tau_bar = P f from the measured tensions
-/// (4) and tau_bar_d = (alpha tau_d; t_d) from the TDA. Its closed loop with
-/// the stiffness law is the decoupled first-order response (35).
+/// with K_p = diag(k_p1 .. k_pN, k_pi), tau_bar = P f from the measured
+/// tensions (4) and tau_bar_d = (alpha tau_d; t_d) from the TDA. With (22)
+/// its closed loop is decoupled and first order, one pole per joint (35).
 
-#include <optional>
+#include <cmath>
 
-#include "tendon/controller_common.hpp"
+#include "tendon/controller.hpp"
 
 namespace tendon {
 
-/// Joint-space controller (30). One update() per control tick: readings
-/// and reference in, motor voltages and a status out; allocation-free,
-/// noexcept, constant time.
+/// Gains of the joint-space law (30).
 template <int N, class Scalar = double>
-class JointSpaceController {
- public:
-  using Tda = TensionDistribution<N, Scalar>;
-  using Gains = ControllerGains<N, Scalar>;
-  using Input = ControllerInput<N, Scalar>;
-  using Reference = ControllerReference<N, Scalar>;
-  using Output = ControllerOutput<N, Scalar>;
+struct JointSpaceGains {
+  /// Torque gain of each joint, the joint block of K_p [V/(N·m^2)]; joint j's
+  /// pole in (35) is kp_j K_j / (G(0)^-1 + k_d).
+  Eigen::Matrix<Scalar, N, 1> kp = Eigen::Matrix<Scalar, N, 1>::Zero();
+  Scalar kp_internal = Scalar(0);  ///< internal-tension gain k_pi of K_p [V/N]
+  Scalar kd = Scalar(0);           ///< damping on the actuator velocity [V·s/m]
+};
 
-  /// Builds the controller from a configured TDA and gains; refuses bad
-  /// gains with a ControllerConfigStatus.
-  [[nodiscard]] static std::optional<JointSpaceController> create(const Tda& tda, const Gains& gains,
-                                                                  ControllerConfigStatus* status = nullptr) noexcept {
-    const ControllerConfigStatus s = detail::ControllerCore<N, Scalar>::check(gains);
-    if (status != nullptr) *status = s;
-    if (s != ControllerConfigStatus::ok) return std::nullopt;
-    return JointSpaceController(tda, gains);
+/// The joint-space law (30), the part of JointSpaceController that differs.
+template <int N, class Scalar>
+struct JointSpaceLaw {
+  static constexpr int kJoints = N;
+  using Gains = JointSpaceGains<N, Scalar>;
+  using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
+
+  /// Every k_pj and k_pi positive: a zero one turns its loop off.
+  static ControllerConfigStatus check(const Gains& g) noexcept {
+    if (!detail::all_finite(g.kp) || !std::isfinite(g.kp_internal)) return ControllerConfigStatus::not_finite;
+    if (!(g.kp.minCoeff() > Scalar(0))) return ControllerConfigStatus::kp_not_positive;
+    if (!(g.kp_internal > Scalar(0))) return ControllerConfigStatus::kp_internal_not_positive;
+    return ControllerConfigStatus::ok;
   }
 
-  /// One tick of (30) (with (22) in stiffness mode).
-  [[nodiscard]] ControlStatus update(const Input& reading, const Reference& ref, Output& out) noexcept {
-    using Tick = typename detail::ControllerCore<N, Scalar>::Tick;
-    Input in;  // the readings the law uses (a bad one replaced, see ControllerGains::fault_decay_time)
-    const Tick tick = core_.accept(reading, ref, in, out);
-    if (tick == Tick::held) return out.status;
-    const auto& map = tda_.map();
-    const Gains& g = core_.gains();
-    out.tau_d = core_.desired_torque(in, ref, tick);
-    (void)tda_.solve(out.tau_d, out.tda);
-    out.f_d = core_.requested_tensions(out.tda, tda_.limits());
+  /// -P^T K_p (tau_bar - tau_bar_d) of (30); the damping term is shared.
+  template <class Output>
+  static TendonVector command(const Gains& g, const TendonMap<N, Scalar>& map, const TendonVector& tension,
+                              const Output& out, SolveStatus solve) noexcept {
     // tau_bar - tau_bar_d = P f - (alpha tau_d; t_d); for a capped paper
     // iterate, whose tensions leave the limits, P f - P f_d with f_d clamped.
-    typename Tda::Map::AugmentedVector e = map.augmented_torques(in.tension);
-    if (out.tda.status == SolveStatus::capped) {
+    typename TendonMap<N, Scalar>::AugmentedVector e = map.augmented_torques(tension);
+    if (solve == SolveStatus::capped) {
       e -= map.augmented_torques(out.f_d);
     } else {
       e.template head<N>() -= out.tda.alpha * out.tau_d;
       e(N) -= out.tda.t;
     }
-    e.template head<N>() *= g.kp;
+    e.template head<N>() = e.template head<N>().cwiseProduct(g.kp);
     e(N) *= g.kp_internal;
-    out.u = -(map.P().transpose() * e) - g.kd * in.actuator_velocity;
-    core_.guard(in, tda_.limits().f_min, out);
-    core_.finish(in, ref, out, tick);
-    return out.status;
+    return -(map.P().transpose() * e);
   }
-
-  /// Clears the integrator and the fault hold.
-  void reset() noexcept { core_.reset(); }
-
-  const Tda& tda() const noexcept { return tda_; }
-  const Gains& gains() const noexcept { return core_.gains(); }
-
- private:
-  JointSpaceController(const Tda& tda, const Gains& gains) noexcept : tda_(tda), core_(gains) {}
-
-  Tda tda_;
-  detail::ControllerCore<N, Scalar> core_;
 };
+
+/// The joint-space controller (30), the recommended law.
+template <int N, class Scalar = double>
+using JointSpaceController = Controller<JointSpaceLaw<N, Scalar>>;
+/// A 3-joint finger in double.
+using JointSpaceController3d = JointSpaceController<3, double>;
+/// A 3-joint finger in float, the firmware shape.
+using JointSpaceController3f = JointSpaceController<3, float>;
 
 }  // namespace tendon

@@ -1,21 +1,62 @@
 #pragma once
 /// \file
-/// Status values of the library. Errors are values, never exceptions.
-/// Configuration errors (a bad map, bad limits) are kept apart from the
-/// per-cycle outcomes of a solve or a controller tick.
+/// Every status of the library and its name. Errors are values, never
+/// exceptions. Configuration errors (MapStatus, LimitsStatus,
+/// ControllerConfigStatus), returned once by a create(), are kept apart
+/// from the per-cycle outcomes of a solve (SolveStatus) or a controller
+/// tick (ControlStatus), each returned by its call and stored nowhere else.
 
 namespace tendon {
 
-/// Why a tendon map was accepted or refused (section 4 of the paper).
+/// Why a tendon map was accepted or refused (section 4).
 enum class MapStatus {
   ok,                       ///< full row rank, null space all-positive
   not_finite,               ///< R holds a NaN or an infinity
   rank_deficient,           ///< R is not full row rank
-  not_tendon_controllable,  ///< the null space of R has no all-positive vector (Kobayashi et al. 1998)
-  out_of_range,             ///< R R^T leaves Scalar's normal range: radii above ~1e154 m or below ~1e-154 m in double (1e19, 1e-19 m in float)
+  not_tendon_controllable,  ///< the null space of R has no all-positive vector
+  out_of_range,             ///< R R^T leaves the normal range of Scalar (radii beyond ~1e±154 m in double, ~1e±19 m in float)
 };
 
-/// Human-readable name of a MapStatus (static storage, never null).
+/// Why a pair of tension limits was accepted or refused for a map.
+enum class LimitsStatus {
+  ok,                     ///< finite, 0 <= f_min < f_max, and (15) holds
+  not_finite,             ///< f_min or f_max not finite, or f_max so large that f_max / w_i would overflow
+  negative_f_min,         ///< f_min < 0: a tendon cannot push
+  f_min_not_below_f_max,  ///< f_min >= f_max
+  breaks_condition_15,    ///< f_max / f_min < max w_i / w_j (15): some torque direction has no solution
+};
+
+/// Outcome of one solve of Problem 1.
+enum class SolveStatus {
+  ok,             ///< alpha = 1, every bound met, t least
+  scaled,         ///< alpha < 1 and greatest, every bound met
+  capped,         ///< the paper's iteration cap (or the simplex's pivot bound) was reached with a bound violated: f is the last iterate
+  invalid_input,  ///< tau* (or R^+ tau*) not finite: the safe output alpha = 0, min f = f_min
+};
+
+/// Why a controller configuration was refused. Each gain that a law needs
+/// positive to hold its tensions has its own status.
+enum class ControllerConfigStatus {
+  ok,
+  not_finite,                ///< a gain or setting is NaN or infinite
+  kp_not_positive,           ///< a torque (joint space) or tension (tendon space) gain k_p <= 0: that loop would be off
+  kp_internal_not_positive,  ///< joint space: k_pi <= 0, nothing would hold the internal tension
+  negative_gain,             ///< k_d, K, k_i, the lock gain or the slack-guard gain below zero
+  bad_voltage_limit,         ///< u_max <= 0
+  bad_period,                ///< dt <= 0
+  bad_fault_limits,          ///< a reading limit or the fault decay time <= 0, or the integrator limit < 0
+};
+
+/// Outcome of one controller tick.
+enum class ControlStatus {
+  ok,               ///< torque met in full (alpha = 1)
+  scaled,           ///< the TDA scaled the torque (alpha < 1)
+  capped,           ///< the paper TDA hit its cap: the law drives to its last iterate clamped into [f_min, f_max]
+  sensor_fault,     ///< a reading was not finite or out of range: fault hold (docs/faults.md)
+  reference_fault,  ///< the reference was not finite or out of range, or the TDA refused tau_d: fault hold
+};
+
+/// Name of a status (static storage, never null).
 constexpr const char* to_string(MapStatus s) noexcept {
   switch (s) {
     case MapStatus::ok: return "ok";
@@ -23,6 +64,56 @@ constexpr const char* to_string(MapStatus s) noexcept {
     case MapStatus::rank_deficient: return "rank_deficient";
     case MapStatus::not_tendon_controllable: return "not_tendon_controllable";
     case MapStatus::out_of_range: return "out_of_range";
+  }
+  return "unknown";
+}
+
+/// \copydoc to_string(MapStatus)
+constexpr const char* to_string(LimitsStatus s) noexcept {
+  switch (s) {
+    case LimitsStatus::ok: return "ok";
+    case LimitsStatus::not_finite: return "not_finite";
+    case LimitsStatus::negative_f_min: return "negative_f_min";
+    case LimitsStatus::f_min_not_below_f_max: return "f_min_not_below_f_max";
+    case LimitsStatus::breaks_condition_15: return "breaks_condition_15";
+  }
+  return "unknown";
+}
+
+/// \copydoc to_string(MapStatus)
+constexpr const char* to_string(SolveStatus s) noexcept {
+  switch (s) {
+    case SolveStatus::ok: return "ok";
+    case SolveStatus::scaled: return "scaled";
+    case SolveStatus::capped: return "capped";
+    case SolveStatus::invalid_input: return "invalid_input";
+  }
+  return "unknown";
+}
+
+/// \copydoc to_string(MapStatus)
+constexpr const char* to_string(ControllerConfigStatus s) noexcept {
+  switch (s) {
+    case ControllerConfigStatus::ok: return "ok";
+    case ControllerConfigStatus::not_finite: return "not_finite";
+    case ControllerConfigStatus::kp_not_positive: return "kp_not_positive";
+    case ControllerConfigStatus::kp_internal_not_positive: return "kp_internal_not_positive";
+    case ControllerConfigStatus::negative_gain: return "negative_gain";
+    case ControllerConfigStatus::bad_voltage_limit: return "bad_voltage_limit";
+    case ControllerConfigStatus::bad_period: return "bad_period";
+    case ControllerConfigStatus::bad_fault_limits: return "bad_fault_limits";
+  }
+  return "unknown";
+}
+
+/// \copydoc to_string(MapStatus)
+constexpr const char* to_string(ControlStatus s) noexcept {
+  switch (s) {
+    case ControlStatus::ok: return "ok";
+    case ControlStatus::scaled: return "scaled";
+    case ControlStatus::capped: return "capped";
+    case ControlStatus::sensor_fault: return "sensor_fault";
+    case ControlStatus::reference_fault: return "reference_fault";
   }
   return "unknown";
 }

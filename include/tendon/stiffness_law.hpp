@@ -1,10 +1,27 @@
 #pragma once
 /// \file
-/// The stiffness law (22) that wraps either torque controller.
+/// The stiffness law (22) that wraps either torque controller, and the
+/// choice between it and a direct torque reference.
 
 #include <Eigen/Core>
 
 namespace tendon {
+
+/// How the desired joint torque of a tick is formed.
+enum class ControlMode {
+  stiffness,  ///< tau_d = -K (q - q_d) (22), plus the integrator when on
+  torque,     ///< tau_d given directly
+};
+
+/// Name of a ControlMode (static storage, never null).
+constexpr const char* to_string(ControlMode m) noexcept {
+  switch (m) {
+    case ControlMode::stiffness: return "stiffness";
+    case ControlMode::torque: return "torque";
+  }
+  return "unknown";
+}
+
 
 /// Stiffness law (22): tau_d = -K (q - q_d), K diagonal.
 ///

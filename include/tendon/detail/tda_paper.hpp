@@ -73,8 +73,7 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
     out.t = t;
     out.f = f;
     out.iterations = iterations;
-    out.status = SolveStatus::capped;
-    return out.status;
+    return SolveStatus::capped;
   }
   return tb.accept(alpha, t, f, iterations, out);
 }

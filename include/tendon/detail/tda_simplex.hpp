@@ -206,8 +206,7 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
     out.t = t;
     out.f = f;
     out.iterations = pivots;
-    out.status = SolveStatus::capped;
-    return out.status;
+    return SolveStatus::capped;
   }
   return tb.accept(alpha, t, f, pivots, out);
 }

@@ -110,8 +110,7 @@ struct TdaTables {
     out.t = t_safe;
     out.f = clamped(t_safe * w);
     out.iterations = 0;
-    out.status = SolveStatus::invalid_input;
-    return out.status;
+    return SolveStatus::invalid_input;
   }
 
   /// Stores a solution that meets the bounds up to rounding: f is
@@ -122,8 +121,7 @@ struct TdaTables {
     out.t = t;
     out.f = clamped(f);
     out.iterations = iterations;
-    out.status = alpha < Scalar(1) ? SolveStatus::scaled : SolveStatus::ok;
-    return out.status;
+    return alpha < Scalar(1) ? SolveStatus::scaled : SolveStatus::ok;
   }
 };
 

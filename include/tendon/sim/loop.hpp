@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-#include "tendon/controller_common.hpp"
+#include "tendon/controller.hpp"
 
 namespace tendon::sim {
 

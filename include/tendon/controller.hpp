@@ -1,0 +1,137 @@
+#pragma once
+/// \file
+/// The torque controller, written once around a control law: the
+/// tendon-space law (20)(21) (tendon_space_controller.hpp) or the
+/// joint-space law (30) (joint_space_controller.hpp). Here: the blocks every
+/// law shares (the stiffness law (22), the safety settings), the readings,
+/// reference and output of a tick, and Controller<Law>.
+
+#include <Eigen/Core>
+#include <optional>
+
+#include "tendon/detail/controller_core.hpp"
+#include "tendon/status.hpp"
+#include "tendon/tension_distribution.hpp"
+
+namespace tendon {
+
+/// The stiffness law (22) and its limited-range integrator.
+template <int N, class Scalar = double>
+struct StiffnessSettings {
+  Eigen::Matrix<Scalar, N, 1> stiffness = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< diagonal of K [N·m/rad]
+  Scalar ki = Scalar(0);                ///< integral gain on q_d - q [N·m/(rad·s)]; 0 turns it off
+  Scalar integrator_limit = Scalar(0);  ///< bound on each joint's integral torque [N·m]
+};
+
+/// Limits and fault handling every law shares (docs/faults.md).
+template <class Scalar = double>
+struct SafetySettings {
+  Scalar u_max = Scalar(0);                  ///< rated voltage: every command within [-u_max, u_max] [V]
+  Scalar max_tension_reading = Scalar(1000);  ///< a tension reading beyond +-this is a sensor fault [N]
+  Scalar max_velocity_reading = Scalar(10);   ///< an actuator velocity beyond +-this is a sensor fault [m/s]
+  Scalar max_angle_reading = Scalar(10);      ///< an angle (or q_d) beyond +-this is a sensor (reference) fault [rad]
+  Scalar fault_decay_time = Scalar(0.02);     ///< time constant of the fault hold's decay [s]
+  Scalar lock_gain = Scalar(0);         ///< actuator lock when the tension loop cannot run [V/m]; 0: decay to 0 V
+  Scalar slack_guard_gain = Scalar(0);  ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
+};
+
+/// Everything a controller is configured with: its law's gains, the shared
+/// blocks and the period.
+template <class Gains, int N, class Scalar = double>
+struct ControllerConfig {
+  Gains gains{};                              ///< the law's gains (their type fixes their units)
+  StiffnessSettings<N, Scalar> stiffness{};  ///< (22)
+  SafetySettings<Scalar> safety{};
+  Scalar dt = Scalar(0.001);  ///< controller period [s]
+};
+
+/// Sensor readings of one tick.
+template <int N, class Scalar = double>
+struct ControllerInput {
+  Eigen::Matrix<Scalar, N + 1, 1> tension = Eigen::Matrix<Scalar, N + 1, 1>::Zero();            ///< f [N]
+  Eigen::Matrix<Scalar, N + 1, 1> actuator_velocity = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< xdot [m/s]
+  Eigen::Matrix<Scalar, N, 1> joint_angle = Eigen::Matrix<Scalar, N, 1>::Zero();                ///< q [rad]
+};
+
+/// Reference of one tick.
+template <int N, class Scalar = double>
+struct ControllerReference {
+  ControlMode mode = ControlMode::stiffness;
+  Eigen::Matrix<Scalar, N, 1> q_d = Eigen::Matrix<Scalar, N, 1>::Zero();    ///< stiffness mode [rad]
+  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< torque mode [N·m]
+};
+
+/// What one tick computes; its ControlStatus is update()'s return value.
+template <int N, class Scalar = double>
+struct ControllerOutput {
+  Eigen::Matrix<Scalar, N + 1, 1> u = Eigen::Matrix<Scalar, N + 1, 1>::Zero();    ///< motor voltages [V]
+  Eigen::Matrix<Scalar, N + 1, 1> f_d = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max] [N]
+  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();        ///< requested torque before the TDA [N·m]
+  TdaResult<N, Scalar> tda{};  ///< the TDA's solution for tau_d
+  int saturated = 0;           ///< commands clamped at u_max this tick
+};
+
+/// A torque controller: per tick, the readings and the reference in, motor
+/// voltages and a status out; allocation-free, noexcept, constant time.
+/// Law supplies the part that differs (its Gains, their check, and the
+/// command of its law); use the spellings JointSpaceController and
+/// TendonSpaceController.
+template <class Law>
+class Controller {
+ public:
+  static constexpr int kJoints = Law::kJoints;
+  using Scalar = typename Law::TendonVector::Scalar;
+  using Tda = TensionDistribution<kJoints, Scalar>;
+  using Gains = typename Law::Gains;
+  using Config = ControllerConfig<Gains, kJoints, Scalar>;
+  using Input = ControllerInput<kJoints, Scalar>;
+  using Reference = ControllerReference<kJoints, Scalar>;
+  using Output = ControllerOutput<kJoints, Scalar>;
+
+  /// Checks a configuration: the law's gains first, then the shared blocks.
+  [[nodiscard]] static ControllerConfigStatus check(const Config& config) noexcept {
+    const ControllerConfigStatus s = Law::check(config.gains);
+    return s != ControllerConfigStatus::ok ? s : Core::check(config);
+  }
+
+  /// Builds the controller from a tension distribution (copied) and a
+  /// configuration; nothing if check() refuses it (`status`, if not null,
+  /// receives why).
+  [[nodiscard]] static std::optional<Controller> create(const Tda& tda, const Config& config,
+                                                        ControllerConfigStatus* status = nullptr) noexcept {
+    const ControllerConfigStatus s = check(config);
+    if (status != nullptr) *status = s;
+    if (s != ControllerConfigStatus::ok) return std::nullopt;
+    return Controller(tda, config);
+  }
+
+  /// One tick of the law (with (22) in stiffness mode).
+  [[nodiscard]] ControlStatus update(const Input& reading, const Reference& ref, Output& out) noexcept {
+    using Tick = typename Core::Tick;
+    Input in;  // the readings the law uses, a bad one replaced (docs/faults.md)
+    const Tick tick = core_.accept(config_, reading, ref, in, out);
+    if (tick == Tick::held) return core_.fault_status();
+    out.tau_d = core_.desired_torque(config_, in, ref, tick);
+    const SolveStatus solve = tda_.solve(out.tau_d, out.tda);
+    out.f_d = Core::requested_tensions(out.tda, solve, tda_.limits());
+    out.u = Law::command(config_.gains, tda_.map(), in.tension, out, solve);
+    return core_.finish(config_, in, ref, tda_.limits().f_min, solve, tick, out);
+  }
+
+  /// Clears the integrator and the fault hold.
+  void reset() noexcept { core_.reset(); }
+
+  const Tda& tda() const noexcept { return tda_; }
+  const Config& config() const noexcept { return config_; }
+
+ private:
+  using Core = detail::ControllerCore<kJoints, Scalar>;
+
+  Controller(const Tda& tda, const Config& config) noexcept : tda_(tda), config_(config), core_(config) {}
+
+  Tda tda_;
+  Config config_;
+  Core core_;
+};
+
+}  // namespace tendon

@@ -1,0 +1,256 @@
+#pragma once
+/// \file
+/// The per-tick logic both control laws share (internal): input checks, the
+/// stiffness law (22) with its integrator, the fault hold, the actuator
+/// lock, the slack guard and the voltage clamp. The behaviour of each fault
+/// hold and why: docs/faults.md.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+#include "tendon/detail/numeric.hpp"
+#include "tendon/status.hpp"
+#include "tendon/stiffness_law.hpp"
+#include "tendon/tda_types.hpp"
+
+namespace tendon::detail {
+
+/// State of a controller between ticks, and the steps of a tick. Each step
+/// takes the controller's configuration (a ControllerConfig), which it
+/// reads but does not keep.
+template <int N, class Scalar>
+class ControllerCore {
+ public:
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;
+  using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
+
+  /// Checks the blocks every law shares (the stiffness law, the safety
+  /// settings, the period) and the damping gain k_d.
+  template <class Config>
+  static ControllerConfigStatus check(const Config& c) noexcept {
+    const auto& k = c.stiffness;
+    const auto& s = c.safety;
+    const Scalar scalars[] = {c.gains.kd,          k.ki,    k.integrator_limit,       s.u_max,
+                              s.max_tension_reading, s.max_velocity_reading, s.max_angle_reading,
+                              s.fault_decay_time,  s.lock_gain, s.slack_guard_gain, c.dt};
+    for (Scalar v : scalars)
+      if (!std::isfinite(v)) return ControllerConfigStatus::not_finite;
+    if (!all_finite(k.stiffness)) return ControllerConfigStatus::not_finite;
+    if (c.gains.kd < Scalar(0) || k.ki < Scalar(0) || s.lock_gain < Scalar(0) || s.slack_guard_gain < Scalar(0) ||
+        k.stiffness.minCoeff() < Scalar(0))
+      return ControllerConfigStatus::negative_gain;
+    if (!(s.u_max > Scalar(0))) return ControllerConfigStatus::bad_voltage_limit;
+    if (!(c.dt > Scalar(0))) return ControllerConfigStatus::bad_period;
+    if (!(s.max_tension_reading > Scalar(0)) || !(s.max_velocity_reading > Scalar(0)) ||
+        !(s.max_angle_reading > Scalar(0)) || !(s.fault_decay_time > Scalar(0)) || k.integrator_limit < Scalar(0))
+      return ControllerConfigStatus::bad_fault_limits;
+    return ControllerConfigStatus::ok;
+  }
+
+  template <class Config>
+  explicit ControllerCore(const Config& c) noexcept : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)) {}
+
+  void reset() noexcept {
+    integral_.setZero();
+    last_u_.setZero();
+    last_tau_d_.setZero();
+    last_tension_.setZero();
+    locked_ = false;
+    primed_ = false;
+  }
+
+  /// How a tick runs, decided by accept().
+  enum class Tick {
+    normal,   ///< readings and reference sane: the law as written
+    stale,    ///< one load cell bad: the whole law (with (22)) on its last good reading
+    preload,  ///< the load cells sane, something else not: tau_d decays to zero, the tension loop runs
+    held,     ///< the tension loop cannot run: u already holds the lock or the decaying last command
+  };
+
+  /// At most this many load cells may run on their last good reading at
+  /// once; more, and the tick holds (docs/faults.md).
+  static constexpr int kMaxStale = 1;
+
+  /// Checks the readings and the reference, writes into `use` the readings
+  /// the law is to use (a bad tension replaced by its last good value, a bad
+  /// velocity by zero), and decides how the tick runs. On a held tick it
+  /// also writes out.u (the lock, or the decaying last command).
+  template <class Config, class Input, class Reference, class Output>
+  Tick accept(const Config& c, const Input& in, const Reference& ref, Input& use, Output& out) noexcept {
+    const auto& s = c.safety;
+    use = in;
+    int bad_tensions = 0;
+    for (int i = 0; i < N + 1; ++i) {
+      if (within(in.tension(i), s.max_tension_reading)) {
+        last_tension_(i) = in.tension(i);
+      } else {
+        use.tension(i) = last_tension_(i);
+        ++bad_tensions;
+      }
+    }
+    bool bad_velocity = false;
+    for (int i = 0; i < N + 1; ++i) {
+      if (!within(in.actuator_velocity(i), s.max_velocity_reading)) {
+        use.actuator_velocity(i) = Scalar(0);
+        bad_velocity = true;
+      }
+    }
+    bool bad_angle = false;
+    for (int j = 0; j < N; ++j) {
+      if (!within(in.joint_angle(j), s.max_angle_reading)) {
+        use.joint_angle(j) = Scalar(0);
+        bad_angle = true;
+      }
+    }
+    // A q_d beyond the angle-reading range is refused like a non-finite
+    // one: far out, -K (q - q_d) overflows and the law would form 0 * inf.
+    bool ref_ok = true;
+    if (ref.mode == ControlMode::stiffness) {
+      for (int j = 0; j < N; ++j) ref_ok = ref_ok && within(ref.q_d(j), s.max_angle_reading);
+    } else {
+      ref_ok = all_finite(ref.tau_d);
+    }
+    const bool sane = bad_tensions == 0 && !bad_velocity && !bad_angle;
+    if (sane && ref_ok) {
+      primed_ = true;
+      locked_ = false;
+      return Tick::normal;
+    }
+    fault_status_ = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
+    if (primed_ && bad_tensions == 0) {
+      locked_ = false;  // a later lock starts afresh: dx was not integrated meanwhile
+      return Tick::preload;
+    }
+    // A stale load cell leaves its actuator without tension feedback; the
+    // stiffness law's position feedback still closes the loop around it,
+    // which needs sane angles, a sane reference and stiffness mode.
+    if (primed_ && bad_tensions <= kMaxStale && !bad_angle && ref_ok && ref.mode == ControlMode::stiffness) {
+      locked_ = false;
+      return Tick::stale;
+    }
+    out.saturated = 0;
+    if (primed_ && !bad_velocity && s.lock_gain > Scalar(0)) {
+      lock(c, in, out.u);
+      return Tick::held;
+    }
+    locked_ = false;
+    hold(out.u);
+    return Tick::held;
+  }
+
+  /// The status of a tick that accept() did not pass as normal.
+  ControlStatus fault_status() const noexcept { return fault_status_; }
+
+  /// tau_d of the tick: (22) with the integrator, or the reference torque;
+  /// on a preload tick the last request, decayed.
+  template <class Config, class Input, class Reference>
+  JointVector desired_torque(const Config& c, const Input& in, const Reference& ref, Tick tick) noexcept {
+    if (tick == Tick::preload) {
+      last_tau_d_ *= hold_decay_;
+      return last_tau_d_;
+    }
+    const JointVector tau =
+        ref.mode == ControlMode::torque
+            ? JointVector(ref.tau_d)
+            : JointVector(stiffness_torque<N, Scalar>(c.stiffness.stiffness, in.joint_angle, ref.q_d) + integral_);
+    if (all_finite(tau)) last_tau_d_ = tau;
+    return tau;
+  }
+
+  /// The tensions the law asks for: the TDA's f, with a capped paper
+  /// iterate clamped into [f_min, f_max], so no tick requests a tension
+  /// outside them.
+  static TendonVector requested_tensions(const TdaResult<N, Scalar>& r, SolveStatus s,
+                                         const TensionLimits<Scalar>& limits) noexcept {
+    if (s != SolveStatus::capped) return r.f;
+    return r.f.cwiseMax(limits.f_min).cwiseMin(limits.f_max);
+  }
+
+  /// Adds the damping -k_d xdot and the slack guard to out.u, clamps it to
+  /// the rated voltage, records it as the last good command, advances the
+  /// integrator (on normal ticks, while neither the voltage nor the TDA
+  /// saturates, so it cannot wind up) and returns the status of the tick.
+  template <class Config, class Input, class Reference, class Output>
+  ControlStatus finish(const Config& c, const Input& in, const Reference& ref, Scalar f_min, SolveStatus solve,
+                       Tick tick, Output& out) noexcept {
+    const auto& s = c.safety;
+    out.u -= c.gains.kd * in.actuator_velocity;
+    if (s.slack_guard_gain > Scalar(0)) {
+      for (int i = 0; i < N + 1; ++i) out.u(i) += s.slack_guard_gain * std::max(Scalar(0), f_min - in.tension(i));
+    }
+    out.saturated = 0;
+    // Gains so large that gain * reading overflows would give inf - inf:
+    // such a command is never sent, the tick holds as for a sensor fault.
+    if (!all_finite(out.u)) {
+      hold(out.u);
+      if (tick != Tick::normal) return fault_status_;
+      return all_finite(out.tau_d) ? ControlStatus::sensor_fault : ControlStatus::reference_fault;
+    }
+    for (int i = 0; i < N + 1; ++i) {
+      if (out.u(i) > s.u_max) {
+        out.u(i) = s.u_max;
+        ++out.saturated;
+      } else if (out.u(i) < -s.u_max) {
+        out.u(i) = -s.u_max;
+        ++out.saturated;
+      }
+    }
+    last_u_ = out.u;
+    if (tick != Tick::normal) return fault_status_;
+    if (ref.mode == ControlMode::stiffness && c.stiffness.ki > Scalar(0) && out.saturated == 0 &&
+        solve == SolveStatus::ok) {
+      integral_ += c.stiffness.ki * c.dt * (ref.q_d - in.joint_angle);
+      const Scalar lim = c.stiffness.integrator_limit;
+      integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
+    }
+    switch (solve) {
+      case SolveStatus::ok: return ControlStatus::ok;
+      case SolveStatus::scaled: return ControlStatus::scaled;
+      case SolveStatus::capped: return ControlStatus::capped;
+      case SolveStatus::invalid_input: break;
+    }
+    return ControlStatus::reference_fault;
+  }
+
+ private:
+  // Full hold: the last command decays towards zero volts, which lets the
+  // actuators settle instead of driving on stale or bad data.
+  void hold(TendonVector& u) noexcept {
+    last_u_ *= hold_decay_;
+    u = last_u_;
+  }
+
+  // Actuator lock: a position loop on the displacement since the lock
+  // began, integrated from the (sane) velocity readings, around the last
+  // good command: u = u0 - lock_gain dx - k_d xdot.
+  template <class Config, class Input>
+  void lock(const Config& c, const Input& in, TendonVector& u) noexcept {
+    if (!locked_) {
+      locked_ = true;
+      lock_u0_ = last_u_;
+      lock_dx_.setZero();
+    }
+    lock_dx_ += c.dt * in.actuator_velocity;
+    TendonVector v = lock_u0_ - c.safety.lock_gain * lock_dx_ - c.gains.kd * in.actuator_velocity;
+    // Finite for accepted readings unless gain * reading overflows; then release.
+    if (!all_finite(v)) v = last_u_ * hold_decay_;
+    u = v.cwiseMax(-c.safety.u_max).cwiseMin(c.safety.u_max);
+    last_u_ = u;
+  }
+
+  static bool within(Scalar v, Scalar limit) noexcept { return std::abs(v) <= limit; }  // false for NaN too
+
+  Scalar hold_decay_;
+  JointVector integral_ = JointVector::Zero();
+  TendonVector last_u_ = TendonVector::Zero();
+  JointVector last_tau_d_ = JointVector::Zero();
+  TendonVector last_tension_ = TendonVector::Zero();
+  TendonVector lock_u0_ = TendonVector::Zero();
+  TendonVector lock_dx_ = TendonVector::Zero();
+  ControlStatus fault_status_ = ControlStatus::sensor_fault;
+  bool locked_ = false;
+  bool primed_ = false;
+};
+
+}  // namespace tendon::detail
