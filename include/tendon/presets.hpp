@@ -12,9 +12,11 @@ namespace tendon::presets {
 template <class Scalar = double>
 typename TendonMap<3, Scalar>::RMatrix r2_index_radii() noexcept {
   typename TendonMap<3, Scalar>::RMatrix r;
+  // clang-format off: one row per joint
   r << Scalar(0.0038), Scalar(0.0038), Scalar(-0.0038), Scalar(-0.0038),
        Scalar(0.0067), Scalar(-0.0050), Scalar(0.0067), Scalar(-0.0050),
        Scalar(0.0), Scalar(0.0), Scalar(0.0050), Scalar(-0.0050);
+  // clang-format on
   return r;
 }
 
