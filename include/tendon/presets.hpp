@@ -12,7 +12,8 @@ namespace tendon::presets {
 template <class Scalar = double>
 typename TendonMap<3, Scalar>::RMatrix r2_index_radii() noexcept {
   typename TendonMap<3, Scalar>::RMatrix r;
-  // clang-format off: one row per joint
+  // One row per joint.
+  // clang-format off
   r << Scalar(0.0038), Scalar(0.0038), Scalar(-0.0038), Scalar(-0.0038),
        Scalar(0.0067), Scalar(-0.0050), Scalar(0.0067), Scalar(-0.0050),
        Scalar(0.0), Scalar(0.0), Scalar(0.0050), Scalar(-0.0050);
