@@ -48,21 +48,10 @@ class TendonMap {
     return scratch.build(radii);
   }
 
-  /// Builds the map from R, the signed pulley radii [m] (N x N+1).
-  ///
-  /// Refuses R when it holds a non-finite value, when R R^T leaves Scalar's
-  /// normal range (its largest entry overflows or is below the smallest
-  /// normal number: physical radii are many orders inside), when it is not full row rank
-  /// (numerically: the pivoted LDL^T factors of R R^T have
-  /// d_min <= 64 eps d_max, so the threshold depends on Scalar; since
-  /// d_min / d_max >= lambda_min / lambda_max, every map with
-  /// cond(R)^2 < 1 / (64 eps) is accepted), or when its null space holds no
-  /// all-positive vector (Kobayashi et al. 1998: then no set of pulling
-  /// tensions can realise every torque).
-  ///
-  /// \param radii   R [m]
-  /// \param status  if not null, receives why R was accepted or refused
-  /// \return the map, or nothing if R was refused
+  /// Builds the map from R, the signed pulley radii [m] (N x N+1). Refuses R
+  /// (status, if not null, says why) when it is not finite, leaves the normal
+  /// range, is not full row rank or not tendon-controllable (section 4; the
+  /// numerical thresholds: docs/map.md).
   [[nodiscard]] static std::optional<TendonMap> create(const RMatrix& radii,
                                                        MapStatus* status = nullptr) noexcept {
     TendonMap map;

@@ -1,24 +1,8 @@
 #pragma once
 /// \file
-/// The exact tension distribution solver (internal): the optimum of
-/// Problem 1 in closed form, in constant time.
-///
-/// In the (alpha, t) plane the constraints f_min <= alpha v_i + t w_i <= f_max
-/// are, after division by w_i > 0, a_i <= alpha u_i + t <= b_i. For a given
-/// alpha the feasible t is therefore [L(alpha), U(alpha)] with
-///   L(alpha) = max_i (a_i - alpha u_i)   (convex, piecewise linear),
-///   U(alpha) = min_j (b_j - alpha u_j)   (concave, piecewise linear),
-/// and alpha is feasible iff L(alpha) <= U(alpha), i.e. iff for every pair
-///   a_i - alpha u_i <= b_j - alpha u_j  <=>  alpha (u_j - u_i) <= b_j - a_i.
-/// (15) makes every right-hand side c_ij = b_j - a_i non-negative, so alpha = 0
-/// is feasible and each pair with d = u_j - u_i > 0 bounds alpha by c_ij / d;
-/// pairs with d <= 0 never bind. Hence
-///   alpha* = min(1, min_{i,j: u_j > u_i} c_ij / (u_j - u_i)),   t* = L(alpha*).
-/// For alpha* = 1 this t* is the least internal tension (the second stage
-/// of Problem 1); for alpha* < 1 the feasible t at alpha* is the single
-/// point L = U, as the paper notes. The (n+1) n ordered pairs are visited by
-/// a fixed double loop with no data-dependent trip count and no branch, so
-/// the solve takes the same time for every finite input.
+/// The exact solver (internal): the optimum of Problem 1 in closed form over
+/// the (alpha, t) polygon, a fixed loop over the (n+1) n tendon pairs with no
+/// branch, so constant time. Derivation: docs/tda.md.
 
 #include <cmath>
 #include <limits>

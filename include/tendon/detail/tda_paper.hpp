@@ -1,24 +1,8 @@
 #pragma once
 /// \file
-/// Algorithm 2 of the paper (internal), with its iteration cap.
-///
-/// Line 1: alpha = 1, t = max_i (f_min - v_i) / w_i. Line 2: f = alpha v + t w.
-/// Line 3: while a bound is violated: line 4, h = argmax f, l = argmin f
-/// (ties: the lowest index); line 5, solve
-///   v_h alpha + w_h t = f_max,  v_l alpha + w_l t = f_min;
-/// line 6, f = alpha v + t w. Lines 1-2 are iteration 1, each pass of the
-/// loop one more; the loop stops when the cap is reached.
-///
-/// Two departures of arithmetic, not of the algorithm: the rows of the 2 x 2
-/// system are divided by w_h and w_l (see tda_tables.hpp), which gives
-///   alpha = (b_h - a_l) / (u_h - u_l),  t = a_l - alpha u_l,
-/// without overflow for large torques, with alpha held in [0, 1] against
-/// rounding; and the test of line 3 allows for
-/// the rounding of f (16 ulps of f_max and of the terms of f_i), since an
-/// iterate that
-/// lies on a bound in exact arithmetic may be computed an ulp
-/// outside it, and the published test would then spend the remaining
-/// iterations re-solving the same pair.
+/// Algorithm 2 of the paper (internal), with its iteration cap (lines 1-2 are
+/// iteration 1). Its two arithmetic departures (rows divided by w, a rounding
+/// allowance in the test of line 3): docs/tda.md.
 
 #include <algorithm>
 

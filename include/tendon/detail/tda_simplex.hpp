@@ -1,30 +1,9 @@
 #pragma once
 /// \file
-/// The simplex method of Appendix B (internal), the paper's baseline.
-///
-/// Tendons are renumbered by ascending w (order[0] has the least w_i); the
-/// excess of tendon order[0] over f_min, y = v_o0 alpha + w_o0 t - f_min,
-/// (40), replaces t. With r_k = w_ok / w_o0 >= 1 and P_k = v_ok - r_k v_o0 the
-/// tension of tendon order[k] is f = P_k alpha + r_k y + r_k f_min, and the LP
-/// in standard form (max c^T x, A x <= b, x >= 0, b >= 0) is
-///   maximize alpha over (alpha, y) >= 0 subject to
-///     alpha <= 1,
-///     -P_k alpha - r_k y <= (r_k - 1) f_min        (f >= f_min, k = 1..m-1),
-///      P_k alpha + r_k y <= f_max - r_k f_min       (f <= f_max, k = 0..m-1).
-/// Every right-hand side is >= 0 by (15), so the slack basis at
-/// (alpha, y) = (0, 0) is feasible and no phase 1 is needed. The solver keeps
-/// the full dense tableau (2m constraint rows, 2 + 2m variable columns) in a
-/// fixed-size matrix and pivots by Bland's rule (lowest entering index;
-/// lowest leaving basic index among ratio ties), which cannot cycle.
-///
-/// In exact arithmetic no second stage is needed for the least t: the path
-/// starts at the lowest feasible point of alpha = 0 and, as Appendix B notes,
-/// follows the minimum tension constraints, i.e. the lower envelope
-/// t = L(alpha); it stops at alpha = 1 or where a maximum tension constraint
-/// closes the polygon, at (alpha*, L(alpha*)), the optimum of both stages.
-/// The solver still runs the second stage of Problem 1 when alpha = 1 (it
-/// costs a cost-row scan when there is nothing to do), because rounding can
-/// let stage 1 slide along the alpha = 1 edge, where every point is optimal.
+/// The simplex method of Appendix B (internal), the paper's baseline: a dense
+/// fixed-size tableau over (alpha, y = f_o0 - f_min), Bland's rule, the
+/// second stage at alpha = 1, the closed form when rounding loses the
+/// problem. Formulation and why: docs/tda.md.
 
 #include <Eigen/Core>
 #include <algorithm>
