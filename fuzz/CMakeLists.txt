@@ -19,19 +19,35 @@ function(tendon_add_fuzzer name source)
   target_compile_options(${name} PRIVATE ${TENDON_FUZZ_FLAGS})
   target_link_options(${name} PRIVATE ${TENDON_FUZZ_FLAGS})
   target_compile_definitions(${name} PRIVATE ${ARGN})
-  # The working corpus lives in the build tree and grows from run to run;
-  # every run first replays the seed corpus of the source tree (the
-  # minimised corpus of the long runs, docs/fuzzing.md), read-only.
+  # The working corpus lives in the build tree and grows from run to run
+  # (libFuzzer writes new inputs into the first directory only). Every run
+  # also replays the seed corpus: fuzz/corpus/<name>_seed_corpus.tar.gz (the
+  # minimised corpus of the long runs, docs/fuzzing.md), unpacked into the
+  # build tree at build time and again whenever the archive changes.
   set(corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
   file(MAKE_DIRECTORY ${corpus})
+  set(archive ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}_seed_corpus.tar.gz)
   set(seeds)
-  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
-    set(seeds ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  set(required)
+  if(EXISTS ${archive})
+    set(seeds ${CMAKE_CURRENT_BINARY_DIR}/seed_corpus/${name})
+    set(stamp ${seeds}.stamp)
+    add_custom_command(OUTPUT ${stamp}
+      COMMAND ${CMAKE_COMMAND} -E rm -rf ${seeds}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${seeds}
+      COMMAND ${CMAKE_COMMAND} -E chdir ${seeds} ${CMAKE_COMMAND} -E tar xf ${archive}
+      COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
+      DEPENDS ${archive}
+      COMMENT "Unpacking the seed corpus of ${name}"
+      VERBATIM)
+    add_custom_target(${name}_seed_corpus ALL DEPENDS ${stamp})
+    add_dependencies(${name} ${name}_seed_corpus)
+    set(required REQUIRED_FILES ${stamp})
   endif()
   add_test(NAME fuzz.${name}
     COMMAND ${name} -max_total_time=${TENDON_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
             -print_final_stats=1 -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/${name}- ${corpus} ${seeds})
-  set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 120)
+  set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 120 ${required})
 endfunction()
 
 tendon_add_fuzzer(fuzz_map fuzz_map.cpp)
