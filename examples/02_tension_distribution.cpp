@@ -12,9 +12,8 @@ int main() {
   if (!map) return 1;
   // Limits of section 5.2: 8.9 N keeps the tendons taut, 178 N protects them.
   tendon::LimitsStatus limits_status = tendon::LimitsStatus::ok;
-  const auto tda = tendon::TensionDistribution3f::create(*map, {8.9f, 178.0f}, tendon::Algorithm::exact,
-                                                         tendon::TensionDistribution3f::kDefaultMaxIterations,
-                                                         &limits_status);
+  // TdaSettings{}: the exact solver, the default.
+  const auto tda = tendon::TensionDistribution3f::create(*map, {8.9f, 178.0f}, tendon::TdaSettings{}, &limits_status);
   if (!tda) {
     std::printf("limits refused: %s\n", tendon::to_string(limits_status));
     return 1;

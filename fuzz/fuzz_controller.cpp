@@ -1,7 +1,8 @@
 // libFuzzer harness: controller ticks. A joint-space (30) or tendon-space
 // (20)(21) controller on the R2 map, double or float, any TDA algorithm
 // (the paper's with a cap of 1 to 3),
-// gains of arbitrary magnitude, then a short sequence of ticks (so the
+// gains of arbitrary magnitude (and of either sign for the loop gains, which
+// create() must then refuse by name), then a short sequence of ticks (so the
 // fault hold's state is exercised) with arbitrary readings and references.
 //
 // Invariants, every tick:
@@ -27,31 +28,82 @@ bool within(S v, S limit) {
   return std::abs(v) <= limit;
 }
 
-template <class Controller, class S>
-void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
-  tendon::ControllerGains<3, S> g;
-  g.kp = std::abs(rd.scalar<S>(S(30)));
+// The law's gains. The leading bytes are read alike for both laws (the
+// tendon-space law discards the k_pi slot), so that a seed input lands on
+// the same fields whichever law it drives; abs() keeps most gains positive,
+// and zero (which create() must refuse) is among the values drawn.
+template <class S>
+void read_gains(Reader& rd, tendon::JointSpaceGains<3, S>& g) {
+  g.kp.setConstant(std::abs(rd.scalar<S>(S(30))));
   g.kp_internal = std::abs(rd.scalar<S>(S(0.05)));
   g.kd = std::abs(rd.scalar<S>(S(300)));
-  for (int j = 0; j < 3; ++j) g.stiffness(j) = std::abs(rd.scalar<S>(S(0.3)));
-  g.u_max = std::abs(rd.scalar<S>(S(24)));
-  g.fault_decay_time = std::abs(rd.scalar<S>(S(0.02)));
+}
+template <class S>
+void read_gains(Reader& rd, tendon::TendonSpaceGains<S>& g) {
+  g.kp = std::abs(rd.scalar<S>(S(30)));
+  static_cast<void>(rd.scalar<S>(S(0.05)));
+  g.kd = std::abs(rd.scalar<S>(S(300)));
+}
+// Read after the shared blocks: per-joint torque gains of either sign
+// (joint space), a tension gain of either sign (tendon space).
+template <class S>
+void read_signed_gains(Reader& rd, tendon::JointSpaceGains<3, S>& g) {
   if (rd.flag()) {
-    g.ki = std::abs(rd.scalar<S>(S(1)));
-    g.integrator_limit = std::abs(rd.scalar<S>(S(0.05)));
+    g.kp(1) = rd.scalar<S>(S(30));
+    g.kp(2) = rd.scalar<S>(S(30));
+  }
+}
+template <class S>
+void read_signed_gains(Reader& rd, tendon::TendonSpaceGains<S>& g) {
+  if (rd.flag()) g.kp = rd.scalar<S>(S(30));
+}
+
+// The status create() must give for the law's gains, or ok if they pass
+// (the shared blocks are checked after them).
+template <class S>
+tendon::ControllerConfigStatus law_status(const tendon::JointSpaceGains<3, S>& g) {
+  if (!g.kp.allFinite() || !std::isfinite(g.kp_internal)) return tendon::ControllerConfigStatus::not_finite;
+  if (!(g.kp.minCoeff() > S(0))) return tendon::ControllerConfigStatus::kp_not_positive;
+  if (!(g.kp_internal > S(0))) return tendon::ControllerConfigStatus::kp_internal_not_positive;
+  return tendon::ControllerConfigStatus::ok;
+}
+template <class S>
+tendon::ControllerConfigStatus law_status(const tendon::TendonSpaceGains<S>& g) {
+  if (!std::isfinite(g.kp)) return tendon::ControllerConfigStatus::not_finite;
+  if (!(g.kp > S(0))) return tendon::ControllerConfigStatus::kp_not_positive;
+  return tendon::ControllerConfigStatus::ok;
+}
+
+template <class Controller, class S>
+void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
+  typename Controller::Config config;
+  auto& stiff = config.stiffness;
+  auto& safety = config.safety;
+  read_gains(rd, config.gains);
+  for (int j = 0; j < 3; ++j) stiff.stiffness(j) = std::abs(rd.scalar<S>(S(0.3)));
+  safety.u_max = std::abs(rd.scalar<S>(S(24)));
+  safety.fault_decay_time = std::abs(rd.scalar<S>(S(0.02)));
+  if (rd.flag()) {
+    stiff.ki = std::abs(rd.scalar<S>(S(1)));
+    stiff.integrator_limit = std::abs(rd.scalar<S>(S(0.05)));
   }
   if (rd.flag()) {
-    g.lock_gain = std::abs(rd.scalar<S>(S(3e4)));
-    g.slack_guard_gain = std::abs(rd.scalar<S>(S(2)));
+    safety.lock_gain = std::abs(rd.scalar<S>(S(3e4)));
+    safety.slack_guard_gain = std::abs(rd.scalar<S>(S(2)));
   }
   if (rd.flag()) {
-    g.max_tension_reading = rd.scalar<S>(S(1000));
-    g.max_velocity_reading = rd.scalar<S>(S(10));
-    g.max_angle_reading = rd.scalar<S>(S(10));
+    safety.max_tension_reading = rd.scalar<S>(S(1000));
+    safety.max_velocity_reading = rd.scalar<S>(S(10));
+    safety.max_angle_reading = rd.scalar<S>(S(10));
   }
+  read_signed_gains(rd, config.gains);
   tendon::ControllerConfigStatus cs = tendon::ControllerConfigStatus::ok;
-  auto made = Controller::create(tda, g, &cs);
+  auto made = Controller::create(tda, config, &cs);
   TENDON_FUZZ_CHECK(made.has_value() == (cs == tendon::ControllerConfigStatus::ok), "create and status disagree");
+  const tendon::ControllerConfigStatus want = law_status(config.gains);
+  if (want != tendon::ControllerConfigStatus::ok)
+    TENDON_FUZZ_CHECK(cs == want, "law gains should give %s, create gave %s", tendon::to_string(want),
+                      tendon::to_string(cs));
   if (!made) return;
   Controller c = *made;
 
@@ -74,20 +126,19 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     }
     const tendon::ControlStatus st = c.update(in, ref, out);
     const char* name = tendon::to_string(st);
-    TENDON_FUZZ_CHECK(st == out.status, "returned %s, stored %s", name, tendon::to_string(out.status));
     TENDON_FUZZ_CHECK(out.u.allFinite(), "non-finite command (%s)", name);
-    TENDON_FUZZ_CHECK(out.u.cwiseAbs().maxCoeff() <= g.u_max, "|u| %g > u_max %g (%s)",
-                      static_cast<double>(out.u.cwiseAbs().maxCoeff()), static_cast<double>(g.u_max), name);
+    TENDON_FUZZ_CHECK(out.u.cwiseAbs().maxCoeff() <= safety.u_max, "|u| %g > u_max %g (%s)",
+                      static_cast<double>(out.u.cwiseAbs().maxCoeff()), static_cast<double>(safety.u_max), name);
     TENDON_FUZZ_CHECK(out.saturated >= 0 && out.saturated <= 4, "saturated %d", out.saturated);
 
     bool sane = true;
     for (int i = 0; i < 4; ++i)
-      sane = sane && within(in.tension(i), g.max_tension_reading) &&
-             within(in.actuator_velocity(i), g.max_velocity_reading);
-    for (int j = 0; j < 3; ++j) sane = sane && within(in.joint_angle(j), g.max_angle_reading);
+      sane = sane && within(in.tension(i), safety.max_tension_reading) &&
+             within(in.actuator_velocity(i), safety.max_velocity_reading);
+    for (int j = 0; j < 3; ++j) sane = sane && within(in.joint_angle(j), safety.max_angle_reading);
     bool ref_ok = true;
     if (ref.mode == tendon::ControlMode::stiffness) {
-      for (int j = 0; j < 3; ++j) ref_ok = ref_ok && within(ref.q_d(j), g.max_angle_reading);
+      for (int j = 0; j < 3; ++j) ref_ok = ref_ok && within(ref.q_d(j), safety.max_angle_reading);
     } else {
       ref_ok = ref.tau_d.allFinite();
     }
@@ -116,7 +167,8 @@ void check_controller(Reader& rd) {
   const S f_min = S(1) + S(rd.choice(20));
   const S f_max = f_min * S(2) + S(rd.byte());
   const int cap = 1 + rd.choice(3);  // the paper algorithm's cap: 1 and 2 make capped ticks common
-  const auto tda = tendon::TensionDistribution<3, S>::create(*tendon::presets::r2_index<S>(), {f_min, f_max}, a, cap);
+  const auto tda =
+      tendon::TensionDistribution<3, S>::create(*tendon::presets::r2_index<S>(), {f_min, f_max}, tendon::TdaSettings{a, cap});
   TENDON_FUZZ_CHECK(tda.has_value(), "limits [%g, %g] refused", static_cast<double>(f_min), static_cast<double>(f_max));
   if (rd.flag())
     run<tendon::JointSpaceController<3, S>>(rd, *tda);

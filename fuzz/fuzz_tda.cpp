@@ -47,7 +47,7 @@ void check_tda(Reader& rd) {
   const tendon::TensionLimits<S> lim{rd.scalar<S>(S(10)), rd.scalar<S>(S(100))};
   const int cap = static_cast<int>(rd.byte()) - 8;  // -8 .. 247: below 1, the default, beyond useful
   tendon::LimitsStatus ls = tendon::LimitsStatus::ok;
-  const auto tda = Tda::create(*map, lim, kAlgorithm, cap, &ls);
+  const auto tda = Tda::create(*map, lim, tendon::TdaSettings{kAlgorithm, cap}, &ls);
   const bool want_ok = std::isfinite(lim.f_min) && std::isfinite(lim.f_max) &&
                        lim.f_max <= std::numeric_limits<S>::max() / S(4) * map->W().minCoeff() && lim.f_min >= S(0) &&
                        lim.f_min < lim.f_max && lim.f_max >= lim.f_min * map->w_ratio();
@@ -61,6 +61,7 @@ void check_tda(Reader& rd) {
   typename Tda::Result r;
   r.f.setConstant(std::numeric_limits<S>::quiet_NaN());  // every field must be written
   r.alpha = r.t = std::numeric_limits<S>::quiet_NaN();
+  r.iterations = -1;
   const tendon::SolveStatus st = tda->solve(tau, r);
   const char* name = tendon::to_string(st);
   if (std::getenv("TENDON_FUZZ_VERBOSE") != nullptr) {
@@ -74,7 +75,8 @@ void check_tda(Reader& rd) {
                  static_cast<double>(r.alpha), static_cast<double>(r.t), r.iterations, static_cast<double>(r.f(0)),
                  static_cast<double>(r.f(1)), static_cast<double>(r.f(2)), static_cast<double>(r.f(3)));
   }
-  TENDON_FUZZ_CHECK(st == r.status, "returned %s, stored %s", name, tendon::to_string(r.status));
+  // The status is the return value alone; every field of the result is written.
+  TENDON_FUZZ_CHECK(r.iterations >= 0, "iterations %d left unwritten (%s)", r.iterations, name);
   TENDON_FUZZ_CHECK(r.f.allFinite() && std::isfinite(r.alpha) && std::isfinite(r.t), "non-finite output (%s)", name);
   TENDON_FUZZ_CHECK(r.alpha >= S(0) && r.alpha <= S(1), "alpha %g (%s)", static_cast<double>(r.alpha), name);
   if (kAlgorithm == tendon::Algorithm::exact)
