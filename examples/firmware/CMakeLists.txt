@@ -1,64 +1,29 @@
-# Firmware images for a Cortex-M core, run under QEMU (preset firmware-m4,
-# or firmware-m7 for the Cortex-M7 with double).
+# The firmware image for a Cortex-M core (preset firmware-m4, or firmware-m7
+# for the Cortex-M7 with double): what a firmware project copies.
 #   fw_control, fw_control_os  the image a user would flash, at -O2 and -Os
-#   fw_selftest                semihosting self-test against host-computed values
-#   fw_canary                  links what fw_control must not, so the checks are seen to fail
+# Sources: startup.cpp (vector table, reset handler), mps2.ld (memory map),
+# board.hpp (SysTick, timer), control_loop.hpp and sensor_log.hpp (one
+# control tick), fw_control.cpp (the SysTick handler). The self-test, the
+# symbol and stack checks around it are in tests/firmware/.
 if(NOT CMAKE_CROSSCOMPILING OR NOT CMAKE_CXX_COMPILER MATCHES "arm-none-eabi")
   message(FATAL_ERROR "TENDON_BUILD_FIRMWARE needs an arm-none-eabi toolchain file, "
     "e.g. --toolchain cmake/arm-none-eabi-m4f.cmake, or: cmake --workflow --preset firmware-m4")
 endif()
 
-if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
-  message(FATAL_ERROR "TENDON_BUILD_FIRMWARE runs its tests under QEMU: install qemu-system-arm "
-    "(./scripts/setup.sh does) or set CMAKE_CROSSCOMPILING_EMULATOR")
-endif()
-
 set(TENDON_FIRMWARE_SCALAR float CACHE STRING "Scalar of the firmware images: float (Cortex-M4F) or double (Cortex-M7 fpv5-d16)")
 set_property(CACHE TENDON_FIRMWARE_SCALAR PROPERTY STRINGS float double)
 
-# ------------------------------------------------ expected values, from the host
-# A host program built with the host compiler and this library computes the
-# scenario; the self-test must reproduce it. It is configured now and rebuilt
-# and rerun whenever the library or the scenario changes.
-find_program(TENDON_HOST_CXX NAMES c++ g++ clang++ DOC "Host C++ compiler for the expected-values generator")
-if(NOT TENDON_HOST_CXX)
-  message(FATAL_ERROR "no host C++ compiler found; set TENDON_HOST_CXX")
-endif()
-set(gen_bin ${CMAKE_CURRENT_BINARY_DIR}/host)
-execute_process(
-  COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/host -B ${gen_bin}
-    -G ${CMAKE_GENERATOR} -DCMAKE_MAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}
-    -DCMAKE_CXX_COMPILER=${TENDON_HOST_CXX} -DCMAKE_BUILD_TYPE=Release
-    -DTENDON_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DTENDON_WERROR=${TENDON_WERROR}
-  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE out)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "configuring the host generator failed:\n${out}")
-endif()
-
-file(GLOB_RECURSE tendon_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/tendon/*.hpp)
-set(shared_headers scenario.hpp values.hpp control_loop.hpp sensor_log.hpp)
-set(expected_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
-set(expected ${expected_dir}/tendon_fw_expected.hpp)
-add_custom_command(OUTPUT ${expected}
-  COMMAND ${CMAKE_COMMAND} --build ${gen_bin}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${expected_dir}
-  COMMAND ${gen_bin}/generate_expected ${expected}
-  DEPENDS host/generate_expected.cpp host/CMakeLists.txt ${shared_headers} ${tendon_headers}
-  COMMENT "Computing the firmware self-test's expected values on the host"
-  VERBATIM)
-add_custom_target(tendon_fw_expected DEPENDS ${expected})
-
-# ------------------------------------------------ images
-set(linker_script ${CMAKE_CURRENT_SOURCE_DIR}/mps2.ld)
-
 # tendon_fw_image(<name> [SEMIHOSTING] [OPT <flag>] SOURCES <files>...)
+# An image: startup.cpp and mps2.ld of this directory, plus SOURCES.
 # OPT (default -O2) comes after the configuration's flags, so it wins.
+# tests/firmware/ builds its images with it too.
 function(tendon_fw_image name)
   cmake_parse_arguments(arg "SEMIHOSTING" "OPT" "SOURCES" ${ARGN})
   if(NOT arg_OPT)
     set(arg_OPT -O2)
   endif()
-  add_executable(${name} startup.cpp ${arg_SOURCES})
+  set(linker_script ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/mps2.ld)
+  add_executable(${name} ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/startup.cpp ${arg_SOURCES})
   target_link_libraries(${name} PRIVATE tendon::tendon tendon_warnings)
   target_compile_definitions(${name} PRIVATE TENDON_FW_SCALAR=${TENDON_FIRMWARE_SCALAR})
   target_compile_options(${name} PRIVATE ${arg_OPT})
@@ -70,57 +35,6 @@ function(tendon_fw_image name)
   set_property(TARGET ${name} APPEND PROPERTY LINK_DEPENDS ${linker_script})
 endfunction()
 
-find_package(Python3 REQUIRED COMPONENTS Interpreter)
-find_program(TENDON_ARM_SIZE NAMES arm-none-eabi-size REQUIRED)
-# The main stack that mps2.ld reserves (its __stack_size default).
-set(stack_size 8192)
-
-# fw_control at -O2 and -Os. -fstack-usage and -fcallgraph-info give each
-# function's frame and the call graph, from which stack_report.py bounds the
-# stack of one SysTick tick.
-foreach(variant IN ITEMS O2 Os)
-  if(variant STREQUAL "O2")
-    set(name fw_control)
-  else()
-    set(name fw_control_os)
-  endif()
-  tendon_fw_image(${name} OPT -${variant} SOURCES fw_control.cpp)
-  target_compile_options(${name} PRIVATE -fstack-usage -fcallgraph-info=su)
-
-  add_test(NAME fw.control_${variant}.stack
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stack_report.py --name ${name}
-      --root SysTick_Handler --elf $<TARGET_FILE:${name}> --objdump ${CMAKE_OBJDUMP} --size ${TENDON_ARM_SIZE}
-      --stack-size ${stack_size} ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/${name}.dir/fw_control.cpp.ci)
-  # No heap, no exceptions, no stdio or semihosting, and no double-precision
-  # soft-float helper: on
-  # the M4F float stays in the FPU; on the M7 (double) double runs in its
-  # FPU, so the helpers must be absent there too.
-  add_test(NAME fw.control_${variant}.symbols
-    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:${name}> -DFORBID_DOUBLE=ON
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
-endforeach()
-
-set(TENDON_FIRMWARE_SELFTEST_OPT -O2 CACHE STRING "Optimisation level of fw_selftest (its instruction counts are at this level)")
-tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp icount.cpp ${expected})
-target_include_directories(fw_selftest PRIVATE ${expected_dir})
-add_dependencies(fw_selftest tendon_fw_expected)
-# Runs through CMAKE_CROSSCOMPILING_EMULATOR (qemu-system-arm, see the
-# toolchain file); the image's exit code is the test's. FAIL_REGULAR_EXPRESSION
-# also catches a failure whose exit code got lost.
-add_test(NAME fw.selftest COMMAND fw_selftest)
-set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "FAIL|MISMATCH")
-
-# The canary links malloc and double arithmetic, prints a line and returns 1:
-# the symbol check must reject it, and QEMU must hand back its output and
-# its exit code (which fw.selftest relies on).
-tendon_fw_image(fw_canary SEMIHOSTING SOURCES canary.cpp)
-add_test(NAME fw.canary.symbol_check_rejects_it
-  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_canary> -DFORBID_DOUBLE=ON
-    "-DEXPECT_FORBIDDEN=malloc|free|_sbrk|__aeabi_d2lz|printf|initialise_monitor_handles"
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
-set_tests_properties(fw.canary.symbol_check_rejects_it PROPERTIES TIMEOUT 30)
-string(REPLACE ";" "|" emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
-add_test(NAME fw.canary.exit_code_reaches_ctest
-  COMMAND ${CMAKE_COMMAND} "-DEMULATOR=${emulator}" -DELF=$<TARGET_FILE:fw_canary>
-    -DEXPECT_EXIT=1 "-DEXPECT_OUTPUT=canary: allocated and computed 4" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_run.cmake)
-set_tests_properties(fw.canary.exit_code_reaches_ctest PROPERTIES TIMEOUT 30)
+# fw_control at -O2 and -Os.
+tendon_fw_image(fw_control OPT -O2 SOURCES fw_control.cpp)
+tendon_fw_image(fw_control_os OPT -Os SOURCES fw_control.cpp)

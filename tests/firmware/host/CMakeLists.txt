@@ -1,6 +1,6 @@
 # Host program that computes the values the firmware self-test must
 # reproduce, with the host compiler and the same library. Configured and
-# built by examples/firmware/CMakeLists.txt inside the firmware build tree.
+# built by tests/firmware/CMakeLists.txt inside the firmware build tree.
 cmake_minimum_required(VERSION 3.21)
 project(tendon_fw_expected LANGUAGES CXX)
 if(NOT TENDON_SOURCE_DIR)
@@ -9,5 +9,7 @@ endif()
 # The library alone (tests, tools and examples default to off below the top level).
 add_subdirectory(${TENDON_SOURCE_DIR} tendon EXCLUDE_FROM_ALL)
 add_executable(generate_expected generate_expected.cpp)
-target_include_directories(generate_expected PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# scenario.hpp and values.hpp (tests/firmware), control_loop.hpp and
+# sensor_log.hpp (examples/firmware, the image's directory).
+target_include_directories(generate_expected PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${TENDON_SOURCE_DIR}/examples/firmware)
 target_link_libraries(generate_expected PRIVATE tendon::tendon tendon_warnings)
