@@ -2,6 +2,7 @@
 // the full 1 kHz loop with the simulated plant in simulated seconds per
 // wall second (the "sim_s_per_wall_s" counter).
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -11,15 +12,22 @@
 
 namespace {
 
-template <class Scalar>
-tendon::ControllerGains<3, Scalar> gains() {
-  tendon::ControllerGains<3, Scalar> g;
-  g.kp = Scalar(8529);
-  g.kp_internal = Scalar(0.27);
-  g.kd = Scalar(320);
-  g.stiffness << Scalar(0.3), Scalar(0.2), Scalar(0.2);
-  g.u_max = Scalar(24);
-  return g;
+// Gains of the magnitude the step experiment uses: joint space k_p
+// 8529 V/(N*m^2) on every joint and k_pi 0.27 V/N, tendon space k_p 0.27 V/N.
+template <class Controller>
+typename Controller::Config config() {
+  using Scalar = typename Controller::Scalar;
+  typename Controller::Config c;
+  if constexpr (std::is_same_v<typename Controller::Gains, tendon::JointSpaceGains<3, Scalar>>) {
+    c.gains.kp.setConstant(Scalar(8529));
+    c.gains.kp_internal = Scalar(0.27);
+  } else {
+    c.gains.kp = Scalar(0.27);
+  }
+  c.gains.kd = Scalar(320);
+  c.stiffness.stiffness << Scalar(0.3), Scalar(0.2), Scalar(0.2);
+  c.safety.u_max = Scalar(24);
+  return c;
 }
 
 // Readings spread over what the step experiment sees.
@@ -42,7 +50,7 @@ template <class Controller, class Scalar>
 void controller_tick(benchmark::State& state) {
   const auto map = *tendon::presets::r2_index<Scalar>();
   const auto tda = *tendon::TensionDistribution<3, Scalar>::create(map, {Scalar(8.9), Scalar(178)});
-  auto ctl = *Controller::create(tda, gains<Scalar>());
+  auto ctl = *Controller::create(tda, config<Controller>());
   const auto pool = input_pool<Scalar>();
   typename Controller::Reference ref;
   ref.q_d << Scalar(0), Scalar(0.785), Scalar(1.571);
@@ -65,9 +73,7 @@ template <class Controller>
 void full_loop(benchmark::State& state) {
   const auto map = *tendon::presets::r2_index<double>();
   const auto tda = *tendon::TensionDistribution<3, double>::create(map, {8.9, 178.0});
-  auto g = gains<double>();
-  if constexpr (std::is_same_v<Controller, tendon::TendonSpaceController<3, double>>) g.kp = 0.27;
-  auto ctl = *Controller::create(tda, g);
+  auto ctl = *Controller::create(tda, config<Controller>());
   const auto cfg = tendon::sim::r2_index_plant_config();
   tendon::sim::Plant<3> plant(cfg);
   plant.set_actuator_position(Eigen::Vector4d::Constant(10.0 / 7e4));

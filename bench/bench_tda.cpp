@@ -85,7 +85,7 @@ void floor_bench(benchmark::State& state, bool feasible) {
 template <class S>
 void solver_bench(benchmark::State& state, tendon::Algorithm alg, bool feasible) {
   const auto map = *tendon::presets::r2_index<S>();
-  const auto tda = *tendon::TensionDistribution<3, S>::create(map, {S(kFmin), S(kFmax)}, alg, 3);
+  const auto tda = *tendon::TensionDistribution<3, S>::create(map, {S(kFmin), S(kFmax)}, {alg, 3});
   const auto pool = r2_pool<S>(feasible);
   std::size_t i = 0;
   typename tendon::TensionDistribution<3, S>::Result r;
@@ -169,7 +169,7 @@ void random_floor_bench(benchmark::State& state) {
 
 void grid_bench(benchmark::State& state, tendon::Algorithm alg) {
   const auto map = *tendon::presets::r2_index<double>();
-  const auto tda = *tendon::TensionDistribution3d::create(map, {kFmin, kFmax}, alg, 3);
+  const auto tda = *tendon::TensionDistribution3d::create(map, {kFmin, kFmax}, {alg, 3});
   tendon::TensionDistribution3d::Result r;
   long long points = 0;
   for (auto _ : state) {

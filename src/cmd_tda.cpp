@@ -99,7 +99,8 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
   using Tda = tendon::TensionDistribution<N, double>;
   const Map map = build_map<Map>(src, radii_matrix<N>(src));
   require_limits(map, args.f_min, args.f_max);
-  const auto tda = Tda::create(map, {args.f_min, args.f_max}, parse_algorithm(args.algorithm), args.max_iterations);
+  const auto tda =
+      Tda::create(map, {args.f_min, args.f_max}, {parse_algorithm(args.algorithm), args.max_iterations});
   if (!tda) throw UsageError("tension limits refused");
 
   std::ifstream file;
@@ -123,7 +124,7 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
       // Not N finite numbers: the solver's own safe output, invalid_input.
       tau.setConstant(std::numeric_limits<double>::quiet_NaN());
     }
-    static_cast<void>(tda->solve(tau, r));
+    const tendon::SolveStatus status = tda->solve(tau, r);
     out.clear();
     for (int i = 0; i <= N; ++i) {
       std::snprintf(buf, sizeof buf, "%.10g,", r.f(i));
@@ -131,7 +132,7 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
     }
     std::snprintf(buf, sizeof buf, "%.10g,%.10g,%d,", r.alpha, r.t, r.iterations);
     out += buf;
-    out += tendon::to_string(r.status);
+    out += tendon::to_string(status);
     out += '\n';
     std::fputs(out.c_str(), stdout);
   }

@@ -49,8 +49,8 @@ RunStats run_grid(const tendon::TensionDistribution<N, double>& tda, const std::
                   long long points, double tolerance, const std::string& label, bool progress_tty) {
   using Tda = tendon::TensionDistribution<N, double>;
   RunStats s;
-  s.algorithm = tendon::to_string(tda.algorithm());
-  s.cap = tda.algorithm() == tendon::Algorithm::paper ? tda.max_iterations() : 0;
+  s.algorithm = tendon::to_string(tda.settings().algorithm);
+  s.cap = tda.settings().algorithm == tendon::Algorithm::paper ? tda.settings().max_iterations : 0;
   const double f_min = tda.limits().f_min - tolerance;
   const double f_max = tda.limits().f_max + tolerance;
   const int k = static_cast<int>(values.size());
@@ -116,10 +116,10 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
 
   std::vector<RunStats> runs;
   for (int cap = 1; cap <= 4; ++cap) {
-    const auto tda = Tda::create(map, {args.f_min, args.f_max}, tendon::Algorithm::paper, cap);
+    const auto tda = Tda::create(map, {args.f_min, args.f_max}, {tendon::Algorithm::paper, cap});
     runs.push_back(run_grid<N>(*tda, values, points, args.tolerance, "paper, cap " + std::to_string(cap), tty));
   }
-  const auto exact = Tda::create(map, {args.f_min, args.f_max}, tendon::Algorithm::exact);
+  const auto exact = Tda::create(map, {args.f_min, args.f_max}, {tendon::Algorithm::exact});
   runs.push_back(run_grid<N>(*exact, values, points, args.tolerance, "exact", tty));
 
   if (args.json) {

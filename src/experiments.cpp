@@ -30,7 +30,7 @@ Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, b
   if (ideal_sensors) cfg.sensors = tendon::sim::ideal_sensors<3>();
   const Map map = *tendon::presets::r2_index<double>();
   tendon::LimitsStatus ls = tendon::LimitsStatus::ok;
-  const auto tda = Tda::create(map, {f_min, f_max}, tendon::Algorithm::exact, Tda::kDefaultMaxIterations, &ls);
+  const auto tda = Tda::create(map, {f_min, f_max}, {tendon::Algorithm::exact}, &ls);
   if (!tda) {
     std::ostringstream os;
     os << "tension limits [" << f_min << ", " << f_max << "] N refused: " << tendon::to_string(ls);
@@ -48,26 +48,35 @@ Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, b
   // motor's back EMF already gives (collocated, so it cannot destabilise).
   m.kd = 1.0 / m.dc_gain;
   const GainChoice choice = choose_gains(m, rule, rule_value);
-  Gains g;
-  g.kd = m.kd;
-  g.stiffness = kStiffness;
-  g.u_max = cfg.motors[0].rated_voltage;
-  g.dt = 1e-3;
+  tendon::StiffnessSettings<3> stiffness;
+  stiffness.stiffness = kStiffness;
+  tendon::SafetySettings<> safety;
+  safety.u_max = cfg.motors[0].rated_voltage;
   // Actuator lock for when the tension loop cannot run: its slow pole at
   // about 100 rad/s, well below the motor's mechanical pole (341 rad/s).
   // It never acts in a fault-free run.
   constexpr double kLockPole = 100.0;  // [rad/s]
-  g.lock_gain = m.kd * kLockPole;
-  Gains jg = g, tg = g;
-  jg.kp = choice.kp_joint;
-  jg.kp_internal = choice.kp_internal;
-  tg.kp = choice.kp_tendon;
-  return Setup{cfg, map, *tda, m, choice, jg, tg};
+  safety.lock_gain = m.kd * kLockPole;
+  JointController::Config jc;
+  jc.gains.kp.setConstant(choice.kp_joint);
+  jc.gains.kp_internal = choice.kp_internal;
+  jc.gains.kd = m.kd;
+  jc.stiffness = stiffness;
+  jc.safety = safety;
+  jc.dt = 1e-3;
+  TendonController::Config tc;
+  tc.gains.kp = choice.kp_tendon;
+  tc.gains.kd = m.kd;
+  tc.stiffness = stiffness;
+  tc.safety = safety;
+  tc.dt = 1e-3;
+  return Setup{cfg, map, *tda, m, choice, jc, tc};
 }
 
 // Starts the plant at rest with the TDA's zero-torque preload.
 void preload(tendon::sim::Plant<3>& plant, const Setup& s) {
-  const auto r = s.tda.solve(Eigen::Vector3d::Zero());
+  Tda::Result r;
+  (void)s.tda.solve(Eigen::Vector3d::Zero(), r);
   Eigen::Vector4d x;
   for (int i = 0; i < 4; ++i) x(i) = r.f(i) / s.plant.tendon_stiffness(i);
   plant.set_actuator_position(x);
@@ -106,7 +115,7 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
     return ref;
   };
   auto log = [&](std::int64_t, double t, const tendon::sim::Plant<3>& p, const typename Controller::Input&,
-                 const typename Controller::Output& out) {
+                 const typename Controller::Output& out, tendon::ControlStatus) {
     StepRow r;
     r.t = t + 1.0 / st.rate_hz;  // the plant state after the tick's period
     r.q = p.state().q;
@@ -205,11 +214,11 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
 StepRun run_step(const StepSettings& st) {
   const Setup s = make_setup(st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (st.law == Law::joint_space) {
-    auto c = *tendon::JointSpaceController<3>::create(s.tda, s.joint_gains);
-    return step_with(st, s, c, s.joint_gains.kp, s.joint_gains.kp_internal);
+    auto c = *JointController::create(s.tda, s.joint_config);
+    return step_with(st, s, c, s.choice.kp_joint, s.joint_config.gains.kp_internal);
   }
-  auto c = *tendon::TendonSpaceController<3>::create(s.tda, s.tendon_gains);
-  return step_with(st, s, c, s.tendon_gains.kp, 0.0);
+  auto c = *TendonController::create(s.tda, s.tendon_config);
+  return step_with(st, s, c, s.tendon_config.gains.kp, 0.0);
 }
 
 void write_step_csv(const StepRun& run, const std::string& path) {
@@ -232,7 +241,7 @@ RampRun run_torque_ramp(const RampSettings& st) {
   // The finger rests on a hard surface; flexing the proximal joint presses into it.
   s.plant.surface.enabled = true;
   s.plant.surface.offset = 0.0;
-  auto controller = *tendon::JointSpaceController<3>::create(s.tda, s.joint_gains);
+  auto controller = *JointController::create(s.tda, s.joint_config);
   tendon::sim::Plant<3> plant(s.plant);
   preload(plant, s);
   RampRun run;
@@ -249,7 +258,7 @@ RampRun run_torque_ramp(const RampSettings& st) {
     return ref;
   };
   auto log = [&](std::int64_t, double t, const tendon::sim::Plant<3>& p, const tendon::ControllerInput<3, double>& in,
-                 const tendon::ControllerOutput<3, double>& out) {
+                 const tendon::ControllerOutput<3, double>& out, tendon::ControlStatus) {
     RampRow r;
     r.t = t;
     r.tau_ref = ref_torque(t);
@@ -270,7 +279,7 @@ RampRun run_torque_ramp(const RampSettings& st) {
   rep["rate_hz"] = st.rate_hz;
   rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
   rep["peak_reference_torque"] = st.peak;
-  rep["model"] = model_json(s, s.joint_gains.kp, s.joint_gains.kp_internal);
+  rep["model"] = model_json(s, s.choice.kp_joint, s.joint_config.gains.kp_internal);
   rep["gain_rule"] = s.choice.rule;
   double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, yaw = 0.0, medial = 0.0, track = 0.0;
   for (const RampRow& r : run.rows) {
@@ -284,9 +293,11 @@ RampRun run_torque_ramp(const RampSettings& st) {
   }
   // Where (15) and the limits say saturation must begin, from the TDA alone.
   double predicted = -1.0;
+  Tda::Result sol;
   for (int k = 0; k <= 10000; ++k) {
     const double tau = st.peak * k / 10000.0;
-    if (s.tda.solve(Eigen::Vector3d(0.0, tau, 0.0)).alpha < 1.0) {
+    (void)s.tda.solve(Eigen::Vector3d(0.0, tau, 0.0), sol);
+    if (sol.alpha < 1.0) {
       predicted = tau;
       break;
     }

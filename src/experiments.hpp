@@ -18,17 +18,19 @@ namespace tendon_cli {
 
 using Map = tendon::TendonMap<3, double>;
 using Tda = tendon::TensionDistribution<3, double>;
-using Gains = tendon::ControllerGains<3, double>;
+using JointController = tendon::JointSpaceController<3, double>;
+using TendonController = tendon::TendonSpaceController<3, double>;
 
 /// The simulated R2 index finger with its tension distribution (exact
-/// algorithm) and both laws' gains, as the experiments use them.
+/// algorithm) and both laws' configurations, as the experiments use them.
 struct Setup {
   tendon::sim::PlantConfig<3> plant;
   Map map;
   Tda tda;
   LoopModel model;
   GainChoice choice;
-  Gains joint_gains, tendon_gains;
+  JointController::Config joint_config;
+  TendonController::Config tendon_config;
 };
 
 /// The R2 plant configuration (realistic sensors unless ideal_sensors),

@@ -141,12 +141,12 @@ const Scenario& find(const std::vector<Scenario>& all, const std::string& name) 
 
 FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<FaultRow>* baseline) {
   Setup setup = make_setup(st.f_min, st.f_max, st.rule, st.rule_value, false);
-  setup.joint_gains.slack_guard_gain = st.slack_guard;
-  setup.joint_gains.lock_gain = setup.joint_gains.kd * st.lock_pole;
+  setup.joint_config.safety.slack_guard_gain = st.slack_guard;
+  setup.joint_config.safety.lock_gain = setup.joint_config.gains.kd * st.lock_pole;
   sc.configure(setup);
   Plant plant(setup.plant);
   preload(plant, setup);
-  auto controller = *tendon::JointSpaceController<3>::create(setup.tda, setup.joint_gains);
+  auto controller = *JointController::create(setup.tda, setup.joint_config);
 
   const double dt = 1e-3;
   const auto ticks = static_cast<std::int64_t>(st.duration / dt + 0.5);
@@ -164,9 +164,9 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
   r.fault_end = sc.transient ? static_cast<double>(k_off) * dt : st.duration;
   out.rows.reserve(static_cast<std::size_t>(ticks));
 
-  tendon::JointSpaceController<3>::Input in;
-  tendon::JointSpaceController<3>::Output o;
-  tendon::JointSpaceController<3>::Reference ref;
+  JointController::Input in;
+  JointController::Output o;
+  JointController::Reference ref;
   ref.mode = tendon::ControlMode::stiffness;
   double u_plant = 1e300;
   for (const auto& m : setup.plant.motors) u_plant = std::min(u_plant, m.rated_voltage);
@@ -177,7 +177,7 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
     if (sc.transient && k == k_on) sc.set(plant);
     if (sc.transient && k == k_off) sc.clear(plant);
     ref.q_d = k < k_back ? st.target : Eigen::Vector3d::Zero();
-    (void)tendon::sim::tick(plant, controller, in, ref, o, dt);
+    const tendon::ControlStatus status = tendon::sim::tick(plant, controller, in, ref, o, dt);
     FaultRow row;
     row.t = static_cast<double>(k + 1) * dt;
     row.q = plant.state().q;
@@ -187,7 +187,7 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
     row.f_d = o.f_d;
     row.u = o.u;
     row.surface_force = plant.state().surface_force;
-    row.status = o.status;
+    row.status = status;
     row.fault_active = sc.transient ? (k >= k_on && k < k_off) : true;
     out.rows.push_back(row);
 
@@ -201,7 +201,7 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
     }
     r.surface_force_max = std::max(r.surface_force_max, row.surface_force);
     if (!o.u.allFinite()) ++r.nonfinite_commands;
-    if (o.status == tendon::ControlStatus::sensor_fault || o.status == tendon::ControlStatus::reference_fault)
+    if (status == tendon::ControlStatus::sensor_fault || status == tendon::ControlStatus::reference_fault)
       ++r.fault_ticks;
     if (o.saturated > 0) ++r.saturated_ticks;
     if ((o.u.cwiseAbs().array() > u_plant).any()) ++r.plant_saturated_ticks;

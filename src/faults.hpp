@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
-#include <tendon/controller_common.hpp>
+#include <tendon/status.hpp>
 
 #include "analysis.hpp"
 
@@ -30,7 +30,7 @@ struct FaultSettings {
   double rule_value = 4.0;    // [rad/s]
   double band = 0.02;         // recovery band, as a fraction of the largest step of the reference
   double settle_hold = 0.5;   // the band must hold for at least this long before the end [s]
-  double slack_guard = 2.0;   // ControllerGains::slack_guard_gain of the joint-space law [V/N]
+  double slack_guard = 2.0;   // SafetySettings::slack_guard_gain of the joint-space law [V/N]
   double lock_pole = 100.0;   // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
 };
 

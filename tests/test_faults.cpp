@@ -112,7 +112,7 @@ double oracle_min_tension(double impact_torque, int tendon, int delay_ticks) {
   tendon_cli::Setup setup = tendon_cli::make_setup(st.f_min, st.f_max, st.rule, st.rule_value, false);
   tendon::sim::Plant<3> plant(setup.plant);
   tendon_cli::preload(plant, setup);
-  auto controller = *tendon::JointSpaceController<3>::create(setup.tda, setup.joint_gains);
+  auto controller = *tendon::JointSpaceController<3>::create(setup.tda, setup.joint_config);
   tendon::JointSpaceController<3>::Input in;
   tendon::JointSpaceController<3>::Output out;
   tendon::JointSpaceController<3>::Reference ref;

@@ -48,8 +48,9 @@ ControlStatus tick(Plant& plant, Controller& controller, typename Controller::In
 }
 
 /// Runs ticks in simulated time. reference(k, t) gives the reference of
-/// tick k at time t [s]; log(k, t, plant, in, out) sees each tick after the
-/// plant stepped (it may allocate; the tick does not).
+/// tick k at time t [s]; log(k, t, plant, in, out, status) sees each tick
+/// after the plant stepped, with the ControlStatus update() returned (it
+/// may allocate; the tick does not).
 /// \return number of ticks run
 template <class Plant, class Controller, class ReferenceFn, class LogFn>
 std::int64_t run_simulated(Plant& plant, Controller& controller, const LoopConfig& cfg, ReferenceFn&& reference,
@@ -61,8 +62,8 @@ std::int64_t run_simulated(Plant& plant, Controller& controller, const LoopConfi
   for (std::int64_t k = 0; k < ticks; ++k) {
     const double t = static_cast<double>(k) * dt;
     const typename Controller::Reference ref = reference(k, t);
-    (void)tick(plant, controller, in, ref, out, dt);
-    log(k, t, plant, in, out);
+    const ControlStatus status = tick(plant, controller, in, ref, out, dt);
+    log(k, t, plant, in, out, status);
   }
   return ticks;
 }
@@ -102,9 +103,11 @@ inline double quantile(std::vector<double>& v, double q) {
 /// Runs ticks on the wall clock at cfg.rate_hz, sleeping to absolute
 /// deadlines (next += period). A tick that ends past the next deadline is
 /// an overrun; the periods it missed are skipped, not run in a burst.
-/// Tries SCHED_FIFO and mlockall when try_realtime is set and carries on
-/// without them if refused. Timer slack is set to 1 ns (measured here: p99
-/// lateness 19 us instead of 75 us with the default 50 us slack).
+/// log(k, t, plant, in, out, status) is called as by run_simulated, outside
+/// the timed part of the tick. Tries SCHED_FIFO and mlockall when
+/// try_realtime is set and carries on without them if refused. Timer slack
+/// is set to 1 ns (measured here: p99 lateness 19 us instead of 75 us with
+/// the default 50 us slack).
 template <class Plant, class Controller, class ReferenceFn, class LogFn>
 LatenessStats run_wall_clock(Plant& plant, Controller& controller, const LoopConfig& cfg, ReferenceFn&& reference,
                              LogFn&& log, bool try_realtime = false);

@@ -39,10 +39,10 @@ LatenessStats run_wall_clock(Plant& plant, Controller& controller, const LoopCon
     lateness.push_back(static_cast<double>(late) * 1e-9);
     const double t = static_cast<double>(k) * dt;
     const typename Controller::Reference ref = reference(k, t);
-    (void)tick(plant, controller, in, ref, out, dt);
+    const ControlStatus status = tick(plant, controller, in, ref, out, dt);
     clock_gettime(CLOCK_MONOTONIC, &now);
     durations.push_back(static_cast<double>(detail::to_ns(now) - woke) * 1e-9);
-    log(k, t, plant, in, out);
+    log(k, t, plant, in, out, status);
     next += period;
     const std::int64_t end = detail::to_ns(now);
     if (end > next) {
