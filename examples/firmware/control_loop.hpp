@@ -20,20 +20,21 @@ tendon::TensionLimits<S> r2_limits() noexcept {
   return {S(8.9f), S(178.0f)};
 }
 
-/// Gains of the joint-space law for the R2 index finger (those of the
-/// library's controller benchmark), with the limited-range integrator on.
+/// Configuration of the joint-space law for the R2 index finger (the gains
+/// of the library's controller benchmark), with the limited-range
+/// integrator on.
 template <class S>
-tendon::ControllerGains<3, S> r2_joint_gains() noexcept {
-  tendon::ControllerGains<3, S> g;
-  g.kp = S(8529.0f);        // [V/(N·m^2)]
-  g.kp_internal = S(0.27f); // [V/N]
-  g.kd = S(320.0f);         // [V·s/m]
-  g.stiffness << S(0.3f), S(0.2f), S(0.2f);  // [N·m/rad]
-  g.u_max = S(24.0f);       // [V]
-  g.dt = S(0.001f);         // [s]
-  g.ki = S(0.5f);           // [N·m/(rad·s)]
-  g.integrator_limit = S(0.05f);  // [N·m]
-  return g;
+typename tendon::JointSpaceController<3, S>::Config r2_joint_config() noexcept {
+  typename tendon::JointSpaceController<3, S>::Config c;
+  c.gains.kp.setConstant(S(8529.0f));                  // [V/(N·m^2)]
+  c.gains.kp_internal = S(0.27f);                      // [V/N]
+  c.gains.kd = S(320.0f);                              // [V·s/m]
+  c.stiffness.stiffness << S(0.3f), S(0.2f), S(0.2f);  // [N·m/rad]
+  c.stiffness.ki = S(0.5f);                            // [N·m/(rad·s)]
+  c.stiffness.integrator_limit = S(0.05f);             // [N·m]
+  c.safety.u_max = S(24.0f);                           // [V]
+  c.dt = S(0.001f);                                    // [s]
+  return c;
 }
 
 /// The controller of the firmware images and its place in the sensor log.
@@ -51,7 +52,7 @@ class ControlLoop {
     if (!map) return false;
     const auto tda = tendon::TensionDistribution<3, S>::create(*map, r2_limits<S>());
     if (!tda) return false;
-    controller_ = Controller::create(*tda, r2_joint_gains<S>());
+    controller_ = Controller::create(*tda, r2_joint_config<S>());
     reference_.mode = tendon::ControlMode::stiffness;
     reference_.q_d << S(0.0f), S(0.785f), S(1.571f);  // [rad]
     return controller_.has_value();
@@ -62,8 +63,7 @@ class ControlLoop {
   tendon::ControlStatus tick(Output& out) noexcept {
     if (!controller_) {
       out = Output{};
-      out.status = tendon::ControlStatus::reference_fault;
-      return out.status;
+      return tendon::ControlStatus::reference_fault;
     }
     const auto in = sensor_sample<S>(sample_);
     sample_ = sample_ + 1 == kSensorSamples ? 0 : sample_ + 1;

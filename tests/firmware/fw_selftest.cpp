@@ -96,10 +96,17 @@ struct SolveCall {
   const tendon::TensionDistribution<3, S>* tda;
   const JointVector* tau;
   Result out;
+  tendon::SolveStatus status;
   static void run(void* self) {
     auto* c = static_cast<SolveCall*>(self);
-    static_cast<void>(c->tda->solve(*c->tau, c->out));
+    c->status = c->tda->solve(*c->tau, c->out);
   }
+};
+
+/// A tick's output with the status update() returned.
+struct Tick {
+  Output out;
+  tendon::ControlStatus status = tendon::ControlStatus::reference_fault;
 };
 
 /// Statuses a and b (SolveStatus or ControlStatus: ok = 0, scaled = 1 in
@@ -184,83 +191,88 @@ class Checker {
     fw::visit_map(m, [this](const char* n, int i, Kind k, S v) { compare(n, i, k, v); });
   }
 
-  void tda(int a, int k, const tendon::TensionDistribution<3, S>& tda, const JointVector& tau, const Result& r) {
+  void tda(int a, int k, const tendon::TensionDistribution<3, S>& tda, const JointVector& tau, const Result& r,
+           tendon::SolveStatus status) {
     const char* alg = tendon::to_string(fw::kAlgorithms[a]);
     // Instructions of this solve, on the same input.
-    SolveCall call{&tda, &tau, Result{}};
+    SolveCall call{&tda, &tau, Result{}, tendon::SolveStatus::invalid_input};
     const std::uint32_t insns = counter_->count(&SolveCall::run, &call);
-    expect(call.out.f == r.f && call.out.alpha == r.alpha && call.out.status == r.status,
+    expect(call.out.f == r.f && call.out.alpha == r.alpha && call.status == status,
            "a repeated solve gives the same result");
-    if (r.status != tendon::SolveStatus::invalid_input && insns > worst_insns_[a]) worst_insns_[a] = insns;
+    if (status != tendon::SolveStatus::invalid_input && insns > worst_insns_[a]) worst_insns_[a] = insns;
     std::printf("tda %s case %d: tau* = (%+.4g, %+.4g, %+.4g) N m -> %s, alpha %.6g, %d iterations, %u instructions\n",
-                alg, k, d(tau(0)), d(tau(1)), d(tau(2)), tendon::to_string(r.status), d(r.alpha), r.iterations,
+                alg, k, d(tau(0)), d(tau(1)), d(tau(2)), tendon::to_string(status), d(r.alpha), r.iterations,
                 static_cast<unsigned>(insns));
-    check_tda_invariants(tda, tau, r);
+    check_tda_invariants(tda, tau, r, status);
     // The three algorithms agree (exact is solved first).
     if (a == 0) {
       exact_[k] = r;
+      exact_status_[k] = status;
     } else {
       const Result& e = exact_[k];
-      expect(same_status(static_cast<int>(r.status), r.alpha, static_cast<int>(e.status), e.alpha),
+      expect(same_status(static_cast<int>(status), r.alpha, static_cast<int>(exact_status_[k]), e.alpha),
              "the algorithms agree on the status");
       expect(std::fabs(r.alpha - e.alpha) <= tolerance(Kind::unit), "the algorithms agree on alpha");
       expect((r.f - e.f).cwiseAbs().maxCoeff() <= tolerance(Kind::tension), "the algorithms agree on f");
       expect(std::fabs(r.t - e.t) <= tolerance(Kind::tension), "the algorithms agree on t");
     }
-    fw::visit_tda(fw::kAlgorithms[a], r, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
+    fw::visit_tda(fw::kAlgorithms[a], r, status, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
   }
 
   /// What the host tests check of every solve: Problem 1's constraints for
   /// a valid torque, the safe output for an invalid one.
-  void check_tda_invariants(const tendon::TensionDistribution<3, S>& tda, const JointVector& tau, const Result& r) {
+  void check_tda_invariants(const tendon::TensionDistribution<3, S>& tda, const JointVector& tau, const Result& r,
+                            tendon::SolveStatus status) {
     const auto lim = tda.limits();
     const auto& w = tda.w();
     const bool finite = tendon::detail::all_finite(tau);
-    if (!finite) expect(r.status == tendon::SolveStatus::invalid_input, "a non-finite torque is invalid input");
-    if (r.status == tendon::SolveStatus::ok || r.status == tendon::SolveStatus::scaled) {
+    if (!finite) expect(status == tendon::SolveStatus::invalid_input, "a non-finite torque is invalid input");
+    if (status == tendon::SolveStatus::ok || status == tendon::SolveStatus::scaled) {
       expect(finite, "only a finite torque is solved");
       expect(r.f.minCoeff() >= lim.f_min && r.f.maxCoeff() <= lim.f_max, "f_min <= f <= f_max");
       expect(r.alpha >= S(0) && r.alpha <= S(1), "0 <= alpha <= 1");
-      expect((r.status == tendon::SolveStatus::ok) == (r.alpha == S(1)), "ok exactly when alpha = 1");
+      expect((status == tendon::SolveStatus::ok) == (r.alpha == S(1)), "ok exactly when alpha = 1");
       const JointVector residual = tda.map().R() * r.f - r.alpha * tau;
       expect(residual.cwiseAbs().maxCoeff() <= tolerance(Kind::torque), "R f = alpha tau*");
       expect(std::fabs(tda.map().W().dot(r.f.transpose()) - r.t) <= tolerance(Kind::tension), "t = W f");
       expect(r.f.minCoeff() - lim.f_min <= tolerance(Kind::tension), "t least: some tendon at f_min");
-      const int bound = tda.algorithm() == tendon::Algorithm::paper ? tda.max_iterations()
-                        : tda.algorithm() == tendon::Algorithm::simplex ? kMaxPivots
-                                                                          : 1;
+      const tendon::Algorithm algorithm = tda.settings().algorithm;
+      const int bound = algorithm == tendon::Algorithm::paper     ? tda.settings().max_iterations
+                        : algorithm == tendon::Algorithm::simplex ? kMaxPivots
+                                                                  : 1;
       expect(r.iterations >= 1 && r.iterations <= bound, "1 <= iterations <= the algorithm's bound");
-    } else if (r.status == tendon::SolveStatus::invalid_input) {
+    } else if (status == tendon::SolveStatus::invalid_input) {
       expect(!finite || !tendon::detail::all_finite(tda.v(tau)), "invalid input only for a non-finite tau* or R^+ tau*");
       expect(r.alpha == S(0) && r.iterations == 0, "invalid input: alpha = 0, no iterations");
       expect((r.f - r.t * w).cwiseAbs().maxCoeff() <= tolerance(Kind::tension), "invalid input: f = t w");
       expect(std::fabs(r.f.minCoeff() - lim.f_min) <= tolerance(Kind::tension), "invalid input: min f = f_min");
       expect(r.f.maxCoeff() <= lim.f_max, "invalid input: max f <= f_max");
     } else {
-      fail("status %s: the fixed torques must all be solved", tendon::to_string(r.status));
+      fail("status %s: the fixed torques must all be solved", tendon::to_string(status));
     }
   }
 
   template <class Step>
-  void tick(int k, Step& step, const Loop& loop, const Output& out) {
+  void tick(int k, Step& step, const Loop& loop, const Output& out, const tendon::ControlStatus& status) {
     const std::uint32_t insns = counter_->count(&call_thunk<Step>, &step);
-    const bool fault = out.status == tendon::ControlStatus::sensor_fault;
+    const bool fault = status == tendon::ControlStatus::sensor_fault;
     if (!fault && insns > worst_tick_insns_) worst_tick_insns_ = insns;
     if (fault && insns > worst_fault_insns_) worst_fault_insns_ = insns;
     std::printf("tick %2d (sensor sample %d): %s, alpha %.6g, %d saturated, u = (%+.4f, %+.4f, %+.4f, %+.4f) V, "
                 "%u instructions\n",
-                k, k % fw::kSensorSamples, tendon::to_string(out.status), d(out.tda.alpha), out.saturated, d(out.u(0)),
+                k, k % fw::kSensorSamples, tendon::to_string(status), d(out.tda.alpha), out.saturated, d(out.u(0)),
                 d(out.u(1)), d(out.u(2)), d(out.u(3)), static_cast<unsigned>(insns));
-    check_tick_invariants(k, loop, out);
-    ticks_[k] = out;
-    fw::visit_tick(out, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
+    check_tick_invariants(k, loop, out, status);
+    ticks_[k] = {out, status};
+    fw::visit_tick(out, status, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
   }
 
   /// What the controller must guarantee on every tick, and law (30)
   /// recomputed here from the readings for every command it did not clamp.
-  void check_tick_invariants(int k, const Loop& loop, const Output& out) {
+  void check_tick_invariants(int k, const Loop& loop, const Output& out, tendon::ControlStatus status) {
     const auto& ctl = loop.controller();
-    const auto& g = ctl.gains();
+    const auto& c = ctl.config();
+    const auto& g = c.gains;
     const auto& map = ctl.tda().map();
     const auto lim = ctl.tda().limits();
     const auto in = fw::sensor_sample<S>(k % fw::kSensorSamples);
@@ -278,10 +290,10 @@ class Checker {
       }
     }
     expect(tendon::detail::all_finite(out.u), "u finite");
-    expect(out.u.cwiseAbs().maxCoeff() <= g.u_max, "|u| <= u_max");
-    if (bad > 0) expect(out.status == tendon::ControlStatus::sensor_fault, "a NaN reading is a sensor fault");
+    expect(out.u.cwiseAbs().maxCoeff() <= c.safety.u_max, "|u| <= u_max");
+    if (bad > 0) expect(status == tendon::ControlStatus::sensor_fault, "a NaN reading is a sensor fault");
     if (bad > 1 || (bad == 1 && !primed_)) {
-      const S decay = std::exp(-g.dt / g.fault_decay_time);
+      const S decay = std::exp(-c.dt / c.safety.fault_decay_time);
       expect((out.u - decay * prev_u_).cwiseAbs().maxCoeff() <= tolerance(Kind::command),
              "fault hold: the last command decays");
       prev_u_ = out.u;
@@ -289,26 +301,26 @@ class Checker {
     }
     if (bad == 0) {
       primed_ = true;
-      expect(out.status == tendon::ControlStatus::ok || out.status == tendon::ControlStatus::scaled,
+      expect(status == tendon::ControlStatus::ok || status == tendon::ControlStatus::scaled,
              "a good reading is served (ok or scaled)");
     }
     expect(tendon::detail::all_finite(out.f_d) && tendon::detail::all_finite(out.tau_d), "f_d, tau_d finite");
     expect(out.f_d.minCoeff() >= lim.f_min && out.f_d.maxCoeff() <= lim.f_max, "f_min <= f_d <= f_max");
-    const JointVector spring = -g.stiffness.cwiseProduct(in.joint_angle - loop.reference().q_d);
-    expect((out.tau_d - spring).cwiseAbs().maxCoeff() <= g.integrator_limit + tolerance(Kind::torque),
+    const JointVector spring = -c.stiffness.stiffness.cwiseProduct(in.joint_angle - loop.reference().q_d);
+    expect((out.tau_d - spring).cwiseAbs().maxCoeff() <= c.stiffness.integrator_limit + tolerance(Kind::torque),
            "tau_d = (22) + a bounded integral");
     // (30): u = -P^T K_p (P f - (alpha tau_d; t_d)) - k_d xdot.
     TendonVector e = map.P() * used;  // (4), on the readings the law uses
     e.head(3) -= out.tda.alpha * out.tau_d;
     e(3) -= out.tda.t;
-    e.head(3) *= g.kp;
+    e.head(3) = e.head(3).cwiseProduct(g.kp);
     e(3) *= g.kp_internal;
     const TendonVector law = -(map.P().transpose() * e) - g.kd * in.actuator_velocity;
     int clamped = 0;
     for (int i = 0; i < 4; ++i) {
-      if (std::fabs(law(i)) > g.u_max) {
+      if (std::fabs(law(i)) > c.safety.u_max) {
         ++clamped;
-        expect(out.u(i) == (law(i) > S(0) ? g.u_max : -g.u_max), "a command beyond u_max is clamped to it");
+        expect(out.u(i) == (law(i) > S(0) ? c.safety.u_max : -c.safety.u_max), "a command beyond u_max is clamped to it");
       } else {
         expect(std::fabs(out.u(i) - law(i)) <= tolerance(Kind::command), "u follows (30)");
       }
@@ -318,7 +330,7 @@ class Checker {
   }
 
   /// The direct run's output of tick k.
-  const Output& tick_output(int k) const { return ticks_[k]; }
+  const Tick& tick_output(int k) const { return ticks_[k]; }
 
   // ------------------------------------------------------------ summary
   int finish() {
@@ -345,13 +357,14 @@ class Checker {
   static constexpr int kKinds = 7;  // the values of Kind
   const fw::InstructionCounter* counter_;
   Result exact_[fw::kTorqueCases];
+  tendon::SolveStatus exact_status_[fw::kTorqueCases] = {};
   std::uint32_t worst_insns_[3] = {};
   std::uint32_t worst_tick_insns_ = 0;
   std::uint32_t worst_fault_insns_ = 0;
   TendonVector prev_u_ = TendonVector::Zero();
   TendonVector last_tension_ = TendonVector::Zero();
   bool primed_ = false;
-  Output ticks_[fw::kScenarioTicks];
+  Tick ticks_[fw::kScenarioTicks];
   int next_ = 0;
   int compared_ = 0;
   int invariants_ = 0;
@@ -376,7 +389,7 @@ constexpr std::uint32_t kPaint = 0x5AC3E7A1u;
 constexpr int kPaintWords = 1024;  // 4 KiB below main's frame
 
 Loop irq_loop;
-Output irq_out[fw::kScenarioTicks];
+Tick irq_out[fw::kScenarioTicks];
 volatile int irq_ticks = 0;
 
 /// Four recurrences kept in FPU registers for n steps.
@@ -438,11 +451,11 @@ void interrupt_run(Checker& checker) {
   checker.expect(same, "the main thread's FPU registers survived the interrupts");
 
   for (int k = 0; k < fw::kScenarioTicks; ++k) {
-    const Output& a = irq_out[k];
-    const Output& b = checker.tick_output(k);
-    const bool agree = a.status == b.status && a.saturated == b.saturated &&
-                       (a.u - b.u).cwiseAbs().maxCoeff() <= tolerance(Kind::command) &&
-                       (a.f_d - b.f_d).cwiseAbs().maxCoeff() <= tolerance(Kind::tension);
+    const Tick& a = irq_out[k];
+    const Tick& b = checker.tick_output(k);
+    const bool agree = a.status == b.status && a.out.saturated == b.out.saturated &&
+                       (a.out.u - b.out.u).cwiseAbs().maxCoeff() <= tolerance(Kind::command) &&
+                       (a.out.f_d - b.out.f_d).cwiseAbs().maxCoeff() <= tolerance(Kind::tension);
     if (!agree) checker.fail("tick %d from SysTick differs from the direct run", k);
   }
 }
@@ -452,7 +465,7 @@ void interrupt_run(Checker& checker) {
 extern "C" void SysTick_Handler() {
   const int k = irq_ticks;
   if (k < fw::kScenarioTicks) {
-    static_cast<void>(irq_loop.tick(irq_out[k]));
+    irq_out[k].status = irq_loop.tick(irq_out[k].out);
     irq_ticks = k + 1;
   }
   if (k + 1 >= fw::kScenarioTicks) fw::board::stop_systick();

@@ -56,9 +56,9 @@ inline constexpr int kScenarioTicks = 2 * kSensorSamples;
 
 /// Runs the scenario in Scalar S and reports to `observer`:
 ///   observer.map(map)
-///   observer.tda(algorithm_index, case_index, tda, tau, result)
-///   observer.tick(tick_index, step, loop, out): step() runs the tick (the
-///     observer calls it exactly once), which writes out
+///   observer.tda(algorithm_index, case_index, tda, tau, result, status)
+///   observer.tick(tick_index, step, loop, out, status): step() runs the
+///     tick (the observer calls it exactly once), which writes out and status
 
 /// Returns false if a configuration step was refused (then the observer saw
 /// only what came before).
@@ -69,13 +69,13 @@ bool run_scenario(Observer& observer) {
   observer.map(*map);
 
   for (int a = 0; a < 3; ++a) {
-    const auto tda = tendon::TensionDistribution<3, S>::create(*map, r2_limits<S>(), kAlgorithms[a]);
+    const auto tda = tendon::TensionDistribution<3, S>::create(*map, r2_limits<S>(), {kAlgorithms[a]});
     if (!tda) return false;
     for (int k = 0; k < kTorqueCases; ++k) {
       const auto tau = torque_case<S>(k);
       tendon::TdaResult<3, S> result;
-      static_cast<void>(tda->solve(tau, result));
-      observer.tda(a, k, *tda, tau, result);
+      const tendon::SolveStatus status = tda->solve(tau, result);
+      observer.tda(a, k, *tda, tau, result, status);
     }
   }
 
@@ -83,8 +83,9 @@ bool run_scenario(Observer& observer) {
   if (!loop.init()) return false;
   for (int k = 0; k < kScenarioTicks; ++k) {
     typename ControlLoop<S>::Output out;
-    auto step = [&loop, &out] { static_cast<void>(loop.tick(out)); };
-    observer.tick(k, step, loop, out);
+    tendon::ControlStatus status = tendon::ControlStatus::reference_fault;
+    auto step = [&loop, &out, &status] { status = loop.tick(out); };
+    observer.tick(k, step, loop, out, status);
   }
   return true;
 }

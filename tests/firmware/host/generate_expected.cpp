@@ -27,13 +27,14 @@ struct Recorder {
     fw::visit_map(m, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
   }
   void tda(int a, int, const tendon::TensionDistribution<3, S>&, const typename tendon::TendonMap<3, S>::JointVector&,
-           const tendon::TdaResult<3, S>& r) {
-    fw::visit_tda(fw::kAlgorithms[a], r, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
+           const tendon::TdaResult<3, S>& r, tendon::SolveStatus status) {
+    fw::visit_tda(fw::kAlgorithms[a], r, status, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
   }
   template <class Step>
-  void tick(int, Step& step, const fw::ControlLoop<S>&, const typename fw::ControlLoop<S>::Output& out) {
+  void tick(int, Step& step, const fw::ControlLoop<S>&, const typename fw::ControlLoop<S>::Output& out,
+            const tendon::ControlStatus& status) {
     step();
-    fw::visit_tick(out, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
+    fw::visit_tick(out, status, [this](const char* n, int i, fw::Kind k, S v) { record(n, i, k, v); });
   }
 };
 
