@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -11,60 +13,105 @@ namespace tendon_cli {
 
 const char* law_name(Law law) { return law == Law::joint_space ? "joint" : "tendon"; }
 
-namespace {
+LawGain joint_space_gain(const Eigen::VectorXd& kp) {
+  LawGain g;
+  g.law = Law::joint_space;
+  g.kp_joint = kp;
+  return g;
+}
 
-// A of the first-order system q' = -A (q - q_d).
-Eigen::MatrixXd system_matrix(const LoopModel& m, Law law, double kp) {
-  const double scale = kp / (1.0 / m.dc_gain + m.kd);
-  const Eigen::MatrixXd Kt = (scale * m.K).asDiagonal();
-  if (law == Law::joint_space) return Kt;
+LawGain joint_space_gain(int n, double kp) { return joint_space_gain(Eigen::VectorXd::Constant(n, kp)); }
+
+LawGain tendon_space_gain(double kp) {
+  LawGain g;
+  g.law = Law::tendon_space;
+  g.kp_tendon = kp;
+  return g;
+}
+
+Eigen::MatrixXd system_matrix(const LoopModel& m, const LawGain& gain) {
+  const double denom = 1.0 / m.dc_gain + m.kd;
+  const Eigen::Index n = m.K.size();
+  Eigen::VectorXd kt(n);  // the diagonal of K~
+  if (gain.law == Law::joint_space) {
+    if (gain.kp_joint.size() != n)
+      throw std::invalid_argument("joint-space gain: " + std::to_string(gain.kp_joint.size()) + " values of k_p for " +
+                                  std::to_string(n) + " joints");
+    for (Eigen::Index j = 0; j < n; ++j) kt(j) = gain.kp_joint(j) / denom * m.K(j);
+    return Eigen::MatrixXd(kt.asDiagonal());
+  }
+  kt = gain.kp_tendon / denom * m.K;
+  const Eigen::MatrixXd Kt = kt.asDiagonal();
   const Eigen::MatrixXd rrt = m.R * m.R.transpose();
   return rrt.inverse() * Kt;
 }
 
-}  // namespace
-
-Eigen::VectorXd analytic_poles(const LoopModel& m, Law law, double kp) {
-  Eigen::EigenSolver<Eigen::MatrixXd> es(system_matrix(m, law, kp));
+Eigen::VectorXd analytic_poles(const LoopModel& m, const LawGain& gain) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(system_matrix(m, gain));
   Eigen::VectorXd p = es.eigenvalues().real();
   std::sort(p.data(), p.data() + p.size());
   return p;
 }
 
-const char* rule_name(GainRule r) { return r == GainRule::fastest_pole ? "fastest-pole" : "tension-gain"; }
+const char* rule_name(GainRule r) {
+  switch (r) {
+    case GainRule::fastest_pole: return "fastest-pole";
+    case GainRule::tension_gain: return "tension-gain";
+    case GainRule::every_joint_pole: return "every-joint-pole";
+  }
+  return "unknown";
+}
+
+Eigen::VectorXd joint_poles_at(const LoopModel& m, double pole) {
+  const double denom = 1.0 / m.dc_gain + m.kd;
+  Eigen::VectorXd kp(m.K.size());
+  for (Eigen::Index j = 0; j < kp.size(); ++j) kp(j) = pole * denom / m.K(j);
+  return kp;
+}
 
 GainChoice choose_gains(const LoopModel& m, GainRule rule, double value) {
   GainChoice g;
+  const auto n = static_cast<int>(m.K.size());
   const double denom = 1.0 / m.dc_gain + m.kd;
   std::ostringstream os;
   os << "same k_d and K for both laws; ";
-  if (rule == GainRule::fastest_pole) {
-    // Poles scale linearly with k_p: find each law's fastest pole at k_p = 1.
-    g.kp_joint = value / analytic_poles(m, Law::joint_space, 1.0).maxCoeff();
-    g.kp_tendon = value / analytic_poles(m, Law::tendon_space, 1.0).maxCoeff();
-    os << "each law's k_p puts the fastest pole of its analytic closed loop ((27) tendon space, (35) joint "
-          "space) at "
-       << value << " rad/s";
-  } else {
-    g.kp_tendon = value * denom / m.tendon_stiffness;
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m.R * m.R.transpose());
-    g.kp_joint = g.kp_tendon / es.eigenvalues().maxCoeff();
-    os << "equal peak tension-feedback gain: tendon space k_p I and joint space P^T K_p P have the same largest "
-          "eigenvalue (k_p,joint = k_p,tendon / lambda_max(R R^T)), with the tendon tension loop at "
-       << value << " rad/s";
+  // Poles scale linearly with k_p: find the tendon-space law's fastest pole at k_p = 1.
+  const double tendon_fastest_at_1 = analytic_poles(m, tendon_space_gain(1.0)).maxCoeff();
+  switch (rule) {
+    case GainRule::fastest_pole:
+      g.kp_joint = Eigen::VectorXd::Constant(n, value / analytic_poles(m, joint_space_gain(n, 1.0)).maxCoeff());
+      g.kp_tendon = value / tendon_fastest_at_1;
+      os << "each law's k_p puts the fastest pole of its analytic closed loop ((27) tendon space, (35) joint "
+            "space) at "
+         << value << " rad/s";
+      break;
+    case GainRule::tension_gain: {
+      g.kp_tendon = value * denom / m.tendon_stiffness;
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m.R * m.R.transpose());
+      g.kp_joint = Eigen::VectorXd::Constant(n, g.kp_tendon / es.eigenvalues().maxCoeff());
+      os << "equal peak tension-feedback gain: tendon space k_p I and joint space P^T K_p P have the same largest "
+            "eigenvalue (k_p,joint = k_p,tendon / lambda_max(R R^T)), with the tendon tension loop at "
+         << value << " rad/s";
+      break;
+    }
+    case GainRule::every_joint_pole:
+      g.kp_joint = joint_poles_at(m, value);
+      g.kp_tendon = value / tendon_fastest_at_1;
+      os << "joint space: each joint's k_p puts its pole of (35) at " << value
+         << " rad/s; tendon space: k_p puts the fastest pole of (27) there";
+      break;
   }
   g.kp_internal = g.kp_tendon;
-  g.fastest_pole = std::max(analytic_poles(m, Law::joint_space, g.kp_joint).maxCoeff(),
-                            analytic_poles(m, Law::tendon_space, g.kp_tendon).maxCoeff());
+  g.fastest_pole = std::max(analytic_poles(m, g.joint_gain()).maxCoeff(), analytic_poles(m, g.tendon_gain()).maxCoeff());
   g.tension_pole = m.tendon_stiffness * g.kp_tendon / denom;
   os << "; joint-space k_pi = tendon-space k_p";
   g.rule = os.str();
   return g;
 }
 
-Eigen::VectorXd analytic_response(const LoopModel& m, Law law, double kp, const Eigen::VectorXd& q0,
+Eigen::VectorXd analytic_response(const LoopModel& m, const LawGain& gain, const Eigen::VectorXd& q0,
                                   const Eigen::VectorXd& q_d, double t) {
-  const Eigen::MatrixXd A = system_matrix(m, law, kp);
+  const Eigen::MatrixXd A = system_matrix(m, gain);
   Eigen::EigenSolver<Eigen::MatrixXd> es(A);
   const Eigen::MatrixXd V = es.eigenvectors().real();
   const Eigen::VectorXd lambda = es.eigenvalues().real();
@@ -72,11 +119,11 @@ Eigen::VectorXd analytic_response(const LoopModel& m, Law law, double kp, const 
   return q_d + V * decay.asDiagonal() * V.inverse() * (q0 - q_d);
 }
 
-double analytic_settling_time(const LoopModel& m, Law law, double kp, const Eigen::VectorXd& q0,
+double analytic_settling_time(const LoopModel& m, const LawGain& gain, const Eigen::VectorXd& q0,
                               const Eigen::VectorXd& q_d, int j) {
   const double step = q_d(j) - q0(j);
   const double band = std::abs(step) > 0 ? 0.02 * std::abs(step) : M_PI / 180.0;
-  const Eigen::MatrixXd A = system_matrix(m, law, kp);
+  const Eigen::MatrixXd A = system_matrix(m, gain);
   Eigen::EigenSolver<Eigen::MatrixXd> es(A);
   const Eigen::MatrixXd V = es.eigenvectors().real();
   const Eigen::VectorXd lambda = es.eigenvalues().real();

@@ -36,10 +36,11 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target) {
   cmd.add_option("--fmin", s.f_min, "Lower tension limit [N]")->capture_default_str();
   cmd.add_option("--fmax", s.f_max, "Upper tension limit [N]")->capture_default_str();
   cmd.add_option("--gain-rule", s.rule,
-                 "How both laws' gains follow from --pole: tension-gain (equal peak tension-feedback gain, --pole "
-                 "is the tendon tension-loop pole) or fastest-pole (equal fastest analytic joint pole)")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, GainRule>{{"tension-gain", GainRule::tension_gain},
-                                                                          {"fastest-pole", GainRule::fastest_pole}}))
+                 "How both laws' gains follow from --pole: fastest-pole (equal fastest analytic joint pole), "
+                 "tension-gain (equal peak tension-feedback gain, --pole is the tendon tension-loop pole) or "
+                 "every-joint-pole (joint space: every joint's pole of (35) at --pole, one k_p per joint; tendon "
+                 "space as fastest-pole)")
+      ->transform(CLI::CheckedTransformer(gain_rules()))
       ->capture_default_str();
   cmd.add_option("--pole", s.rule_value, "The gain rule's target pole [rad/s]")
       ->check(CLI::PositiveNumber)
@@ -100,6 +101,12 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
 }
 
 }  // namespace
+
+std::map<std::string, GainRule> gain_rules() {
+  std::map<std::string, GainRule> m;
+  for (GainRule r : {GainRule::fastest_pole, GainRule::tension_gain, GainRule::every_joint_pole}) m[rule_name(r)] = r;
+  return m;
+}
 
 void add_experiment_commands(CLI::App& app, int& exit_code) {
   // ---- step

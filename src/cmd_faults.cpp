@@ -32,9 +32,8 @@ void add_faults_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--step-back", a->st.step_back, "When the reference returns to zero [s]")->capture_default_str();
   cmd->add_option("--duration", a->st.duration, "Run length [s]")->capture_default_str();
   cmd->add_option("--gain-rule", a->st.rule,
-                  "How the gains follow from --pole (as for step): fastest-pole or tension-gain")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, GainRule>{{"tension-gain", GainRule::tension_gain},
-                                                                          {"fastest-pole", GainRule::fastest_pole}}))
+                  "How the gains follow from --pole (as for step): fastest-pole, tension-gain or every-joint-pole")
+      ->transform(CLI::CheckedTransformer(gain_rules()))
       ->capture_default_str();
   cmd->add_option("--slack-guard", a->st.slack_guard,
                   "Slack guard gain [V/N]: extra pull on a tendon read below f_min (0: the law as written)")

@@ -58,7 +58,7 @@ Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, b
   constexpr double kLockPole = 100.0;  // [rad/s]
   safety.lock_gain = m.kd * kLockPole;
   JointController::Config jc;
-  jc.gains.kp.setConstant(choice.kp_joint);
+  jc.gains.kp = choice.kp_joint;
   jc.gains.kp_internal = choice.kp_internal;
   jc.gains.kd = m.kd;
   jc.stiffness = stiffness;
@@ -84,23 +84,27 @@ void preload(tendon::sim::Plant<3>& plant, const Setup& s) {
 
 namespace {
 
-nlohmann::json model_json(const Setup& s, double kp, double kp_internal) {
+// The joint-space law's gain as its controller is configured.
+LawGain joint_gain(const Setup& s) { return joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp)); }
+
+nlohmann::json model_json(const Setup& s, const LawGain& gain, double kp_internal) {
   nlohmann::json j;
   j["R"] = to_json(s.map.R());
   j["tendon_stiffness"] = s.model.tendon_stiffness;
   j["motor_dc_gain"] = s.model.dc_gain;
-  j["kp"] = kp;
+  j["kp"] = gain.law == Law::joint_space ? to_json(gain.kp_joint) : nlohmann::json(gain.kp_tendon);
   j["kp_internal"] = kp_internal;
   j["kd"] = s.model.kd;
   j["K"] = to_json(Eigen::Vector3d(s.model.K));
   j["units"] = {{"R", "m"}, {"tendon_stiffness", "N/m"}, {"motor_dc_gain", "m/s/V"},
-                {"kp", "joint space V/(N*m^2), tendon space V/N"}, {"kp_internal", "V/N"},
+                {"kp", "joint space V/(N*m^2), one per joint; tendon space V/N"}, {"kp_internal", "V/N"},
                 {"kd", "V*s/m"}, {"K", "N*m/rad"}};
   return j;
 }
 
 template <class Controller>
-StepRun step_with(const StepSettings& st, const Setup& s, Controller controller, double kp, double kp_internal) {
+StepRun step_with(const StepSettings& st, const Setup& s, Controller controller, const LawGain& gain,
+                  double kp_internal) {
   tendon::sim::Plant<3> plant(s.plant);
   preload(plant, s);
   StepRun run;
@@ -148,10 +152,10 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
   rep["rate_hz"] = st.rate_hz;
   rep["duration"] = st.duration;
   rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
-  rep["model"] = model_json(s, kp, kp_internal);
+  rep["model"] = model_json(s, gain, kp_internal);
   rep["gain_rule"] = s.choice.rule;
   rep["gain_rule_name"] = rule_name(st.rule);
-  rep["analytic_poles"] = to_json(Eigen::VectorXd(analytic_poles(s.model, st.law, kp)));
+  rep["analytic_poles"] = to_json(Eigen::VectorXd(analytic_poles(s.model, gain)));
   rep["timing"] = timing;
   rep["segments"] = nlohmann::json::array();
   const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
@@ -179,7 +183,7 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
     std::vector<Eigen::Vector3d> analytic(run.rows.size(), q0);
     for (std::size_t k = 0; k < run.rows.size(); ++k) {
       if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
-      analytic[k] = analytic_response(s.model, st.law, kp, q0, sg.to, t[k] - sg.t0);
+      analytic[k] = analytic_response(s.model, gain, q0, sg.to, t[k] - sg.t0);
       worst_dev = std::max(worst_dev, (run.rows[k].q - analytic[k]).cwiseAbs().maxCoeff());
     }
     for (int j = 0; j < 3; ++j) {
@@ -195,7 +199,7 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
                               {"target_deg", sg.to(j) / kDeg},
                               {"settling_time", m.settling_time},
                               {"analytic_settling_time",
-                               analytic_settling_time(s.model, st.law, kp, q0, sg.to, static_cast<int>(j))},
+                               analytic_settling_time(s.model, gain, q0, sg.to, static_cast<int>(j))},
                               {"overshoot_deg", m.overshoot / kDeg},
                               {"wrong_way_deg", m.wrong_way / kDeg},
                               {"analytic_wrong_way_deg", ma.wrong_way / kDeg},
@@ -215,10 +219,10 @@ StepRun run_step(const StepSettings& st) {
   const Setup s = make_setup(st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (st.law == Law::joint_space) {
     auto c = *JointController::create(s.tda, s.joint_config);
-    return step_with(st, s, c, s.choice.kp_joint, s.joint_config.gains.kp_internal);
+    return step_with(st, s, c, joint_gain(s), s.joint_config.gains.kp_internal);
   }
   auto c = *TendonController::create(s.tda, s.tendon_config);
-  return step_with(st, s, c, s.tendon_config.gains.kp, 0.0);
+  return step_with(st, s, c, tendon_space_gain(s.tendon_config.gains.kp), 0.0);
 }
 
 void write_step_csv(const StepRun& run, const std::string& path) {
@@ -279,7 +283,7 @@ RampRun run_torque_ramp(const RampSettings& st) {
   rep["rate_hz"] = st.rate_hz;
   rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
   rep["peak_reference_torque"] = st.peak;
-  rep["model"] = model_json(s, s.choice.kp_joint, s.joint_config.gains.kp_internal);
+  rep["model"] = model_json(s, joint_gain(s), s.joint_config.gains.kp_internal);
   rep["gain_rule"] = s.choice.rule;
   double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, yaw = 0.0, medial = 0.0, track = 0.0;
   for (const RampRow& r : run.rows) {

@@ -17,7 +17,8 @@ constexpr double kDeg = M_PI / 180.0;
 
 struct Analytic {
   // q' = -A (q - q_d) with A = M Kt: M = I for (35), (R R^T)^-1 for (27),
-  // Kt = K~ = k_p K / (G(0)^-1 + k_d), diagonal and positive.
+  // Kt = K~ = diag(k_pj K_j) / (G(0)^-1 + k_d), diagonal and positive (one
+  // k_p per joint in joint space, the one tension gain in tendon space).
   Eigen::Matrix3d M = Eigen::Matrix3d::Identity();
   Eigen::Vector3d kt;
   Eigen::Matrix3d A;
@@ -28,7 +29,10 @@ struct Analytic {
       for (int j = 0; j < 4; ++j) R(i, j) = m["R"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
     Eigen::Vector3d K;
     for (int i = 0; i < 3; ++i) K(i) = m["K"][static_cast<std::size_t>(i)];
-    kt = m["kp"].get<double>() / (1.0 / m["motor_dc_gain"].get<double>() + m["kd"].get<double>()) * K;
+    Eigen::Vector3d kp;
+    for (int i = 0; i < 3; ++i)
+      kp(i) = m["kp"].is_array() ? m["kp"][static_cast<std::size_t>(i)].get<double>() : m["kp"].get<double>();
+    kt = kp.cwiseProduct(K) / (1.0 / m["motor_dc_gain"].get<double>() + m["kd"].get<double>());
     if (law == Law::tendon_space) M = (R * R.transpose()).inverse();
     A = M * kt.asDiagonal();
   }
@@ -43,9 +47,10 @@ struct Analytic {
   }
 };
 
-tendon_cli::StepRun run(Law law) {
+tendon_cli::StepRun run(Law law, tendon_cli::GainRule rule = tendon_cli::GainRule::fastest_pole) {
   tendon_cli::StepSettings s;
   s.law = law;
+  s.rule = rule;
   s.ideal_sensors = true;
   return tendon_cli::run_step(s);
 }
@@ -70,6 +75,14 @@ double max_deviation(const tendon_cli::StepRun& r, Law law, int joint) {
   return worst;
 }
 
+// The fraction of joint j's step done at t = 1 / pole, against 1 - 1/e
+// for a first-order response with that pole.
+void expect_time_constant(const tendon_cli::StepRun& r, int j, double pole) {
+  const auto k = static_cast<std::size_t>(1.0 / pole * r.settings.rate_hz);
+  const double frac = r.rows[k].q(j) / r.settings.target(j);
+  EXPECT_NEAR(frac, 1.0 - std::exp(-1.0), 0.06) << "joint " << j << ", pole " << pole << " rad/s";
+}
+
 TEST(JointSpaceStep, EachJointFollowsTheFirstOrderResponseOf35) {
   const auto& r = joint_run();
   // The analysis neglects the motor dynamics and the finger's inertia; the
@@ -77,12 +90,69 @@ TEST(JointSpaceStep, EachJointFollowsTheFirstOrderResponseOf35) {
   for (int j = 1; j < 3; ++j) EXPECT_LT(max_deviation(r, Law::joint_space, j), 3.6 * kDeg) << "joint " << j;
   // And the time constant: at t = 1 / K~_jj the step is 1 - 1/e done.
   const Analytic an(r.report, Law::joint_space);
-  for (int j = 1; j < 3; ++j) {
-    const double tau = 1.0 / an.A(j, j);
-    const auto k = static_cast<std::size_t>(tau * r.settings.rate_hz);
-    const double frac = r.rows[k].q(j) / r.settings.target(j);
-    EXPECT_NEAR(frac, 1.0 - std::exp(-1.0), 0.06) << "joint " << j;
+  for (int j = 1; j < 3; ++j) expect_time_constant(r, j, an.A(j, j));
+}
+
+TEST(JointSpaceGains, TheSameKpOnEveryJointUnderTheFastestPoleRule) {
+  // The joint-space k_p of the fastest-pole rule is one number for every
+  // joint, so the law is the scalar-gain law of before the per-joint gains.
+  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  const Eigen::Vector3d kp = s.joint_config.gains.kp;
+  EXPECT_EQ(kp(0), kp(1));
+  EXPECT_EQ(kp(0), kp(2));
+  // The fastest joint pole of (35), the stiffest joint's, at 4 rad/s.
+  EXPECT_NEAR(tendon_cli::analytic_poles(s.model, tendon_cli::joint_space_gain(Eigen::VectorXd(kp))).maxCoeff(), 4.0,
+              1e-12);
+}
+
+TEST(JointSpaceGains, PerJointKpPutsEveryPoleOf35WhereAsked) {
+  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  for (double pole : {1.0, 4.0, 25.0}) {
+    const Eigen::VectorXd kp = tendon_cli::joint_poles_at(s.model, pole);
+    // k_pj = pole (G(0)^-1 + k_d) / K_j, so a stiffer joint needs less gain.
+    EXPECT_LT(kp(0), kp(1));
+    const Eigen::VectorXd poles = tendon_cli::analytic_poles(s.model, tendon_cli::joint_space_gain(kp));
+    // Each pole is kp_j K_j / (G(0)^-1 + k_d): a few roundings off `pole`.
+    for (Eigen::Index j = 0; j < poles.size(); ++j) EXPECT_NEAR(poles(j), pole, 1e-12 * pole) << "joint " << j;
+    // And (35) stays decoupled: A is diagonal whatever the gains.
+    const Eigen::MatrixXd A = tendon_cli::system_matrix(s.model, tendon_cli::joint_space_gain(kp));
+    EXPECT_EQ((A - Eigen::MatrixXd(A.diagonal().asDiagonal())).cwiseAbs().maxCoeff(), 0.0);
   }
+}
+
+TEST(JointSpaceGains, TheEveryJointPoleRuleGivesTheControllerThoseGains) {
+  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::every_joint_pole, 4.0, true);
+  const Eigen::VectorXd want = tendon_cli::joint_poles_at(s.model, 4.0);
+  for (int j = 0; j < 3; ++j) EXPECT_EQ(s.joint_config.gains.kp(j), want(j)) << "joint " << j;
+  // The tendon-space law keeps its scalar k_p, chosen as by the fastest-pole rule.
+  const auto f = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  EXPECT_EQ(s.tendon_config.gains.kp, f.tendon_config.gains.kp);
+  EXPECT_DOUBLE_EQ(s.choice.fastest_pole, 4.0);
+}
+
+TEST(JointSpaceStep, WithPerJointGainsEachJointFollowsItsOwnPole) {
+  // Under the fastest-pole rule proximal and medial (K = 0.2 N*m/rad) are
+  // slower than the 4 rad/s of the stiffer yaw joint; with one k_p per
+  // joint both step at 4 rad/s.
+  const auto r = run(Law::joint_space, tendon_cli::GainRule::every_joint_pole);
+  const Analytic an(r.report, Law::joint_space);
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(an.A(j, j), 4.0, 1e-9) << "joint " << j;
+  // The faster loop leaves more to the motor and finger dynamics that the
+  // analysis neglects: 8% of the 90 deg step (7.2 deg) instead of 4%, and
+  // each joint's settling time within 15% of the analytic one (2% band).
+  const auto& a = r.report["segments"][0]["joints"];
+  for (int j = 1; j < 3; ++j) {
+    EXPECT_LT(max_deviation(r, Law::joint_space, j), 7.2 * kDeg) << "joint " << j;
+    expect_time_constant(r, j, 4.0);
+    const auto& m = a[static_cast<std::size_t>(j)];
+    EXPECT_NEAR(m["settling_time"].get<double>(), m["analytic_settling_time"].get<double>(),
+                0.15 * m["analytic_settling_time"].get<double>())
+        << "joint " << j;
+  }
+  // Faster than under the fastest-pole rule, where their poles are at 2.67 rad/s.
+  const auto& b = joint_run().report["segments"][0]["joints"];
+  for (std::size_t j = 1; j < 3; ++j)
+    EXPECT_LT(a[j]["settling_time"].get<double>(), b[j]["settling_time"].get<double>()) << "joint " << j;
 }
 
 TEST(JointSpaceStep, NoJointMovesTheWrongWay) {
