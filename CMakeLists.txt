@@ -26,6 +26,20 @@ target_include_directories(tendon INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tendon INTERFACE Eigen3::Eigen)
 
+# ---------------------------------------------------------------- the simulator
+# tendon::sim: the host-only plant and loop runner (standard library,
+# exceptions, POSIX clocks). Its headers live apart from the core's, in
+# sim/include (installed to include/tendon-sim), so that a target linking
+# tendon::tendon alone, a firmware image, cannot include them; the
+# spelling stays <tendon/sim/...>, after the namespace tendon::sim.
+add_library(tendon_sim INTERFACE)
+add_library(tendon::sim ALIAS tendon_sim)
+set_target_properties(tendon_sim PROPERTIES EXPORT_NAME sim)
+target_include_directories(tendon_sim INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendon-sim>)
+target_link_libraries(tendon_sim INTERFACE tendon::tendon)
+
 # Warning set for the project's own targets (never pushed onto consumers).
 add_library(tendon_warnings INTERFACE)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -40,6 +54,11 @@ install(TARGETS tendon EXPORT tendonTargets)
 install(DIRECTORY include/tendon DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(TENDON_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/tendon/cmake)
 install(EXPORT tendonTargets NAMESPACE tendon:: DESTINATION ${TENDON_CMAKE_DIR})
+# Component sim, with its own export file: find_package(tendon COMPONENTS
+# sim) requires it, a plain find_package(tendon) loads it when installed.
+install(TARGETS tendon_sim EXPORT tendonSimTargets COMPONENT sim)
+install(DIRECTORY sim/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendon-sim COMPONENT sim)
+install(EXPORT tendonSimTargets NAMESPACE tendon:: DESTINATION ${TENDON_CMAKE_DIR} COMPONENT sim)
 configure_package_config_file(cmake/tendonConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/tendonConfig.cmake
   INSTALL_DESTINATION ${TENDON_CMAKE_DIR})

@@ -7,8 +7,11 @@ function(tendon_add_benchmark name)
 endfunction()
 
 tendon_add_benchmark(bench_map bench_map.cpp)
+# The full loop and the plant run the host-only simulator.
 tendon_add_benchmark(bench_control bench_control.cpp)
 tendon_add_benchmark(bench_plant bench_plant.cpp)
+target_link_libraries(bench_control PRIVATE tendon::sim)
+target_link_libraries(bench_plant PRIVATE tendon::sim)
 
 include(${PROJECT_SOURCE_DIR}/cmake/glpk.cmake)
 tendon_add_benchmark(bench_tda bench_tda.cpp)

@@ -8,7 +8,7 @@ add_library(tendon_cli STATIC
   experiments.cpp
   faults.cpp)
 target_include_directories(tendon_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(tendon_cli PUBLIC tendon::tendon CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE tendon_warnings)
+target_link_libraries(tendon_cli PUBLIC tendon::sim CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE tendon_warnings)
 
 add_executable(tendon-sim
   main.cpp

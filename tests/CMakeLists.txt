@@ -24,6 +24,7 @@ tendon_add_test(test_support test_support.cpp)
 tendon_add_test(test_map test_map.cpp test_instantiation.cpp)
 tendon_add_test(test_controllers test_controllers.cpp)
 tendon_add_test(test_plant test_plant.cpp)
+target_link_libraries(test_plant PRIVATE tendon::sim)
 tendon_add_test(test_bad_input test_bad_input.cpp)
 
 # An outside project consumes the package both ways, compiled with

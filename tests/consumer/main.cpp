@@ -2,6 +2,12 @@
 // checks one identity; the exit status tells the test runner.
 #include <tendon/tendon.hpp>
 
+// The simulator's headers come with tendon::sim: linking tendon::tendon
+// alone, as a firmware image does, must not make them visible.
+#if __has_include(<tendon/sim/plant.hpp>) || __has_include(<tendon/sim.hpp>)
+#error "tendon::tendon exposes the host-only simulator headers"
+#endif
+
 int main() {
   const auto map = tendon::presets::r2_index<float>();
   if (!map) return 1;
