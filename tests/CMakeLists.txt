@@ -2,10 +2,13 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Support code shared by every test binary: the allocation probe (linked
-# with --wrap=malloc) and a main that takes --tendon-cases / --tendon-seed.
-add_library(tendon_test_support OBJECT support/alloc_probe.cpp support/test_main.cpp)
+# with --wrap=malloc), a main that takes --tendon-cases / --tendon-seed, and
+# the random maps of every shape, compiled here once
+# (TENDON_TEST_COMPILED_SUPPORT: support/random_maps.hpp declares them).
+add_library(tendon_test_support OBJECT support/alloc_probe.cpp support/test_main.cpp support/random_maps.cpp)
 target_link_libraries(tendon_test_support PUBLIC tendon::tendon GTest::gtest tendon_warnings)
 target_include_directories(tendon_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(tendon_test_support PUBLIC TENDON_TEST_COMPILED_SUPPORT)
 # Eigen's own allocation check needs asserts on, whatever the build type.
 target_compile_definitions(tendon_test_support PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(tendon_test_support PUBLIC -UNDEBUG -fno-builtin-malloc -fno-builtin-free
@@ -20,12 +23,28 @@ function(tendon_add_test name)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# tendon_add_shape_objects(<test> <source> [libraries...]): <source> holds
+# the per-shape half of a typed suite's properties and is compiled once per
+# N = 1..6 (TENDON_TEST_SHAPE_N), one object each, linked into <test>: no
+# single translation unit instantiates every shape, and the objects build
+# in parallel.
+function(tendon_add_shape_objects test source)
+  foreach(n RANGE 1 6)
+    add_library(${test}_n${n} OBJECT ${source})
+    target_link_libraries(${test}_n${n} PRIVATE tendon_test_support ${ARGN})
+    target_compile_definitions(${test}_n${n} PRIVATE TENDON_TEST_SHAPE_N=${n})
+    target_link_libraries(${test} PRIVATE ${test}_n${n})
+  endforeach()
+endfunction()
+
 tendon_add_test(test_support test_support.cpp)
-tendon_add_test(test_map test_map.cpp test_instantiation.cpp)
+# The map, its random properties (map_shapes.cpp per N) and its bad input.
+tendon_add_test(test_map test_map.cpp map_properties.cpp)
+tendon_add_shape_objects(test_map map_shapes.cpp)
+# Both control laws, their configuration and their bad input.
 tendon_add_test(test_controllers test_controllers.cpp)
 tendon_add_test(test_plant test_plant.cpp)
 target_link_libraries(test_plant PRIVATE tendon::sim)
-tendon_add_test(test_bad_input test_bad_input.cpp)
 
 # An outside project consumes the package both ways, compiled with
 # -fno-exceptions -fno-rtti -Werror.
@@ -60,14 +79,17 @@ if(TARGET tendon-sim)
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
 endif()
 
-# Tension distribution. GLPK (Debian's libglpk-dev) is the LP cross-check.
+# Tension distribution: the R2 finger, edge cases and bad input
+# (test_tda), and the random properties of every shape (test_tda_random,
+# tda_shapes.cpp per N). GLPK (Debian's libglpk-dev) is the LP cross-check;
+# the references are compiled once.
 include(${PROJECT_SOURCE_DIR}/cmake/glpk.cmake)
+add_library(tendon_test_tda_reference OBJECT support/tda_reference.cpp)
+target_link_libraries(tendon_test_tda_reference PUBLIC tendon_test_support tendon_glpk)
 tendon_add_test(test_tda test_tda.cpp)
-tendon_add_test(test_tda_double test_tda_double.cpp)
-tendon_add_test(test_tda_float test_tda_float.cpp)
-foreach(t test_tda test_tda_double test_tda_float)
-  target_link_libraries(${t} PRIVATE tendon_glpk)
-endforeach()
+tendon_add_test(test_tda_random test_tda_random.cpp tda_properties.cpp)
+target_link_libraries(test_tda_random PRIVATE tendon_test_tda_reference)
+tendon_add_shape_objects(test_tda_random tda_shapes.cpp tendon_glpk)
 
 # The tda and tda-grid subcommands of tendon-sim.
 if(TARGET tendon-sim)

@@ -1,9 +1,17 @@
 // The control laws tick by tick: (30) and (20)(21) against the formulas
-// evaluated independently with dynamic-size matrices, the re-expression
-// (36) of the tendon-space law, saturation, the integrator, refusal of bad
-// gains, the fault hold, and no allocation.
+// evaluated independently with dynamic-size matrices, per-joint torque
+// gains, the re-expression (36) of the tendon-space law, saturation, the
+// integrator, refusal of bad configurations, the status of a tick against
+// what its outputs imply, the fault hold, and no allocation; then bad input
+// (non-finite and out-of-range readings and references, overflowing
+// gains) in both laws and both scalars.
 #include <cmath>
 #include <limits>
+#include <random>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -11,17 +19,30 @@
 
 #include "alloc_probe.hpp"
 #include "random.hpp"
+#include "tda_solve.hpp"
 
-template class tendon::JointSpaceController<3, double>;
-template class tendon::JointSpaceController<3, float>;
-template class tendon::TendonSpaceController<3, double>;
-template class tendon::TendonSpaceController<3, float>;
+// Every member of both laws compiles, in both scalars (the public names
+// JointSpaceController and TendonSpaceController are aliases of these).
+template class tendon::Controller<tendon::JointSpaceLaw<3, double>>;
+template class tendon::Controller<tendon::JointSpaceLaw<3, float>>;
+template class tendon::Controller<tendon::TendonSpaceLaw<3, double>>;
+template class tendon::Controller<tendon::TendonSpaceLaw<3, float>>;
+template struct tendon::JointSpaceLaw<3, double>;
+template struct tendon::JointSpaceLaw<3, float>;
+template struct tendon::TendonSpaceLaw<3, double>;
+template struct tendon::TendonSpaceLaw<3, float>;
 
 namespace {
 
+using tendon::Algorithm;
 using tendon::ControlMode;
 using tendon::ControlStatus;
-using Gains = tendon::ControllerGains<3, double>;
+using tendon::ControllerConfigStatus;
+using tendon::SolveStatus;
+using Js = tendon::JointSpaceController<3, double>;
+using Ts = tendon::TendonSpaceController<3, double>;
+using JsConfig = Js::Config;
+using TsConfig = Ts::Config;
 using Input = tendon::ControllerInput<3, double>;
 using Reference = tendon::ControllerReference<3, double>;
 using Output = tendon::ControllerOutput<3, double>;
@@ -31,14 +52,30 @@ Tda r2_tda(double f_min = 8.9, double f_max = 178.0) {
   return *Tda::create(*tendon::presets::r2_index<double>(), {f_min, f_max});
 }
 
-Gains test_gains() {
-  Gains g;
-  g.kp = 30.0;
-  g.kp_internal = 0.05;
-  g.kd = 20.0;
-  g.stiffness = Eigen::Vector3d(0.3, 0.2, 0.2);
-  g.u_max = 1e6;  // no clamping unless a test asks for it
-  return g;
+// The shared blocks of the test configurations: K of Table 1 and a rated
+// voltage so high that no command is clamped unless a test asks for it.
+template <class Config>
+Config with_test_blocks(Config c) {
+  c.stiffness.stiffness = Eigen::Vector3d(0.3, 0.2, 0.2);
+  c.safety.u_max = 1e6;
+  return c;
+}
+
+// k_p = 30 on every joint, k_pi = 0.05, k_d = 20 (joint space).
+JsConfig js_config() {
+  JsConfig c;
+  c.gains.kp.setConstant(30.0);
+  c.gains.kp_internal = 0.05;
+  c.gains.kd = 20.0;
+  return with_test_blocks(c);
+}
+
+// k_p = 30, k_d = 20 (tendon space).
+TsConfig ts_config() {
+  TsConfig c;
+  c.gains.kp = 30.0;
+  c.gains.kd = 20.0;
+  return with_test_blocks(c);
 }
 
 // Independent evaluation of (30) and (21) with dynamic matrices built from
@@ -57,8 +94,8 @@ struct Reference30 {
 
 TEST(JointSpaceLaw, MatchesEquation30) {
   const Tda tda = r2_tda();
-  const Gains g = test_gains();
-  auto ctl = *tendon::JointSpaceController<3>::create(tda, g);
+  const JsConfig g = js_config();
+  auto ctl = *Js::create(tda, g);
   const Reference30 ref30(tendon::presets::r2_index_radii<double>());
   auto rng = tendon_test::make_rng(7001);
   std::uniform_real_distribution<double> uf(5.0, 150.0), uv(-0.05, 0.05), uq(-1.0, 1.0);
@@ -72,23 +109,23 @@ TEST(JointSpaceLaw, MatchesEquation30) {
     Output out;
     (void)ctl.update(in, r, out);
     // (22), then the TDA (checked elsewhere), then (30).
-    const Eigen::VectorXd tau_d = -(g.stiffness.array() * (in.joint_angle - r.q_d).array()).matrix();
+    const Eigen::VectorXd tau_d = -(g.stiffness.stiffness.array() * (in.joint_angle - r.q_d).array()).matrix();
     ASSERT_LT((out.tau_d - tau_d).norm(), 1e-15);
     Eigen::VectorXd tau_bar_d(4);
     tau_bar_d << out.tda.alpha * tau_d, out.tda.t;
     Eigen::VectorXd kp_diag(4);
-    kp_diag << g.kp, g.kp, g.kp, g.kp_internal;
+    kp_diag << g.gains.kp, g.gains.kp_internal;
     const Eigen::VectorXd u = -ref30.P.transpose() * kp_diag.asDiagonal() * (ref30.P * Eigen::VectorXd(in.tension) - tau_bar_d) -
-                              g.kd * Eigen::VectorXd(in.actuator_velocity);
+                              g.gains.kd * Eigen::VectorXd(in.actuator_velocity);
     ASSERT_LT((out.u - u).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + u.cwiseAbs().maxCoeff())) << "case " << c;
   }
 }
 
 TEST(TendonSpaceLaw, MatchesEquations20And21AndTheReexpression36) {
   const Tda tda = r2_tda();
-  Gains g = test_gains();
-  g.kp = 0.02;
-  auto ctl = *tendon::TendonSpaceController<3>::create(tda, g);
+  TsConfig g = ts_config();
+  g.gains.kp = 0.02;
+  auto ctl = *Ts::create(tda, g);
   const Reference30 ref30(tendon::presets::r2_index_radii<double>());
   const Eigen::MatrixXd P_inv = ref30.P.inverse();
   auto rng = tendon_test::make_rng(7002);
@@ -107,21 +144,24 @@ TEST(TendonSpaceLaw, MatchesEquations20And21AndTheReexpression36) {
     const Eigen::VectorXd f_d = P_inv * tau_bar_d;
     ASSERT_LT((out.f_d - f_d).cwiseAbs().maxCoeff(), 1e-9);
     // (21)
-    const Eigen::VectorXd u21 = -g.kp * (Eigen::VectorXd(in.tension) - f_d) - g.kd * Eigen::VectorXd(in.actuator_velocity);
+    const Eigen::VectorXd u21 =
+        -g.gains.kp * (Eigen::VectorXd(in.tension) - f_d) - g.gains.kd * Eigen::VectorXd(in.actuator_velocity);
     ASSERT_LT((out.u - u21).cwiseAbs().maxCoeff(), 1e-9);
     // (36): u = -P^-1 k_p (tau_bar - tau_bar_d) - k_d xdot
-    const Eigen::VectorXd u36 = -P_inv * g.kp * (ref30.P * Eigen::VectorXd(in.tension) - tau_bar_d) -
-                                g.kd * Eigen::VectorXd(in.actuator_velocity);
+    const Eigen::VectorXd u36 = -P_inv * g.gains.kp * (ref30.P * Eigen::VectorXd(in.tension) - tau_bar_d) -
+                                g.gains.kd * Eigen::VectorXd(in.actuator_velocity);
     ASSERT_LT((out.u - u36).cwiseAbs().maxCoeff(), 1e-9);
   }
 }
 
 TEST(Controllers, CommandsSaturateAtTheRatedVoltage) {
   const Tda tda = r2_tda();
-  Gains g = test_gains();
-  g.u_max = 0.5;
-  auto js = *tendon::JointSpaceController<3>::create(tda, g);
-  auto ts = *tendon::TendonSpaceController<3>::create(tda, g);
+  JsConfig gj = js_config();
+  TsConfig gt = ts_config();
+  gj.safety.u_max = 0.5;
+  gt.safety.u_max = 0.5;
+  auto js = *Js::create(tda, gj);
+  auto ts = *Ts::create(tda, gt);
   Input in;
   in.tension << 150, 5, 150, 5;
   Reference r;
@@ -140,7 +180,7 @@ TEST(Controllers, CommandsSaturateAtTheRatedVoltage) {
 
 TEST(Controllers, TorqueModeUsesTheReferenceTorque) {
   const Tda tda = r2_tda();
-  auto js = *tendon::JointSpaceController<3>::create(tda, test_gains());
+  auto js = *Js::create(tda, js_config());
   Input in;
   in.joint_angle << 0.3, 0.3, 0.3;  // ignored in torque mode
   Reference r;
@@ -154,7 +194,7 @@ TEST(Controllers, TorqueModeUsesTheReferenceTorque) {
 
 TEST(Controllers, ScaledTorqueIsReported) {
   const Tda tda = r2_tda(4.4, 36.0);
-  auto js = *tendon::JointSpaceController<3>::create(tda, test_gains());
+  auto js = *Js::create(tda, js_config());
   Input in;
   Reference r;
   r.mode = ControlMode::torque;
@@ -170,10 +210,11 @@ TEST(Controllers, ScaledTorqueIsReported) {
 // and (30) with P f_d in place of (alpha tau_d; t_d).
 TEST(Controllers, CappedPaperIterateIsClampedIntoTheLimits) {
   const auto map = *tendon::presets::r2_index<double>();
-  const Tda tda = *Tda::create(map, {8.9, 178.0}, tendon::Algorithm::paper, 1);
-  const Gains g = test_gains();
-  auto js = *tendon::JointSpaceController<3>::create(tda, g);
-  auto ts = *tendon::TendonSpaceController<3>::create(tda, g);
+  const Tda tda = *Tda::create(map, {8.9, 178.0}, {Algorithm::paper, 1});
+  const JsConfig gj = js_config();
+  const TsConfig gt = ts_config();
+  auto js = *Js::create(tda, gj);
+  auto ts = *Ts::create(tda, gt);
   const Reference30 ref30(tendon::presets::r2_index_radii<double>());
   Input in;
   in.tension << 40, 60, 80, 100;
@@ -181,8 +222,8 @@ TEST(Controllers, CappedPaperIterateIsClampedIntoTheLimits) {
   Reference r;
   r.mode = ControlMode::torque;
   r.tau_d << 1.0, 1.0, 1.0;  // far beyond 178 N: line 2's iterate is outside the box
-  const auto raw = tda.solve(r.tau_d);
-  ASSERT_EQ(raw.status, tendon::SolveStatus::capped);
+  const auto [raw_status, raw] = tendon_test::solve(tda, r.tau_d);
+  ASSERT_EQ(raw_status, SolveStatus::capped);
   ASSERT_GT(raw.f.maxCoeff(), 178.0);
   const Eigen::Vector4d clamped = raw.f.cwiseMax(8.9).cwiseMin(178.0);
   const Eigen::Vector4d xdot = in.actuator_velocity;
@@ -193,34 +234,34 @@ TEST(Controllers, CappedPaperIterateIsClampedIntoTheLimits) {
     EXPECT_EQ(o->f_d, clamped);
     EXPECT_EQ(o->tda.f, raw.f);  // the TDA's own answer is reported as computed
   }
-  const Eigen::Vector4d u21 = -g.kp * (Eigen::Vector4d(in.tension) - clamped) - g.kd * xdot;
+  const Eigen::Vector4d u21 = -gt.gains.kp * (Eigen::Vector4d(in.tension) - clamped) - gt.gains.kd * xdot;
   EXPECT_LT((b.u - u21).cwiseAbs().maxCoeff(), 1e-9);
   Eigen::VectorXd e = ref30.P * (Eigen::VectorXd(in.tension) - Eigen::VectorXd(clamped));
-  e.head(3) *= g.kp;
-  e(3) *= g.kp_internal;
-  const Eigen::VectorXd u30 = -ref30.P.transpose() * e - g.kd * Eigen::VectorXd(xdot);
+  e.head(3) = e.head(3).cwiseProduct(Eigen::VectorXd(gj.gains.kp));
+  e(3) *= gj.gains.kp_internal;
+  const Eigen::VectorXd u30 = -ref30.P.transpose() * e - gj.gains.kd * Eigen::VectorXd(xdot);
   EXPECT_LT((a.u - u30).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(Controllers, BadGainsAreRefused) {
   const Tda tda = r2_tda();
-  tendon::ControllerConfigStatus st = tendon::ControllerConfigStatus::ok;
-  Gains g = test_gains();
-  g.kd = -1;
-  EXPECT_FALSE(tendon::JointSpaceController<3>::create(tda, g, &st).has_value());
-  EXPECT_EQ(st, tendon::ControllerConfigStatus::negative_gain);
-  g = test_gains();
-  g.kp = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE(tendon::TendonSpaceController<3>::create(tda, g, &st).has_value());
-  EXPECT_EQ(st, tendon::ControllerConfigStatus::not_finite);
-  g = test_gains();
-  g.u_max = 0;
-  EXPECT_FALSE(tendon::JointSpaceController<3>::create(tda, g, &st).has_value());
-  EXPECT_EQ(st, tendon::ControllerConfigStatus::bad_voltage_limit);
-  g = test_gains();
+  ControllerConfigStatus st = ControllerConfigStatus::ok;
+  JsConfig g = js_config();
+  g.gains.kd = -1;
+  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::negative_gain);
+  TsConfig gt = ts_config();
+  gt.gains.kp = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(Ts::create(tda, gt, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::not_finite);
+  g = js_config();
+  g.safety.u_max = 0;
+  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::bad_voltage_limit);
+  g = js_config();
   g.dt = 0;
-  EXPECT_FALSE(tendon::JointSpaceController<3>::create(tda, g, &st).has_value());
-  EXPECT_EQ(st, tendon::ControllerConfigStatus::bad_period);
+  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::bad_period);
 }
 
 // The sane readings and stiffness reference the fault tests start from.
@@ -237,9 +278,9 @@ Reference sane_reference() {
 
 TEST(Controllers, FaultHoldDecaysAndRecovers) {
   const Tda tda = r2_tda();
-  Gains g = test_gains();
-  g.fault_decay_time = 0.01;
-  auto js = *tendon::JointSpaceController<3>::create(tda, g);
+  JsConfig g = js_config();
+  g.safety.fault_decay_time = 0.01;
+  auto js = *Js::create(tda, g);
   const Input good = sane_input();
   const Reference r = sane_reference();
   Output out;
@@ -271,9 +312,9 @@ TEST(Controllers, FaultHoldDecaysAndRecovers) {
 
 TEST(Controllers, ActuatorLockHoldsWhereTheTensionLoopCannotRun) {
   const Tda tda = r2_tda();
-  Gains g = test_gains();
-  g.lock_gain = 3e4;  // [V/m]
-  auto js = *tendon::JointSpaceController<3>::create(tda, g);
+  JsConfig g = js_config();
+  g.safety.lock_gain = 3e4;  // [V/m]
+  auto js = *Js::create(tda, g);
   const Input good = sane_input();
   const Reference r = sane_reference();
   Output out;
@@ -291,7 +332,8 @@ TEST(Controllers, ActuatorLockHoldsWhereTheTensionLoopCannotRun) {
   for (int k = 1; k <= 50; ++k) {
     ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
     dx += g.dt * v;
-    const Eigen::Vector4d want = (u_good - g.lock_gain * dx - g.kd * v).cwiseMax(-g.u_max).cwiseMin(g.u_max);
+    const Eigen::Vector4d want =
+        (u_good - g.safety.lock_gain * dx - g.gains.kd * v).cwiseMax(-g.safety.u_max).cwiseMin(g.safety.u_max);
     ASSERT_LT((out.u - want).norm(), 1e-9) << "tick " << k;
   }
   // A bad velocity reading as well: no position to hold, the command decays.
@@ -299,7 +341,7 @@ TEST(Controllers, ActuatorLockHoldsWhereTheTensionLoopCannotRun) {
   worse.actuator_velocity(1) = std::numeric_limits<double>::infinity();
   const Eigen::Vector4d before = out.u;
   EXPECT_EQ(js.update(worse, r, out), ControlStatus::sensor_fault);
-  EXPECT_LT((out.u - std::exp(-g.dt / g.fault_decay_time) * before).norm(), 1e-12);
+  EXPECT_LT((out.u - std::exp(-g.dt / g.safety.fault_decay_time) * before).norm(), 1e-12);
   // Sane again: the law resumes as if nothing happened; a new lock starts afresh.
   EXPECT_EQ(js.update(good, r, out), ControlStatus::ok);
   EXPECT_LT((out.u - u_good).norm(), 1e-12);
@@ -310,12 +352,14 @@ TEST(Controllers, ActuatorLockHoldsWhereTheTensionLoopCannotRun) {
 
 TEST(Controllers, SlackGuardAddsPullOnlyBelowFmin) {
   const Tda tda = r2_tda();
-  Gains g = test_gains();
-  auto plain_js = *tendon::JointSpaceController<3>::create(tda, g);
-  auto plain_ts = *tendon::TendonSpaceController<3>::create(tda, g);
-  g.slack_guard_gain = 2.0;  // [V/N]
-  auto guarded_js = *tendon::JointSpaceController<3>::create(tda, g);
-  auto guarded_ts = *tendon::TendonSpaceController<3>::create(tda, g);
+  JsConfig gj = js_config();
+  TsConfig gt = ts_config();
+  auto plain_js = *Js::create(tda, gj);
+  auto plain_ts = *Ts::create(tda, gt);
+  gj.safety.slack_guard_gain = 2.0;  // [V/N]
+  gt.safety.slack_guard_gain = 2.0;
+  auto guarded_js = *Js::create(tda, gj);
+  auto guarded_ts = *Ts::create(tda, gt);
   const double f_min = tda.limits().f_min;
   Reference r;
   r.q_d << 0.0, 0.5, 0.5;
@@ -339,11 +383,11 @@ TEST(Controllers, SlackGuardAddsPullOnlyBelowFmin) {
 
 TEST(Controllers, IntegratorIsOffByDefaultAndBounded) {
   const Tda tda = r2_tda();
-  Gains g = test_gains();
-  auto plain = *tendon::JointSpaceController<3>::create(tda, g);
-  g.ki = 5.0;
-  g.integrator_limit = 0.02;
-  auto integ = *tendon::JointSpaceController<3>::create(tda, g);
+  JsConfig g = js_config();
+  auto plain = *Js::create(tda, g);
+  g.stiffness.ki = 5.0;
+  g.stiffness.integrator_limit = 0.02;
+  auto integ = *Js::create(tda, g);
   Input in;
   in.tension << 20, 30, 25, 25;
   Reference r;
@@ -368,16 +412,16 @@ TEST(Controllers, IntegratorIsOffByDefaultAndBounded) {
 
 TEST(Controllers, TickDoesNotAllocate) {
   const Tda tda = r2_tda();
-  auto js = *tendon::JointSpaceController<3>::create(tda, test_gains());
-  auto ts = *tendon::TendonSpaceController<3>::create(tda, test_gains());
+  auto js = *Js::create(tda, js_config());
+  auto ts = *Ts::create(tda, ts_config());
   const auto tdaf = *tendon::TensionDistribution<3, float>::create(*tendon::presets::r2_index<float>(), {8.9f, 178.f});
-  tendon::ControllerGains<3, float> gf;
-  gf.kp = 30.f;
-  gf.kp_internal = 0.05f;
-  gf.kd = 20.f;
-  gf.stiffness << 0.3f, 0.2f, 0.2f;
-  gf.u_max = 24.f;
-  auto jf = *tendon::JointSpaceController<3, float>::create(tdaf, gf);
+  tendon::JointSpaceController3f::Config gf;
+  gf.gains.kp.setConstant(30.f);
+  gf.gains.kp_internal = 0.05f;
+  gf.gains.kd = 20.f;
+  gf.stiffness.stiffness << 0.3f, 0.2f, 0.2f;
+  gf.safety.u_max = 24.f;
+  auto jf = *tendon::JointSpaceController3f::create(tdaf, gf);
   Input in;
   in.tension << 20, 30, 25, 25;
   Reference r;
@@ -396,10 +440,760 @@ TEST(Controllers, TickDoesNotAllocate) {
   EXPECT_TRUE(out.u.allFinite());
 }
 
+// ---------------------------------------------------------------- per-joint torque gains
+
+// (30) with K_p = diag(a, b, c, k_pi): -P^T K_p (P f - tau_bar_d) - k_d xdot,
+// evaluated with plain dynamic-size Eigen from the raw radii.
+Eigen::VectorXd equation_30(const Reference30& ref30, const Eigen::Vector3d& kp, double kp_internal, double kd,
+                            const Input& in, const Output& out, const Eigen::Vector3d& tau_d) {
+  Eigen::VectorXd tau_bar_d(4);
+  tau_bar_d << out.tda.alpha * tau_d, out.tda.t;
+  Eigen::VectorXd kp_diag(4);
+  kp_diag << kp(0), kp(1), kp(2), kp_internal;
+  return -ref30.P.transpose() * kp_diag.asDiagonal() * (ref30.P * Eigen::VectorXd(in.tension) - tau_bar_d) -
+         kd * Eigen::VectorXd(in.actuator_velocity);
+}
+
+TEST(JointSpaceLaw, PerJointTorqueGainsMatchEquation30) {
+  const Tda tda = r2_tda();
+  const Reference30 ref30(tendon::presets::r2_index_radii<double>());
+  auto rng = tendon_test::make_rng(7003);
+  std::uniform_real_distribution<double> ug(1.0, 100.0), upi(0.01, 1.0), uf(5.0, 150.0), uv(-0.05, 0.05),
+      uq(-1.0, 1.0), ut(-0.3, 0.3);
+  for (int c = 0; c < tendon_test::random_cases(); ++c) {
+    JsConfig g = js_config();
+    g.gains.kp = Eigen::Vector3d(ug(rng), ug(rng), ug(rng));
+    g.gains.kp_internal = upi(rng);
+    auto ctl = *Js::create(tda, g);
+    Input in;
+    for (int i = 0; i < 4; ++i) in.tension(i) = uf(rng), in.actuator_velocity(i) = uv(rng);
+    for (int i = 0; i < 3; ++i) in.joint_angle(i) = uq(rng);
+    Reference r;
+    r.mode = c % 2 == 0 ? ControlMode::stiffness : ControlMode::torque;
+    for (int i = 0; i < 3; ++i) r.q_d(i) = uq(rng), r.tau_d(i) = ut(rng);
+    Output out;
+    (void)ctl.update(in, r, out);
+    const Eigen::Vector3d tau_d =
+        r.mode == ControlMode::torque ? r.tau_d
+                                      : Eigen::Vector3d(-g.stiffness.stiffness.cwiseProduct(in.joint_angle - r.q_d));
+    ASSERT_LT((out.tau_d - tau_d).norm(), 1e-15) << "case " << c;
+    const Eigen::VectorXd u = equation_30(ref30, g.gains.kp, g.gains.kp_internal, g.gains.kd, in, out, tau_d);
+    ASSERT_LT((out.u - u).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + u.cwiseAbs().maxCoeff()))
+        << "case " << c << ", k_p = " << g.gains.kp.transpose();
+  }
+}
+
+TEST(JointSpaceLaw, EachTorqueGainActsOnItsOwnJoint) {
+  // Raising k_pj alone adds -P^T diag(0.., dk_j, ..0) (P f - tau_bar_d):
+  // the torque error of joint j, and only it, is fed back harder.
+  const Tda tda = r2_tda();
+  const Reference30 ref30(tendon::presets::r2_index_radii<double>());
+  Input in;
+  in.tension << 40, 60, 80, 100;
+  in.actuator_velocity << 0.01, -0.02, 0.03, -0.04;
+  in.joint_angle << 0.1, 0.4, 0.7;
+  Reference r;
+  r.q_d << 0.0, 0.5, 0.5;
+  const JsConfig base = js_config();
+  Output a;
+  (void)Js::create(tda, base)->update(in, r, a);
+  Eigen::VectorXd e(4);
+  e << a.tda.alpha * a.tau_d, a.tda.t;
+  e = ref30.P * Eigen::VectorXd(in.tension) - e;
+  for (int j = 0; j < 3; ++j) {
+    JsConfig g = base;
+    g.gains.kp(j) *= 3.0;
+    Output b;
+    (void)Js::create(tda, g)->update(in, r, b);
+    EXPECT_EQ(b.tau_d, a.tau_d);
+    EXPECT_EQ(b.tda.alpha, a.tda.alpha);
+    const Eigen::VectorXd du = -ref30.P.row(j).transpose() * (2.0 * base.gains.kp(j) * e(j));
+    EXPECT_LT((Eigen::VectorXd(b.u - a.u) - du).cwiseAbs().maxCoeff(), 1e-9) << "joint " << j;
+  }
+}
+
+TEST(JointSpaceLaw, EqualTorqueGainsReproduceTheScalarLawBitForBit) {
+  // kp.setConstant(k) is the scalar law (30) with K_p = diag(k I, k_pi),
+  // computed exactly as it was before gains per joint: e = P f - tau_bar_d,
+  // its joint block times k, its last element times k_pi, u = -P^T e - k_d xdot.
+  const Tda tda = r2_tda();
+  const auto& map = tda.map();
+  auto rng = tendon_test::make_rng(7004);
+  std::uniform_real_distribution<double> uk(1.0, 100.0), uf(5.0, 150.0), uv(-0.05, 0.05), uq(-1.0, 1.0);
+  for (int c = 0; c < tendon_test::random_cases(); ++c) {
+    const double k = uk(rng);
+    JsConfig g = js_config();
+    g.gains.kp.setConstant(k);
+    auto ctl = *Js::create(tda, g);
+    Input in;
+    for (int i = 0; i < 4; ++i) in.tension(i) = uf(rng), in.actuator_velocity(i) = uv(rng);
+    for (int i = 0; i < 3; ++i) in.joint_angle(i) = uq(rng);
+    Reference r;
+    for (int i = 0; i < 3; ++i) r.q_d(i) = uq(rng);
+    Output out;
+    const ControlStatus st = ctl.update(in, r, out);
+    ASSERT_TRUE(st == ControlStatus::ok || st == ControlStatus::scaled) << tendon::to_string(st);
+    Eigen::Vector4d e = map.augmented_torques(in.tension);
+    e.head<3>() -= out.tda.alpha * out.tau_d;
+    e(3) -= out.tda.t;
+    e.head<3>() *= k;
+    e(3) *= g.gains.kp_internal;
+    const Eigen::Vector4d u = -(map.P().transpose() * e) - g.gains.kd * in.actuator_velocity;
+    ASSERT_EQ(out.u, u) << "case " << c << ", k_p = " << k;
+  }
+}
+
+// ---------------------------------------------------------------- loop gains that would turn a loop off
+
+TEST(ControllerConfig, ZeroOrNegativeTorqueGainIsRefusedInEitherLaw) {
+  const Tda tda = r2_tda();
+  ControllerConfigStatus st = ControllerConfigStatus::ok;
+  for (double kp : {0.0, -0.0, -1e-300, -30.0, -std::numeric_limits<double>::infinity()}) {
+    const ControllerConfigStatus want =
+        std::isfinite(kp) ? ControllerConfigStatus::kp_not_positive : ControllerConfigStatus::not_finite;
+    // Joint space: all joints, and each joint alone.
+    JsConfig g = js_config();
+    g.gains.kp.setConstant(kp);
+    EXPECT_FALSE(Js::create(tda, g, &st).has_value()) << kp;
+    EXPECT_EQ(st, want) << kp;
+    for (int j = 0; j < 3; ++j) {
+      g = js_config();
+      g.gains.kp(j) = kp;
+      EXPECT_FALSE(Js::create(tda, g, &st).has_value()) << kp << " on joint " << j;
+      EXPECT_EQ(st, want) << kp << " on joint " << j;
+    }
+    // Tendon space.
+    TsConfig t = ts_config();
+    t.gains.kp = kp;
+    EXPECT_FALSE(Ts::create(tda, t, &st).has_value()) << kp;
+    EXPECT_EQ(st, want) << kp;
+  }
+  // The smallest positive gain is a gain.
+  JsConfig g = js_config();
+  g.gains.kp(1) = std::numeric_limits<double>::denorm_min();
+  EXPECT_TRUE(Js::create(tda, g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::ok);
+  TsConfig t = ts_config();
+  t.gains.kp = std::numeric_limits<double>::denorm_min();
+  EXPECT_TRUE(Ts::create(tda, t, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::ok);
+}
+
+TEST(ControllerConfig, ZeroOrNegativeInternalTensionGainIsRefusedInJointSpace) {
+  const Tda tda = r2_tda();
+  ControllerConfigStatus st = ControllerConfigStatus::ok;
+  for (double kpi : {0.0, -0.0, -1e-300, -0.05}) {
+    JsConfig g = js_config();
+    g.gains.kp_internal = kpi;
+    EXPECT_FALSE(Js::create(tda, g, &st).has_value()) << kpi;
+    EXPECT_EQ(st, ControllerConfigStatus::kp_internal_not_positive) << kpi;
+    EXPECT_EQ(Js::check(g), ControllerConfigStatus::kp_internal_not_positive) << kpi;
+  }
+  // A bad torque gain is named first.
+  JsConfig g = js_config();
+  g.gains.kp(0) = 0.0;
+  g.gains.kp_internal = 0.0;
+  EXPECT_EQ(Js::check(g), ControllerConfigStatus::kp_not_positive);
+}
+
+TEST(ControllerConfig, DefaultsAloneAreRefusedNoDefaultTurnsALoopOff) {
+  const Tda tda = r2_tda();
+  ControllerConfigStatus st = ControllerConfigStatus::ok;
+  // Nothing but defaults: every loop gain is zero.
+  EXPECT_FALSE(Js::create(tda, JsConfig{}, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::kp_not_positive);
+  EXPECT_FALSE(Ts::create(tda, TsConfig{}, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::kp_not_positive);
+  // Torque gains alone: k_pi is still the default zero.
+  JsConfig g;
+  g.gains.kp.setConstant(30.0);
+  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::kp_internal_not_positive);
+  // The law's gains alone: the rated voltage is still the default zero,
+  // which would clamp every command to 0 V.
+  g.gains.kp_internal = 0.05;
+  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::bad_voltage_limit);
+  TsConfig t;
+  t.gains.kp = 30.0;
+  EXPECT_FALSE(Ts::create(tda, t, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::bad_voltage_limit);
+  // With a rated voltage both are accepted: the remaining defaults (k_d,
+  // K, k_i, the lock and the slack guard at zero) are optional parts, off.
+  g.safety.u_max = 24.0;
+  t.safety.u_max = 24.0;
+  EXPECT_TRUE(Js::create(tda, g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::ok);
+  EXPECT_TRUE(Ts::create(tda, t, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::ok);
+  EXPECT_EQ(Js::create(tda, g)->config().gains.kd, 0.0);
+  EXPECT_EQ(Js::create(tda, g)->config().dt, 0.001);
+}
+
+// ---------------------------------------------------------------- the status of a tick
+
+// The status is reported in one place, update()'s return value (and the
+// TDA's, solve()'s); the outputs hold data only.
+template <class T, class = void>
+struct HasStatusMember : std::false_type {};
+template <class T>
+struct HasStatusMember<T, std::void_t<decltype(std::declval<T&>().status)>> : std::true_type {};
+static_assert(!HasStatusMember<Output>::value, "the status is update()'s return value only");
+static_assert(!HasStatusMember<tendon::ControllerOutput<3, float>>::value, "the status is update()'s return value only");
+static_assert(!HasStatusMember<tendon::TdaResult<3, double>>::value, "the status is solve()'s return value only");
+
+// What a tick's status must be given the TDA's own status for its tau_d.
+ControlStatus expected_status(SolveStatus s) {
+  switch (s) {
+    case SolveStatus::ok: return ControlStatus::ok;
+    case SolveStatus::scaled: return ControlStatus::scaled;
+    case SolveStatus::capped: return ControlStatus::capped;
+    case SolveStatus::invalid_input: break;
+  }
+  return ControlStatus::reference_fault;
+}
+
+template <class C>
+void status_agrees_with_the_tda_and_the_outputs(typename C::Config config, std::uint64_t salt) {
+  auto rng = tendon_test::make_rng(salt);
+  std::uniform_real_distribution<double> u01(0.0, 1.0), uf(5.0, 150.0), uv(-0.05, 0.05), uq(-1.0, 1.0);
+  int seen[3] = {0, 0, 0};
+  for (Algorithm alg : {Algorithm::exact, Algorithm::paper, Algorithm::simplex}) {
+    for (int cap : {1, 2, 3}) {
+      if (alg != Algorithm::paper && cap != 3) continue;
+      const Tda tda = *Tda::create(*tendon::presets::r2_index<double>(), {8.9, 178.0}, {alg, cap});
+      C ctl = *C::create(tda, config);
+      for (int c = 0; c < tendon_test::random_cases() / 4; ++c) {
+        Input in;
+        for (int i = 0; i < 4; ++i) in.tension(i) = uf(rng), in.actuator_velocity(i) = uv(rng);
+        for (int i = 0; i < 3; ++i) in.joint_angle(i) = uq(rng);
+        Reference r;
+        r.mode = c % 2 == 0 ? ControlMode::stiffness : ControlMode::torque;
+        // Torques from well inside the finger's reach to ten times beyond it.
+        for (int i = 0; i < 3; ++i) r.q_d(i) = uq(rng), r.tau_d(i) = (u01(rng) - 0.5) * std::pow(10.0, 2.0 * u01(rng) - 1.0);
+        Output out;
+        const ControlStatus st = ctl.update(in, r, out);
+        const std::string what = std::string(tendon::to_string(alg)) + " cap " + std::to_string(cap) + " case " +
+                                 std::to_string(c) + ": " + tendon::to_string(st);
+        // The TDA, asked on its own for this tick's tau_d, says the same and
+        // gives the same solution.
+        const auto [solve_status, solved] = tendon_test::solve(tda, out.tau_d);
+        EXPECT_EQ(st, expected_status(solve_status)) << what;
+        EXPECT_EQ(out.tda.f, solved.f) << what;
+        EXPECT_EQ(out.tda.alpha, solved.alpha) << what;
+        EXPECT_EQ(out.tda.t, solved.t) << what;
+        EXPECT_EQ(out.tda.iterations, solved.iterations) << what;
+        // ...and what the outputs imply: scaled exactly when alpha < 1, ok
+        // exactly when the torque is met in full; f_d in the limits.
+        if (st != ControlStatus::capped) {
+          EXPECT_EQ(st == ControlStatus::scaled, out.tda.alpha < 1.0) << what;
+        }
+        EXPECT_EQ(st == ControlStatus::ok, out.tda.alpha == 1.0 && st != ControlStatus::capped) << what;
+        if (st == ControlStatus::capped) {
+          EXPECT_EQ(alg, Algorithm::paper) << what;
+        }
+        EXPECT_GE(out.f_d.minCoeff(), 8.9) << what;
+        EXPECT_LE(out.f_d.maxCoeff(), 178.0) << what;
+        if (st == ControlStatus::ok || st == ControlStatus::scaled || st == ControlStatus::capped)
+          ++seen[static_cast<int>(st)];
+        if (::testing::Test::HasFailure()) return;
+      }
+    }
+  }
+  // The draw reaches each of them.
+  for (int k = 0; k < 3; ++k) EXPECT_GT(seen[k], 0) << tendon::to_string(static_cast<ControlStatus>(k));
+}
+
+TEST(ControllerStatus, AgreesWithTheTdaAndTheOutputsInJointSpace) {
+  status_agrees_with_the_tda_and_the_outputs<Js>(js_config(), 7005);
+}
+
+TEST(ControllerStatus, AgreesWithTheTdaAndTheOutputsInTendonSpace) {
+  status_agrees_with_the_tda_and_the_outputs<Ts>(ts_config(), 7006);
+}
+
+
 TEST(ControlStatus, EveryValueHasAName) {
   for (auto s : {ControlStatus::ok, ControlStatus::scaled, ControlStatus::capped, ControlStatus::sensor_fault,
                  ControlStatus::reference_fault})
     EXPECT_STRNE(tendon::to_string(s), "unknown");
+}
+
+// ---------------------------------------------------------------- bad input
+// Non-finite and out-of-range readings and references, huge gains and
+// references, in both laws and both scalars: a defined status, a finite
+// command within the rated voltage, and the documented fault hold
+// (docs/faults.md) with its recovery.
+
+template <class S>
+constexpr S kNaN = std::numeric_limits<S>::quiet_NaN();
+template <class S>
+constexpr S kInf = std::numeric_limits<S>::infinity();
+
+template <class S>
+tendon::TensionDistribution<3, S> tda_for(Algorithm a) {
+  return *tendon::TensionDistribution<3, S>::create(*tendon::presets::r2_index<S>(), {S(8.9), S(178)}, {a});
+}
+
+// The fault tests' configuration: the same gains for both laws (k_pi for
+// the joint-space law), a rated 24 V and a 10 ms fault decay.
+template <class S>
+void set_law_gains(tendon::JointSpaceGains<3, S>& g) {
+  g.kp.setConstant(S(30));
+  g.kp_internal = S(0.05);
+  g.kd = S(20);
+}
+template <class S>
+void set_law_gains(tendon::TendonSpaceGains<S>& g) {
+  g.kp = S(30);
+  g.kd = S(20);
+}
+
+template <class C>
+typename C::Config fault_config() {
+  using S = typename C::Scalar;
+  typename C::Config c;
+  set_law_gains(c.gains);
+  c.stiffness.stiffness = Eigen::Matrix<S, 3, 1>(S(0.3), S(0.2), S(0.2));
+  c.safety.u_max = S(24);
+  c.safety.fault_decay_time = S(0.01);
+  return c;
+}
+
+template <class S>
+tendon::ControllerInput<3, S> good_input() {
+  tendon::ControllerInput<3, S> in;
+  in.tension << S(20), S(30), S(25), S(25);
+  in.actuator_velocity << S(0.001), S(-0.002), S(0), S(0.0005);
+  in.joint_angle << S(0.05), S(0.4), S(0.8);
+  return in;
+}
+
+template <class S>
+tendon::ControllerReference<3, S> good_reference() {
+  tendon::ControllerReference<3, S> r;
+  r.mode = ControlMode::stiffness;
+  r.q_d << S(0), S(0.7), S(1.2);
+  return r;
+}
+
+// Both laws in both scalars, through one interface.
+template <class C>
+struct LawCase {
+  using Controller = C;
+};
+template <class T>
+class ControllerBadInput : public ::testing::Test {};
+using Laws = ::testing::Types<LawCase<tendon::JointSpaceController<3, double>>,
+                              LawCase<tendon::TendonSpaceController<3, double>>,
+                              LawCase<tendon::JointSpaceController<3, float>>,
+                              LawCase<tendon::TendonSpaceController<3, float>>>;
+TYPED_TEST_SUITE(ControllerBadInput, Laws);
+
+template <class C>
+C make_controller() {
+  using S = typename C::Tda::scalar_type;
+  return *C::create(tda_for<S>(Algorithm::exact), fault_config<C>());
+}
+
+// Every output of a tick: finite, within the rated voltage, and a status
+// that is a fault exactly when expected.
+template <class C>
+void expect_finite_and_bounded(const typename C::Output& out, const char* what) {
+  using S = typename C::Tda::scalar_type;
+  ASSERT_TRUE(out.u.allFinite()) << what;
+  EXPECT_LE(out.u.cwiseAbs().maxCoeff(), S(24)) << what;
+}
+
+// The preload tick, independently: the same law in torque mode, run by a
+// fresh controller, on the substituted readings and the decayed torque.
+template <class C>
+typename C::Output torque_mode_tick(const typename C::Input& in,
+                                    const Eigen::Matrix<typename C::Tda::scalar_type, 3, 1>& tau) {
+  C fresh = make_controller<C>();
+  typename C::Reference ref;
+  ref.mode = ControlMode::torque;
+  ref.tau_d = tau;
+  typename C::Output out;
+  (void)fresh.update(in, ref, out);
+  return out;
+}
+
+template <class S>
+S command_tolerance() {
+  return std::is_same_v<S, float> ? S(2e-3) : S(1e-9);
+}
+
+TYPED_TEST(ControllerBadInput, NonFiniteOrOutOfRangeReadingsRaiseSensorFaultAndRideThrough) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  const auto ref = good_reference<S>();
+  const auto& safety = fault_config<C>().safety;
+  const S lim_f = safety.max_tension_reading, lim_v = safety.max_velocity_reading, lim_q = safety.max_angle_reading;
+  const S beyond = S(1.0001);
+  // (channel, element, value) for every reading and every kind of bad value.
+  struct Bad {
+    int channel, index;
+    S value;
+  };
+  std::vector<Bad> bads;
+  for (S v : {kNaN<S>, kInf<S>, -kInf<S>}) {
+    for (int i = 0; i < 4; ++i) bads.push_back({0, i, v}), bads.push_back({1, i, v});
+    for (int i = 0; i < 3; ++i) bads.push_back({2, i, v});
+  }
+  for (S sign : {S(1), S(-1)}) {
+    for (int i = 0; i < 4; ++i) bads.push_back({0, i, sign * beyond * lim_f}), bads.push_back({1, i, sign * beyond * lim_v});
+    for (int i = 0; i < 3; ++i) bads.push_back({2, i, sign * beyond * lim_q});
+    bads.push_back({0, 0, sign * std::numeric_limits<S>::max()});
+  }
+  const S decay = std::exp(S(-0.001) / S(0.01));
+  for (const Bad& b : bads) {
+    C c = make_controller<C>();
+    typename C::Output out;
+    ASSERT_NE(c.update(good_input<S>(), ref, out), ControlStatus::sensor_fault);
+    const auto tau_good = out.tau_d;
+    auto in = good_input<S>();
+    auto substituted = good_input<S>();  // the last good tension, zero velocity
+    if (b.channel == 0) in.tension(b.index) = b.value;
+    if (b.channel == 1) in.actuator_velocity(b.index) = b.value, substituted.actuator_velocity(b.index) = S(0);
+    if (b.channel == 2) in.joint_angle(b.index) = b.value;
+    EXPECT_EQ(c.update(in, ref, out), ControlStatus::sensor_fault) << b.channel << " " << b.index << " " << b.value;
+    expect_finite_and_bounded<C>(out, "degraded");
+    if (b.channel == 0) {
+      // A bad load cell: the whole law on its last good reading.
+      C fresh = make_controller<C>();
+      typename C::Output want;
+      (void)fresh.update(substituted, ref, want);
+      EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>()) << b.index;
+      EXPECT_EQ(out.tau_d, want.tau_d);
+    } else {
+      // Load cells sane: the torque request decays, the tension loop runs.
+      const auto want = torque_mode_tick<C>(substituted, (decay * tau_good).eval());
+      EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>()) << b.channel << " " << b.index;
+      EXPECT_LT((out.tau_d - decay * tau_good).cwiseAbs().maxCoeff(), S(1e-6));
+    }
+    EXPECT_GE(out.f_d.minCoeff(), S(8.9) * (S(1) - S(1e-5)));
+    EXPECT_LE(out.f_d.maxCoeff(), S(178));
+  }
+}
+
+TYPED_TEST(ControllerBadInput, ReadingsAtTheLimitsAreAccepted) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  const auto g = fault_config<C>().safety;
+  C c = make_controller<C>();
+  auto in = good_input<S>();
+  in.tension(0) = g.max_tension_reading;
+  in.tension(1) = -g.max_tension_reading;  // a load cell may read below zero
+  in.actuator_velocity(2) = -g.max_velocity_reading;
+  in.joint_angle(0) = g.max_angle_reading;
+  in.joint_angle(1) = std::numeric_limits<S>::denorm_min();
+  typename C::Output out;
+  const ControlStatus st = c.update(in, good_reference<S>(), out);
+  EXPECT_NE(st, ControlStatus::sensor_fault);
+  EXPECT_NE(st, ControlStatus::reference_fault);
+  expect_finite_and_bounded<C>(out, "at the limits");
+}
+
+TYPED_TEST(ControllerBadInput, NonFiniteReferenceRaisesReferenceFault) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  const S decay = std::exp(S(-0.001) / S(0.01));
+  for (S bad : {kNaN<S>, kInf<S>, -kInf<S>}) {
+    for (int j = 0; j < 3; ++j) {
+      C c = make_controller<C>();
+      typename C::Output out;
+      (void)c.update(good_input<S>(), good_reference<S>(), out);
+      const auto tau_good = out.tau_d;
+      auto ref = good_reference<S>();
+      ref.q_d(j) = bad;
+      EXPECT_EQ(c.update(good_input<S>(), ref, out), ControlStatus::reference_fault);
+      expect_finite_and_bounded<C>(out, "q_d");
+      // The tension loop runs on, with the torque request decaying.
+      const auto want = torque_mode_tick<C>(good_input<S>(), (decay * tau_good).eval());
+      EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>());
+      // Torque mode reads tau_d, not q_d.
+      ref.mode = ControlMode::torque;
+      ref.tau_d.setZero();
+      EXPECT_NE(c.update(good_input<S>(), ref, out), ControlStatus::reference_fault);
+      ref.tau_d(j) = bad;
+      EXPECT_EQ(c.update(good_input<S>(), ref, out), ControlStatus::reference_fault);
+      expect_finite_and_bounded<C>(out, "tau_d");
+      // And stiffness mode ignores tau_d.
+      ref.mode = ControlMode::stiffness;
+      ref.q_d = good_reference<S>().q_d;
+      EXPECT_NE(c.update(good_input<S>(), ref, out), ControlStatus::reference_fault);
+    }
+  }
+}
+
+TYPED_TEST(ControllerBadInput, HugeFiniteReferenceNeverGivesANonFiniteCommand) {
+  // A finite q_d far outside the angle range makes -K (q - q_d) overflow to
+  // infinity; the TDA then answers alpha = 0, and 0 * inf would be NaN in
+  // the law. Such a reference is refused like a non-finite one. (With K
+  // below 1 N·m/rad the product stays finite; a stiffness of 5 N·m/rad
+  // overflows, and before the range check this gave NaN commands.)
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  const S big = std::numeric_limits<S>::max();
+  auto stiff = fault_config<C>();
+  stiff.stiffness.stiffness.setConstant(S(5));
+  for (S q : {big, -big, S(2) * stiff.safety.max_angle_reading}) {
+    C c = *C::create(tda_for<S>(Algorithm::exact), stiff);
+    typename C::Output out;
+    auto ref = good_reference<S>();
+    ref.q_d(1) = q;
+    EXPECT_EQ(c.update(good_input<S>(), ref, out), ControlStatus::reference_fault) << q;
+    expect_finite_and_bounded<C>(out, "huge q_d");
+  }
+  // Torque mode: a huge finite torque is the TDA's business; the command is
+  // finite either way (alpha = 0 or tiny).
+  for (S t : {big, -big, big / S(1e6)}) {
+    C c = make_controller<C>();
+    typename C::Output out;
+    auto ref = good_reference<S>();
+    ref.mode = ControlMode::torque;
+    ref.tau_d << S(0), t, S(0);
+    (void)c.update(good_input<S>(), ref, out);
+    expect_finite_and_bounded<C>(out, "huge tau_d");
+    EXPECT_GE(out.f_d.minCoeff(), S(8.9) * (S(1) - S(1e-5)));
+    EXPECT_LE(out.f_d.maxCoeff(), S(178));
+  }
+}
+
+template <class S>
+void set_huge_gains(tendon::JointSpaceGains<3, S>& g) {
+  g.kp.setConstant(std::numeric_limits<S>::max());
+  g.kp_internal = std::numeric_limits<S>::max();
+  g.kd = std::numeric_limits<S>::max();
+}
+template <class S>
+void set_huge_gains(tendon::TendonSpaceGains<S>& g) {
+  g.kp = std::numeric_limits<S>::max();
+  g.kd = std::numeric_limits<S>::max();
+}
+
+TYPED_TEST(ControllerBadInput, OverflowingGainsNeverGiveANonFiniteCommand) {
+  // Gains so large that gain * reading overflows pass the configuration
+  // check (they are finite); the tick must still hold a finite command.
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  auto g = fault_config<C>();
+  set_huge_gains(g.gains);
+  C c = *C::create(tda_for<S>(Algorithm::exact), g);
+  typename C::Output out;
+  for (int k = 0; k < 5; ++k) {
+    (void)c.update(good_input<S>(), good_reference<S>(), out);
+    expect_finite_and_bounded<C>(out, "huge gains");
+  }
+}
+
+TYPED_TEST(ControllerBadInput, PreloadTicksSettleAtThePreloadAndTheLawResumesWhenSane) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  C c = make_controller<C>();
+  C fresh = make_controller<C>();
+  typename C::Output out, want;
+  const auto in = good_input<S>();
+  const auto ref = good_reference<S>();
+  (void)c.update(in, ref, out);
+  auto tau = out.tau_d;
+  ASSERT_GT(tau.cwiseAbs().maxCoeff(), S(0));
+  const S decay = std::exp(S(-0.001) / S(0.01));
+  for (int k = 0; k < 300; ++k) {
+    // Every fault that leaves the load cells sane, in turn: the decay runs
+    // on through all of them.
+    auto bad = in;
+    auto r = ref;
+    if (k % 3 == 0) bad.actuator_velocity(3) = kNaN<S>;
+    if (k % 3 == 1) r.q_d(0) = kNaN<S>;
+    if (k % 3 == 2) bad.joint_angle(1) = -kInf<S>;
+    const ControlStatus st = c.update(bad, r, out);
+    ASSERT_EQ(st, k % 3 == 1 ? ControlStatus::reference_fault : ControlStatus::sensor_fault) << k;
+    tau *= decay;
+    ASSERT_TRUE(out.u.allFinite());
+    ASSERT_LT((out.tau_d - tau).cwiseAbs().maxCoeff(), S(1e-5)) << k;
+  }
+  // After 30 time constants the request is the zero-torque preload (the
+  // last tick had sane velocities).
+  const auto preload = torque_mode_tick<C>(in, Eigen::Matrix<S, 3, 1>::Zero());
+  EXPECT_LT((out.f_d - preload.f_d).cwiseAbs().maxCoeff(), S(1e-3));
+  EXPECT_LT((out.u - preload.u).cwiseAbs().maxCoeff(), S(100) * command_tolerance<S>());
+  // Sane again: the very next tick is the law's own command.
+  EXPECT_EQ(c.update(in, ref, out), fresh.update(in, ref, want));
+  EXPECT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>());
+}
+
+TYPED_TEST(ControllerBadInput, OneBadLoadCellRunsTheLawOnItsLastGoodReading) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  C c = make_controller<C>();
+  typename C::Output out, want;
+  auto in = good_input<S>();
+  const auto ref = good_reference<S>();
+  (void)c.update(in, ref, out);
+  const S last = in.tension(2);
+  // The finger moves on; load cell 2 is lost, the others and the angles
+  // keep coming, and the law follows them.
+  for (int k = 0; k < 50; ++k) {
+    in.joint_angle(1) += S(0.01);
+    in.tension(0) += S(0.2);
+    auto bad = in;
+    bad.tension(2) = k % 2 ? kNaN<S> : -S(2) * fault_config<C>().safety.max_tension_reading;
+    ASSERT_EQ(c.update(bad, ref, out), ControlStatus::sensor_fault);
+    auto substituted = in;
+    substituted.tension(2) = last;
+    C fresh = make_controller<C>();
+    (void)fresh.update(substituted, ref, want);
+    ASSERT_LT((out.u - want.u).cwiseAbs().maxCoeff(), command_tolerance<S>()) << k;
+    ASSERT_EQ(out.tau_d, want.tau_d);
+  }
+  // Not with an angle or the reference bad too, nor in torque mode: there
+  // the position feedback that closes the loop is missing, and it holds.
+  for (int variant = 0; variant < 3; ++variant) {
+    C h = make_controller<C>();
+    (void)h.update(in, ref, out);
+    const auto u_last = out.u;
+    auto bad = in;
+    bad.tension(2) = kNaN<S>;
+    auto r = ref;
+    if (variant == 0) bad.joint_angle(0) = kNaN<S>;
+    if (variant == 1) r.q_d(0) = kInf<S>;
+    if (variant == 2) r.mode = ControlMode::torque;
+    EXPECT_EQ(h.update(bad, r, out), ControlStatus::sensor_fault) << variant;
+    const S decay = std::exp(S(-0.001) / S(0.01));
+    EXPECT_LT((out.u - decay * u_last).cwiseAbs().maxCoeff(), S(1e-5) * S(24)) << variant;
+  }
+}
+
+TYPED_TEST(ControllerBadInput, TwoBadTensionsHoldTheLastCommandDecayingToZeroVolts) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  C c = make_controller<C>();
+  typename C::Output out;
+  const auto in = good_input<S>();
+  (void)c.update(in, good_reference<S>(), out);
+  auto u = out.u;
+  ASSERT_GT(u.cwiseAbs().maxCoeff(), S(0));
+  auto bad = in;
+  bad.tension(0) = kNaN<S>;
+  bad.tension(2) = S(2) * fault_config<C>().safety.max_tension_reading;
+  const S decay = std::exp(S(-0.001) / S(0.01));
+  for (int k = 0; k < 2000; ++k) {
+    ASSERT_EQ(c.update(bad, good_reference<S>(), out), ControlStatus::sensor_fault);
+    u *= decay;
+    ASSERT_LT((out.u - u).cwiseAbs().maxCoeff(), S(1e-4) * S(24) + S(1e-30)) << k;
+    ASSERT_EQ(out.saturated, 0);
+  }
+  EXPECT_LT(out.u.cwiseAbs().maxCoeff(), S(1e-30));
+  // One sane tick and the law is back.
+  EXPECT_NE(c.update(in, good_reference<S>(), out), ControlStatus::sensor_fault);
+  EXPECT_GT(out.u.cwiseAbs().maxCoeff(), S(0));
+}
+
+TYPED_TEST(ControllerBadInput, FaultBeforeTheFirstSaneTickHoldsZeroVolts) {
+  // With no good reading yet there is nothing to substitute.
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  C c = make_controller<C>();
+  typename C::Output out;
+  out.u.setConstant(S(7));
+  auto bad = good_input<S>();
+  bad.tension(1) = kNaN<S>;
+  EXPECT_EQ(c.update(bad, good_reference<S>(), out), ControlStatus::sensor_fault);
+  EXPECT_EQ(out.u, (Eigen::Matrix<S, 4, 1>::Zero()));
+  auto rbad = good_reference<S>();
+  rbad.q_d(2) = kNaN<S>;
+  EXPECT_EQ(c.update(good_input<S>(), rbad, out), ControlStatus::reference_fault);
+  EXPECT_EQ(out.u, (Eigen::Matrix<S, 4, 1>::Zero()));
+  // reset() forgets the last good readings as well.
+  (void)c.update(good_input<S>(), good_reference<S>(), out);
+  c.reset();
+  EXPECT_EQ(c.update(bad, good_reference<S>(), out), ControlStatus::sensor_fault);
+  EXPECT_EQ(out.u, (Eigen::Matrix<S, 4, 1>::Zero()));
+}
+
+TYPED_TEST(ControllerBadInput, FaultTicksDoNotAllocate) {
+  using C = typename TypeParam::Controller;
+  using S = typename C::Tda::scalar_type;
+  C c = make_controller<C>();
+  auto bad = good_input<S>();
+  bad.joint_angle(2) = kInf<S>;
+  auto rbad = good_reference<S>();
+  rbad.q_d(0) = std::numeric_limits<S>::max();
+  auto two_bad = good_input<S>();
+  two_bad.tension.template head<2>().setConstant(kNaN<S>);
+  auto one_bad = good_input<S>();
+  one_bad.tension(1) = kNaN<S>;
+  typename C::Output out;
+  ControlStatus a = ControlStatus::ok, b = ControlStatus::ok, h = ControlStatus::ok, d = ControlStatus::ok;
+  TENDON_EXPECT_NO_ALLOCATION({
+    h = c.update(bad, good_reference<S>(), out);  // before any sane tick: held
+    (void)c.update(good_input<S>(), good_reference<S>(), out);
+    a = c.update(bad, good_reference<S>(), out);  // preload
+    b = c.update(good_input<S>(), rbad, out);     // preload
+    (void)c.update(one_bad, good_reference<S>(), out);  // stale
+    d = c.update(two_bad, good_reference<S>(), out);  // held
+  });
+  EXPECT_EQ(h, ControlStatus::sensor_fault);
+  EXPECT_EQ(a, ControlStatus::sensor_fault);
+  EXPECT_EQ(b, ControlStatus::reference_fault);
+  EXPECT_EQ(d, ControlStatus::sensor_fault);
+}
+
+// Every configuration rule, in both laws: the shared blocks and k_d.
+template <class C>
+void every_rule_is_refused_with_its_status() {
+  using Config = typename C::Config;
+  const auto tda = tda_for<double>(Algorithm::exact);
+  struct Case {
+    void (*change)(Config&);
+    ControllerConfigStatus want;
+  };
+  const Case cases[] = {
+      {[](auto& g) { g.gains.kd = kNaN<double>; }, ControllerConfigStatus::not_finite},
+      {[](auto& g) { g.stiffness.stiffness(2) = kInf<double>; }, ControllerConfigStatus::not_finite},
+      {[](auto& g) { g.safety.fault_decay_time = kInf<double>; }, ControllerConfigStatus::not_finite},
+      {[](auto& g) { g.safety.max_angle_reading = kNaN<double>; }, ControllerConfigStatus::not_finite},
+      {[](auto& g) { g.gains.kd = -1e-300; }, ControllerConfigStatus::negative_gain},
+      {[](auto& g) { g.stiffness.stiffness(0) = -0.1; }, ControllerConfigStatus::negative_gain},
+      {[](auto& g) { g.stiffness.ki = -1; }, ControllerConfigStatus::negative_gain},
+      {[](auto& g) { g.safety.lock_gain = -1; }, ControllerConfigStatus::negative_gain},
+      {[](auto& g) { g.safety.slack_guard_gain = -0.5; }, ControllerConfigStatus::negative_gain},
+      {[](auto& g) { g.safety.lock_gain = kNaN<double>; }, ControllerConfigStatus::not_finite},
+      {[](auto& g) { g.safety.slack_guard_gain = kInf<double>; }, ControllerConfigStatus::not_finite},
+      {[](auto& g) { g.safety.u_max = -24; }, ControllerConfigStatus::bad_voltage_limit},
+      {[](auto& g) { g.dt = -1e-3; }, ControllerConfigStatus::bad_period},
+      {[](auto& g) { g.safety.max_tension_reading = 0; }, ControllerConfigStatus::bad_fault_limits},
+      {[](auto& g) { g.safety.max_velocity_reading = -1; }, ControllerConfigStatus::bad_fault_limits},
+      {[](auto& g) { g.safety.fault_decay_time = 0; }, ControllerConfigStatus::bad_fault_limits},
+      {[](auto& g) { g.stiffness.integrator_limit = -1; }, ControllerConfigStatus::bad_fault_limits},
+  };
+  for (const Case& c : cases) {
+    Config g = fault_config<C>();
+    c.change(g);
+    ControllerConfigStatus st = ControllerConfigStatus::ok;
+    EXPECT_FALSE(C::create(tda, g, &st).has_value());
+    EXPECT_EQ(st, c.want);
+    EXPECT_EQ(C::check(g), c.want);
+    EXPECT_STRNE(tendon::to_string(st), "unknown");
+  }
+  // k_d = 0 is allowed: damping is optional.
+  Config g = fault_config<C>();
+  g.gains.kd = 0.0;
+  EXPECT_TRUE(C::create(tda, g).has_value());
+}
+
+TEST(ControllerBadConfig, EveryRuleIsRefusedWithItsStatus) {
+  every_rule_is_refused_with_its_status<tendon::JointSpaceController<3, double>>();
+  every_rule_is_refused_with_its_status<tendon::TendonSpaceController<3, double>>();
+  // The law's own gains: k_pi exists in joint space only.
+  using C = tendon::JointSpaceController<3, double>;
+  auto g = fault_config<C>();
+  g.gains.kp_internal = -1e-300;
+  ControllerConfigStatus st = ControllerConfigStatus::ok;
+  EXPECT_FALSE(C::create(tda_for<double>(Algorithm::exact), g, &st).has_value());
+  EXPECT_EQ(st, ControllerConfigStatus::kp_internal_not_positive);
 }
 
 }  // namespace

@@ -1,15 +1,15 @@
 // Properties of TendonMap: the R2 index finger against the paper's figures,
 // random maps N = 1..6 in float and double against a null space known by
-// construction, refusal of bad maps, and no heap allocation anywhere.
+// construction, refusal of bad maps, maps at the edges of the
+// floating-point range, and no heap allocation anywhere.
 #include <cmath>
 #include <limits>
 
 #include <gtest/gtest.h>
-#include <tendon/tendon.hpp>
+#include <tendon/presets.hpp>
+#include <tendon/tendon_map.hpp>
 
-#include "alloc_probe.hpp"
-#include "random.hpp"
-#include "random_maps.hpp"
+#include "map_properties.hpp"
 
 namespace {
 
@@ -63,6 +63,7 @@ TEST(R2IndexMap, FloatAgreesWithDouble) {
 
 // ---------------------------------------------------------------- random maps
 
+// The bodies are in map_shapes.cpp, compiled once per N (map_properties.hpp).
 template <int N, class Scalar>
 struct Shape {
   static constexpr int n = N;
@@ -77,106 +78,18 @@ using Shapes = ::testing::Types<Shape<1, double>, Shape<2, double>, Shape<3, dou
                                 Shape<3, float>, Shape<4, float>, Shape<5, float>, Shape<6, float>>;
 TYPED_TEST_SUITE(RandomMapTest, Shapes);
 
-// Tolerance on unit-scale quantities: the map is computed through R R^T, so
-// errors grow with the square of the condition number (at most 30 here).
-template <class Scalar>
-double unit_tol(double cond) {
-  return 64.0 * static_cast<double>(std::numeric_limits<Scalar>::epsilon()) * cond * cond;
-}
+namespace props = tendon_test::map_properties;
 
 TYPED_TEST(RandomMapTest, RecoversTheNullSpaceAndIdentities) {
-  constexpr int N = TypeParam::n;
-  using S = typename TypeParam::scalar;
-  using Map = TendonMap<N, S>;
-  auto rng = tendon_test::make_rng(100 + N + (sizeof(S) == 4 ? 50 : 0));
-  const int cases = tendon_test::random_cases() / 4;
-  for (int c = 0; c < cases; ++c) {
-    const auto rm = tendon_test::random_map<N, S>(rng);
-    MapStatus st = MapStatus::not_finite;
-    const auto map = Map::create(rm.R, &st);
-    ASSERT_EQ(st, MapStatus::ok) << "case " << c << "\n" << rm.R;
-    ASSERT_TRUE(map.has_value());
-    const double tol = unit_tol<S>(rm.condition);
-    const auto Rd = rm.R.template cast<double>();
-    const auto Wd = map->W().template cast<double>();
-    // The all-positive unit null vector is unique: it must be the drawn one.
-    EXPECT_LT((Wd.transpose() - rm.w.template cast<double>()).cwiseAbs().maxCoeff(), tol) << "case " << c;
-    EXPECT_GT(map->W().minCoeff(), S(0));
-    const double rscale = Rd.cwiseAbs().maxCoeff();
-    EXPECT_LT((Rd * Wd.transpose()).cwiseAbs().maxCoeff(), tol * rscale);
-    // Products with R^+ [1/m] carry its scale: W R^+ = 0 to eps |R^+|.
-    const double ptol = tol * (1.0 + map->pseudo_inverse().template cast<double>().cwiseAbs().maxCoeff());
-    using Id = Eigen::Matrix<double, N + 1, N + 1>;
-    EXPECT_LT((map->P().template cast<double>() * map->P_inverse().template cast<double>() - Id::Identity())
-                  .cwiseAbs()
-                  .maxCoeff(),
-              ptol);
-    using IdN = Eigen::Matrix<double, N, N>;
-    EXPECT_LT((Rd * map->pseudo_inverse().template cast<double>() - IdN::Identity()).cwiseAbs().maxCoeff(), ptol);
-    EXPECT_NEAR(static_cast<double>(map->w_ratio()), rm.w.maxCoeff() / rm.w.minCoeff(),
-                tol * static_cast<double>(rm.w.maxCoeff() / rm.w.minCoeff()) * 10.0);
-  }
+  props::recovers_the_null_space_and_identities<TypeParam::n, typename TypeParam::scalar>();
 }
 
 TYPED_TEST(RandomMapTest, SpaceMapsAreConsistent) {
-  constexpr int N = TypeParam::n;
-  using S = typename TypeParam::scalar;
-  using Map = TendonMap<N, S>;
-  auto rng = tendon_test::make_rng(200 + N + (sizeof(S) == 4 ? 50 : 0));
-  std::uniform_real_distribution<double> uf(0.0, 100.0);
-  const int cases = tendon_test::random_cases() / 4;
-  for (int c = 0; c < cases; ++c) {
-    const auto rm = tendon_test::random_map<N, S>(rng);
-    const auto map = Map::create(rm.R);
-    ASSERT_TRUE(map.has_value());
-    typename Map::TendonVector f;
-    for (int i = 0; i < N + 1; ++i) f(i) = static_cast<S>(uf(rng));
-    const double tol = unit_tol<S>(rm.condition) * 100.0;  // tensions of ~100 N
-    const auto tau_bar = map->augmented_torques(f);
-    EXPECT_LT((map->tensions(tau_bar) - f).template cast<double>().cwiseAbs().maxCoeff(), tol);
-    EXPECT_LT((tau_bar.template head<N>() - map->joint_torques(f)).template cast<double>().cwiseAbs().maxCoeff(), 1e-12 + tol * 0.01);
-    EXPECT_NEAR(static_cast<double>(tau_bar(N)), static_cast<double>(map->internal_tension(f)), tol);
-    // (5): f = R^+ tau + W^T t reproduces f from its own torques and internal tension.
-    const auto f5 = map->tensions(typename Map::JointVector(map->joint_torques(f)), map->internal_tension(f));
-    EXPECT_LT((f5 - f).template cast<double>().cwiseAbs().maxCoeff(), tol);
-    // (8): xdot = P^T qbar_dot, and its split form (6)-(7).
-    typename Map::AugmentedVector qbar;
-    for (int i = 0; i < N + 1; ++i) qbar(i) = static_cast<S>(uf(rng) / 100.0 - 0.5);
-    const auto x1 = map->actuator_velocity(qbar);
-    const auto x2 = map->actuator_velocity(typename Map::JointVector(qbar.template head<N>()), qbar(N));
-    EXPECT_LT((x1 - x2).template cast<double>().cwiseAbs().maxCoeff(), 1e-5);
-    // Inextensible tendons (theta_dot = 0): xdot = R^T qdot.
-    const auto x3 = map->actuator_velocity(typename Map::JointVector(qbar.template head<N>()), S(0));
-    EXPECT_LT((x3 - map->R().transpose() * qbar.template head<N>()).template cast<double>().cwiseAbs().maxCoeff(), 1e-6);
-  }
+  props::space_maps_are_consistent<TypeParam::n, typename TypeParam::scalar>();
 }
 
 TYPED_TEST(RandomMapTest, ConstructionAndMapsDoNotAllocate) {
-  constexpr int N = TypeParam::n;
-  using S = typename TypeParam::scalar;
-  using Map = TendonMap<N, S>;
-  auto rng = tendon_test::make_rng(300 + N);
-  const auto rm = tendon_test::random_map<N, S>(rng);
-  typename Map::TendonVector f = Map::TendonVector::Constant(S(10));
-  typename Map::AugmentedVector qbar = Map::AugmentedVector::Constant(S(0.1));
-  typename Map::JointVector tau = Map::JointVector::Constant(S(0.05));
-  MapStatus st = MapStatus::not_finite;
-  std::optional<Map> map;
-  S sink = 0;
-  TENDON_EXPECT_NO_ALLOCATION({
-    st = Map::check(rm.R);
-    map = Map::create(rm.R, &st);
-    sink += map->joint_torques(f).sum() + map->internal_tension(f) + map->augmented_torques(f).sum() +
-            map->tensions(qbar).sum() + map->tensions(tau, S(3)).sum() + map->actuator_velocity(qbar).sum() +
-            map->actuator_velocity(tau, S(0.1)).sum() + map->w_ratio() + map->min_f_max(S(2)) + map->w().sum();
-  });
-  EXPECT_EQ(st, MapStatus::ok);
-  EXPECT_TRUE(std::isfinite(sink));
-  // Refusals do not allocate either.
-  auto bad = rm.R;
-  bad(0, 0) = std::numeric_limits<S>::quiet_NaN();
-  TENDON_EXPECT_NO_ALLOCATION(st = Map::check(bad));
-  EXPECT_EQ(st, MapStatus::not_finite);
+  props::construction_and_maps_do_not_allocate<TypeParam::n, typename TypeParam::scalar>();
 }
 
 // ---------------------------------------------------------------- refusals
@@ -186,59 +99,15 @@ class RejectedMapTest : public ::testing::Test {};
 TYPED_TEST_SUITE(RejectedMapTest, Shapes);
 
 TYPED_TEST(RejectedMapTest, NonFiniteIsRefused) {
-  constexpr int N = TypeParam::n;
-  using S = typename TypeParam::scalar;
-  using Map = TendonMap<N, S>;
-  auto rng = tendon_test::make_rng(400 + N);
-  for (S bad : {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(),
-                -std::numeric_limits<S>::infinity()}) {
-    auto r = tendon_test::random_map<N, S>(rng).R;
-    r(N - 1, N) = bad;
-    MapStatus st = MapStatus::ok;
-    EXPECT_FALSE(Map::create(r, &st).has_value());
-    EXPECT_EQ(st, MapStatus::not_finite);
-  }
+  props::non_finite_is_refused<TypeParam::n, typename TypeParam::scalar>();
 }
 
 TYPED_TEST(RejectedMapTest, RankDeficientIsRefused) {
-  constexpr int N = TypeParam::n;
-  using S = typename TypeParam::scalar;
-  using Map = TendonMap<N, S>;
-  auto rng = tendon_test::make_rng(500 + N);
-  // A zero row (a joint no tendon acts on).
-  auto r = tendon_test::random_map<N, S>(rng).R;
-  r.row(0).setZero();
-  MapStatus st = MapStatus::ok;
-  EXPECT_FALSE(Map::create(r, &st).has_value());
-  EXPECT_EQ(st, MapStatus::rank_deficient);
-  // The all-zero map.
-  EXPECT_EQ(Map::check(Map::RMatrix::Zero()), MapStatus::rank_deficient);
-  if constexpr (N >= 2) {
-    // Two joints driven identically (one row a multiple of another).
-    r = tendon_test::random_map<N, S>(rng).R;
-    r.row(N - 1) = S(-2) * r.row(0);
-    EXPECT_EQ(Map::check(r), MapStatus::rank_deficient);
-  }
+  props::rank_deficient_is_refused<TypeParam::n, typename TypeParam::scalar>();
 }
 
 TYPED_TEST(RejectedMapTest, MixedSignNullSpaceIsRefused) {
-  constexpr int N = TypeParam::n;
-  using S = typename TypeParam::scalar;
-  using Map = TendonMap<N, S>;
-  auto rng = tendon_test::make_rng(600 + N);
-  // Build R orthogonal to a null vector with one negative element: no set
-  // of pulling tensions can then hold every torque.
-  for (int k = 0; k < N + 1; ++k) {
-    auto rm = tendon_test::random_map<N, S>(rng);
-    Eigen::Matrix<double, N + 1, 1> w = rm.w.template cast<double>();
-    w(k) = -w(k);
-    w.normalize();
-    Eigen::Matrix<double, N, N + 1> m = rm.R.template cast<double>();
-    const Eigen::Matrix<double, N, N + 1> r = m - (m * w) * w.transpose();
-    MapStatus st = MapStatus::ok;
-    EXPECT_FALSE(Map::create(r.template cast<S>(), &st).has_value()) << "negative element " << k;
-    EXPECT_EQ(st, MapStatus::not_tendon_controllable) << "negative element " << k;
-  }
+  props::mixed_sign_null_space_is_refused<TypeParam::n, typename TypeParam::scalar>();
 }
 
 TEST(RejectedMap, ZeroNullSpaceElementIsRefused) {
@@ -266,6 +135,104 @@ TEST(R2IndexMap, SignOfWIsFixedPositive) {
   const auto b = TendonMap<3>::create(-r);
   ASSERT_TRUE(a && b);
   EXPECT_LT((a->W() - b->W()).norm(), 1e-14);
+}
+
+// ---------------------------------------------------------------- bad input
+// Maps at the edges of the floating-point range: refused by name, or
+// accepted with finite members and the same null space.
+
+TEST(MapBadInput, ExtremeMagnitudesAreRefusedOrGiveAFiniteMap) {
+  using Map = tendon::TendonMap<3, double>;
+  const auto r2 = tendon::presets::r2_index_radii<double>();
+  const auto w_ref = tendon::presets::r2_index<double>()->W();
+  // R is scale-free: any scale whose R R^T stays a normal number gives the
+  // same W. (R R^T ~ 1e-5 s^2 for R2.)
+  for (double s : {1e-140, 1e-100, 1e-10, 1e10, 1e100, 1e150}) {
+    MapStatus st = MapStatus::not_finite;
+    const auto map = Map::create(r2 * s, &st);
+    ASSERT_TRUE(map.has_value()) << s << ": " << tendon::to_string(st);
+    EXPECT_LT((map->W() - w_ref).cwiseAbs().maxCoeff(), 1e-12) << s;
+  }
+  // Scales whose R R^T overflows or underflows are refused, never accepted
+  // with infinities or zeros inside.
+  for (double s : {1e160, 1e200, 1e305, 1e-165, 1e-200, 1e-320}) {
+    MapStatus st = MapStatus::ok;
+    const auto map = Map::create(r2 * s, &st);
+    if (map) {
+      ADD_FAILURE() << s << " accepted";
+      continue;
+    }
+    EXPECT_EQ(st, MapStatus::out_of_range) << s;
+  }
+  // Entries at the ends of the range.
+  for (double v : {std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(),
+                   std::numeric_limits<double>::min()}) {
+    Map::RMatrix r = r2;
+    r(1, 2) = v;
+    MapStatus st = MapStatus::ok;
+    const auto map = Map::create(r, &st);
+    EXPECT_STRNE(tendon::to_string(st), "unknown");
+    if (map) {
+      EXPECT_TRUE(map->P().allFinite() && map->P_inverse().allFinite() && map->pseudo_inverse().allFinite());
+      EXPECT_GT(map->W().minCoeff(), 0.0);
+    }
+  }
+  Map::RMatrix all_max = Map::RMatrix::Constant(std::numeric_limits<double>::max());
+  EXPECT_NE(Map::check(all_max), MapStatus::ok);
+  EXPECT_EQ(Map::check(Map::RMatrix::Constant(std::numeric_limits<double>::quiet_NaN())), MapStatus::not_finite);
+}
+
+// Maps whose R R^T is a normal number but whose LDL^T pivots (smaller by
+// about cond(R)^2) would not be: create() works on R scaled by a power of
+// two, so W and R^+ are as accurate as for the same map in metres.
+template <class S>
+void expect_scale_free(const typename tendon::TendonMap<3, S>::RMatrix& r, double tol) {
+  using Map = tendon::TendonMap<3, S>;
+  const auto ref = Map::create(r);
+  ASSERT_TRUE(ref.has_value());
+  const S row = std::sqrt(r.rowwise().squaredNorm().maxCoeff());
+  const S lo = std::sqrt(std::numeric_limits<S>::min());
+  const S hi = std::sqrt(std::numeric_limits<S>::max() / S(4));
+  for (S target : {S(1.01) * lo, S(8) * lo, S(1e3) * lo, S(0.9) * hi, S(1e-3) * hi}) {
+    const S s = target / row;
+    MapStatus st = MapStatus::ok;
+    const auto map = Map::create(r * s, &st);
+    ASSERT_TRUE(map.has_value()) << "largest row norm " << target << ": " << tendon::to_string(st);
+    EXPECT_LT((map->W() - ref->W()).cwiseAbs().maxCoeff(), tol) << target;
+    const auto pinv = (map->pseudo_inverse() * s).eval();
+    EXPECT_LT((pinv - ref->pseudo_inverse()).cwiseAbs().maxCoeff(), tol * ref->pseudo_inverse().cwiseAbs().maxCoeff())
+        << target;
+    EXPECT_TRUE(map->RRt().allFinite() && map->P_inverse().allFinite()) << target;
+  }
+  // Just outside the normal range of R R^T: refused by name.
+  for (S target : {S(0.99) * lo, S(2.01) * std::sqrt(std::numeric_limits<S>::max())}) {
+    MapStatus st = MapStatus::ok;
+    EXPECT_FALSE(Map::create(r * (target / row), &st).has_value()) << target;
+    EXPECT_EQ(st, MapStatus::out_of_range) << target;
+  }
+}
+
+TEST(MapBadInput, TinyAndHugeMapsKeepTheirNullSpaceAndPseudoInverse) {
+  const auto r2 = tendon::presets::r2_index_radii<double>();
+  expect_scale_free<double>(r2, 1e-12);
+  // An ill-conditioned one (cond(R) about 114, null vector (0.55, 0.56,
+  // 0.52, 0.32)): its smallest pivot is about 1e4 times below its largest.
+  tendon::TendonMap<3, double>::RMatrix ill;
+  ill << 1.0, -1.0, 0.02, 0.01,  //
+      1.0, -0.97, 0.0, -0.01,    //
+      0.0, 0.5, -0.6, 0.1;
+  expect_scale_free<double>(ill, 1e-10);
+  expect_scale_free<float>(tendon::presets::r2_index_radii<float>(), 1e-5);
+}
+
+TEST(MapBadInput, FloatMapAtTheEdgesOfItsRange) {
+  using Map = tendon::TendonMap<3, float>;
+  const auto r2 = tendon::presets::r2_index_radii<float>();
+  for (float s : {1e-12f, 1e12f}) EXPECT_EQ(Map::check(r2 * s), MapStatus::ok) << s;
+  for (float s : {1e22f, 1e-22f}) EXPECT_NE(Map::check(r2 * s), MapStatus::ok) << s;
+  Map::RMatrix r = r2;
+  r(0, 0) = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(Map::check(r), MapStatus::not_finite);
 }
 
 }  // namespace

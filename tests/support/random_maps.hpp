@@ -2,6 +2,10 @@
 // Random tendon-controllable maps with a known null space, for property
 // tests. The null-space direction is drawn first and R is built orthogonal
 // to it, so the expected W is known independently of TendonMap.
+//
+// With TENDON_TEST_COMPILED_SUPPORT (the test binaries) every shape the
+// tests use, N = 1..6 in float and double, is compiled once, in
+// random_maps.cpp, instead of in every file that draws maps.
 
 #include <cmath>
 #include <random>
@@ -51,5 +55,23 @@ RandomMap<N, Scalar> random_map(std::mt19937_64& rng, double max_condition = 30.
     return out;
   }
 }
+
+#if defined(TENDON_TEST_COMPILED_SUPPORT)
+#define TENDON_TEST_RANDOM_MAP(N, S) \
+  extern template RandomMap<N, S> random_map<N, S>(std::mt19937_64&, double, double);
+TENDON_TEST_RANDOM_MAP(1, double)
+TENDON_TEST_RANDOM_MAP(2, double)
+TENDON_TEST_RANDOM_MAP(3, double)
+TENDON_TEST_RANDOM_MAP(4, double)
+TENDON_TEST_RANDOM_MAP(5, double)
+TENDON_TEST_RANDOM_MAP(6, double)
+TENDON_TEST_RANDOM_MAP(1, float)
+TENDON_TEST_RANDOM_MAP(2, float)
+TENDON_TEST_RANDOM_MAP(3, float)
+TENDON_TEST_RANDOM_MAP(4, float)
+TENDON_TEST_RANDOM_MAP(5, float)
+TENDON_TEST_RANDOM_MAP(6, float)
+#undef TENDON_TEST_RANDOM_MAP
+#endif
 
 }  // namespace tendon_test

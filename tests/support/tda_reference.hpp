@@ -1,21 +1,28 @@
 #pragma once
 // Independent references for Problem 1 (tension distribution), in double
-// with dynamic-size Eigen (compiled once for every N):
+// with dynamic-size Eigen (the same code for every N):
 //  - reference_by_vertices: brute force over the vertices of the feasible
 //    polygon in the (alpha, t) plane;
 //  - GlpkTda: the two-stage LP of Problem 1 through GLPK's simplex.
 // Neither shares code or formulas with the library: v and w come from an
 // SVD of R, and the polygon is built from the raw constraints (13)-(16).
+//
+// The free functions (an SVD and the vertex search, the costly part to
+// compile) are inline here unless TENDON_TEST_COMPILED_SUPPORT is defined,
+// as it is for the test binaries: there they are compiled once, in
+// tda_reference.cpp.
 
-#include <algorithm>
-#include <cmath>
-#include <limits>
-#include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/SVD>
 #include <glpk.h>
+
+#if defined(TENDON_TEST_COMPILED_SUPPORT)
+#define TENDON_TEST_INLINE
+#else
+#define TENDON_TEST_INLINE inline
+#endif
 
 namespace tendon_test {
 
@@ -26,22 +33,14 @@ struct ReferenceSolution {
   bool ok = false;
 };
 
-/// v = R^+ tau (minimum norm, by SVD) and w (unit, positive null vector of R, by SVD).
+/// v = R^+ tau* and the null vector w of R, both by SVD.
 struct RangeAndNull {
   Eigen::VectorXd v;
   Eigen::VectorXd w;
 };
 
-inline RangeAndNull range_and_null(const Eigen::MatrixXd& r, const Eigen::VectorXd& tau) {
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Index n = r.rows();
-  RangeAndNull out;
-  const Eigen::VectorXd s = svd.singularValues();
-  out.v = svd.matrixV().leftCols(n) * (s.cwiseInverse().asDiagonal() * (svd.matrixU().transpose() * tau));
-  out.w = svd.matrixV().col(n);
-  if (out.w.sum() < 0) out.w = -out.w;
-  return out;
-}
+/// v = R^+ tau (minimum norm, by SVD) and w (unit, positive null vector of R, by SVD).
+TENDON_TEST_INLINE RangeAndNull range_and_null(const Eigen::MatrixXd& r, const Eigen::VectorXd& tau);
 
 /// Brute force: every vertex of the polygon
 ///   { (alpha, t) : 0 <= alpha <= 1, f_min <= alpha v_i + t w_i <= f_max }
@@ -50,71 +49,13 @@ inline RangeAndNull range_and_null(const Eigen::MatrixXd& r, const Eigen::Vector
 /// the least t, is the optimum of both stages of Problem 1 (an LP attains its
 /// optimum at a vertex, and the polygon is bounded because w > 0).
 /// feas_tol [N] is the slack allowed when testing a computed vertex.
-inline ReferenceSolution reference_by_vertices(const Eigen::MatrixXd& r, const Eigen::VectorXd& tau, double f_min,
-                                               double f_max, double feas_tol = 1e-9) {
-  const RangeAndNull vw = range_and_null(r, tau);
-  const Eigen::Index m = vw.v.size();
-  // Lines a * alpha + b * t = c.
-  struct Line {
-    double a, b, c;
-  };
-  std::vector<Line> lines;
-  lines.push_back({1.0, 0.0, 0.0});
-  lines.push_back({1.0, 0.0, 1.0});
-  for (Eigen::Index i = 0; i < m; ++i) {
-    lines.push_back({vw.v(i), vw.w(i), f_min});
-    lines.push_back({vw.v(i), vw.w(i), f_max});
-  }
-  struct Vertex {
-    double alpha, t;
-  };
-  std::vector<Vertex> feasible;
-  const auto is_feasible = [&](double alpha, double t) {
-    if (alpha < -1e-13 || alpha > 1.0 + 1e-13) return false;
-    for (Eigen::Index i = 0; i < m; ++i) {
-      const double fi = alpha * vw.v(i) + t * vw.w(i);
-      if (fi < f_min - feas_tol || fi > f_max + feas_tol) return false;
-    }
-    return true;
-  };
-  for (std::size_t p = 0; p < lines.size(); ++p) {
-    for (std::size_t q = p + 1; q < lines.size(); ++q) {
-      const Line& l1 = lines[p];
-      const Line& l2 = lines[q];
-      const double det = l1.a * l2.b - l2.a * l1.b;
-      const double scale = (std::abs(l1.a) + std::abs(l1.b)) * (std::abs(l2.a) + std::abs(l2.b));
-      if (!(std::abs(det) > 1e-13 * scale)) continue;  // parallel lines
-      const double alpha = (l1.c * l2.b - l2.c * l1.b) / det;
-      const double t = (l1.a * l2.c - l2.a * l1.c) / det;
-      if (is_feasible(alpha, t)) feasible.push_back({alpha, t});
-    }
-  }
-  ReferenceSolution out;
-  if (feasible.empty()) return out;
-  double best_alpha = -1.0;
-  for (const Vertex& v : feasible) best_alpha = std::max(best_alpha, v.alpha);
-  double best_t = std::numeric_limits<double>::infinity();
-  for (const Vertex& v : feasible) {
-    if (v.alpha >= best_alpha - 1e-12) best_t = std::min(best_t, v.t);
-  }
-  out.alpha = std::min(1.0, std::max(0.0, best_alpha));
-  out.t = best_t;
-  out.f = out.alpha * vw.v + out.t * vw.w;
-  out.ok = true;
-  return out;
-}
+TENDON_TEST_INLINE ReferenceSolution reference_by_vertices(const Eigen::MatrixXd& r, const Eigen::VectorXd& tau,
+                                                           double f_min, double f_max, double feas_tol = 1e-9);
 
 /// The lower and upper bounds on t at a given alpha, L(alpha) and U(alpha),
 /// from the raw constraints: alpha is feasible iff L <= U.
-inline std::pair<double, double> t_interval(const RangeAndNull& vw, double alpha, double f_min, double f_max) {
-  double lo = -std::numeric_limits<double>::infinity();
-  double hi = std::numeric_limits<double>::infinity();
-  for (Eigen::Index i = 0; i < vw.v.size(); ++i) {
-    lo = std::max(lo, (f_min - alpha * vw.v(i)) / vw.w(i));
-    hi = std::min(hi, (f_max - alpha * vw.v(i)) / vw.w(i));
-  }
-  return {lo, hi};
-}
+TENDON_TEST_INLINE std::pair<double, double> t_interval(const RangeAndNull& vw, double alpha, double f_min,
+                                                        double f_max);
 
 /// Problem 1 as a two-stage LP in GLPK (double-precision primal simplex),
 /// over x = (f_1..f_m, alpha):
@@ -219,3 +160,7 @@ class GlpkTda {
 };
 
 }  // namespace tendon_test
+
+#if !defined(TENDON_TEST_COMPILED_SUPPORT)
+#include "tda_reference_impl.hpp"
+#endif
