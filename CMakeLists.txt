@@ -71,7 +71,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tendonConfig.cmake
         DESTINATION ${TENDON_CMAKE_DIR})
 
 # ---------------------------------------------------------------- host parts
-if(TENDON_BUILD_TOOLS)
+# src/ holds the experiments library (tendon_experiments), which the tests
+# link, and, with TENDON_BUILD_TOOLS, the tendon-sim program built on it.
+if(TENDON_BUILD_TOOLS OR TENDON_BUILD_TESTS)
   add_subdirectory(src)
 endif()
 if(TENDON_BUILD_TESTS OR TENDON_BUILD_FIRMWARE)

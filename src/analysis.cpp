@@ -102,7 +102,8 @@ GainChoice choose_gains(const LoopModel& m, GainRule rule, double value) {
       break;
   }
   g.kp_internal = g.kp_tendon;
-  g.fastest_pole = std::max(analytic_poles(m, g.joint_gain()).maxCoeff(), analytic_poles(m, g.tendon_gain()).maxCoeff());
+  g.fastest_pole =
+      std::max(analytic_poles(m, g.joint_gain()).maxCoeff(), analytic_poles(m, g.tendon_gain()).maxCoeff());
   g.tension_pole = m.tendon_stiffness * g.kp_tendon / denom;
   os << "; joint-space k_pi = tendon-space k_p";
   g.rule = os.str();

@@ -8,6 +8,8 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "experiments.hpp"
+#include "json.hpp"
+#include "plot.hpp"
 
 namespace tendon_cli {
 
@@ -60,10 +62,14 @@ std::string fmt(double v, int prec = 2, double horizon = 0.0) {
   return b;
 }
 
+std::string tensions(const StepSegmentReport& sg) {
+  return fmt(sg.tension_min, 1) + " .. " + fmt(sg.tension_max, 1) + " N";
+}
+
 void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
   static const char* names[3] = {"yaw", "proximal", "medial"};
   os << "Step to (0, 45, 90) deg at t = 0 and back at t = " << js.settings.duration / 2 << " s; "
-     << js.report["gain_rule"].get<std::string>() << "\n\n";
+     << js.report.gain_rule << "\n\n";
   const double half = js.settings.duration / 2;
   char line[256];
   std::snprintf(line, sizeof line, "%-8s %-9s | %-29s | %-29s\n", "segment", "joint", "joint space (30)",
@@ -72,28 +78,23 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
   std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", "", "", "settle s", "(35) s",
                 "wrong deg", "settle s", "(27) s", "wrong deg");
   os << line << std::string(80, '-') << "\n";
+  auto wrong = [](const JointStepReport& x) {
+    return x.stepped() ? fmt(x.wrong_way_deg, 2) : fmt(x.max_deviation_deg, 2) + "*";
+  };
   for (std::size_t sg = 0; sg < 2; ++sg) {
+    const StepSegmentReport& sa = js.report.segments[sg];
+    const StepSegmentReport& sb = ts.report.segments[sg];
     for (std::size_t j = 0; j < 3; ++j) {
-      const auto& a = js.report["segments"][sg]["joints"][j];
-      const auto& b = ts.report["segments"][sg]["joints"][j];
-      const bool moving = a["start_deg"].get<double>() != a["target_deg"].get<double>();
-      auto wrong = [&](const nlohmann::json& x) {
-        return moving ? fmt(x["wrong_way_deg"].get<double>(), 2) : fmt(x["max_deviation_deg"].get<double>(), 2) + "*";
-      };
+      const JointStepReport& a = sa.joints[j];
+      const JointStepReport& b = sb.joints[j];
       std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back",
-                    names[j], fmt(a["settling_time"].get<double>(), 2, half).c_str(),
-                    fmt(a["analytic_settling_time"].get<double>()).c_str(), wrong(a).c_str(),
-                    fmt(b["settling_time"].get<double>(), 2, half).c_str(),
-                    fmt(b["analytic_settling_time"].get<double>()).c_str(), wrong(b).c_str());
+                    names[j], fmt(a.settling_time, 2, half).c_str(), fmt(a.analytic_settling_time).c_str(),
+                    wrong(a).c_str(), fmt(b.settling_time, 2, half).c_str(), fmt(b.analytic_settling_time).c_str(),
+                    wrong(b).c_str());
       os << line;
     }
-    std::snprintf(line, sizeof line, "%-8s %-9s | %29s | %29s\n", "", "tensions",
-                  (fmt(js.report["segments"][sg]["tension_min"].get<double>(), 1) + " .. " +
-                   fmt(js.report["segments"][sg]["tension_max"].get<double>(), 1) + " N")
-                      .c_str(),
-                  (fmt(ts.report["segments"][sg]["tension_min"].get<double>(), 1) + " .. " +
-                   fmt(ts.report["segments"][sg]["tension_max"].get<double>(), 1) + " N")
-                      .c_str());
+    std::snprintf(line, sizeof line, "%-8s %-9s | %29s | %29s\n", "", "tensions", tensions(sa).c_str(),
+                  tensions(sb).c_str());
     os << line;
   }
   os << "(settle: 2% band, simulated; (35)/(27): the analytic model's settling time; wrong: motion against the step;\n"
@@ -102,26 +103,20 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
 
 }  // namespace
 
-std::map<std::string, GainRule> gain_rules() {
-  std::map<std::string, GainRule> m;
-  for (GainRule r : {GainRule::fastest_pole, GainRule::tension_gain, GainRule::every_joint_pole}) m[rule_name(r)] = r;
-  return m;
-}
-
 void add_experiment_commands(CLI::App& app, int& exit_code) {
   // ---- step
   {
     struct Args {
       StepSettings s;
       std::string target = "0,45,90";
-      std::string controller = "joint";
+      std::string controller = law_name(Law::joint_space);
       std::string csv;
       bool json = false;
     };
     auto a = std::make_shared<Args>();
     auto* cmd = app.add_subcommand("step", "The step of sections 8.1-8.2 on the simulated R2 index finger");
     cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
-        ->check(CLI::IsMember({"joint", "tendon"}))
+        ->check(CLI::IsMember(names_of(laws())))
         ->capture_default_str();
     add_step_options(*cmd, a->s, a->target);
     cmd->add_option("--csv", a->csv, "Write one row per controller tick to FILE");
@@ -129,25 +124,23 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_flag("--realtime", a->s.realtime, "Run on the wall clock at 1 kHz and report period lateness");
     cmd->callback([a, &exit_code] {
       a->s.target = parse_target(a->target);
-      a->s.law = a->controller == "joint" ? Law::joint_space : Law::tendon_space;
+      a->s.law = laws().at(a->controller);
       if (a->s.realtime) std::cerr << "tendon-sim: running " << a->s.duration << " s on the wall clock...\n";
       const StepRun run = run_step(a->s);
       if (!a->csv.empty()) write_step_csv(run, a->csv);
       if (a->json) {
-        std::cout << run.report.dump(2) << "\n";
+        std::cout << to_json(run.report).dump(2) << "\n";
       } else {
         static const char* names[3] = {"yaw", "proximal", "medial"};
-        std::cout << run.report["controller"].get<std::string>() << "-space law; "
-                  << run.report["gain_rule"].get<std::string>() << "\n";
+        std::cout << law_name(run.report.law) << "-space law; " << run.report.gain_rule << "\n";
         for (std::size_t sg = 0; sg < 2; ++sg)
           for (std::size_t j = 0; j < 3; ++j) {
-            const auto& m = run.report["segments"][sg]["joints"][j];
+            const JointStepReport& m = run.report.segments[sg].joints[j];
             std::printf("  %s %-8s settling %s s (analytic %s s), wrong-way %.2f deg, overshoot %.2f deg\n",
-                        sg == 0 ? "out " : "back", names[j], fmt(m["settling_time"].get<double>()).c_str(),
-                        fmt(m["analytic_settling_time"].get<double>()).c_str(), m["wrong_way_deg"].get<double>(),
-                        m["overshoot_deg"].get<double>());
+                        sg == 0 ? "out " : "back", names[j], fmt(m.settling_time).c_str(),
+                        fmt(m.analytic_settling_time).c_str(), m.wrong_way_deg, m.overshoot_deg);
           }
-        if (a->s.realtime) std::cout << "  timing: " << run.report["timing"].dump() << "\n";
+        if (a->s.realtime) std::cout << "  timing: " << to_json(run.report)["timing"].dump() << "\n";
       }
       exit_code = 0;
     });
@@ -180,7 +173,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       const StepRun ts = run_step(st);
       write_step_csv(js, a->out + "/step_joint.csv");
       write_step_csv(ts, a->out + "/step_tendon.csv");
-      nlohmann::json both = {{"joint", js.report}, {"tendon", ts.report}};
+      const nlohmann::json both = {{law_name(Law::joint_space), to_json(js.report)},
+                                   {law_name(Law::tendon_space), to_json(ts.report)}};
       std::ofstream(a->out + "/compare.json") << both.dump(2) << "\n";
       if (a->json) {
         std::cout << both.dump(2) << "\n";
@@ -222,9 +216,9 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       const RampRun run = run_torque_ramp(a->s);
       const std::string csv = a->csv.empty() ? a->out + "/torque_ramp.csv" : a->csv;
       write_ramp_csv(run, csv);
-      const auto& r = run.report;
+      const RampReport& r = run.report;
       if (a->json) {
-        std::cout << r.dump(2) << "\n";
+        std::cout << to_json(r).dump(2) << "\n";
       } else {
         std::printf(
             "Torque ramp (section 8.3), joint-space torque mode, f in [%.1f, %.1f] N:\n"
@@ -232,10 +226,9 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
             "  tensions %.2f .. %.2f N\n"
             "  largest |yaw| torque %.4f N*m, largest |medial| torque %.4f N*m\n"
             "  proximal torque within %.4f N*m of the scaled solution alpha * reference\n",
-            a->s.f_min, a->s.f_max, r["saturation_reference_torque"].get<double>(),
-            r["saturation_reference_torque_predicted"].get<double>(), r["tension_min"].get<double>(),
-            r["tension_max"].get<double>(), r["max_abs_yaw_torque"].get<double>(),
-            r["max_abs_medial_torque"].get<double>(), r["max_proximal_error_to_scaled_solution"].get<double>());
+            a->s.f_min, a->s.f_max, r.saturation_reference_torque, r.saturation_reference_torque_predicted,
+            r.tension_min, r.tension_max, r.max_abs_yaw_torque, r.max_abs_medial_torque,
+            r.max_proximal_error_to_scaled_solution);
       }
       bool plotted = false;
       if (!a->no_plots)

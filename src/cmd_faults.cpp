@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "faults.hpp"
+#include "json.hpp"
 
 namespace tendon_cli {
 
@@ -65,7 +66,7 @@ void add_faults_command(CLI::App& app, int& exit_code) {
     }
     if (a->json) {
       nlohmann::json j;
-      j["settings"] = settings_json(st);
+      j["settings"] = to_json(st);
       j["scenarios"] = nlohmann::json::array();
       for (const FaultRun& r : runs) j["scenarios"].push_back(to_json(r.result));
       std::cout << j.dump(2) << "\n";

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "json.hpp"
 
 namespace tendon_cli {
 

@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "json.hpp"
 
 namespace tendon_cli {
 

@@ -12,17 +12,16 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "csv.hpp"
 #include "tda_cli.hpp"
 
 namespace tendon_cli {
 
-std::vector<std::string> algorithm_names() { return {"exact", "paper", "simplex"}; }
-
-tendon::Algorithm parse_algorithm(const std::string& name) {
-  if (name == "exact") return tendon::Algorithm::exact;
-  if (name == "paper") return tendon::Algorithm::paper;
-  if (name == "simplex") return tendon::Algorithm::simplex;
-  throw UsageError("unknown algorithm '" + name + "' (known: exact, paper, simplex)");
+std::map<std::string, tendon::Algorithm> algorithms() {
+  std::map<std::string, tendon::Algorithm> m;
+  for (tendon::Algorithm a : {tendon::Algorithm::exact, tendon::Algorithm::paper, tendon::Algorithm::simplex})
+    m[tendon::to_string(a)] = a;
+  return m;
 }
 
 std::string describe_limits_fault(tendon::LimitsStatus status, double f_min, double f_max, double w_ratio) {
@@ -62,7 +61,7 @@ struct TdaArgs {
   MapOptions map;
   double f_min = 0.0;
   double f_max = 0.0;
-  std::string algorithm = "exact";
+  std::string algorithm = tendon::to_string(tendon::Algorithm::exact);
   int max_iterations = 3;
   std::string input;
 };
@@ -100,7 +99,7 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
   const Map map = build_map<Map>(src, radii_matrix<N>(src));
   require_limits(map, args.f_min, args.f_max);
   const auto tda =
-      Tda::create(map, {args.f_min, args.f_max}, {parse_algorithm(args.algorithm), args.max_iterations});
+      Tda::create(map, {args.f_min, args.f_max}, {algorithms().at(args.algorithm), args.max_iterations});
   if (!tda) throw UsageError("tension limits refused");
 
   std::ifstream file;
@@ -110,14 +109,10 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
     if (!file) throw UsageError(args.input + ": cannot open the torque file");
     in = &file;
   }
-  std::string out;
-  for (int i = 0; i <= N; ++i) out += "f" + std::to_string(i) + ",";
-  out += "alpha,t,iterations,status\n";
-  std::fputs(out.c_str(), stdout);
-
+  CsvWriter csv(std::cout, 10);
+  csv.row(indexed("f", N + 1), "alpha", "t", "iterations", "status");
   std::string line;
   typename Tda::Result r;
-  char buf[64];
   while (std::getline(*in, line)) {
     typename Tda::JointVector tau;
     if (!parse_row(line, N, tau.data())) {
@@ -125,18 +120,9 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
       tau.setConstant(std::numeric_limits<double>::quiet_NaN());
     }
     const tendon::SolveStatus status = tda->solve(tau, r);
-    out.clear();
-    for (int i = 0; i <= N; ++i) {
-      std::snprintf(buf, sizeof buf, "%.10g,", r.f(i));
-      out += buf;
-    }
-    std::snprintf(buf, sizeof buf, "%.10g,%.10g,%d,", r.alpha, r.t, r.iterations);
-    out += buf;
-    out += tendon::to_string(status);
-    out += '\n';
-    std::fputs(out.c_str(), stdout);
+    csv.row(r.f, r.alpha, r.t, r.iterations, tendon::to_string(status));
   }
-  std::fflush(stdout);
+  csv.flush();
   return 0;
 }
 
@@ -153,7 +139,7 @@ void add_tda_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--fmin", args->f_min, "Lower tension limit f_min [N]")->required();
   cmd->add_option("--fmax", args->f_max, "Upper tension limit f_max [N]")->required();
   cmd->add_option("--algorithm", args->algorithm, "exact (default), paper (Algorithm 2) or simplex (Appendix B)")
-      ->check(CLI::IsMember(algorithm_names()));
+      ->check(CLI::IsMember(names_of(algorithms())));
   cmd->add_option("--max-iterations", args->max_iterations,
                   "Iteration cap of the paper algorithm (default 3; lines 1-2 are the first)")
       ->check(CLI::PositiveNumber);

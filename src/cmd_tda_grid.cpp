@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "json.hpp"
 #include "tda_cli.hpp"
 
 namespace tendon_cli {

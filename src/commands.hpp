@@ -4,14 +4,29 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "analysis.hpp"
 
 namespace tendon_cli {
+struct MapOptions;
+
+/// Adds --finger NAME | --map FILE (mutually exclusive) to a subcommand.
+void add_map_options(CLI::App& cmd, MapOptions& opts);
 /// The --gain-rule names (rule_name()) and their rules.
 std::map<std::string, GainRule> gain_rules();
+/// The --controller names (law_name()) and their laws.
+std::map<std::string, Law> laws();
+
+/// The names of a name -> value map, for CLI::IsMember.
+template <class T>
+std::vector<std::string> names_of(const std::map<std::string, T>& m) {
+  std::vector<std::string> v;
+  for (const auto& kv : m) v.push_back(kv.first);
+  return v;
+}
 
 void add_map_command(CLI::App& app, int& exit_code);
 void add_experiment_commands(CLI::App& app, int& exit_code);

@@ -94,21 +94,12 @@ MapSource read_csv(const std::string& path) {
 
 std::vector<std::string> finger_names() { return {"r2-index"}; }
 
-void add_map_options(CLI::App& cmd, MapOptions& opts) {
-  auto* f = cmd.add_option("--finger", opts.finger, "Finger preset (r2-index: the Robonaut 2 index finger, (18))");
-  auto* m = cmd.add_option("--map", opts.file,
-                           "CSV file of R: N rows of N+1 signed pulley radii in metres, '#' starts a comment");
-  f->excludes(m);
-  m->excludes(f);
-}
-
 MapSource load_map(const MapOptions& opts) {
   if (!opts.file.empty()) return read_csv(opts.file);
   return preset(opts.finger.empty() ? "r2-index" : opts.finger);
 }
 
-std::string describe_map_fault(const MapSource& src, const char* status) {
-  const std::string st = status;
+std::string describe_map_fault(const MapSource& src, tendon::MapStatus status) {
   const int n = src.n();
   const int m = n + 1;
   Eigen::MatrixXd r(n, m);
@@ -116,38 +107,41 @@ std::string describe_map_fault(const MapSource& src, const char* status) {
     for (int j = 0; j < m; ++j) r(i, j) = src.rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
   const int first = src.lines.empty() ? 0 : src.lines.front();
   const int last = src.lines.empty() ? 0 : src.lines.back();
-  if (st == "rank_deficient") {
-    // Name the first row that adds nothing to the rows above it.
-    for (int i = 0; i < n; ++i) {
-      Eigen::FullPivLU<Eigen::MatrixXd> lu(r.topRows(i + 1));
-      lu.setThreshold(1e-10);
-      if (lu.rank() < i + 1)
-        return where(src, src.lines[static_cast<std::size_t>(i)]) + ": R is not full row rank: row " +
-               std::to_string(i + 1) + " is zero or a combination of the rows above it";
+  switch (status) {
+    case tendon::MapStatus::rank_deficient: {
+      // Name the first row that adds nothing to the rows above it.
+      for (int i = 0; i < n; ++i) {
+        Eigen::FullPivLU<Eigen::MatrixXd> lu(r.topRows(i + 1));
+        lu.setThreshold(1e-10);
+        if (lu.rank() < i + 1)
+          return where(src, src.lines[static_cast<std::size_t>(i)]) + ": R is not full row rank: row " +
+                 std::to_string(i + 1) + " is zero or a combination of the rows above it";
+      }
+      return where(src, first) + ": R is too ill-conditioned to be treated as full row rank";
     }
-    return where(src, first) + ": R is too ill-conditioned to be treated as full row rank";
+    case tendon::MapStatus::not_tendon_controllable: {
+      Eigen::FullPivLU<Eigen::MatrixXd> lu(r);
+      const Eigen::VectorXd w = lu.kernel().col(0);
+      std::ostringstream os;
+      os << where(src, first);
+      if (last != first) os << "-" << last;
+      os << ": not tendon-controllable: the null space of R (" << w.normalized().transpose()
+         << ") has no all-positive vector, so some torque needs a pushing tendon";
+      return os.str();
+    }
+    case tendon::MapStatus::not_finite: return where(src, first) + ": R holds a value that is not finite";
+    case tendon::MapStatus::out_of_range: {
+      std::ostringstream os;
+      os << where(src, first);
+      if (last != first) os << "-" << last;
+      const double r_max = r.cwiseAbs().maxCoeff();
+      os << ": radii out of range: the largest |radius| is " << r_max << " m, so R R^T "
+         << (r_max > 1.0 ? "overflows" : "underflows") << " (radii are in metres)";
+      return os.str();
+    }
+    case tendon::MapStatus::ok: break;
   }
-  if (st == "not_tendon_controllable") {
-    Eigen::FullPivLU<Eigen::MatrixXd> lu(r);
-    const Eigen::VectorXd w = lu.kernel().col(0);
-    std::ostringstream os;
-    os << where(src, first);
-    if (last != first) os << "-" << last;
-    os << ": not tendon-controllable: the null space of R (" << w.normalized().transpose()
-       << ") has no all-positive vector, so some torque needs a pushing tendon";
-    return os.str();
-  }
-  if (st == "not_finite") return where(src, first) + ": R holds a value that is not finite";
-  if (st == "out_of_range") {
-    std::ostringstream os;
-    os << where(src, first);
-    if (last != first) os << "-" << last;
-    const double r_max = r.cwiseAbs().maxCoeff();
-    os << ": radii out of range: the largest |radius| is " << r_max << " m, so R R^T "
-       << (r_max > 1.0 ? "overflows" : "underflows") << " (radii are in metres)";
-    return os.str();
-  }
-  return where(src, first) + ": map refused (" + st + ")";
+  return where(src, first) + ": map refused (" + tendon::to_string(status) + ")";
 }
 
 std::string format_matrix(const std::string& title, const double* data, int rows, int cols, int precision) {

@@ -1,7 +1,7 @@
 #pragma once
-// Shared pieces of the tendon-sim program (host only): errors that end the
-// program with status 2, loading a map from a preset or a CSV file, and the
-// run-time N to compile-time N dispatch.
+// Shared pieces of the tendon-sim program and its experiments library (host
+// only): errors that end the program with status 2, loading a map from a
+// preset or a CSV file, and the run-time N to compile-time N dispatch.
 
 #include <stdexcept>
 #include <string>
@@ -9,9 +9,8 @@
 #include <utility>
 #include <vector>
 
-#include <CLI/CLI.hpp>
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
+#include <tendon/status.hpp>
 
 namespace tendon_cli {
 
@@ -31,12 +30,12 @@ struct MapSource {
   int n() const { return static_cast<int>(rows.size()); }
 };
 
-/// --finger NAME | --map FILE, mutually exclusive; --finger r2-index by default.
+/// --finger NAME | --map FILE, mutually exclusive; --finger r2-index by
+/// default (add_map_options() adds the flags).
 struct MapOptions {
   std::string finger;
   std::string file;
 };
-void add_map_options(CLI::App& cmd, MapOptions& opts);
 
 /// Names of the finger presets.
 std::vector<std::string> finger_names();
@@ -73,23 +72,6 @@ Eigen::Matrix<double, N, N + 1> radii_matrix(const MapSource& src) {
 template <class Map>
 Map build_map(const MapSource& src, const typename Map::RMatrix& r);
 
-/// Row-major nested JSON array of a matrix (a vector becomes a flat array).
-template <class Derived>
-nlohmann::json to_json(const Eigen::MatrixBase<Derived>& m) {
-  if (m.cols() == 1 || m.rows() == 1) {
-    nlohmann::json a = nlohmann::json::array();
-    for (Eigen::Index i = 0; i < m.size(); ++i) a.push_back(m(i));
-    return a;
-  }
-  nlohmann::json a = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
-    a.push_back(row);
-  }
-  return a;
-}
-
 /// Writes a matrix as aligned text rows with a title line.
 std::string format_matrix(const std::string& title, const double* data, int rows, int cols, int precision = 5);
 template <class Derived>
@@ -99,7 +81,7 @@ std::string format_matrix(const std::string& title, const Eigen::MatrixBase<Deri
 }
 
 /// Explains a refused map in words, naming the line where it applies.
-std::string describe_map_fault(const MapSource& src, const char* status);
+std::string describe_map_fault(const MapSource& src, tendon::MapStatus status);
 
 }  // namespace tendon_cli
 
@@ -110,7 +92,7 @@ template <class Map>
 Map build_map(const MapSource& src, const typename Map::RMatrix& r) {
   tendon::MapStatus st = tendon::MapStatus::ok;
   auto map = Map::create(r, &st);
-  if (!map) throw UsageError(describe_map_fault(src, tendon::to_string(st)));
+  if (!map) throw UsageError(describe_map_fault(src, st));
   return *map;
 }
 }  // namespace tendon_cli

@@ -1,17 +1,16 @@
 #include "experiments.hpp"
 
-#include <cstdio>
-#include <fstream>
-#include <iomanip>
-#include <iostream>
+#include <algorithm>
+#include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include <tendon/sim/loop.hpp>
 #include <tendon/sim/plant.hpp>
 #include <tendon/tendon.hpp>
 
 #include "common.hpp"
-#include "plot_script.hpp"
+#include "csv.hpp"
 
 namespace tendon_cli {
 
@@ -87,21 +86,6 @@ namespace {
 // The joint-space law's gain as its controller is configured.
 LawGain joint_gain(const Setup& s) { return joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp)); }
 
-nlohmann::json model_json(const Setup& s, const LawGain& gain, double kp_internal) {
-  nlohmann::json j;
-  j["R"] = to_json(s.map.R());
-  j["tendon_stiffness"] = s.model.tendon_stiffness;
-  j["motor_dc_gain"] = s.model.dc_gain;
-  j["kp"] = gain.law == Law::joint_space ? to_json(gain.kp_joint) : nlohmann::json(gain.kp_tendon);
-  j["kp_internal"] = kp_internal;
-  j["kd"] = s.model.kd;
-  j["K"] = to_json(Eigen::Vector3d(s.model.K));
-  j["units"] = {{"R", "m"}, {"tendon_stiffness", "N/m"}, {"motor_dc_gain", "m/s/V"},
-                {"kp", "joint space V/(N*m^2), one per joint; tendon space V/N"}, {"kp_internal", "V/N"},
-                {"kd", "V*s/m"}, {"K", "N*m/rad"}};
-  return j;
-}
-
 template <class Controller>
 StepRun step_with(const StepSettings& st, const Setup& s, Controller controller, const LawGain& gain,
                   double kp_internal) {
@@ -132,32 +116,28 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
   tendon::sim::LoopConfig lc;
   lc.rate_hz = st.rate_hz;
   lc.duration = st.duration;
-  nlohmann::json timing;
+  StepReport& rep = run.report;
   if (st.realtime) {
-    const auto ls = tendon::sim::run_wall_clock(plant, controller, lc, reference, log, true);
-    timing = {{"clock", "wall"}, {"ticks", ls.ticks}, {"overruns", ls.overruns}, {"skipped", ls.skipped},
-              {"lateness_p50_us", ls.p50 * 1e6}, {"lateness_p99_us", ls.p99 * 1e6},
-              {"lateness_max_us", ls.max * 1e6}, {"tick_p50_us", ls.tick_p50 * 1e6},
-              {"tick_max_us", ls.tick_max * 1e6}, {"sched_fifo", ls.fifo}, {"mlockall", ls.locked}};
+    rep.wall_clock = true;
+    rep.timing = tendon::sim::run_wall_clock(plant, controller, lc, reference, log, true);
   } else {
     tendon::sim::run_simulated(plant, controller, lc, reference, log);
-    timing = {{"clock", "simulated"}};
   }
 
   // Metrics per segment and joint, beside the analytic prediction.
   std::vector<double> t(run.rows.size());
   for (std::size_t k = 0; k < run.rows.size(); ++k) t[k] = run.rows[k].t;
-  nlohmann::json& rep = run.report;
-  rep["controller"] = law_name(st.law);
-  rep["rate_hz"] = st.rate_hz;
-  rep["duration"] = st.duration;
-  rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
-  rep["model"] = model_json(s, gain, kp_internal);
-  rep["gain_rule"] = s.choice.rule;
-  rep["gain_rule_name"] = rule_name(st.rule);
-  rep["analytic_poles"] = to_json(Eigen::VectorXd(analytic_poles(s.model, gain)));
-  rep["timing"] = timing;
-  rep["segments"] = nlohmann::json::array();
+  rep.law = st.law;
+  rep.rate_hz = st.rate_hz;
+  rep.duration = st.duration;
+  rep.f_min = st.f_min;
+  rep.f_max = st.f_max;
+  rep.model = s.model;
+  rep.gain = gain;
+  rep.kp_internal = kp_internal;
+  rep.rule = st.rule;
+  rep.gain_rule = s.choice.rule;
+  rep.analytic_poles = analytic_poles(s.model, gain);
   const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
   struct Seg {
     double t0, t1;
@@ -166,10 +146,10 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
   const Seg segs[2] = {{0.0, half + 0.5 / st.rate_hz, zero, st.target},
                        {half + 0.5 / st.rate_hz, st.duration + 1.0, st.target, zero}};
   double worst_dev = 0.0;
-  for (const Seg& sg : segs) {
-    nlohmann::json js;
-    js["t_start"] = sg.t0;
-    js["joints"] = nlohmann::json::array();
+  for (std::size_t g = 0; g < 2; ++g) {
+    const Seg& sg = segs[g];
+    StepSegmentReport& js = rep.segments[g];
+    js.t_start = sg.t0;
     double fmin = 1e300, fmax = -1e300;
     for (std::size_t k = 0; k < run.rows.size(); ++k) {
       if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
@@ -194,22 +174,20 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
       }
       const JointStepMetrics m = step_metrics(t, q, sg.t0, sg.t1, sg.from(j), sg.to(j));
       const JointStepMetrics ma = step_metrics(t, qa, sg.t0, sg.t1, sg.from(j), sg.to(j));
-      js["joints"].push_back({{"joint", j},
-                              {"start_deg", sg.from(j) / kDeg},
-                              {"target_deg", sg.to(j) / kDeg},
-                              {"settling_time", m.settling_time},
-                              {"analytic_settling_time",
-                               analytic_settling_time(s.model, gain, q0, sg.to, static_cast<int>(j))},
-                              {"overshoot_deg", m.overshoot / kDeg},
-                              {"wrong_way_deg", m.wrong_way / kDeg},
-                              {"analytic_wrong_way_deg", ma.wrong_way / kDeg},
-                              {"max_deviation_deg", m.max_deviation / kDeg}});
+      JointStepReport& jr = js.joints[static_cast<std::size_t>(j)];
+      jr.start_deg = sg.from(j) / kDeg;
+      jr.target_deg = sg.to(j) / kDeg;
+      jr.settling_time = m.settling_time;
+      jr.analytic_settling_time = analytic_settling_time(s.model, gain, q0, sg.to, j);
+      jr.overshoot_deg = m.overshoot / kDeg;
+      jr.wrong_way_deg = m.wrong_way / kDeg;
+      jr.analytic_wrong_way_deg = ma.wrong_way / kDeg;
+      jr.max_deviation_deg = m.max_deviation / kDeg;
     }
-    js["tension_min"] = fmin;
-    js["tension_max"] = fmax;
-    rep["segments"].push_back(js);
+    js.tension_min = fmin;
+    js.tension_max = fmax;
   }
-  rep["max_deviation_from_analytic_deg"] = worst_dev / kDeg;
+  rep.max_deviation_from_analytic_deg = worst_dev / kDeg;
   return run;
 }
 
@@ -217,27 +195,23 @@ StepRun step_with(const StepSettings& st, const Setup& s, Controller controller,
 
 StepRun run_step(const StepSettings& st) {
   const Setup s = make_setup(st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
-  if (st.law == Law::joint_space) {
-    auto c = *JointController::create(s.tda, s.joint_config);
-    return step_with(st, s, c, joint_gain(s), s.joint_config.gains.kp_internal);
+  switch (st.law) {
+    case Law::joint_space: {
+      auto c = *JointController::create(s.tda, s.joint_config);
+      return step_with(st, s, c, joint_gain(s), s.joint_config.gains.kp_internal);
+    }
+    case Law::tendon_space: {
+      auto c = *TendonController::create(s.tda, s.tendon_config);
+      return step_with(st, s, c, tendon_space_gain(s.tendon_config.gains.kp), 0.0);
+    }
   }
-  auto c = *TendonController::create(s.tda, s.tendon_config);
-  return step_with(st, s, c, tendon_space_gain(s.tendon_config.gains.kp), 0.0);
+  throw std::logic_error("run_step: unknown law");
 }
 
 void write_step_csv(const StepRun& run, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw UsageError(path + ": cannot write the CSV file");
-  out << "t,q0,q1,q2,qref0,qref1,qref2,f0,f1,f2,f3,u0,u1,u2,u3,alpha\n";
-  out << std::setprecision(9);
-  for (const StepRow& r : run.rows) {
-    out << r.t;
-    for (int i = 0; i < 3; ++i) out << ',' << r.q(i);
-    for (int i = 0; i < 3; ++i) out << ',' << r.q_ref(i);
-    for (int i = 0; i < 4; ++i) out << ',' << r.f(i);
-    for (int i = 0; i < 4; ++i) out << ',' << r.u(i);
-    out << ',' << r.alpha << '\n';
-  }
+  CsvWriter csv(path, 9);
+  csv.row("t", indexed("q", 3), indexed("qref", 3), indexed("f", 4), indexed("u", 4), "alpha");
+  for (const StepRow& r : run.rows) csv.row(r.t, r.q, r.q_ref, r.f, r.u, r.alpha);
 }
 
 RampRun run_torque_ramp(const RampSettings& st) {
@@ -256,20 +230,19 @@ RampRun run_torque_ramp(const RampSettings& st) {
     return Eigen::Vector3d(0.0, st.peak * a, 0.0);
   };
   auto reference = [&](std::int64_t, double t) {
-    tendon::ControllerReference<3, double> ref;
+    JointController::Reference ref;
     ref.mode = tendon::ControlMode::torque;
     ref.tau_d = ref_torque(t);
     return ref;
   };
-  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<3>& p, const tendon::ControllerInput<3, double>& in,
-                 const tendon::ControllerOutput<3, double>& out, tendon::ControlStatus) {
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<3>&, const JointController::Input& in,
+                 const JointController::Output& out, tendon::ControlStatus) {
     RampRow r;
     r.t = t;
     r.tau_ref = ref_torque(t);
     r.f = in.tension;                      // measured, as the controller saw it
     r.tau = s.map.joint_torques(r.f);      // (4), from measured tensions
     r.alpha = out.tda.alpha;
-    (void)p;
     run.rows.push_back(r);
   };
   tendon::sim::LoopConfig lc;
@@ -277,14 +250,15 @@ RampRun run_torque_ramp(const RampSettings& st) {
   lc.duration = st.duration;
   tendon::sim::run_simulated(plant, controller, lc, reference, log);
 
-  nlohmann::json& rep = run.report;
-  rep["controller"] = "joint";
-  rep["mode"] = "torque";
-  rep["rate_hz"] = st.rate_hz;
-  rep["limits"] = {{"f_min", st.f_min}, {"f_max", st.f_max}};
-  rep["peak_reference_torque"] = st.peak;
-  rep["model"] = model_json(s, joint_gain(s), s.joint_config.gains.kp_internal);
-  rep["gain_rule"] = s.choice.rule;
+  RampReport& rep = run.report;
+  rep.rate_hz = st.rate_hz;
+  rep.f_min = st.f_min;
+  rep.f_max = st.f_max;
+  rep.peak = st.peak;
+  rep.model = s.model;
+  rep.gain = joint_gain(s);
+  rep.kp_internal = s.joint_config.gains.kp_internal;
+  rep.gain_rule = s.choice.rule;
   double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, yaw = 0.0, medial = 0.0, track = 0.0;
   for (const RampRow& r : run.rows) {
     if (sat_ref < 0 && r.alpha < 1.0) sat_ref = r.tau_ref(1);
@@ -301,52 +275,25 @@ RampRun run_torque_ramp(const RampSettings& st) {
   for (int k = 0; k <= 10000; ++k) {
     const double tau = st.peak * k / 10000.0;
     (void)s.tda.solve(Eigen::Vector3d(0.0, tau, 0.0), sol);
-    if (sol.alpha < 1.0) {
+    if (sol.alpha < 1.0) {  // as the run's own saturation point is judged
       predicted = tau;
       break;
     }
   }
-  rep["saturation_reference_torque"] = sat_ref;
-  rep["saturation_reference_torque_predicted"] = predicted;
-  rep["tension_min"] = fmin;
-  rep["tension_max"] = fmax;
-  rep["max_abs_yaw_torque"] = yaw;
-  rep["max_abs_medial_torque"] = medial;
-  rep["max_proximal_error_to_scaled_solution"] = track;
+  rep.saturation_reference_torque = sat_ref;
+  rep.saturation_reference_torque_predicted = predicted;
+  rep.tension_min = fmin;
+  rep.tension_max = fmax;
+  rep.max_abs_yaw_torque = yaw;
+  rep.max_abs_medial_torque = medial;
+  rep.max_proximal_error_to_scaled_solution = track;
   return run;
 }
 
 void write_ramp_csv(const RampRun& run, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw UsageError(path + ": cannot write the CSV file");
-  out << "t,tauref0,tauref1,tauref2,tau0,tau1,tau2,f0,f1,f2,f3,alpha\n";
-  out << std::setprecision(9);
-  for (const RampRow& r : run.rows) {
-    out << r.t;
-    for (int i = 0; i < 3; ++i) out << ',' << r.tau_ref(i);
-    for (int i = 0; i < 3; ++i) out << ',' << r.tau(i);
-    for (int i = 0; i < 4; ++i) out << ',' << r.f(i);
-    out << ',' << r.alpha << '\n';
-  }
-}
-
-bool plot(const std::vector<std::string>& args) {
-  std::string cmd = "/usr/bin/python3 - 2>&1";
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  // The script comes in on stdin, so the program needs no installed files.
-  std::FILE* py = popen(cmd.c_str(), "w");
-  if (py == nullptr) {
-    std::cerr << "tendon-sim: cannot start /usr/bin/python3; no plots\n";
-    return false;
-  }
-  std::fputs(kPlotScript, py);
-  const int rc = pclose(py);
-  if (rc != 0) {
-    std::cerr << "tendon-sim: plotting failed (is python3-matplotlib installed? scripts/setup.sh installs it); "
-                 "the CSV files are written\n";
-    return false;
-  }
-  return true;
+  CsvWriter csv(path, 9);
+  csv.row("t", indexed("tauref", 3), indexed("tau", 3), indexed("f", 4), "alpha");
+  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha);
 }
 
 }  // namespace tendon_cli

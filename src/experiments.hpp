@@ -3,12 +3,13 @@
 // the step of sections 8.1-8.2 under either law, and the torque ramp of
 // section 8.3.
 
+#include <array>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
+#include <tendon/sim/loop.hpp>
 #include <tendon/sim/plant.hpp>
 #include <tendon/tendon.hpp>
 
@@ -63,14 +64,52 @@ struct StepRow {
   double alpha;
 };
 
+/// What one joint did over one segment of the step, beside the analytic
+/// closed loop ((35) or (27)) started from the simulated state at the step.
+struct JointStepReport {
+  double start_deg = 0, target_deg = 0;  // the segment's reference [deg]
+  double settling_time = -1;             // simulated, 2% band; -1: not settled within the segment [s]
+  double analytic_settling_time = -1;    // the analytic model's, unbounded horizon; -1: not within 120 s [s]
+  double overshoot_deg = 0;              // beyond the target, in the direction of the step [deg]
+  double wrong_way_deg = 0;              // against the direction of the step [deg]
+  double analytic_wrong_way_deg = 0;     // the same of the analytic response [deg]
+  double max_deviation_deg = 0;          // largest excursion for a joint that is not stepped [deg]
+  bool stepped() const { return start_deg != target_deg; }
+};
+
+/// One segment of the step: out to the target, or back to zero.
+struct StepSegmentReport {
+  double t_start = 0;                      // [s]
+  std::array<JointStepReport, 3> joints;   // yaw, proximal, medial
+  double tension_min = 0, tension_max = 0; // true tensions over the segment [N]
+};
+
+/// What a step run measured (its JSON form is to_json() in the program).
+struct StepReport {
+  Law law = Law::joint_space;
+  double rate_hz = 0, duration = 0;  // [Hz], [s]
+  double f_min = 0, f_max = 0;       // [N]
+  LoopModel model;                   // R, K, k_t, G(0), k_d of the analysis
+  LawGain gain;                      // the law's k_p as its controller ran
+  double kp_internal = 0;            // joint space: k_pi [V/N]; tendon space 0
+  GainRule rule = GainRule::fastest_pole;
+  std::string gain_rule;             // the rule in words
+  Eigen::VectorXd analytic_poles;    // [rad/s], ascending
+  bool wall_clock = false;           // ran on the wall clock: `timing` holds its lateness
+  tendon::sim::LatenessStats timing;
+  std::array<StepSegmentReport, 2> segments;  // out, back
+  double max_deviation_from_analytic_deg = 0;
+};
+
 /// A finished step run.
 struct StepRun {
   StepSettings settings;
   std::vector<StepRow> rows;
-  nlohmann::json report;  // the --json object
+  StepReport report;
 };
 
 StepRun run_step(const StepSettings& s);
+/// One row per tick: t, q0..q2, qref0..qref2, f0..f3, u0..u3, alpha (SI).
 void write_step_csv(const StepRun& run, const std::string& path);
 
 /// Settings of the torque ramp of section 8.3.
@@ -92,17 +131,31 @@ struct RampRow {
   double alpha;
 };
 
+/// What the torque ramp measured (after the first 0.2 s, while the loop
+/// settles on the preload, except the saturation point).
+struct RampReport {
+  double rate_hz = 0;
+  double f_min = 0, f_max = 0;  // [N]
+  double peak = 0;              // peak reference torque [N·m]
+  LoopModel model;
+  LawGain gain;                 // joint space
+  double kp_internal = 0;       // [V/N]
+  std::string gain_rule;
+  double saturation_reference_torque = -1;            // proximal reference at the first alpha < 1; -1: never [N·m]
+  double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first [N·m]
+  double tension_min = 0, tension_max = 0;            // measured [N]
+  double max_abs_yaw_torque = 0, max_abs_medial_torque = 0;  // from measured tensions (4) [N·m]
+  double max_proximal_error_to_scaled_solution = 0;   // |tau_1 - alpha tau_ref,1| [N·m]
+};
+
 struct RampRun {
   RampSettings settings;
   std::vector<RampRow> rows;
-  nlohmann::json report;
+  RampReport report;
 };
 
 RampRun run_torque_ramp(const RampSettings& s);
+/// One row per tick: t, tauref0..2, tau0..2, f0..f3, alpha (SI).
 void write_ramp_csv(const RampRun& run, const std::string& path);
-
-/// Runs the plotting script with /usr/bin/python3 (matplotlib); returns
-/// false with a note on stderr when it cannot.
-bool plot(const std::vector<std::string>& args);
 
 }  // namespace tendon_cli

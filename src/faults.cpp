@@ -2,15 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <functional>
-#include <iomanip>
 
 #include <tendon/sim/loop.hpp>
 #include <tendon/sim/plant.hpp>
 #include <tendon/tendon.hpp>
 
 #include "common.hpp"
+#include "csv.hpp"
 #include "experiments.hpp"
 
 namespace tendon_cli {
@@ -23,10 +22,17 @@ using tendon::sim::SensorChannel;
 using tendon::sim::SensorFault;
 using tendon::sim::SensorFaultKind;
 
+// How long a scenario's fault lasts.
+enum class Window {
+  whole_run,  // a permanent fault, set up before the run
+  transient,  // set at fault_start, cleared at fault_end
+  impact,     // set at fault_start, cleared kImpactDuration later
+};
+
 struct Scenario {
   const char* name;
   const char* description;
-  bool transient;  // active in [fault_start, fault_end]; otherwise for the whole run
+  Window window;
   // Changes the plant before the run (permanent faults).
   std::function<void(Setup&)> configure;
   // Sets the fault at fault_start (transient faults).
@@ -50,10 +56,12 @@ void no_action(Plant&) {}
 
 std::vector<Scenario> scenarios() {
   std::vector<Scenario> v;
-  v.push_back({"baseline", "no fault: the reference run", false, no_config, no_action, no_action});
-  v.push_back({"tension_noise", "load-cell noise 2 N rms on every tendon (ten times the R2 preset's 0.2 N)", false,
+  v.push_back({"baseline", "no fault: the reference run", Window::whole_run, no_config, no_action, no_action});
+  v.push_back({"tension_noise", "load-cell noise 2 N rms on every tendon (ten times the R2 preset's 0.2 N)",
+               Window::whole_run,
                [](Setup& s) { s.plant.sensors.tension.noise_stddev.setConstant(2.0); }, no_action, no_action});
-  v.push_back({"tension_bias", "load cell of tendon 1 reads 10 N high during the fault window", true, no_config,
+  v.push_back({"tension_bias", "load cell of tendon 1 reads 10 N high during the fault window",
+               Window::transient, no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::offset;
@@ -61,14 +69,16 @@ std::vector<Scenario> scenarios() {
                  p.set_sensor_fault(SensorChannel::tension, kFaultyTendon, f);
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
-  v.push_back({"tension_dropout", "load cell of tendon 1 reads NaN during the fault window", true, no_config,
+  v.push_back({"tension_dropout", "load cell of tendon 1 reads NaN during the fault window",
+               Window::transient, no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::not_a_number;
                  p.set_sensor_fault(SensorChannel::tension, kFaultyTendon, f);
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
-  v.push_back({"tension_stuck", "load cell of tendon 1 repeats its last reading during the fault window", true,
+  v.push_back({"tension_stuck", "load cell of tendon 1 repeats its last reading during the fault window",
+               Window::transient,
                no_config,
                [](Plant& p) {
                  SensorFault f;
@@ -76,14 +86,16 @@ std::vector<Scenario> scenarios() {
                  p.set_sensor_fault(SensorChannel::tension, kFaultyTendon, f);
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
-  v.push_back({"angle_dropout", "proximal joint angle sensor reads NaN during the fault window", true, no_config,
+  v.push_back({"angle_dropout", "proximal joint angle sensor reads NaN during the fault window",
+               Window::transient, no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::not_a_number;
                  p.set_sensor_fault(SensorChannel::joint_angle, 1, f);
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
-  v.push_back({"tension_dropout_two", "load cells of tendons 1 and 2 read NaN during the fault window", true,
+  v.push_back({"tension_dropout_two", "load cells of tendons 1 and 2 read NaN during the fault window",
+               Window::transient,
                no_config,
                [](Plant& p) {
                  SensorFault f;
@@ -93,25 +105,26 @@ std::vector<Scenario> scenarios() {
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
   v.push_back({"voltage_saturation", "supply at 3 V instead of the rated 24 V (the controller still assumes 24 V)",
-               false,
+               Window::whole_run,
                [](Setup& s) {
                  for (auto& m : s.plant.motors) m.rated_voltage = 3.0;
                },
                no_action, no_action});
   v.push_back({"impact_light", "a 0.05 N*m flexing torque on the proximal joint for 20 ms at the fault start",
-               true, no_config,
+               Window::impact, no_config,
                [](Plant& p) { p.set_external_torque(Eigen::Vector3d(0.0, kLightImpactTorque, 0.0)); },
                [](Plant& p) { p.set_external_torque(Eigen::Vector3d::Zero()); }});
-  v.push_back({"impact", "a 0.5 N*m flexing torque on the proximal joint for 20 ms at the fault start", true,
+  v.push_back({"impact", "a 0.5 N*m flexing torque on the proximal joint for 20 ms at the fault start",
+               Window::impact,
                no_config,
                [](Plant& p) { p.set_external_torque(Eigen::Vector3d(0.0, kImpactTorque, 0.0)); },
                [](Plant& p) { p.set_external_torque(Eigen::Vector3d::Zero()); }});
-  v.push_back({"stiff_tendon", "tendon 1 30% stiffer than the others (91 kN/m instead of 70 kN/m)", false,
+  v.push_back({"stiff_tendon", "tendon 1 30% stiffer than the others (91 kN/m instead of 70 kN/m)", Window::whole_run,
                [](Setup& s) { s.plant.tendon_stiffness(kFaultyTendon) *= 1.3; }, no_action, no_action});
   v.push_back({"weak_actuator",
                "actuator 1 30% weaker: torque and back-EMF constants at 70% (breaks the identical-actuator "
                "assumption behind (28))",
-               false,
+               Window::whole_run,
                [](Setup& s) {
                  auto& m = s.plant.motors[kFaultyTendon];
                  m.torque_constant *= 0.7;
@@ -121,7 +134,7 @@ std::vector<Scenario> scenarios() {
   v.push_back({"hard_surface",
                "a table under the fingertip blocks the step half way; the finger presses on it until the "
                "reference returns",
-               false,
+               Window::whole_run,
                [](Setup& s) {
                  s.plant.surface.enabled = true;
                  // Half of normal . target: 0.095 * 45 deg + 0.050 * 90 deg = 0.153 m.
@@ -151,8 +164,8 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
   const double dt = 1e-3;
   const auto ticks = static_cast<std::int64_t>(st.duration / dt + 0.5);
   const auto k_on = static_cast<std::int64_t>(st.fault_start / dt + 0.5);
-  const bool impact = std::string(sc.name).rfind("impact", 0) == 0;
-  const double window = impact ? kImpactDuration : st.fault_end - st.fault_start;
+  const bool transient = sc.window != Window::whole_run;
+  const double window = sc.window == Window::impact ? kImpactDuration : st.fault_end - st.fault_start;
   const auto k_off = k_on + static_cast<std::int64_t>(window / dt + 0.5);
   const auto k_back = static_cast<std::int64_t>(st.step_back / dt + 0.5);
 
@@ -160,8 +173,8 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
   FaultResult& r = out.result;
   r.name = sc.name;
   r.description = sc.description;
-  r.fault_start = sc.transient ? st.fault_start : 0.0;
-  r.fault_end = sc.transient ? static_cast<double>(k_off) * dt : st.duration;
+  r.fault_start = transient ? st.fault_start : 0.0;
+  r.fault_end = transient ? static_cast<double>(k_off) * dt : st.duration;
   out.rows.reserve(static_cast<std::size_t>(ticks));
 
   JointController::Input in;
@@ -174,8 +187,8 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
   r.tension_max = r.commanded_max = -1e300;
   std::int64_t slack_ticks = 0;
   for (std::int64_t k = 0; k < ticks; ++k) {
-    if (sc.transient && k == k_on) sc.set(plant);
-    if (sc.transient && k == k_off) sc.clear(plant);
+    if (transient && k == k_on) sc.set(plant);
+    if (transient && k == k_off) sc.clear(plant);
     ref.q_d = k < k_back ? st.target : Eigen::Vector3d::Zero();
     const tendon::ControlStatus status = tendon::sim::tick(plant, controller, in, ref, o, dt);
     FaultRow row;
@@ -188,7 +201,7 @@ FaultRun run(const Scenario& sc, const FaultSettings& st, const std::vector<Faul
     row.u = o.u;
     row.surface_force = plant.state().surface_force;
     row.status = status;
-    row.fault_active = sc.transient ? (k >= k_on && k < k_off) : true;
+    row.fault_active = transient ? (k >= k_on && k < k_off) : true;
     out.rows.push_back(row);
 
     r.tension_min = std::min(r.tension_min, row.f.minCoeff());
@@ -248,63 +261,13 @@ std::vector<FaultResult> run_fault_scenarios(const FaultSettings& s) {
   return v;
 }
 
-nlohmann::json to_json(const FaultResult& r) {
-  return {{"name", r.name},
-          {"description", r.description},
-          {"fault_start", r.fault_start},
-          {"fault_end", r.fault_end},
-          {"tension_min", r.tension_min},
-          {"tension_max", r.tension_max},
-          {"commanded_min", r.commanded_min},
-          {"commanded_max", r.commanded_max},
-          {"slack_ms", r.slack_ms},
-          {"nonfinite_commands", r.nonfinite_commands},
-          {"fault_ticks", r.fault_ticks},
-          {"saturated_ticks", r.saturated_ticks},
-          {"plant_saturated_ticks", r.plant_saturated_ticks},
-          {"recovered", r.recovered},
-          {"recovery_s", r.recovery_s},
-          {"max_deviation_deg", r.max_deviation_deg},
-          {"final_error_deg", r.final_error_deg},
-          {"slack_after_fault_ms", r.slack_after_fault_ms},
-          {"surface_force_max", r.surface_force_max}};
-}
-
-nlohmann::json settings_json(const FaultSettings& s) {
-  return {{"controller", "joint"},
-          {"mode", "stiffness"},
-          {"target_deg", to_json(Eigen::Vector3d(s.target / kDeg))},
-          {"step_back", s.step_back},
-          {"fault_start", s.fault_start},
-          {"fault_end", s.fault_end},
-          {"duration", s.duration},
-          {"f_min", s.f_min},
-          {"f_max", s.f_max},
-          {"gain_rule", rule_name(s.rule)},
-          {"pole", s.rule_value},
-          {"slack_guard_gain", s.slack_guard},
-          {"lock_pole", s.lock_pole},
-          {"slack_threshold", s.f_min / 2},
-          {"recovery_band_deg", s.band * s.target.cwiseAbs().maxCoeff() / kDeg},
-          {"settle_hold", s.settle_hold},
-          {"units", {{"time", "s"}, {"tension", "N"}, {"slack_ms", "ms"}, {"angles", "deg"}}}};
-}
-
 void write_fault_csv(const FaultRun& run, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw UsageError(path + ": cannot write the CSV file");
-  out << "t,q0,q1,q2,qd0,qd1,qd2,f0,f1,f2,f3,fread0,fread1,fread2,fread3,fd0,fd1,fd2,fd3,u0,u1,u2,u3,surface,status,fault\n";
-  out << std::setprecision(9);
-  for (const FaultRow& r : run.rows) {
-    out << r.t;
-    for (int i = 0; i < 3; ++i) out << ',' << r.q(i);
-    for (int i = 0; i < 3; ++i) out << ',' << r.q_d(i);
-    for (int i = 0; i < 4; ++i) out << ',' << r.f(i);
-    for (int i = 0; i < 4; ++i) out << ',' << r.f_read(i);
-    for (int i = 0; i < 4; ++i) out << ',' << r.f_d(i);
-    for (int i = 0; i < 4; ++i) out << ',' << r.u(i);
-    out << ',' << r.surface_force << ',' << tendon::to_string(r.status) << ',' << (r.fault_active ? 1 : 0) << '\n';
-  }
+  CsvWriter csv(path, 9);
+  csv.row("t", indexed("q", 3), indexed("qd", 3), indexed("f", 4), indexed("fread", 4), indexed("fd", 4),
+          indexed("u", 4), "surface", "status", "fault");
+  for (const FaultRow& r : run.rows)
+    csv.row(r.t, r.q, r.q_d, r.f, r.f_read, r.f_d, r.u, r.surface_force, tendon::to_string(r.status),
+            r.fault_active ? 1 : 0);
 }
 
 }  // namespace tendon_cli

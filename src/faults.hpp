@@ -10,7 +10,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
 #include <tendon/status.hpp>
 
 #include "analysis.hpp"
@@ -92,8 +91,8 @@ FaultRun run_fault_scenario(const std::string& name, const FaultSettings& s = {}
 /// Runs every scenario.
 std::vector<FaultResult> run_fault_scenarios(const FaultSettings& s = {});
 
-nlohmann::json to_json(const FaultResult& r);
-nlohmann::json settings_json(const FaultSettings& s);
+/// One row per tick: t, q0..2, qd0..2, f0..3, fread0..3, fd0..3, u0..3,
+/// surface, status (its name), fault (1 inside the fault window) (SI).
 void write_fault_csv(const FaultRun& run, const std::string& path);
 
 }  // namespace tendon_cli

@@ -1,8 +1,8 @@
 #pragma once
 // Pieces shared by the tension distribution subcommands (tda, tda-grid).
 
+#include <map>
 #include <string>
-#include <vector>
 
 #include <tendon/tension_distribution.hpp>
 
@@ -10,10 +10,8 @@
 
 namespace tendon_cli {
 
-/// Names accepted by --algorithm.
-std::vector<std::string> algorithm_names();
-/// The algorithm named by --algorithm (checked by CLI11 beforehand).
-tendon::Algorithm parse_algorithm(const std::string& name);
+/// The names --algorithm accepts (to_string(), checked by CLI11) and their algorithms.
+std::map<std::string, tendon::Algorithm> algorithms();
 
 /// One line naming the rule that limits broke; for (15) it also gives the
 /// smallest f_max the map allows at this f_min.

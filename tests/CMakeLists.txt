@@ -60,13 +60,12 @@ add_test(NAME consumer.add_subdirectory
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
 
-# The experiments of section 8, against the analytic closed loops.
-if(TARGET tendon_cli)
-  tendon_add_test(test_closed_loop test_closed_loop.cpp)
-  target_link_libraries(test_closed_loop PRIVATE tendon_cli)
-  tendon_add_test(test_faults test_faults.cpp)
-  target_link_libraries(test_faults PRIVATE tendon_cli)
-endif()
+# The experiments of section 8, against the analytic closed loops, and the
+# fault scenarios: tendon_experiments (src/) is built whenever the tests are.
+tendon_add_test(test_closed_loop test_closed_loop.cpp)
+target_link_libraries(test_closed_loop PRIVATE tendon_experiments)
+tendon_add_test(test_faults test_faults.cpp)
+target_link_libraries(test_faults PRIVATE tendon_experiments)
 
 # The program prints the default plant.
 if(TARGET tendon-sim)
@@ -77,6 +76,8 @@ if(TARGET tendon-sim)
   add_test(NAME cli.map
     COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-map
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
+else()
+  message(STATUS "tendon: cli tests skipped: TENDON_BUILD_TOOLS is OFF")
 endif()
 
 # Tension distribution: the R2 finger, edge cases and bad input
@@ -97,4 +98,4 @@ if(TARGET tendon-sim)
     COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-tda
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/tda.cmake)
   set_tests_properties(cli.tda PROPERTIES TIMEOUT 120)
-endif()
+endif()  # without the program, the message above says that every cli test is skipped

@@ -22,18 +22,14 @@ struct Analytic {
   Eigen::Matrix3d M = Eigen::Matrix3d::Identity();
   Eigen::Vector3d kt;
   Eigen::Matrix3d A;
-  Analytic(const nlohmann::json& report, Law law) {
-    const auto& m = report["model"];
-    Eigen::Matrix<double, 3, 4> R;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 4; ++j) R(i, j) = m["R"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-    Eigen::Vector3d K;
-    for (int i = 0; i < 3; ++i) K(i) = m["K"][static_cast<std::size_t>(i)];
-    Eigen::Vector3d kp;
-    for (int i = 0; i < 3; ++i)
-      kp(i) = m["kp"].is_array() ? m["kp"][static_cast<std::size_t>(i)].get<double>() : m["kp"].get<double>();
-    kt = kp.cwiseProduct(K) / (1.0 / m["motor_dc_gain"].get<double>() + m["kd"].get<double>());
-    if (law == Law::tendon_space) M = (R * R.transpose()).inverse();
+  explicit Analytic(const tendon_cli::StepReport& report) {
+    const tendon_cli::LoopModel& m = report.model;
+    const Eigen::Matrix<double, 3, 4> R = m.R;
+    const Eigen::Vector3d K = m.K;
+    const Eigen::Vector3d kp = report.law == Law::joint_space ? Eigen::Vector3d(report.gain.kp_joint)
+                                                                : Eigen::Vector3d::Constant(report.gain.kp_tendon);
+    kt = kp.cwiseProduct(K) / (1.0 / m.dc_gain + m.kd);
+    if (report.law == Law::tendon_space) M = (R * R.transpose()).inverse();
     A = M * kt.asDiagonal();
   }
   // exp(-A t) = Kt^-1/2 exp(-S t) Kt^1/2 with S = Kt^1/2 M Kt^1/2 symmetric.
@@ -64,8 +60,8 @@ const tendon_cli::StepRun& tendon_run() {
   return r;
 }
 
-double max_deviation(const tendon_cli::StepRun& r, Law law, int joint) {
-  const Analytic an(r.report, law);
+double max_deviation(const tendon_cli::StepRun& r, int joint) {
+  const Analytic an(r.report);
   const Eigen::Vector3d target = r.settings.target;
   double worst = 0.0;
   for (const auto& row : r.rows) {
@@ -87,9 +83,9 @@ TEST(JointSpaceStep, EachJointFollowsTheFirstOrderResponseOf35) {
   const auto& r = joint_run();
   // The analysis neglects the motor dynamics and the finger's inertia; the
   // simulated plant has both, so allow 4% of the 90 deg step (3.6 deg).
-  for (int j = 1; j < 3; ++j) EXPECT_LT(max_deviation(r, Law::joint_space, j), 3.6 * kDeg) << "joint " << j;
+  for (int j = 1; j < 3; ++j) EXPECT_LT(max_deviation(r, j), 3.6 * kDeg) << "joint " << j;
   // And the time constant: at t = 1 / K~_jj the step is 1 - 1/e done.
-  const Analytic an(r.report, Law::joint_space);
+  const Analytic an(r.report);
   for (int j = 1; j < 3; ++j) expect_time_constant(r, j, an.A(j, j));
 }
 
@@ -135,30 +131,28 @@ TEST(JointSpaceStep, WithPerJointGainsEachJointFollowsItsOwnPole) {
   // slower than the 4 rad/s of the stiffer yaw joint; with one k_p per
   // joint both step at 4 rad/s.
   const auto r = run(Law::joint_space, tendon_cli::GainRule::every_joint_pole);
-  const Analytic an(r.report, Law::joint_space);
+  const Analytic an(r.report);
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(an.A(j, j), 4.0, 1e-9) << "joint " << j;
   // The faster loop leaves more to the motor and finger dynamics that the
   // analysis neglects: 8% of the 90 deg step (7.2 deg) instead of 4%, and
   // each joint's settling time within 15% of the analytic one (2% band).
-  const auto& a = r.report["segments"][0]["joints"];
+  const auto& a = r.report.segments[0].joints;
   for (int j = 1; j < 3; ++j) {
-    EXPECT_LT(max_deviation(r, Law::joint_space, j), 7.2 * kDeg) << "joint " << j;
+    EXPECT_LT(max_deviation(r, j), 7.2 * kDeg) << "joint " << j;
     expect_time_constant(r, j, 4.0);
-    const auto& m = a[static_cast<std::size_t>(j)];
-    EXPECT_NEAR(m["settling_time"].get<double>(), m["analytic_settling_time"].get<double>(),
-                0.15 * m["analytic_settling_time"].get<double>())
-        << "joint " << j;
+    const tendon_cli::JointStepReport& m = a[static_cast<std::size_t>(j)];
+    EXPECT_NEAR(m.settling_time, m.analytic_settling_time, 0.15 * m.analytic_settling_time) << "joint " << j;
   }
   // Faster than under the fastest-pole rule, where their poles are at 2.67 rad/s.
-  const auto& b = joint_run().report["segments"][0]["joints"];
-  for (std::size_t j = 1; j < 3; ++j)
-    EXPECT_LT(a[j]["settling_time"].get<double>(), b[j]["settling_time"].get<double>()) << "joint " << j;
+  const auto& b = joint_run().report.segments[0].joints;
+  for (std::size_t j = 1; j < 3; ++j) EXPECT_LT(a[j].settling_time, b[j].settling_time) << "joint " << j;
 }
 
 TEST(JointSpaceStep, NoJointMovesTheWrongWay) {
   const auto& r = joint_run();
-  for (const auto& seg : r.report["segments"])
-    for (std::size_t j = 1; j < 3; ++j) EXPECT_LT(seg["joints"][j]["wrong_way_deg"].get<double>(), 0.2) << seg;
+  for (std::size_t sg = 0; sg < r.report.segments.size(); ++sg)
+    for (std::size_t j = 1; j < 3; ++j)
+      EXPECT_LT(r.report.segments[sg].joints[j].wrong_way_deg, 0.2) << "segment " << sg << ", joint " << j;
 }
 
 TEST(JointSpaceStep, TensionsStayWithinTheLimits) {
@@ -173,7 +167,7 @@ TEST(JointSpaceStep, TensionsStayWithinTheLimits) {
 
 TEST(TendonSpaceStep, TheProximalJointFirstMovesTheWrongWayAsIn27) {
   const auto& r = tendon_run();
-  const Analytic an(r.report, Law::tendon_space);
+  const Analytic an(r.report);
   double analytic_wrong = 0.0, simulated_wrong = 0.0;
   for (const auto& row : r.rows) {
     if (row.t > r.settings.duration / 2) break;
@@ -182,15 +176,15 @@ TEST(TendonSpaceStep, TheProximalJointFirstMovesTheWrongWayAsIn27) {
   }
   EXPECT_GT(analytic_wrong, 3.0 * kDeg);  // (27) predicts a clear transient coupling
   EXPECT_NEAR(simulated_wrong, analytic_wrong, 0.15 * analytic_wrong);
-  for (int j = 1; j < 3; ++j) EXPECT_LT(max_deviation(r, Law::tendon_space, j), 4.0 * kDeg) << "joint " << j;
+  for (int j = 1; j < 3; ++j) EXPECT_LT(max_deviation(r, j), 4.0 * kDeg) << "joint " << j;
 }
 
 TEST(StepComparison, JointSpaceSettlesFasterUnderTheSameGainRule) {
-  const auto& a = joint_run().report["segments"][0]["joints"];
-  const auto& b = tendon_run().report["segments"][0]["joints"];
+  const auto& a = joint_run().report.segments[0].joints;
+  const auto& b = tendon_run().report.segments[0].joints;
   for (std::size_t j = 1; j < 3; ++j) {
-    const double tj = a[j]["settling_time"].get<double>();
-    const double tt = b[j]["settling_time"].get<double>();
+    const double tj = a[j].settling_time;
+    const double tt = b[j].settling_time;
     ASSERT_GE(tj, 0.0);
     // Not settled in the segment (-1) counts as slower.
     EXPECT_TRUE(tt < 0.0 || tj < tt) << "joint " << j << ": " << tj << " s vs " << tt << " s";
@@ -203,8 +197,7 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
   const auto r = tendon_cli::run_torque_ramp(s);
   const auto& rep = r.report;
   // Saturation begins where the TDA alone says it must.
-  EXPECT_NEAR(rep["saturation_reference_torque"].get<double>(),
-              rep["saturation_reference_torque_predicted"].get<double>(), 0.01);
+  EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_predicted, 0.01);
   bool saturated = false;
   for (const auto& row : r.rows) {
     if (row.t < 1.0) continue;  // the finger settles onto the surface first

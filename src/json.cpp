@@ -1,0 +1,136 @@
+#include "json.hpp"
+
+namespace tendon_cli {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// The analysis model and the law's gains, as the reports give them.
+nlohmann::json model_json(const LoopModel& m, const LawGain& gain, double kp_internal) {
+  nlohmann::json j;
+  j["R"] = to_json(m.R);
+  j["tendon_stiffness"] = m.tendon_stiffness;
+  j["motor_dc_gain"] = m.dc_gain;
+  switch (gain.law) {
+    case Law::joint_space: j["kp"] = to_json(gain.kp_joint); break;
+    case Law::tendon_space: j["kp"] = gain.kp_tendon; break;
+  }
+  j["kp_internal"] = kp_internal;
+  j["kd"] = m.kd;
+  j["K"] = to_json(m.K);
+  j["units"] = {{"R", "m"}, {"tendon_stiffness", "N/m"}, {"motor_dc_gain", "m/s/V"},
+                {"kp", "joint space V/(N*m^2), one per joint; tendon space V/N"}, {"kp_internal", "V/N"},
+                {"kd", "V*s/m"}, {"K", "N*m/rad"}};
+  return j;
+}
+
+nlohmann::json timing_json(const StepReport& r) {
+  if (!r.wall_clock) return {{"clock", "simulated"}};
+  const tendon::sim::LatenessStats& ls = r.timing;
+  return {{"clock", "wall"}, {"ticks", ls.ticks}, {"overruns", ls.overruns}, {"skipped", ls.skipped},
+          {"lateness_p50_us", ls.p50 * 1e6}, {"lateness_p99_us", ls.p99 * 1e6},
+          {"lateness_max_us", ls.max * 1e6}, {"tick_p50_us", ls.tick_p50 * 1e6},
+          {"tick_max_us", ls.tick_max * 1e6}, {"sched_fifo", ls.fifo}, {"mlockall", ls.locked}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const StepReport& r) {
+  nlohmann::json rep;
+  rep["controller"] = law_name(r.law);
+  rep["rate_hz"] = r.rate_hz;
+  rep["duration"] = r.duration;
+  rep["limits"] = {{"f_min", r.f_min}, {"f_max", r.f_max}};
+  rep["model"] = model_json(r.model, r.gain, r.kp_internal);
+  rep["gain_rule"] = r.gain_rule;
+  rep["gain_rule_name"] = rule_name(r.rule);
+  rep["analytic_poles"] = to_json(r.analytic_poles);
+  rep["timing"] = timing_json(r);
+  rep["segments"] = nlohmann::json::array();
+  for (const StepSegmentReport& sg : r.segments) {
+    nlohmann::json js;
+    js["t_start"] = sg.t_start;
+    js["joints"] = nlohmann::json::array();
+    for (std::size_t j = 0; j < sg.joints.size(); ++j) {
+      const JointStepReport& m = sg.joints[j];
+      js["joints"].push_back({{"joint", j},
+                              {"start_deg", m.start_deg},
+                              {"target_deg", m.target_deg},
+                              {"settling_time", m.settling_time},
+                              {"analytic_settling_time", m.analytic_settling_time},
+                              {"overshoot_deg", m.overshoot_deg},
+                              {"wrong_way_deg", m.wrong_way_deg},
+                              {"analytic_wrong_way_deg", m.analytic_wrong_way_deg},
+                              {"max_deviation_deg", m.max_deviation_deg}});
+    }
+    js["tension_min"] = sg.tension_min;
+    js["tension_max"] = sg.tension_max;
+    rep["segments"].push_back(js);
+  }
+  rep["max_deviation_from_analytic_deg"] = r.max_deviation_from_analytic_deg;
+  return rep;
+}
+
+nlohmann::json to_json(const RampReport& r) {
+  nlohmann::json rep;
+  rep["controller"] = law_name(r.gain.law);
+  rep["mode"] = tendon::to_string(tendon::ControlMode::torque);
+  rep["rate_hz"] = r.rate_hz;
+  rep["limits"] = {{"f_min", r.f_min}, {"f_max", r.f_max}};
+  rep["peak_reference_torque"] = r.peak;
+  rep["model"] = model_json(r.model, r.gain, r.kp_internal);
+  rep["gain_rule"] = r.gain_rule;
+  rep["saturation_reference_torque"] = r.saturation_reference_torque;
+  rep["saturation_reference_torque_predicted"] = r.saturation_reference_torque_predicted;
+  rep["tension_min"] = r.tension_min;
+  rep["tension_max"] = r.tension_max;
+  rep["max_abs_yaw_torque"] = r.max_abs_yaw_torque;
+  rep["max_abs_medial_torque"] = r.max_abs_medial_torque;
+  rep["max_proximal_error_to_scaled_solution"] = r.max_proximal_error_to_scaled_solution;
+  return rep;
+}
+
+nlohmann::json to_json(const FaultResult& r) {
+  return {{"name", r.name},
+          {"description", r.description},
+          {"fault_start", r.fault_start},
+          {"fault_end", r.fault_end},
+          {"tension_min", r.tension_min},
+          {"tension_max", r.tension_max},
+          {"commanded_min", r.commanded_min},
+          {"commanded_max", r.commanded_max},
+          {"slack_ms", r.slack_ms},
+          {"nonfinite_commands", r.nonfinite_commands},
+          {"fault_ticks", r.fault_ticks},
+          {"saturated_ticks", r.saturated_ticks},
+          {"plant_saturated_ticks", r.plant_saturated_ticks},
+          {"recovered", r.recovered},
+          {"recovery_s", r.recovery_s},
+          {"max_deviation_deg", r.max_deviation_deg},
+          {"final_error_deg", r.final_error_deg},
+          {"slack_after_fault_ms", r.slack_after_fault_ms},
+          {"surface_force_max", r.surface_force_max}};
+}
+
+nlohmann::json to_json(const FaultSettings& s) {
+  return {{"controller", law_name(Law::joint_space)},
+          {"mode", tendon::to_string(tendon::ControlMode::stiffness)},
+          {"target_deg", to_json(Eigen::Vector3d(s.target / kDeg))},
+          {"step_back", s.step_back},
+          {"fault_start", s.fault_start},
+          {"fault_end", s.fault_end},
+          {"duration", s.duration},
+          {"f_min", s.f_min},
+          {"f_max", s.f_max},
+          {"gain_rule", rule_name(s.rule)},
+          {"pole", s.rule_value},
+          {"slack_guard_gain", s.slack_guard},
+          {"lock_pole", s.lock_pole},
+          {"slack_threshold", s.f_min / 2},
+          {"recovery_band_deg", s.band * s.target.cwiseAbs().maxCoeff() / kDeg},
+          {"settle_hold", s.settle_hold},
+          {"units", {{"time", "s"}, {"tension", "N"}, {"slack_ms", "ms"}, {"angles", "deg"}}}};
+}
+
+}  // namespace tendon_cli

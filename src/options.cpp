@@ -1,0 +1,27 @@
+// Command-line options more than one subcommand shares.
+#include "commands.hpp"
+#include "common.hpp"
+
+namespace tendon_cli {
+
+void add_map_options(CLI::App& cmd, MapOptions& opts) {
+  auto* f = cmd.add_option("--finger", opts.finger, "Finger preset (r2-index: the Robonaut 2 index finger, (18))");
+  auto* m = cmd.add_option("--map", opts.file,
+                           "CSV file of R: N rows of N+1 signed pulley radii in metres, '#' starts a comment");
+  f->excludes(m);
+  m->excludes(f);
+}
+
+std::map<std::string, Law> laws() {
+  std::map<std::string, Law> m;
+  for (Law l : {Law::joint_space, Law::tendon_space}) m[law_name(l)] = l;
+  return m;
+}
+
+std::map<std::string, GainRule> gain_rules() {
+  std::map<std::string, GainRule> m;
+  for (GainRule r : {GainRule::fastest_pole, GainRule::tension_gain, GainRule::every_joint_pole}) m[rule_name(r)] = r;
+  return m;
+}
+
+}  // namespace tendon_cli
