@@ -89,8 +89,12 @@ void full_loop(benchmark::State& state) {
   }
   state.counters["sim_s_per_wall_s"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
-BENCHMARK_TEMPLATE(full_loop, tendon::JointSpaceController<3, double>)->Name("loop/joint/1s")->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(full_loop, tendon::TendonSpaceController<3, double>)->Name("loop/tendon/1s")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(full_loop, tendon::JointSpaceController<3, double>)
+    ->Name("loop/joint/1s")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(full_loop, tendon::TendonSpaceController<3, double>)
+    ->Name("loop/tendon/1s")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -268,26 +268,35 @@ void register_all() {
   using tendon::Algorithm;
   for (bool feasible : {true, false}) {
     const std::string in = feasible ? "feasible" : "saturated";
-    benchmark::RegisterBenchmark(("tda/floor/" + in).c_str(), [feasible](benchmark::State& s) { floor_bench<double>(s, feasible); });
-    benchmark::RegisterBenchmark(("tda/exact/" + in).c_str(),
-                                 [feasible](benchmark::State& s) { solver_bench<double>(s, Algorithm::exact, feasible); });
-    benchmark::RegisterBenchmark(("tda/paper/" + in).c_str(),
-                                 [feasible](benchmark::State& s) { solver_bench<double>(s, Algorithm::paper, feasible); });
-    benchmark::RegisterBenchmark(("tda/simplex/" + in).c_str(),
-                                 [feasible](benchmark::State& s) { solver_bench<double>(s, Algorithm::simplex, feasible); });
-    benchmark::RegisterBenchmark(("tda/glpk/" + in).c_str(), [feasible](benchmark::State& s) { glpk_bench(s, feasible, false); });
+    benchmark::RegisterBenchmark(("tda/floor/" + in).c_str(),
+                                 [feasible](benchmark::State& s) { floor_bench<double>(s, feasible); });
+    benchmark::RegisterBenchmark(("tda/exact/" + in).c_str(), [feasible](benchmark::State& s) {
+      solver_bench<double>(s, Algorithm::exact, feasible);
+    });
+    benchmark::RegisterBenchmark(("tda/paper/" + in).c_str(), [feasible](benchmark::State& s) {
+      solver_bench<double>(s, Algorithm::paper, feasible);
+    });
+    benchmark::RegisterBenchmark(("tda/simplex/" + in).c_str(), [feasible](benchmark::State& s) {
+      solver_bench<double>(s, Algorithm::simplex, feasible);
+    });
+    benchmark::RegisterBenchmark(("tda/glpk/" + in).c_str(),
+                                 [feasible](benchmark::State& s) { glpk_bench(s, feasible, false); });
     benchmark::RegisterBenchmark(("tda/glpk_dual/" + in).c_str(),
                                  [feasible](benchmark::State& s) { glpk_bench(s, feasible, true); });
   }
   for (bool feasible : {true, false}) {
     const std::string in = feasible ? "feasible" : "saturated";
-    benchmark::RegisterBenchmark(("tda/float/floor/" + in).c_str(), [feasible](benchmark::State& s) { floor_bench<float>(s, feasible); });
-    benchmark::RegisterBenchmark(("tda/float/exact/" + in).c_str(),
-                                 [feasible](benchmark::State& s) { solver_bench<float>(s, Algorithm::exact, feasible); });
-    benchmark::RegisterBenchmark(("tda/float/paper/" + in).c_str(),
-                                 [feasible](benchmark::State& s) { solver_bench<float>(s, Algorithm::paper, feasible); });
-    benchmark::RegisterBenchmark(("tda/float/simplex/" + in).c_str(),
-                                 [feasible](benchmark::State& s) { solver_bench<float>(s, Algorithm::simplex, feasible); });
+    benchmark::RegisterBenchmark(("tda/float/floor/" + in).c_str(),
+                                 [feasible](benchmark::State& s) { floor_bench<float>(s, feasible); });
+    benchmark::RegisterBenchmark(("tda/float/exact/" + in).c_str(), [feasible](benchmark::State& s) {
+      solver_bench<float>(s, Algorithm::exact, feasible);
+    });
+    benchmark::RegisterBenchmark(("tda/float/paper/" + in).c_str(), [feasible](benchmark::State& s) {
+      solver_bench<float>(s, Algorithm::paper, feasible);
+    });
+    benchmark::RegisterBenchmark(("tda/float/simplex/" + in).c_str(), [feasible](benchmark::State& s) {
+      solver_bench<float>(s, Algorithm::simplex, feasible);
+    });
   }
   benchmark::RegisterBenchmark("tda/N1/floor/random", random_floor_bench<1>);
   benchmark::RegisterBenchmark("tda/N1/exact/random", random_exact_bench<1>);
@@ -301,10 +310,12 @@ void register_all() {
   benchmark::RegisterBenchmark("tda/N5/exact/random", random_exact_bench<5>);
   benchmark::RegisterBenchmark("tda/N6/floor/random", random_floor_bench<6>);
   benchmark::RegisterBenchmark("tda/N6/exact/random", random_exact_bench<6>);
-  benchmark::RegisterBenchmark("tda/grid/exact", [](benchmark::State& s) { grid_bench(s, Algorithm::exact); })
-      ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("tda/grid/paper", [](benchmark::State& s) { grid_bench(s, Algorithm::paper); })
-      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("tda/grid/exact", [](benchmark::State& s) {
+    grid_bench(s, Algorithm::exact);
+  })->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("tda/grid/paper", [](benchmark::State& s) {
+    grid_bench(s, Algorithm::paper);
+  })->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("tda/exact/subnormal", subnormal_bench);
 }
 

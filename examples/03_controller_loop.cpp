@@ -20,7 +20,7 @@ int main() {
   const tendon::sim::PlantConfig<3> plant_config = tendon::sim::r2_index_plant_config();
   tendon::sim::Plant<3> plant(plant_config);
   const double g0 = tendon::sim::dc_gain(plant_config.motors[0]);  // G(0) [m/(s·V)]
-  const double k_t = plant_config.tendon_stiffness(0);              // [N/m]
+  const double k_t = plant_config.tendon_stiffness(0);             // [N/m]
 
   // Gains: k_d = G(0)^-1; each joint's pole of (35), k_pj K_j / (G(0)^-1 + k_d),
   // at 4 rad/s; the internal tension loop (25) at 100 rad/s.
@@ -61,10 +61,9 @@ int main() {
   const Eigen::Vector3d q = plant.state().q;
   const double error = (q - ref.q_d).cwiseAbs().maxCoeff();
   // First order at 4 rad/s: after 2 s e^-8 = 0.03% of the step is left.
-  std::printf("q after 2 s = [%.4f %.4f %.4f] rad (target [%.1f %.1f %.1f]), largest error %.4f rad\n", q(0),
-              q(1), q(2), ref.q_d(0), ref.q_d(1), ref.q_d(2), error);
-  std::printf("tensions after 0.5 s: %.2f .. %.2f N (limits 8.9 .. 178 N), fault ticks: %d\n", f_lo, f_hi,
-              faults);
+  std::printf("q after 2 s = [%.4f %.4f %.4f] rad (target [%.1f %.1f %.1f]), largest error %.4f rad\n", q(0), q(1),
+              q(2), ref.q_d(0), ref.q_d(1), ref.q_d(2), error);
+  std::printf("tensions after 0.5 s: %.2f .. %.2f N (limits 8.9 .. 178 N), fault ticks: %d\n", f_lo, f_hi, faults);
   const bool ok = error < 0.01 && f_lo > 8.9 - 2.0 && f_hi < 178.0 && faults == 0;
   return ok ? 0 : 1;
 }

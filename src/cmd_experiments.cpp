@@ -26,7 +26,9 @@ Eigen::Vector3d parse_target(const std::string& text) {
       throw UsageError("--target-deg: '" + cell + "' is not a number (expected three angles in degrees, e.g. 0,45,90)");
     v.push_back(d);
   }
-  if (v.size() != 3) throw UsageError("--target-deg: expected 3 angles in degrees (yaw,proximal,medial), got " + std::to_string(v.size()));
+  if (v.size() != 3)
+    throw UsageError("--target-deg: expected 3 angles in degrees (yaw,proximal,medial), got " +
+                     std::to_string(v.size()));
   return Eigen::Vector3d(v[0], v[1], v[2]) * (M_PI / 180.0);
 }
 
@@ -68,15 +70,15 @@ std::string tensions(const StepSegmentReport& sg) {
 
 void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
   static const char* names[3] = {"yaw", "proximal", "medial"};
-  os << "Step to (0, 45, 90) deg at t = 0 and back at t = " << js.settings.duration / 2 << " s; "
-     << js.report.gain_rule << "\n\n";
+  os << "Step to (0, 45, 90) deg at t = 0 and back at t = " << js.settings.duration / 2 << " s; " << js.report.gain_rule
+     << "\n\n";
   const double half = js.settings.duration / 2;
   char line[256];
   std::snprintf(line, sizeof line, "%-8s %-9s | %-29s | %-29s\n", "segment", "joint", "joint space (30)",
                 "tendon space (20)(21)");
   os << line;
-  std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", "", "", "settle s", "(35) s",
-                "wrong deg", "settle s", "(27) s", "wrong deg");
+  std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", "", "", "settle s", "(35) s", "wrong deg",
+                "settle s", "(27) s", "wrong deg");
   os << line << std::string(80, '-') << "\n";
   auto wrong = [](const JointStepReport& x) {
     return x.stepped() ? fmt(x.wrong_way_deg, 2) : fmt(x.max_deviation_deg, 2) + "*";
@@ -87,10 +89,9 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
     for (std::size_t j = 0; j < 3; ++j) {
       const JointStepReport& a = sa.joints[j];
       const JointStepReport& b = sb.joints[j];
-      std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back",
-                    names[j], fmt(a.settling_time, 2, half).c_str(), fmt(a.analytic_settling_time).c_str(),
-                    wrong(a).c_str(), fmt(b.settling_time, 2, half).c_str(), fmt(b.analytic_settling_time).c_str(),
-                    wrong(b).c_str());
+      std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back", names[j],
+                    fmt(a.settling_time, 2, half).c_str(), fmt(a.analytic_settling_time).c_str(), wrong(a).c_str(),
+                    fmt(b.settling_time, 2, half).c_str(), fmt(b.analytic_settling_time).c_str(), wrong(b).c_str());
       os << line;
     }
     std::snprintf(line, sizeof line, "%-8s %-9s | %29s | %29s\n", "", "tensions", tensions(sa).c_str(),
@@ -233,7 +234,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       bool plotted = false;
       if (!a->no_plots)
         plotted = plot({"torque-ramp", csv, a->out, std::to_string(a->s.f_min), std::to_string(a->s.f_max)});
-      std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a->out + "/torque_ramp.png" : std::string()) << "\n";
+      std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a->out + "/torque_ramp.png" : std::string())
+                << "\n";
       exit_code = 0;
     });
   }

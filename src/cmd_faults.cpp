@@ -50,7 +50,8 @@ void add_faults_command(CLI::App& app, int& exit_code) {
   cmd->callback([a, &exit_code] {
     const FaultSettings& st = a->st;
     for (double v : {st.fault_start, st.fault_end, st.step_back, st.duration})
-      if (!std::isfinite(v) || v < 0) throw UsageError("--fault-start, --fault-end, --step-back and --duration must be finite and >= 0");
+      if (!std::isfinite(v) || v < 0)
+        throw UsageError("--fault-start, --fault-end, --step-back and --duration must be finite and >= 0");
     if (!(st.fault_start < st.fault_end) || !(st.fault_end + st.settle_hold <= st.duration))
       throw UsageError("need --fault-start < --fault-end <= --duration - " + std::to_string(st.settle_hold) + " s");
     std::vector<std::string> names = a->only.empty() ? fault_scenario_names() : a->only;
@@ -71,9 +72,10 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       for (const FaultRun& r : runs) j["scenarios"].push_back(to_json(r.result));
       std::cout << j.dump(2) << "\n";
     } else {
-      std::printf("Fault scenarios: joint-space law, stiffness mode, step to (0, 45, 90) deg at 0 s and back at %.1f s;\n"
-                  "transient faults during [%.1f, %.1f] s; f in [%.1f, %.1f] N; slack: f < %.2f N\n\n",
-                  st.step_back, st.fault_start, st.fault_end, st.f_min, st.f_max, st.f_min / 2);
+      std::printf(
+          "Fault scenarios: joint-space law, stiffness mode, step to (0, 45, 90) deg at 0 s and back at %.1f s;\n"
+          "transient faults during [%.1f, %.1f] s; f in [%.1f, %.1f] N; slack: f < %.2f N\n\n",
+          st.step_back, st.fault_start, st.fault_end, st.f_min, st.f_max, st.f_min / 2);
       std::printf("%-19s %8s %8s %8s %8s %9s %9s %10s\n", "scenario", "f min N", "f max N", "slack ms", "nonfin",
                   "fault tk", "recovered", "dev deg");
       for (const FaultRun& run : runs) {
@@ -87,9 +89,10 @@ void add_faults_command(CLI::App& app, int& exit_code) {
                     r.slack_ms, static_cast<long long>(r.nonfinite_commands), static_cast<long long>(r.fault_ticks),
                     rec, r.max_deviation_deg);
       }
-      std::printf("\n(recovered: time after %.1f s until every joint stays within %.1f deg of the reference;\n"
-                  " dev: largest difference from the fault-free run)\n",
-                  st.fault_end, st.band * st.target.cwiseAbs().maxCoeff() * 180.0 / M_PI);
+      std::printf(
+          "\n(recovered: time after %.1f s until every joint stays within %.1f deg of the reference;\n"
+          " dev: largest difference from the fault-free run)\n",
+          st.fault_end, st.band * st.target.cwiseAbs().maxCoeff() * 180.0 / M_PI);
     }
     exit_code = 0;
   });

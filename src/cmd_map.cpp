@@ -59,7 +59,8 @@ int run_map(const MapArgs& args, const MapSource& src) {
   std::snprintf(buf, sizeof buf, "existence ratio of (15), max w_i / w_j: %.4f\n", map.w_ratio());
   std::cout << buf;
   if (args.f_min >= 0.0) {
-    std::snprintf(buf, sizeof buf, "smallest f_max for f_min = %.3f N: %.3f N\n", args.f_min, map.min_f_max(args.f_min));
+    std::snprintf(buf, sizeof buf, "smallest f_max for f_min = %.3f N: %.3f N\n", args.f_min,
+                  map.min_f_max(args.f_min));
     std::cout << buf;
   }
   std::snprintf(buf, sizeof buf, "condition number of R: %.3f\n", condition_number(map.R()));

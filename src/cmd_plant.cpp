@@ -145,53 +145,77 @@ int run_plant(const PlantArgs& args) {
     std::cout << "\n";
   };
   using M = ts::MotorParams;
-  row("G(0) [m/(s*V)]", [](const M& m) { return ts::dc_gain(m); }, " %12.5e");
-  row("slow pole [rad/s]", [](const M& m) { return ts::actuator_poles(m)[0].real(); }, " %12.1f");
-  row("fast pole [rad/s]", [](const M& m) { return ts::actuator_poles(m)[1].real(); }, " %12.1f");
-  row("electrical time constant [s]", [](const M& m) { return ts::electrical_time_constant(m); }, " %12.3e");
-  row("mechanical time constant [s]", [](const M& m) { return ts::mechanical_time_constant(m); }, " %12.3e");
-  row("no-load velocity [m/s]", [](const M& m) { return ts::no_load_velocity(m); }, " %12.4f");
-  row("max static tension [N]", [](const M& m) { return ts::max_tension(m); }, " %12.1f");
-  row("stall tension per volt [N/V]", [](const M& m) { return ts::stall_tension_per_volt(m); }, " %12.1f");
-  row("stall tension at rated V [N]", [](const M& m) { return ts::stall_tension(m); }, " %12.0f");
-  row("reflected mass J/rho^2 [kg]", [](const M& m) { return ts::reflected_mass(m); }, " %12.1f");
-  row("transmission rho [m/rad]", [](const M& m) { return ts::transmission_ratio(m); }, " %12.4e");
-  row("resistance [ohm]", [](const M& m) { return m.resistance; }, " %12.3f");
-  row("inductance [H]", [](const M& m) { return m.inductance; }, " %12.3e");
-  row("torque constant [N*m/A]", [](const M& m) { return m.torque_constant; }, " %12.5f");
-  row("back-EMF constant [V*s/rad]", [](const M& m) { return m.back_emf_constant; }, " %12.5f");
-  row("rotor inertia [kg*m^2]", [](const M& m) { return m.rotor_inertia; }, " %12.3e");
-  row("gear inertia at motor [kg*m^2]", [](const M& m) { return m.gear_inertia; }, " %12.3e");
-  row("viscous friction [N*m*s/rad]", [](const M& m) { return m.viscous_friction; }, " %12.3e");
-  row("gear ratio", [](const M& m) { return m.gear_ratio; }, " %12.2f");
-  row("screw lead [m/rev]", [](const M& m) { return m.screw_lead; }, " %12.3e");
-  row("rated voltage [V]", [](const M& m) { return m.rated_voltage; }, " %12.1f");
-  row("current limit [A]", [](const M& m) { return m.current_limit; }, " %12.4f");
+  row(
+      "G(0) [m/(s*V)]", [](const M& m) { return ts::dc_gain(m); }, " %12.5e");
+  row(
+      "slow pole [rad/s]", [](const M& m) { return ts::actuator_poles(m)[0].real(); }, " %12.1f");
+  row(
+      "fast pole [rad/s]", [](const M& m) { return ts::actuator_poles(m)[1].real(); }, " %12.1f");
+  row(
+      "electrical time constant [s]", [](const M& m) { return ts::electrical_time_constant(m); }, " %12.3e");
+  row(
+      "mechanical time constant [s]", [](const M& m) { return ts::mechanical_time_constant(m); }, " %12.3e");
+  row(
+      "no-load velocity [m/s]", [](const M& m) { return ts::no_load_velocity(m); }, " %12.4f");
+  row(
+      "max static tension [N]", [](const M& m) { return ts::max_tension(m); }, " %12.1f");
+  row(
+      "stall tension per volt [N/V]", [](const M& m) { return ts::stall_tension_per_volt(m); }, " %12.1f");
+  row(
+      "stall tension at rated V [N]", [](const M& m) { return ts::stall_tension(m); }, " %12.0f");
+  row(
+      "reflected mass J/rho^2 [kg]", [](const M& m) { return ts::reflected_mass(m); }, " %12.1f");
+  row(
+      "transmission rho [m/rad]", [](const M& m) { return ts::transmission_ratio(m); }, " %12.4e");
+  row(
+      "resistance [ohm]", [](const M& m) { return m.resistance; }, " %12.3f");
+  row(
+      "inductance [H]", [](const M& m) { return m.inductance; }, " %12.3e");
+  row(
+      "torque constant [N*m/A]", [](const M& m) { return m.torque_constant; }, " %12.5f");
+  row(
+      "back-EMF constant [V*s/rad]", [](const M& m) { return m.back_emf_constant; }, " %12.5f");
+  row(
+      "rotor inertia [kg*m^2]", [](const M& m) { return m.rotor_inertia; }, " %12.3e");
+  row(
+      "gear inertia at motor [kg*m^2]", [](const M& m) { return m.gear_inertia; }, " %12.3e");
+  row(
+      "viscous friction [N*m*s/rad]", [](const M& m) { return m.viscous_friction; }, " %12.3e");
+  row(
+      "gear ratio", [](const M& m) { return m.gear_ratio; }, " %12.2f");
+  row(
+      "screw lead [m/rev]", [](const M& m) { return m.screw_lead; }, " %12.3e");
+  row(
+      "rated voltage [V]", [](const M& m) { return m.rated_voltage; }, " %12.1f");
+  row(
+      "current limit [A]", [](const M& m) { return m.current_limit; }, " %12.4f");
   std::cout << "\n"
             << format_matrix("tendon stiffness [N/m]", c.tendon_stiffness.transpose(), 0)
             << format_matrix("tendon damping [N*s/m] (while taut)", c.tendon_damping.transpose(), 1) << "\n"
             << format_matrix("joint inertia [kg*m^2] (yaw, proximal, medial)", c.joint_inertia.transpose(), 7)
             << format_matrix("joint damping [N*m*s/rad]", c.joint_damping.transpose(), 4)
-            << format_matrix("q_min [rad]", c.q_min.transpose(), 3) << format_matrix("q_max [rad]", c.q_max.transpose(), 3)
+            << format_matrix("q_min [rad]", c.q_min.transpose(), 3)
+            << format_matrix("q_max [rad]", c.q_max.transpose(), 3)
             << format_matrix("limit stiffness [N*m/rad]", c.limit_stiffness.transpose(), 1)
             << format_matrix("limit damping [N*m*s/rad]", c.limit_damping.transpose(), 3) << "\n";
   {
     char buf[240];
-    std::snprintf(buf, sizeof buf,
-                  "surface: %s, normal (%.3f, %.3f, %.3f) m/rad, offset %.3f m, stiffness %.0f N/m, damping %.1f N*s/m\n\n",
-                  c.surface.enabled ? "enabled" : "disabled", c.surface.normal(0), c.surface.normal(1),
-                  c.surface.normal(2), c.surface.offset, c.surface.stiffness, c.surface.damping);
+    std::snprintf(
+        buf, sizeof buf,
+        "surface: %s, normal (%.3f, %.3f, %.3f) m/rad, offset %.3f m, stiffness %.0f N/m, damping %.1f N*s/m\n\n",
+        c.surface.enabled ? "enabled" : "disabled", c.surface.normal(0), c.surface.normal(1), c.surface.normal(2),
+        c.surface.offset, c.surface.stiffness, c.surface.damping);
     std::cout << buf;
   }
   std::cout << "sensors: load cells noise " << c.sensors.tension.noise_stddev(0) << " N, resolution "
-            << c.sensors.tension.resolution(0) << " N, full scale " << c.sensors.tension_full_scale
-            << " N; encoders " << c.sensors.actuator_position.resolution(0) << " m/count; velocity "
+            << c.sensors.tension.resolution(0) << " N, full scale " << c.sensors.tension_full_scale << " N; encoders "
+            << c.sensors.actuator_position.resolution(0) << " m/count; velocity "
             << (c.sensors.velocity_from_position ? "by position difference" : "true") << "; joint angles noise "
             << c.sensors.joint_angle.noise_stddev(0) << " rad, resolution " << c.sensors.joint_angle.resolution(0)
             << " rad; seed " << c.seed << "\n\n";
   std::cout << "integration: RK4, sub-step " << line("%.3g", plant.substep()) << " s (max_substep "
-            << line("%.3g", c.max_substep) << " s, stability bound " << line("%.3g", plant.stable_substep())
-            << " s), " << line("%.0f", substeps_per_ms) << " sub-steps per 1 ms tick\n";
+            << line("%.3g", c.max_substep) << " s, stability bound " << line("%.3g", plant.stable_substep()) << " s), "
+            << line("%.0f", substeps_per_ms) << " sub-steps per 1 ms tick\n";
   return 0;
 }
 
@@ -199,8 +223,8 @@ int run_plant(const PlantArgs& args) {
 
 void add_plant_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<PlantArgs>();
-  auto* cmd = app.add_subcommand("plant",
-                                 "Print the default simulated plant: actuators with G(0), tendons, finger, sensors");
+  auto* cmd =
+      app.add_subcommand("plant", "Print the default simulated plant: actuators with G(0), tendons, finger, sensors");
   cmd->add_flag("--json", args->json, "Print one JSON object instead of text");
   cmd->callback([args, &exit_code] { exit_code = run_plant(*args); });
 }

@@ -48,9 +48,7 @@ std::string describe_limits_fault(tendon::LimitsStatus status, double f_min, dou
                     "got %g N",
                     w_ratio, f_min, f_min * w_ratio, f_max);
       break;
-    case tendon::LimitsStatus::ok:
-      std::snprintf(buf, sizeof buf, "tension limits accepted");
-      break;
+    case tendon::LimitsStatus::ok: std::snprintf(buf, sizeof buf, "tension limits accepted"); break;
   }
   return buf;
 }
@@ -98,8 +96,7 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
   using Tda = tendon::TensionDistribution<N, double>;
   const Map map = build_map<Map>(src, radii_matrix<N>(src));
   require_limits(map, args.f_min, args.f_max);
-  const auto tda =
-      Tda::create(map, {args.f_min, args.f_max}, {algorithms().at(args.algorithm), args.max_iterations});
+  const auto tda = Tda::create(map, {args.f_min, args.f_max}, {algorithms().at(args.algorithm), args.max_iterations});
   if (!tda) throw UsageError("tension limits refused");
 
   std::ifstream file;

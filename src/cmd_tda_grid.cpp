@@ -21,7 +21,7 @@ namespace tendon_cli {
 
 namespace {
 
-constexpr double kNmPerInLb = 0.1129848;   // 1 in-lb = 0.1129848 N·m
+constexpr double kNmPerInLb = 0.1129848;  // 1 in-lb = 0.1129848 N·m
 constexpr double kMaxPoints = 2e9;
 
 struct GridArgs {
@@ -129,8 +129,8 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
     j["source"] = src.name;
     j["f_min"] = args.f_min;
     j["f_max"] = args.f_max;
-    j["grid"] = {{"from", args.from}, {"to", args.to}, {"step", args.step}, {"unit", args.unit}, {"per_joint", k},
-                 {"joints", N}};
+    j["grid"] = {{"from", args.from}, {"to", args.to},  {"step", args.step},
+                 {"unit", args.unit}, {"per_joint", k}, {"joints", N}};
     j["outside_tolerance"] = args.tolerance;
     j["runs"] = nlohmann::json::array();
     for (const RunStats& s : runs) {

@@ -66,8 +66,8 @@ MapSource read_csv(const std::string& path) {
         throw UsageError(path + ":" + std::to_string(lineno) + ": column " + std::to_string(col) +
                          " is not a number: '" + c + "'");
       if (!std::isfinite(v))
-        throw UsageError(path + ":" + std::to_string(lineno) + ": column " + std::to_string(col) +
-                         " is not finite: '" + c + "'");
+        throw UsageError(path + ":" + std::to_string(lineno) + ": column " + std::to_string(col) + " is not finite: '" +
+                         c + "'");
       row.push_back(v);
     }
     if (!line.empty() && line.back() == ',')
@@ -78,7 +78,8 @@ MapSource read_csv(const std::string& path) {
     src.rows.push_back(row);
     src.lines.push_back(lineno);
   }
-  if (src.rows.empty()) throw UsageError(path + ": the map file holds no rows (expected N rows of N+1 radii in metres)");
+  if (src.rows.empty())
+    throw UsageError(path + ": the map file holds no rows (expected N rows of N+1 radii in metres)");
   const int n = src.n();
   const int m = static_cast<int>(src.rows.front().size());
   if (m != n + 1)

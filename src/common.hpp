@@ -24,9 +24,9 @@ inline constexpr int kMaxJoints = 6;
 
 /// R as read from a file or a preset, before validation.
 struct MapSource {
-  std::string name;                        // "r2-index" or the file path
-  std::vector<std::vector<double>> rows;   // N rows of N+1 radii [m]
-  std::vector<int> lines;                  // source line of each row (0 for presets)
+  std::string name;                       // "r2-index" or the file path
+  std::vector<std::vector<double>> rows;  // N rows of N+1 radii [m]
+  std::vector<int> lines;                 // source line of each row (0 for presets)
   int n() const { return static_cast<int>(rows.size()); }
 };
 

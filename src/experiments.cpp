@@ -34,8 +34,7 @@ Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, b
     std::ostringstream os;
     os << "tension limits [" << f_min << ", " << f_max << "] N refused: " << tendon::to_string(ls);
     if (ls == tendon::LimitsStatus::breaks_condition_15)
-      os << " (the smallest f_max that (15) allows for f_min = " << f_min << " N is " << map.min_f_max(f_min)
-         << " N)";
+      os << " (the smallest f_max that (15) allows for f_min = " << f_min << " N is " << map.min_f_max(f_min) << " N)";
     throw UsageError(os.str());
   }
   LoopModel m;
@@ -240,8 +239,8 @@ RampRun run_torque_ramp(const RampSettings& st) {
     RampRow r;
     r.t = t;
     r.tau_ref = ref_torque(t);
-    r.f = in.tension;                      // measured, as the controller saw it
-    r.tau = s.map.joint_torques(r.f);      // (4), from measured tensions
+    r.f = in.tension;                  // measured, as the controller saw it
+    r.tau = s.map.joint_torques(r.f);  // (4), from measured tensions
     r.alpha = out.tda.alpha;
     run.rows.push_back(r);
   };

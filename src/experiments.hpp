@@ -46,10 +46,10 @@ void preload(tendon::sim::Plant<3>& plant, const Setup& s);
 struct StepSettings {
   Law law = Law::joint_space;
   Eigen::Vector3d target = Eigen::Vector3d(0.0, 45.0, 90.0) * (M_PI / 180.0);  // [rad]
-  double duration = 8.0;       // [s]; the reference returns to zero at half of it
-  double rate_hz = 1000.0;     // [Hz]
-  double f_min = 8.9;          // [N] (section 5.2)
-  double f_max = 178.0;        // [N]
+  double duration = 8.0;    // [s]; the reference returns to zero at half of it
+  double rate_hz = 1000.0;  // [Hz]
+  double f_min = 8.9;       // [N] (section 5.2)
+  double f_max = 178.0;     // [N]
   GainRule rule = GainRule::fastest_pole;
   double rule_value = 4.0;     // [rad/s], the gain rule's target (see GainRule)
   bool realtime = false;       // run on the wall clock
@@ -79,9 +79,9 @@ struct JointStepReport {
 
 /// One segment of the step: out to the target, or back to zero.
 struct StepSegmentReport {
-  double t_start = 0;                      // [s]
-  std::array<JointStepReport, 3> joints;   // yaw, proximal, medial
-  double tension_min = 0, tension_max = 0; // true tensions over the segment [N]
+  double t_start = 0;                       // [s]
+  std::array<JointStepReport, 3> joints;    // yaw, proximal, medial
+  double tension_min = 0, tension_max = 0;  // true tensions over the segment [N]
 };
 
 /// What a step run measured (its JSON form is to_json() in the program).
@@ -93,9 +93,9 @@ struct StepReport {
   LawGain gain;                      // the law's k_p as its controller ran
   double kp_internal = 0;            // joint space: k_pi [V/N]; tendon space 0
   GainRule rule = GainRule::fastest_pole;
-  std::string gain_rule;             // the rule in words
-  Eigen::VectorXd analytic_poles;    // [rad/s], ascending
-  bool wall_clock = false;           // ran on the wall clock: `timing` holds its lateness
+  std::string gain_rule;           // the rule in words
+  Eigen::VectorXd analytic_poles;  // [rad/s], ascending
+  bool wall_clock = false;         // ran on the wall clock: `timing` holds its lateness
   tendon::sim::LatenessStats timing;
   std::array<StepSegmentReport, 2> segments;  // out, back
   double max_deviation_from_analytic_deg = 0;
@@ -117,8 +117,8 @@ struct RampSettings {
   double peak = 3.0 * 0.1129848;  // 3 in-lb [N·m]
   double duration = 10.0;         // up for half, down for half [s]
   double rate_hz = 1000.0;
-  double f_min = 4.4;             // 1 lb [N]
-  double f_max = 36.0;            // 8 lb [N]
+  double f_min = 4.4;                      // 1 lb [N]
+  double f_max = 36.0;                     // 8 lb [N]
   GainRule rule = GainRule::fastest_pole;  // as for the step
   double rule_value = 4.0;
   bool ideal_sensors = false;
@@ -138,14 +138,14 @@ struct RampReport {
   double f_min = 0, f_max = 0;  // [N]
   double peak = 0;              // peak reference torque [N·m]
   LoopModel model;
-  LawGain gain;                 // joint space
-  double kp_internal = 0;       // [V/N]
+  LawGain gain;            // joint space
+  double kp_internal = 0;  // [V/N]
   std::string gain_rule;
   double saturation_reference_torque = -1;            // proximal reference at the first alpha < 1; -1: never [N·m]
   double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first [N·m]
   double tension_min = 0, tension_max = 0;            // measured [N]
   double max_abs_yaw_torque = 0, max_abs_medial_torque = 0;  // from measured tensions (4) [N·m]
-  double max_proximal_error_to_scaled_solution = 0;   // |tau_1 - alpha tau_ref,1| [N·m]
+  double max_proximal_error_to_scaled_solution = 0;          // |tau_1 - alpha tau_ref,1| [N·m]
 };
 
 struct RampRun {

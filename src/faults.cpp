@@ -47,9 +47,9 @@ constexpr int kFaultyTendon = 1;
 
 // Impacts: proximal-joint torque pulses that flex the finger; 0.5 N*m is
 // a 5 N blow on the fingertip 10 cm from the knuckle.
-constexpr double kImpactTorque = 0.5;       // [N*m]
-constexpr double kLightImpactTorque = 0.05; // [N*m]
-constexpr double kImpactDuration = 0.02;    // [s]
+constexpr double kImpactTorque = 0.5;        // [N*m]
+constexpr double kLightImpactTorque = 0.05;  // [N*m]
+constexpr double kImpactDuration = 0.02;     // [s]
 
 void no_config(Setup&) {}
 void no_action(Plant&) {}
@@ -58,10 +58,10 @@ std::vector<Scenario> scenarios() {
   std::vector<Scenario> v;
   v.push_back({"baseline", "no fault: the reference run", Window::whole_run, no_config, no_action, no_action});
   v.push_back({"tension_noise", "load-cell noise 2 N rms on every tendon (ten times the R2 preset's 0.2 N)",
-               Window::whole_run,
-               [](Setup& s) { s.plant.sensors.tension.noise_stddev.setConstant(2.0); }, no_action, no_action});
-  v.push_back({"tension_bias", "load cell of tendon 1 reads 10 N high during the fault window",
-               Window::transient, no_config,
+               Window::whole_run, [](Setup& s) { s.plant.sensors.tension.noise_stddev.setConstant(2.0); }, no_action,
+               no_action});
+  v.push_back({"tension_bias", "load cell of tendon 1 reads 10 N high during the fault window", Window::transient,
+               no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::offset;
@@ -69,8 +69,8 @@ std::vector<Scenario> scenarios() {
                  p.set_sensor_fault(SensorChannel::tension, kFaultyTendon, f);
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
-  v.push_back({"tension_dropout", "load cell of tendon 1 reads NaN during the fault window",
-               Window::transient, no_config,
+  v.push_back({"tension_dropout", "load cell of tendon 1 reads NaN during the fault window", Window::transient,
+               no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::not_a_number;
@@ -78,16 +78,15 @@ std::vector<Scenario> scenarios() {
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
   v.push_back({"tension_stuck", "load cell of tendon 1 repeats its last reading during the fault window",
-               Window::transient,
-               no_config,
+               Window::transient, no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::stuck;
                  p.set_sensor_fault(SensorChannel::tension, kFaultyTendon, f);
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
-  v.push_back({"angle_dropout", "proximal joint angle sensor reads NaN during the fault window",
-               Window::transient, no_config,
+  v.push_back({"angle_dropout", "proximal joint angle sensor reads NaN during the fault window", Window::transient,
+               no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::not_a_number;
@@ -95,8 +94,7 @@ std::vector<Scenario> scenarios() {
                },
                [](Plant& p) { p.clear_sensor_faults(); }});
   v.push_back({"tension_dropout_two", "load cells of tendons 1 and 2 read NaN during the fault window",
-               Window::transient,
-               no_config,
+               Window::transient, no_config,
                [](Plant& p) {
                  SensorFault f;
                  f.kind = SensorFaultKind::not_a_number;
@@ -114,10 +112,8 @@ std::vector<Scenario> scenarios() {
                Window::impact, no_config,
                [](Plant& p) { p.set_external_torque(Eigen::Vector3d(0.0, kLightImpactTorque, 0.0)); },
                [](Plant& p) { p.set_external_torque(Eigen::Vector3d::Zero()); }});
-  v.push_back({"impact", "a 0.5 N*m flexing torque on the proximal joint for 20 ms at the fault start",
-               Window::impact,
-               no_config,
-               [](Plant& p) { p.set_external_torque(Eigen::Vector3d(0.0, kImpactTorque, 0.0)); },
+  v.push_back({"impact", "a 0.5 N*m flexing torque on the proximal joint for 20 ms at the fault start", Window::impact,
+               no_config, [](Plant& p) { p.set_external_torque(Eigen::Vector3d(0.0, kImpactTorque, 0.0)); },
                [](Plant& p) { p.set_external_torque(Eigen::Vector3d::Zero()); }});
   v.push_back({"stiff_tendon", "tendon 1 30% stiffer than the others (91 kN/m instead of 70 kN/m)", Window::whole_run,
                [](Setup& s) { s.plant.tendon_stiffness(kFaultyTendon) *= 1.3; }, no_action, no_action});

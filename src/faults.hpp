@@ -19,32 +19,32 @@ namespace tendon_cli {
 /// The timeline and limits every scenario shares.
 struct FaultSettings {
   Eigen::Vector3d target = Eigen::Vector3d(0.0, 45.0, 90.0) * (M_PI / 180.0);  // step at t = 0 [rad]
-  double step_back = 2.5;     // the reference returns to zero [s]
-  double fault_start = 2.0;   // a transient fault is set [s]
-  double fault_end = 3.0;     // and cleared [s]; recovery is judged from here
-  double duration = 6.0;      // [s]
-  double f_min = 8.9;         // [N] (section 5.2)
-  double f_max = 178.0;       // [N]
+  double step_back = 2.5;                                                      // the reference returns to zero [s]
+  double fault_start = 2.0;                                                    // a transient fault is set [s]
+  double fault_end = 3.0;  // and cleared [s]; recovery is judged from here
+  double duration = 6.0;   // [s]
+  double f_min = 8.9;      // [N] (section 5.2)
+  double f_max = 178.0;    // [N]
   GainRule rule = GainRule::fastest_pole;
-  double rule_value = 4.0;    // [rad/s]
-  double band = 0.02;         // recovery band, as a fraction of the largest step of the reference
-  double settle_hold = 0.5;   // the band must hold for at least this long before the end [s]
-  double slack_guard = 2.0;   // SafetySettings::slack_guard_gain of the joint-space law [V/N]
-  double lock_pole = 100.0;   // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
+  double rule_value = 4.0;   // [rad/s]
+  double band = 0.02;        // recovery band, as a fraction of the largest step of the reference
+  double settle_hold = 0.5;  // the band must hold for at least this long before the end [s]
+  double slack_guard = 2.0;  // SafetySettings::slack_guard_gain of the joint-space law [V/N]
+  double lock_pole = 100.0;  // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
 };
 
 /// One controller tick of a fault run (plant values after the tick's period).
 struct FaultRow {
-  double t = 0;                                     // [s]
-  Eigen::Vector3d q = Eigen::Vector3d::Zero();      // true joint angles [rad]
-  Eigen::Vector3d q_d = Eigen::Vector3d::Zero();    // reference [rad]
-  Eigen::Vector4d f = Eigen::Vector4d::Zero();      // true tensions [N]
-  Eigen::Vector4d f_read = Eigen::Vector4d::Zero(); // tension readings the controller got [N]
-  Eigen::Vector4d f_d = Eigen::Vector4d::Zero();    // commanded tensions (TDA) [N]
-  Eigen::Vector4d u = Eigen::Vector4d::Zero();      // motor commands [V]
-  double surface_force = 0;                         // [N]
+  double t = 0;                                      // [s]
+  Eigen::Vector3d q = Eigen::Vector3d::Zero();       // true joint angles [rad]
+  Eigen::Vector3d q_d = Eigen::Vector3d::Zero();     // reference [rad]
+  Eigen::Vector4d f = Eigen::Vector4d::Zero();       // true tensions [N]
+  Eigen::Vector4d f_read = Eigen::Vector4d::Zero();  // tension readings the controller got [N]
+  Eigen::Vector4d f_d = Eigen::Vector4d::Zero();     // commanded tensions (TDA) [N]
+  Eigen::Vector4d u = Eigen::Vector4d::Zero();       // motor commands [V]
+  double surface_force = 0;                          // [N]
   tendon::ControlStatus status = tendon::ControlStatus::ok;
-  bool fault_active = false;                        // inside the scenario's fault window
+  bool fault_active = false;  // inside the scenario's fault window
 };
 
 /// What one scenario measured. Definitions (docs/faults.md):
@@ -66,15 +66,15 @@ struct FaultResult {
   double commanded_min = 0, commanded_max = 0;
   double slack_ms = 0;
   std::int64_t nonfinite_commands = 0;
-  std::int64_t fault_ticks = 0;      // ticks with status sensor_fault or reference_fault
-  std::int64_t saturated_ticks = 0;  // ticks with a command at the controller's u_max
+  std::int64_t fault_ticks = 0;            // ticks with status sensor_fault or reference_fault
+  std::int64_t saturated_ticks = 0;        // ticks with a command at the controller's u_max
   std::int64_t plant_saturated_ticks = 0;  // ticks with a command beyond the plant's rated voltage
   bool recovered = false;
   double recovery_s = -1;
-  double max_deviation_deg = 0;      // largest |q - q_baseline| of any joint: the fault's effect on the motion [deg]
-  double final_error_deg = 0;        // largest |q - q_d| at the end [deg]
-  double slack_after_fault_ms = 0;   // the part of slack_ms after the fault window ended
-  double surface_force_max = 0;      // largest surface reaction [N]
+  double max_deviation_deg = 0;     // largest |q - q_baseline| of any joint: the fault's effect on the motion [deg]
+  double final_error_deg = 0;       // largest |q - q_d| at the end [deg]
+  double slack_after_fault_ms = 0;  // the part of slack_ms after the fault window ended
+  double surface_force_max = 0;     // largest surface reaction [N]
 };
 
 struct FaultRun {

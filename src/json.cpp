@@ -19,19 +19,30 @@ nlohmann::json model_json(const LoopModel& m, const LawGain& gain, double kp_int
   j["kp_internal"] = kp_internal;
   j["kd"] = m.kd;
   j["K"] = to_json(m.K);
-  j["units"] = {{"R", "m"}, {"tendon_stiffness", "N/m"}, {"motor_dc_gain", "m/s/V"},
-                {"kp", "joint space V/(N*m^2), one per joint; tendon space V/N"}, {"kp_internal", "V/N"},
-                {"kd", "V*s/m"}, {"K", "N*m/rad"}};
+  j["units"] = {{"R", "m"},
+                {"tendon_stiffness", "N/m"},
+                {"motor_dc_gain", "m/s/V"},
+                {"kp", "joint space V/(N*m^2), one per joint; tendon space V/N"},
+                {"kp_internal", "V/N"},
+                {"kd", "V*s/m"},
+                {"K", "N*m/rad"}};
   return j;
 }
 
 nlohmann::json timing_json(const StepReport& r) {
   if (!r.wall_clock) return {{"clock", "simulated"}};
   const tendon::sim::LatenessStats& ls = r.timing;
-  return {{"clock", "wall"}, {"ticks", ls.ticks}, {"overruns", ls.overruns}, {"skipped", ls.skipped},
-          {"lateness_p50_us", ls.p50 * 1e6}, {"lateness_p99_us", ls.p99 * 1e6},
-          {"lateness_max_us", ls.max * 1e6}, {"tick_p50_us", ls.tick_p50 * 1e6},
-          {"tick_max_us", ls.tick_max * 1e6}, {"sched_fifo", ls.fifo}, {"mlockall", ls.locked}};
+  return {{"clock", "wall"},
+          {"ticks", ls.ticks},
+          {"overruns", ls.overruns},
+          {"skipped", ls.skipped},
+          {"lateness_p50_us", ls.p50 * 1e6},
+          {"lateness_p99_us", ls.p99 * 1e6},
+          {"lateness_max_us", ls.max * 1e6},
+          {"tick_p50_us", ls.tick_p50 * 1e6},
+          {"tick_max_us", ls.tick_max * 1e6},
+          {"sched_fifo", ls.fifo},
+          {"mlockall", ls.locked}};
 }
 
 }  // namespace

@@ -26,20 +26,20 @@ struct StiffnessSettings {
 /// Limits and fault handling every law shares (docs/faults.md).
 template <class Scalar = double>
 struct SafetySettings {
-  Scalar u_max = Scalar(0);                  ///< rated voltage: every command within [-u_max, u_max] [V]
+  Scalar u_max = Scalar(0);                   ///< rated voltage: every command within [-u_max, u_max] [V]
   Scalar max_tension_reading = Scalar(1000);  ///< a tension reading beyond +-this is a sensor fault [N]
   Scalar max_velocity_reading = Scalar(10);   ///< an actuator velocity beyond +-this is a sensor fault [m/s]
   Scalar max_angle_reading = Scalar(10);      ///< an angle (or q_d) beyond +-this is a sensor (reference) fault [rad]
   Scalar fault_decay_time = Scalar(0.02);     ///< time constant of the fault hold's decay [s]
-  Scalar lock_gain = Scalar(0);         ///< actuator lock when the tension loop cannot run [V/m]; 0: decay to 0 V
-  Scalar slack_guard_gain = Scalar(0);  ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
+  Scalar lock_gain = Scalar(0);               ///< actuator lock when the tension loop cannot run [V/m]; 0: decay to 0 V
+  Scalar slack_guard_gain = Scalar(0);        ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
 };
 
 /// Everything a controller is configured with: its law's gains, the shared
 /// blocks and the period.
 template <class Gains, int N, class Scalar = double>
 struct ControllerConfig {
-  Gains gains{};                              ///< the law's gains (their type fixes their units)
+  Gains gains{};                             ///< the law's gains (their type fixes their units)
   StiffnessSettings<N, Scalar> stiffness{};  ///< (22)
   SafetySettings<Scalar> safety{};
   Scalar dt = Scalar(0.001);  ///< controller period [s]
@@ -64,11 +64,12 @@ struct ControllerReference {
 /// What one tick computes; its ControlStatus is update()'s return value.
 template <int N, class Scalar = double>
 struct ControllerOutput {
-  Eigen::Matrix<Scalar, N + 1, 1> u = Eigen::Matrix<Scalar, N + 1, 1>::Zero();    ///< motor voltages [V]
-  Eigen::Matrix<Scalar, N + 1, 1> f_d = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max] [N]
-  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();        ///< requested torque before the TDA [N·m]
-  TdaResult<N, Scalar> tda{};  ///< the TDA's solution for tau_d
-  int saturated = 0;           ///< commands clamped at u_max this tick
+  Eigen::Matrix<Scalar, N + 1, 1> u = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< motor voltages [V]
+  Eigen::Matrix<Scalar, N + 1, 1> f_d =
+      Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max] [N]
+  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< requested torque before the TDA [N·m]
+  TdaResult<N, Scalar> tda{};                                               ///< the TDA's solution for tau_d
+  int saturated = 0;                                                        ///< commands clamped at u_max this tick
 };
 
 /// A torque controller: per tick, the readings and the reference in, motor

@@ -14,7 +14,7 @@ enum class MapStatus {
   not_finite,               ///< R holds a NaN or an infinity
   rank_deficient,           ///< R is not full row rank
   not_tendon_controllable,  ///< the null space of R has no all-positive vector
-  out_of_range,             ///< R R^T leaves the normal range of Scalar (radii beyond ~1e±154 m in double, ~1e±19 m in float)
+  out_of_range,  ///< R R^T leaves the normal range of Scalar (radii beyond ~1e±154 m in double, ~1e±19 m in float)
 };
 
 /// Why a pair of tension limits was accepted or refused for a map.
@@ -28,9 +28,10 @@ enum class LimitsStatus {
 
 /// Outcome of one solve of Problem 1.
 enum class SolveStatus {
-  ok,             ///< alpha = 1, every bound met, t least
-  scaled,         ///< alpha < 1 and greatest, every bound met
-  capped,         ///< the paper's iteration cap (or the simplex's pivot bound) was reached with a bound violated: f is the last iterate
+  ok,      ///< alpha = 1, every bound met, t least
+  scaled,  ///< alpha < 1 and greatest, every bound met
+  capped,  ///< the paper's iteration cap (or the simplex's pivot bound) was reached with a bound violated: f is the
+           ///< last iterate
   invalid_input,  ///< tau* (or R^+ tau*) not finite: the safe output alpha = 0, min f = f_min
 };
 

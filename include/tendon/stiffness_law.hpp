@@ -22,7 +22,6 @@ constexpr const char* to_string(ControlMode m) noexcept {
   return "unknown";
 }
 
-
 /// Stiffness law (22): tau_d = -K (q - q_d), K diagonal.
 ///
 /// \param stiffness  diagonal of K [N·m/rad]

@@ -32,7 +32,7 @@ constexpr const char* to_string(Algorithm a) noexcept {
 /// Algorithm::paper, its iteration cap.
 struct TdaSettings {
   Algorithm algorithm = Algorithm::exact;  ///< the solver solve() uses
-  int max_iterations = 3;                  ///< cap of Algorithm::paper, lines 1-2 the first (section 5.2: 3 for R2); below 1 acts as 1
+  int max_iterations = 3;  ///< cap of Algorithm::paper, lines 1-2 the first (section 5.2: 3 for R2); below 1 acts as 1
 };
 
 /// Lower and upper tendon tension limits of (13) [N].
@@ -65,10 +65,10 @@ LimitsStatus check_limits(const TendonMap<N, Scalar>& map, const TensionLimits<S
 template <int N, class Scalar = double>
 struct TdaResult {
   using TendonVector = typename TendonMap<N, Scalar>::TendonVector;
-  TendonVector f = TendonVector::Zero();        ///< tendon tensions [N]
-  Scalar alpha = Scalar(0);                     ///< torque scale in [0, 1]: R f = alpha tau* [1]
-  Scalar t = Scalar(0);                         ///< internal tension t = W f [N]
-  int iterations = 0;                           ///< paper: iterations (lines 1-2 the first); simplex: pivots; exact: 1; invalid input: 0
+  TendonVector f = TendonVector::Zero();  ///< tendon tensions [N]
+  Scalar alpha = Scalar(0);               ///< torque scale in [0, 1]: R f = alpha tau* [1]
+  Scalar t = Scalar(0);                   ///< internal tension t = W f [N]
+  int iterations = 0;  ///< paper: iterations (lines 1-2 the first); simplex: pivots; exact: 1; invalid input: 0
 };
 
 }  // namespace tendon

@@ -33,14 +33,14 @@ class TendonMap {
   static constexpr int kTendons = N + 1;
 
   using scalar_type = Scalar;
-  using JointVector = Eigen::Matrix<Scalar, N, 1>;            ///< tau, q [N·m, rad]
-  using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;       ///< f, x [N, m]
-  using AugmentedVector = Eigen::Matrix<Scalar, N + 1, 1>;    ///< tau_bar = (tau; t), q_bar = (q; theta)
-  using RMatrix = Eigen::Matrix<Scalar, N, N + 1>;            ///< R [m]
-  using WRow = Eigen::Matrix<Scalar, 1, N + 1>;               ///< W [1]
-  using SquareMatrix = Eigen::Matrix<Scalar, N + 1, N + 1>;   ///< P, P^-1
-  using PseudoInverse = Eigen::Matrix<Scalar, N + 1, N>;      ///< R^+ [1/m]
-  using JointMatrix = Eigen::Matrix<Scalar, N, N>;            ///< R R^T [m^2]
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;           ///< tau, q [N·m, rad]
+  using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;      ///< f, x [N, m]
+  using AugmentedVector = Eigen::Matrix<Scalar, N + 1, 1>;   ///< tau_bar = (tau; t), q_bar = (q; theta)
+  using RMatrix = Eigen::Matrix<Scalar, N, N + 1>;           ///< R [m]
+  using WRow = Eigen::Matrix<Scalar, 1, N + 1>;              ///< W [1]
+  using SquareMatrix = Eigen::Matrix<Scalar, N + 1, N + 1>;  ///< P, P^-1
+  using PseudoInverse = Eigen::Matrix<Scalar, N + 1, N>;     ///< R^+ [1/m]
+  using JointMatrix = Eigen::Matrix<Scalar, N, N>;           ///< R R^T [m^2]
 
   /// Checks R without building a map. See create() for the rules.
   [[nodiscard]] static MapStatus check(const RMatrix& radii) noexcept {
@@ -52,8 +52,7 @@ class TendonMap {
   /// (status, if not null, says why) when it is not finite, leaves the normal
   /// range, is not full row rank or not tendon-controllable (section 4; the
   /// numerical thresholds: docs/map.md).
-  [[nodiscard]] static std::optional<TendonMap> create(const RMatrix& radii,
-                                                       MapStatus* status = nullptr) noexcept {
+  [[nodiscard]] static std::optional<TendonMap> create(const RMatrix& radii, MapStatus* status = nullptr) noexcept {
     TendonMap map;
     const MapStatus s = map.build(radii);
     if (status != nullptr) *status = s;
@@ -90,13 +89,9 @@ class TendonMap {
   /// Tensions from augmented torques, inverse of (4): f = P^-1 tau_bar [N].
   TendonVector tensions(const AugmentedVector& tau_bar) const noexcept { return P_inv_ * tau_bar; }
   /// Tensions from joint torques and internal tension, (5): f = R^+ tau + W^T t [N].
-  TendonVector tensions(const JointVector& tau, Scalar t) const noexcept {
-    return R_pinv_ * tau + W_.transpose() * t;
-  }
+  TendonVector tensions(const JointVector& tau, Scalar t) const noexcept { return R_pinv_ * tau + W_.transpose() * t; }
   /// Actuator velocity from joint and internal velocity, (8): xdot = P^T q_bar_dot [m/s].
-  TendonVector actuator_velocity(const AugmentedVector& q_bar_dot) const noexcept {
-    return P_.transpose() * q_bar_dot;
-  }
+  TendonVector actuator_velocity(const AugmentedVector& q_bar_dot) const noexcept { return P_.transpose() * q_bar_dot; }
   /// Actuator velocity from joint velocity qdot [rad/s] and internal velocity theta_dot [m/s], (6)-(8).
   TendonVector actuator_velocity(const JointVector& qdot, Scalar theta_dot) const noexcept {
     return R_.transpose() * qdot + W_.transpose() * theta_dot;

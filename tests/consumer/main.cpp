@@ -11,7 +11,8 @@
 int main() {
   const auto map = tendon::presets::r2_index<float>();
   if (!map) return 1;
-  const tendon::TendonMap3f::TendonVector f = map->tensions(tendon::TendonMap3f::JointVector(0.1f, -0.05f, 0.02f), 10.0f);
+  const tendon::TendonMap3f::TendonVector f =
+      map->tensions(tendon::TendonMap3f::JointVector(0.1f, -0.05f, 0.02f), 10.0f);
   const float err = (map->joint_torques(f) - tendon::TendonMap3f::JointVector(0.1f, -0.05f, 0.02f)).norm();
   return err < 1e-4f ? 0 : 1;
 }

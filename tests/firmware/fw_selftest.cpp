@@ -52,10 +52,10 @@ S scale(Kind kind) {
     case Kind::exact: return S(0);
     case Kind::status: return S(0);
     case Kind::unit: return S(1);
-    case Kind::inverse: return S(300);   // |R^+| <= 1 / 0.0038 m ~ 263 1/m
-    case Kind::tension: return S(200);   // f_max = 178 N
-    case Kind::torque: return S(4);      // |tau| <= 3.5 N·m here
-    case Kind::command: return S(32);    // |u| <= u_max = 24 V
+    case Kind::inverse: return S(300);  // |R^+| <= 1 / 0.0038 m ~ 263 1/m
+    case Kind::tension: return S(200);  // f_max = 178 N
+    case Kind::torque: return S(4);     // |tau| <= 3.5 N·m here
+    case Kind::command: return S(32);   // |u| <= u_max = 24 V
   }
   return S(0);
 }
@@ -216,7 +216,8 @@ class Checker {
       expect((r.f - e.f).cwiseAbs().maxCoeff() <= tolerance(Kind::tension), "the algorithms agree on f");
       expect(std::fabs(r.t - e.t) <= tolerance(Kind::tension), "the algorithms agree on t");
     }
-    fw::visit_tda(fw::kAlgorithms[a], r, status, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
+    fw::visit_tda(fw::kAlgorithms[a], r, status,
+                  [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
   }
 
   /// What the host tests check of every solve: Problem 1's constraints for
@@ -242,7 +243,8 @@ class Checker {
                                                                   : 1;
       expect(r.iterations >= 1 && r.iterations <= bound, "1 <= iterations <= the algorithm's bound");
     } else if (status == tendon::SolveStatus::invalid_input) {
-      expect(!finite || !tendon::detail::all_finite(tda.v(tau)), "invalid input only for a non-finite tau* or R^+ tau*");
+      expect(!finite || !tendon::detail::all_finite(tda.v(tau)),
+             "invalid input only for a non-finite tau* or R^+ tau*");
       expect(r.alpha == S(0) && r.iterations == 0, "invalid input: alpha = 0, no iterations");
       expect((r.f - r.t * w).cwiseAbs().maxCoeff() <= tolerance(Kind::tension), "invalid input: f = t w");
       expect(std::fabs(r.f.minCoeff() - lim.f_min) <= tolerance(Kind::tension), "invalid input: min f = f_min");
@@ -258,10 +260,11 @@ class Checker {
     const bool fault = status == tendon::ControlStatus::sensor_fault;
     if (!fault && insns > worst_tick_insns_) worst_tick_insns_ = insns;
     if (fault && insns > worst_fault_insns_) worst_fault_insns_ = insns;
-    std::printf("tick %2d (sensor sample %d): %s, alpha %.6g, %d saturated, u = (%+.4f, %+.4f, %+.4f, %+.4f) V, "
-                "%u instructions\n",
-                k, k % fw::kSensorSamples, tendon::to_string(status), d(out.tda.alpha), out.saturated, d(out.u(0)),
-                d(out.u(1)), d(out.u(2)), d(out.u(3)), static_cast<unsigned>(insns));
+    std::printf(
+        "tick %2d (sensor sample %d): %s, alpha %.6g, %d saturated, u = (%+.4f, %+.4f, %+.4f, %+.4f) V, "
+        "%u instructions\n",
+        k, k % fw::kSensorSamples, tendon::to_string(status), d(out.tda.alpha), out.saturated, d(out.u(0)), d(out.u(1)),
+        d(out.u(2)), d(out.u(3)), static_cast<unsigned>(insns));
     check_tick_invariants(k, loop, out, status);
     ticks_[k] = {out, status};
     fw::visit_tick(out, status, [this](const char* n, int i, Kind kind, S v) { compare(n, i, kind, v); });
@@ -320,7 +323,8 @@ class Checker {
     for (int i = 0; i < 4; ++i) {
       if (std::fabs(law(i)) > c.safety.u_max) {
         ++clamped;
-        expect(out.u(i) == (law(i) > S(0) ? c.safety.u_max : -c.safety.u_max), "a command beyond u_max is clamped to it");
+        expect(out.u(i) == (law(i) > S(0) ? c.safety.u_max : -c.safety.u_max),
+               "a command beyond u_max is clamped to it");
       } else {
         expect(std::fabs(out.u(i) - law(i)) <= tolerance(Kind::command), "u follows (30)");
       }
@@ -339,10 +343,11 @@ class Checker {
                   tendon::to_string(fw::kAlgorithms[a]), static_cast<unsigned>(worst_insns_[a]),
                   static_cast<double>(worst_insns_[a]) / 168.0);
     }
-    std::printf("controller tick worst case: %5u instructions = %.2f us at 168 MHz, 1 IPC"
-                " (fault-hold tick: %u)\n",
-                static_cast<unsigned>(worst_tick_insns_), static_cast<double>(worst_tick_insns_) / 168.0,
-                static_cast<unsigned>(worst_fault_insns_));
+    std::printf(
+        "controller tick worst case: %5u instructions = %.2f us at 168 MHz, 1 IPC"
+        " (fault-hold tick: %u)\n",
+        static_cast<unsigned>(worst_tick_insns_), static_cast<double>(worst_tick_insns_) / 168.0,
+        static_cast<unsigned>(worst_fault_insns_));
     if (next_ != E::kCount) fail("the target produced %d values, the host %d", next_, E::kCount);
     std::printf("compared %d values with the host, checked %d invariants\n", compared_, invariants_);
     for (int k = 2; k < kKinds; ++k) {
@@ -438,9 +443,10 @@ void interrupt_run(Checker& checker) {
   std::uint32_t* p = bottom;
   while (p < sp && *p == kPaint) ++p;
   const long used = (sp - p) * 4;
-  std::printf("  %d ticks ran while the main thread did %d rounds; stack used below main's frame: %ld bytes"
-              " (spin's frame, the exception frame and the tick)\n",
-              irq_ticks, rounds, used);
+  std::printf(
+      "  %d ticks ran while the main thread did %d rounds; stack used below main's frame: %ld bytes"
+      " (spin's frame, the exception frame and the tick)\n",
+      irq_ticks, rounds, used);
   checker.expect(irq_ticks == fw::kScenarioTicks, "every tick ran from SysTick");
   checker.expect(used < (kPaintWords - 64) * 4, "the tick stayed inside the painted stack");
 
@@ -485,9 +491,10 @@ int main() {
 
   fw::InstructionCounter counter;
   counter.calibrate();
-  std::printf("instruction counter: %s (%u timer ticks per 10000 instructions)\n",
-              counter.deterministic() ? "exact (QEMU -icount)" : "inexact, counts are meaningless (run QEMU with -icount)",
-              static_cast<unsigned>(counter.ticks_per_ten_thousand()));
+  std::printf(
+      "instruction counter: %s (%u timer ticks per 10000 instructions)\n",
+      counter.deterministic() ? "exact (QEMU -icount)" : "inexact, counts are meaningless (run QEMU with -icount)",
+      static_cast<unsigned>(counter.ticks_per_ten_thousand()));
 
   Checker checker(counter);
   if (!fw::run_scenario<S>(checker)) checker.fail("the scenario was refused on the target");

@@ -31,9 +31,17 @@ class ControllerCore {
   static ControllerConfigStatus check(const Config& c) noexcept {
     const auto& k = c.stiffness;
     const auto& s = c.safety;
-    const Scalar scalars[] = {c.gains.kd,          k.ki,    k.integrator_limit,       s.u_max,
-                              s.max_tension_reading, s.max_velocity_reading, s.max_angle_reading,
-                              s.fault_decay_time,  s.lock_gain, s.slack_guard_gain, c.dt};
+    const Scalar scalars[] = {c.gains.kd,
+                              k.ki,
+                              k.integrator_limit,
+                              s.u_max,
+                              s.max_tension_reading,
+                              s.max_velocity_reading,
+                              s.max_angle_reading,
+                              s.fault_decay_time,
+                              s.lock_gain,
+                              s.slack_guard_gain,
+                              c.dt};
     for (Scalar v : scalars)
       if (!std::isfinite(v)) return ControllerConfigStatus::not_finite;
     if (!all_finite(k.stiffness)) return ControllerConfigStatus::not_finite;

@@ -23,19 +23,19 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
   if (!all_finite(u)) return tb.invalid(out);
 
   const int cap = std::min(std::max(max_iterations, 1), kUseful);
-  Scalar alpha = Scalar(1);                                     // line 1
+  Scalar alpha = Scalar(1);  // line 1
   Scalar t = (tb.a - u).maxCoeff();
   TendonVector f = (tb.w.array() * (u.array() + t)).matrix();  // line 2
   int iterations = 1;
-  bool inside = tb.within(f, alpha, u, t);                      // line 3
+  bool inside = tb.within(f, alpha, u, t);  // line 3
   while (!inside && iterations < cap) {
-    int h = 0;                                                  // line 4
+    int h = 0;  // line 4
     int l = 0;
     for (int i = 1; i < kM; ++i) {
       if (f(i) > f(h)) h = i;
       if (f(i) < f(l)) l = i;
     }
-    const Scalar den = u(h) - u(l);                             // line 5
+    const Scalar den = u(h) - u(l);  // line 5
     // A violated bound implies u_h > u_l (from (15) and w > 0); the guard
     // only keeps a degenerate rounding from dividing by zero.
     if (!(den > Scalar(0))) break;
@@ -45,7 +45,7 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
     // which would reverse the torque. It is held in [0, 1].
     alpha = std::min(std::max((tb.b(h) - tb.a(l)) / den, Scalar(0)), Scalar(1));
     t = tb.a(l) - alpha * u(l);
-    f = (tb.w.array() * ((alpha * u).array() + t)).matrix();   // line 6
+    f = (tb.w.array() * ((alpha * u).array() + t)).matrix();  // line 6
     ++iterations;
     inside = tb.within(f, alpha, u, t);
   }

@@ -18,10 +18,10 @@ template <int N, class Scalar>
 SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scalar, N, 1>& tau,
                           TdaResult<N, Scalar>& out) noexcept {
   constexpr int kM = N + 1;
-  constexpr int kRows = 2 * kM;        // constraint rows
-  constexpr int kVars = 2 + 2 * kM;    // alpha, y, one slack per row
-  constexpr int kRhs = kVars;          // column of the right-hand sides
-  constexpr int kObj = kRows;          // row of the objective
+  constexpr int kRows = 2 * kM;      // constraint rows
+  constexpr int kVars = 2 + 2 * kM;  // alpha, y, one slack per row
+  constexpr int kRhs = kVars;        // column of the right-hand sides
+  constexpr int kObj = kRows;        // row of the objective
   // Each non-degenerate pivot of stage 1 moves to the next vertex of the
   // lower envelope (at most m of them), stage 2 adds a few; Bland's rule
   // bounds the degenerate ones.

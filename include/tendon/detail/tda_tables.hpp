@@ -31,11 +31,11 @@ struct TdaTables {
   using ScaledPinv = Eigen::Matrix<Scalar, N + 1, N>;
   using PairMatrix = Eigen::Matrix<Scalar, N + 1, N + 1>;
 
-  ScaledPinv G = ScaledPinv::Zero();        // diag(w)^-1 R^+ [1/m]: u = G tau* [N]
-  ScaledPinv pinv = ScaledPinv::Zero();     // R^+ [1/m]: v = R^+ tau* [N] (the simplex of Appendix B)
-  TendonVector w = TendonVector::Zero();    // W^T [1]
-  TendonVector a = TendonVector::Zero();    // f_min / w_i [N]
-  TendonVector b = TendonVector::Zero();    // f_max / w_i [N]
+  ScaledPinv G = ScaledPinv::Zero();      // diag(w)^-1 R^+ [1/m]: u = G tau* [N]
+  ScaledPinv pinv = ScaledPinv::Zero();   // R^+ [1/m]: v = R^+ tau* [N] (the simplex of Appendix B)
+  TendonVector w = TendonVector::Zero();  // W^T [1]
+  TendonVector a = TendonVector::Zero();  // f_min / w_i [N]
+  TendonVector b = TendonVector::Zero();  // f_max / w_i [N]
   // C(i, j) = max(0, b_j - a_i) [N]: the right-hand side of the pair
   // constraint alpha (u_j - u_i) <= b_j - a_i. (15) makes it >= 0; the max
   // removes a rounding of -1 ulp when (15) holds with equality.
@@ -43,12 +43,13 @@ struct TdaTables {
   // 1 / C(i, j) [1/N], +inf where C(i, j) = 0: the exact solver multiplies
   // instead of dividing.
   PairMatrix inv_C = PairMatrix::Zero();
-  Scalar f_min = Scalar(0);                 // [N]
-  Scalar f_max = Scalar(0);                 // [N]
-  Scalar bound_tol = Scalar(0);             // [N], 16 ulps of f_max (see within())
-  Scalar t_safe = Scalar(0);                // [N], max_i a_i: the least t at alpha = 0
+  Scalar f_min = Scalar(0);      // [N]
+  Scalar f_max = Scalar(0);      // [N]
+  Scalar bound_tol = Scalar(0);  // [N], 16 ulps of f_max (see within())
+  Scalar t_safe = Scalar(0);     // [N], max_i a_i: the least t at alpha = 0
   // Appendix B renumbers the tendons by ascending w.
-  int order[static_cast<std::size_t>(N) + 1] = {};                    // order[k]: the tendon with the k-th smallest w (ties: lowest index first)
+  int order[static_cast<std::size_t>(N) + 1] =
+      {};  // order[k]: the tendon with the k-th smallest w (ties: lowest index first)
   TendonVector ratio = TendonVector::Zero();  // w_order[k] / w_order[0] >= 1
 
   /// Rounding allowance of a computed tension f_i = w_i (alpha u_i + t):

@@ -39,7 +39,8 @@ struct Recorder {
 };
 
 std::string literal(double v, bool is_float) {
-  if (std::isnan(v)) return is_float ? "std::numeric_limits<float>::quiet_NaN()" : "std::numeric_limits<double>::quiet_NaN()";
+  if (std::isnan(v))
+    return is_float ? "std::numeric_limits<float>::quiet_NaN()" : "std::numeric_limits<double>::quiet_NaN()";
   if (std::isinf(v)) {
     std::string inf = is_float ? "std::numeric_limits<float>::infinity()" : "std::numeric_limits<double>::infinity()";
     return v < 0 ? "-" + inf : inf;
@@ -98,7 +99,8 @@ int main(int argc, char** argv) {
   std::fprintf(out, "}  // namespace fw\n");
   const bool closed = std::fclose(out) == 0;
   if (!ok || !closed) {
-    std::fprintf(stderr, "generate_expected: %s\n", ok ? "cannot write output" : "the scenario was refused on the host");
+    std::fprintf(stderr, "generate_expected: %s\n",
+                 ok ? "cannot write output" : "the scenario was refused on the host");
     std::remove(tmp.c_str());
     return 1;
   }

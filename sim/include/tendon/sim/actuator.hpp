@@ -68,9 +68,7 @@ inline MotorParams r2_index_actuator() noexcept { return MotorParams{}; }
 
 /// Transmission ratio rho = lead / (2 pi gear_ratio) [m/rad]: tendon travel
 /// per radian of the motor shaft.
-inline double transmission_ratio(const MotorParams& m) noexcept {
-  return m.screw_lead / (2.0 * kPi * m.gear_ratio);
-}
+inline double transmission_ratio(const MotorParams& m) noexcept { return m.screw_lead / (2.0 * kPi * m.gear_ratio); }
 
 /// Total inertia at the motor shaft, rotor plus gear [kg*m^2].
 inline double shaft_inertia(const MotorParams& m) noexcept { return m.rotor_inertia + m.gear_inertia; }
@@ -100,9 +98,7 @@ inline double stall_tension_per_volt(const MotorParams& m) noexcept {
 
 /// Static tension against a blocked tendon at rated voltage, ignoring the
 /// current limit [N].
-inline double stall_tension(const MotorParams& m) noexcept {
-  return stall_tension_per_volt(m) * m.rated_voltage;
-}
+inline double stall_tension(const MotorParams& m) noexcept { return stall_tension_per_volt(m) * m.rated_voltage; }
 
 /// Largest static tension the actuator can hold [N]: the stall tension or
 /// the current limit, whichever is lower.

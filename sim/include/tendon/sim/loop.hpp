@@ -23,8 +23,8 @@ namespace tendon::sim {
 
 /// Rate and length of a run.
 struct LoopConfig {
-  double rate_hz = 1000.0;   ///< controller rate [Hz]
-  double duration = 1.0;     ///< simulated or wall time to run [s]
+  double rate_hz = 1000.0;  ///< controller rate [Hz]
+  double duration = 1.0;    ///< simulated or wall time to run [s]
 };
 
 /// Copies plant readings into the controller's input (read step).
@@ -39,8 +39,7 @@ void read_sensors(const Sensors& s, ControllerInput<N, Scalar>& in) noexcept {
 /// \return the controller's status of the tick
 template <class Plant, class Controller>
 ControlStatus tick(Plant& plant, Controller& controller, typename Controller::Input& in,
-                   const typename Controller::Reference& ref, typename Controller::Output& out,
-                   double dt) noexcept {
+                   const typename Controller::Reference& ref, typename Controller::Output& out, double dt) noexcept {
   read_sensors(plant.sensors(), in);
   const ControlStatus st = controller.update(in, ref, out);
   plant.step(out.u.template cast<double>(), dt);
@@ -70,16 +69,16 @@ std::int64_t run_simulated(Plant& plant, Controller& controller, const LoopConfi
 
 /// Period lateness statistics of a wall-clock run.
 struct LatenessStats {
-  std::int64_t ticks = 0;       ///< ticks run
-  std::int64_t overruns = 0;    ///< ticks that ended past the next deadline
-  std::int64_t skipped = 0;     ///< periods dropped to catch up
-  double p50 = 0.0;             ///< median wake-up lateness [s]
-  double p99 = 0.0;             ///< 99th percentile lateness [s]
-  double max = 0.0;             ///< largest lateness [s]
-  double tick_p50 = 0.0;        ///< median duration of the tick itself [s]
-  double tick_max = 0.0;        ///< longest tick [s]
-  bool fifo = false;            ///< SCHED_FIFO was granted
-  bool locked = false;          ///< mlockall succeeded
+  std::int64_t ticks = 0;     ///< ticks run
+  std::int64_t overruns = 0;  ///< ticks that ended past the next deadline
+  std::int64_t skipped = 0;   ///< periods dropped to catch up
+  double p50 = 0.0;           ///< median wake-up lateness [s]
+  double p99 = 0.0;           ///< 99th percentile lateness [s]
+  double max = 0.0;           ///< largest lateness [s]
+  double tick_p50 = 0.0;      ///< median duration of the tick itself [s]
+  double tick_max = 0.0;      ///< longest tick [s]
+  bool fifo = false;          ///< SCHED_FIFO was granted
+  bool locked = false;        ///< mlockall succeeded
 };
 
 namespace detail {

@@ -62,23 +62,23 @@ template <int N>
 struct PlantState {
   using JointVector = Eigen::Matrix<double, N, 1>;
   using TendonVector = Eigen::Matrix<double, N + 1, 1>;
-  double time = 0.0;                                ///< simulated time [s]
-  TendonVector x = TendonVector::Zero();            ///< actuator (tendon-side) position [m]
-  TendonVector xdot = TendonVector::Zero();         ///< actuator velocity [m/s]
-  TendonVector current = TendonVector::Zero();      ///< motor current [A]
-  TendonVector voltage = TendonVector::Zero();      ///< command after saturation [V]
-  TendonVector tension = TendonVector::Zero();      ///< true tension f [N]
-  TendonVector stretch = TendonVector::Zero();      ///< x - R^T q [m]; negative when slack
-  JointVector q = JointVector::Zero();              ///< joint angles [rad]
-  JointVector qdot = JointVector::Zero();           ///< joint velocities [rad/s]
-  JointVector tendon_torque = JointVector::Zero();  ///< tau = R f (1) [N*m]
-  JointVector external_torque = JointVector::Zero();  ///< tau_e [N*m]
-  JointVector contact_torque = JointVector::Zero();   ///< joint limits + surface [N*m]
-  double surface_force = 0.0;                       ///< surface reaction lambda [N]
-  std::array<bool, static_cast<std::size_t>(N) + 1> current_limited{};        ///< at the amplifier current limit
-  std::uint64_t steps = 0;                          ///< accepted step calls
-  std::uint64_t rejected_steps = 0;                 ///< step calls with dt not positive and finite
-  std::uint64_t nonfinite_inputs = 0;               ///< non-finite voltages (or torques) replaced by 0
+  double time = 0.0;                                                    ///< simulated time [s]
+  TendonVector x = TendonVector::Zero();                                ///< actuator (tendon-side) position [m]
+  TendonVector xdot = TendonVector::Zero();                             ///< actuator velocity [m/s]
+  TendonVector current = TendonVector::Zero();                          ///< motor current [A]
+  TendonVector voltage = TendonVector::Zero();                          ///< command after saturation [V]
+  TendonVector tension = TendonVector::Zero();                          ///< true tension f [N]
+  TendonVector stretch = TendonVector::Zero();                          ///< x - R^T q [m]; negative when slack
+  JointVector q = JointVector::Zero();                                  ///< joint angles [rad]
+  JointVector qdot = JointVector::Zero();                               ///< joint velocities [rad/s]
+  JointVector tendon_torque = JointVector::Zero();                      ///< tau = R f (1) [N*m]
+  JointVector external_torque = JointVector::Zero();                    ///< tau_e [N*m]
+  JointVector contact_torque = JointVector::Zero();                     ///< joint limits + surface [N*m]
+  double surface_force = 0.0;                                           ///< surface reaction lambda [N]
+  std::array<bool, static_cast<std::size_t>(N) + 1> current_limited{};  ///< at the amplifier current limit
+  std::uint64_t steps = 0;                                              ///< accepted step calls
+  std::uint64_t rejected_steps = 0;                                     ///< step calls with dt not positive and finite
+  std::uint64_t nonfinite_inputs = 0;  ///< non-finite voltages (or torques) replaced by 0
 };
 
 /// Sensor groups, for fault injection.
@@ -489,7 +489,7 @@ class Plant {
       has_spare_normal_ = false;
       return spare_normal_;
     }
-    constexpr double kScale = 1.0 / 9007199254740992.0;  // 2^-53
+    constexpr double kScale = 1.0 / 9007199254740992.0;                  // 2^-53
     const double u1 = 1.0 - static_cast<double>(rng_() >> 11) * kScale;  // (0, 1]
     const double u2 = static_cast<double>(rng_() >> 11) * kScale;
     const double r = std::sqrt(-2.0 * std::log(u1));

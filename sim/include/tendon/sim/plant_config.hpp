@@ -129,17 +129,28 @@ std::string validate(const PlantConfig<N>& c) {
   for (int i = 0; i < N + 1; ++i) {
     const MotorParams& m = c.motors[static_cast<std::size_t>(i)];
     const char* bad = nullptr;
-    if (!positive(m.resistance)) bad = "resistance";
-    else if (!positive(m.inductance)) bad = "inductance";
-    else if (!positive(m.torque_constant)) bad = "torque_constant";
-    else if (!nonnegative(m.back_emf_constant)) bad = "back_emf_constant";
-    else if (!nonnegative(m.rotor_inertia) || !positive(shaft_inertia(m))) bad = "rotor_inertia + gear_inertia";
-    else if (!nonnegative(m.gear_inertia)) bad = "gear_inertia";
-    else if (!nonnegative(m.viscous_friction)) bad = "viscous_friction";
-    else if (!positive(m.gear_ratio)) bad = "gear_ratio";
-    else if (!positive(m.screw_lead)) bad = "screw_lead";
-    else if (!nonnegative(m.rated_voltage)) bad = "rated_voltage";
-    else if (!(m.current_limit > 0.0)) bad = "current_limit";
+    if (!positive(m.resistance))
+      bad = "resistance";
+    else if (!positive(m.inductance))
+      bad = "inductance";
+    else if (!positive(m.torque_constant))
+      bad = "torque_constant";
+    else if (!nonnegative(m.back_emf_constant))
+      bad = "back_emf_constant";
+    else if (!nonnegative(m.rotor_inertia) || !positive(shaft_inertia(m)))
+      bad = "rotor_inertia + gear_inertia";
+    else if (!nonnegative(m.gear_inertia))
+      bad = "gear_inertia";
+    else if (!nonnegative(m.viscous_friction))
+      bad = "viscous_friction";
+    else if (!positive(m.gear_ratio))
+      bad = "gear_ratio";
+    else if (!positive(m.screw_lead))
+      bad = "screw_lead";
+    else if (!nonnegative(m.rated_voltage))
+      bad = "rated_voltage";
+    else if (!(m.current_limit > 0.0))
+      bad = "current_limit";
     if (bad) why << "motor " << i << ": " << bad << " must be positive and finite; ";
     if (!nonnegative(c.tendon_stiffness(i))) why << "tendon " << i << ": stiffness must be >= 0; ";
     if (!nonnegative(c.tendon_damping(i))) why << "tendon " << i << ": damping must be >= 0; ";
