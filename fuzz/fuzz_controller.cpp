@@ -117,12 +117,18 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     const int changes = rd.choice(6);
     for (int c2 = 0; c2 < changes; ++c2) {
       const int field = rd.choice(14);
-      if (field < 4) in.tension(field) = rd.scalar<S>(S(50));
-      else if (field < 8) in.actuator_velocity(field - 4) = rd.scalar<S>(S(0.05));
-      else if (field < 11) in.joint_angle(field - 8) = rd.scalar<S>(S(1));
-      else if (field == 11) ref.q_d(rd.choice(3)) = rd.scalar<S>(S(1));
-      else if (field == 12) ref.tau_d(rd.choice(3)) = rd.scalar<S>(S(0.5));
-      else ref.mode = rd.flag() ? tendon::ControlMode::stiffness : tendon::ControlMode::torque;
+      if (field < 4)
+        in.tension(field) = rd.scalar<S>(S(50));
+      else if (field < 8)
+        in.actuator_velocity(field - 4) = rd.scalar<S>(S(0.05));
+      else if (field < 11)
+        in.joint_angle(field - 8) = rd.scalar<S>(S(1));
+      else if (field == 11)
+        ref.q_d(rd.choice(3)) = rd.scalar<S>(S(1));
+      else if (field == 12)
+        ref.tau_d(rd.choice(3)) = rd.scalar<S>(S(0.5));
+      else
+        ref.mode = rd.flag() ? tendon::ControlMode::stiffness : tendon::ControlMode::torque;
     }
     const tendon::ControlStatus st = c.update(in, ref, out);
     const char* name = tendon::to_string(st);
@@ -144,13 +150,11 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     }
     if (!sane) TENDON_FUZZ_CHECK(st == tendon::ControlStatus::sensor_fault, "bad reading gave %s", name);
     if (sane && !ref_ok) TENDON_FUZZ_CHECK(st == tendon::ControlStatus::reference_fault, "bad reference gave %s", name);
-    if (st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled ||
-        st == tendon::ControlStatus::capped) {
+    if (st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled || st == tendon::ControlStatus::capped) {
       const auto& lim = tda.limits();
       TENDON_FUZZ_CHECK(out.f_d.allFinite() && out.f_d.minCoeff() >= lim.f_min && out.f_d.maxCoeff() <= lim.f_max,
                         "f_d outside the limits (%s)", name);
-      TENDON_FUZZ_CHECK(out.tda.alpha >= S(0) && out.tda.alpha <= S(1), "alpha %g",
-                        static_cast<double>(out.tda.alpha));
+      TENDON_FUZZ_CHECK(out.tda.alpha >= S(0) && out.tda.alpha <= S(1), "alpha %g", static_cast<double>(out.tda.alpha));
     }
     if (st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled) {
       TENDON_FUZZ_CHECK((st == tendon::ControlStatus::ok) == (out.tda.alpha == S(1)), "%s with alpha %g", name,
@@ -167,8 +171,8 @@ void check_controller(Reader& rd) {
   const S f_min = S(1) + S(rd.choice(20));
   const S f_max = f_min * S(2) + S(rd.byte());
   const int cap = 1 + rd.choice(3);  // the paper algorithm's cap: 1 and 2 make capped ticks common
-  const auto tda =
-      tendon::TensionDistribution<3, S>::create(*tendon::presets::r2_index<S>(), {f_min, f_max}, tendon::TdaSettings{a, cap});
+  const auto tda = tendon::TensionDistribution<3, S>::create(*tendon::presets::r2_index<S>(), {f_min, f_max},
+                                                             tendon::TdaSettings{a, cap});
   TENDON_FUZZ_CHECK(tda.has_value(), "limits [%g, %g] refused", static_cast<double>(f_min), static_cast<double>(f_max));
   if (rd.flag())
     run<tendon::JointSpaceController<3, S>>(rd, *tda);

@@ -103,8 +103,7 @@ void check_map(Reader& rd) {
   TENDON_FUZZ_CHECK(map->W().allFinite() && map->P().allFinite() && map->P_inverse().allFinite() &&
                         map->pseudo_inverse().allFinite() && map->RRt().allFinite(),
                     "accepted map with non-finite members");
-  TENDON_FUZZ_CHECK(map->W().minCoeff() > S(0), "W not all-positive: min %g",
-                    static_cast<double>(map->W().minCoeff()));
+  TENDON_FUZZ_CHECK(map->W().minCoeff() > S(0), "W not all-positive: min %g", static_cast<double>(map->W().minCoeff()));
   TENDON_FUZZ_CHECK(std::abs(static_cast<double>(map->W().norm()) - 1.0) < 16 * eps, "|W| = %.17g",
                     static_cast<double>(map->W().norm()));
   TENDON_FUZZ_CHECK(std::isfinite(map->w_ratio()) && map->w_ratio() >= S(1), "w_ratio %g",

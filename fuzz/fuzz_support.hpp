@@ -17,14 +17,14 @@
 namespace tendon_fuzz {
 
 /// Aborts (libFuzzer then saves the input as a crash) when an invariant fails.
-#define TENDON_FUZZ_CHECK(cond, ...)                                              \
-  do {                                                                            \
-    if (!(cond)) {                                                                \
+#define TENDON_FUZZ_CHECK(cond, ...)                                                      \
+  do {                                                                                    \
+    if (!(cond)) {                                                                        \
       std::fprintf(stderr, "invariant failed at %s:%d: %s\n", __FILE__, __LINE__, #cond); \
-      std::fprintf(stderr, __VA_ARGS__);                                          \
-      std::fprintf(stderr, "\n");                                                 \
-      std::abort();                                                               \
-    }                                                                             \
+      std::fprintf(stderr, __VA_ARGS__);                                                  \
+      std::fprintf(stderr, "\n");                                                         \
+      std::abort();                                                                       \
+    }                                                                                     \
   } while (0)
 
 /// double -> S without the undefined behaviour of an out-of-range
@@ -58,9 +58,9 @@ class Reader {
     }
     if (kind == 1) {
       using L = std::numeric_limits<S>;
-      const S specials[] = {L::quiet_NaN(), L::infinity(), -L::infinity(), L::max(), -L::max(),
-                            L::min(),       -L::min(),     L::denorm_min(), -L::denorm_min(), S(0),
-                            -S(0),          L::epsilon(),  S(1),           -S(1),           L::max() / S(16)};
+      const S specials[] = {L::quiet_NaN(), L::infinity(),   -L::infinity(),   L::max(), -L::max(), L::min(),
+                            -L::min(),      L::denorm_min(), -L::denorm_min(), S(0),     -S(0),     L::epsilon(),
+                            S(1),           -S(1),           L::max() / S(16)};
       return specials[choice(static_cast<int>(sizeof specials / sizeof specials[0]))];
     }
     if (kind == 2) {

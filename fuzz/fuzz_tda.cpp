@@ -89,7 +89,8 @@ void check_tda(Reader& rd) {
   const Eigen::Vector4d u = v.cwiseQuotient(map->W().transpose().template cast<double>());
   const double big = static_cast<double>(std::numeric_limits<S>::max()) / 1e3;
   const bool solvable = tau_d.allFinite() && u.allFinite() && u.cwiseAbs().maxCoeff() < big;
-  if (!tau_d.allFinite()) TENDON_FUZZ_CHECK(st == tendon::SolveStatus::invalid_input, "non-finite torque gave %s", name);
+  if (!tau_d.allFinite())
+    TENDON_FUZZ_CHECK(st == tendon::SolveStatus::invalid_input, "non-finite torque gave %s", name);
   if (kAlgorithm == tendon::Algorithm::exact && solvable)
     TENDON_FUZZ_CHECK(st != tendon::SolveStatus::invalid_input, "finite torque (|u| %g) refused",
                       u.cwiseAbs().maxCoeff());
@@ -131,7 +132,8 @@ void check_tda(Reader& rd) {
   // then shows in R f through R's largest row sum.
   const double w_max = static_cast<double>(map->W().maxCoeff());
   const double clamp = kAlgorithm == tendon::Algorithm::simplex
-                           ? 1024.0 * eps * (alpha * v.cwiseAbs().maxCoeff() + std::abs(static_cast<double>(r.t)) * w_max) *
+                           ? 1024.0 * eps *
+                                 (alpha * v.cwiseAbs().maxCoeff() + std::abs(static_cast<double>(r.t)) * w_max) *
                                  R.template cast<double>().cwiseAbs().rowwise().sum().maxCoeff()
                            : 0.0;
   const double tol = 64.0 * eps * cond * cond * svd.singularValues()(0) * terms + floor + clamp;

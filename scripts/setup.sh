@@ -3,7 +3,7 @@
 # not root). Installs only what is missing.
 set -euo pipefail
 pkgs=(cmake ninja-build g++ libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-      libglpk-dev python3-matplotlib)
+      libglpk-dev python3-matplotlib clang-format)
 if [ "${TENDON_FIRMWARE:-1}" = 1 ]; then
   pkgs+=(gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 fi

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Builds and runs the whole test suite: the release build, the sanitizer
-# build, then the Cortex-M4F firmware images under QEMU (when the
+# Builds and runs the whole test suite: the layout check (.clang-format),
+# the release build, the sanitizer build, then the Cortex-M4F firmware images under QEMU (when the
 # arm-none-eabi toolchain is installed, which setup.sh does unless
 # TENDON_FIRMWARE=0), then a short run of each libFuzzer harness (when
 # clang is installed, which setup.sh does unless TENDON_FUZZ=0; each run
@@ -9,6 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
+./scripts/check_format.sh
 cmake --workflow --preset release
 cmake --workflow --preset asan
 if command -v arm-none-eabi-g++ >/dev/null && command -v qemu-system-arm >/dev/null; then

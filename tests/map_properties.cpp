@@ -8,8 +8,8 @@ namespace tendon_test::map_properties {
 
 double unit_tol(double eps, double cond) { return 64.0 * eps * cond * cond; }
 
-void expect_null_space_and_identities(const MapView& map, const Eigen::VectorXd& w, double w_ratio,
-                                      double condition, double eps, int c) {
+void expect_null_space_and_identities(const MapView& map, const Eigen::VectorXd& w, double w_ratio, double condition,
+                                      double eps, int c) {
   const double tol = unit_tol(eps, condition);
   const Eigen::MatrixXd& Rd = map.R;
   const Eigen::MatrixXd& Wd = map.W;

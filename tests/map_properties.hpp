@@ -47,7 +47,7 @@ double unit_tol(double eps, double cond);
 /// The map of a drawn R (its null vector w and condition known by
 /// construction, w_ratio = max w / min w in the map's scalar): W is w,
 /// R W^T = 0, P P^-1 = I, R R^+ = I, and the existence ratio of (15).
-void expect_null_space_and_identities(const MapView& map, const Eigen::VectorXd& w, double w_ratio,
-                                      double condition, double eps, int c);
+void expect_null_space_and_identities(const MapView& map, const Eigen::VectorXd& w, double w_ratio, double condition,
+                                      double eps, int c);
 
 }  // namespace tendon_test::map_properties

@@ -61,8 +61,8 @@ void recovers_the_null_space_and_identities() {
     ASSERT_EQ(st, tendon::MapStatus::ok) << "case " << c << "\n" << rm.R;
     ASSERT_TRUE(map.has_value());
     const S ratio = rm.w.maxCoeff() / rm.w.minCoeff();
-    expect_null_space_and_identities(view(*map), rm.w.template cast<double>(), static_cast<double>(ratio),
-                                     rm.condition, eps<S>(), c);
+    expect_null_space_and_identities(view(*map), rm.w.template cast<double>(), static_cast<double>(ratio), rm.condition,
+                                     eps<S>(), c);
   }
 }
 
@@ -131,8 +131,8 @@ template <int N, class S>
 void non_finite_is_refused() {
   using Map = tendon::TendonMap<N, S>;
   auto rng = make_rng(400 + N);
-  for (S bad : {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(),
-                -std::numeric_limits<S>::infinity()}) {
+  for (S bad :
+       {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(), -std::numeric_limits<S>::infinity()}) {
     auto r = random_map<N, S>(rng).R;
     r(N - 1, N) = bad;
     tendon::MapStatus st = tendon::MapStatus::ok;
@@ -180,7 +180,7 @@ void mixed_sign_null_space_is_refused() {
   }
 }
 
-#define TENDON_TEST_MAP_SHAPE(N, S)                               \
+#define TENDON_TEST_MAP_SHAPE(N, S)                             \
   template void recovers_the_null_space_and_identities<N, S>(); \
   template void space_maps_are_consistent<N, S>();              \
   template void construction_and_maps_do_not_allocate<N, S>();  \

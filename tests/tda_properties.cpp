@@ -51,9 +51,10 @@ Eigen::VectorXd draw_torque(std::mt19937_64& rng, const Eigen::MatrixXd& r, doub
 
 void ErrorStats::print(const char* what) const {
   if (std::getenv("TENDON_TDA_VERBOSE") == nullptr) return;
-  std::printf("%s: %ld cases (%ld scaled): max |d alpha| %.3g, max |d f|/f_max %.3g, max |d t|/f_max %.3g, "
-              "max torque residual %.3g\n",
-              what, cases, scaled, alpha, f, t, torque);
+  std::printf(
+      "%s: %ld cases (%ld scaled): max |d alpha| %.3g, max |d f|/f_max %.3g, max |d t|/f_max %.3g, "
+      "max torque residual %.3g\n",
+      what, cases, scaled, alpha, f, t, torque);
 }
 
 void expect_solution(const Eigen::MatrixXd& r, double f_min, double f_max, const Eigen::VectorXd& tau,
@@ -95,8 +96,8 @@ void expect_solution(const Eigen::MatrixXd& r, double f_min, double f_max, const
   stats.torque = std::max(stats.torque, torque_err / torque_scale);
 }
 
-PaperIterate paper_by_the_book(const Eigen::VectorXd& v, const Eigen::VectorXd& w, double f_min, double f_max,
-                               int cap, double tol) {
+PaperIterate paper_by_the_book(const Eigen::VectorXd& v, const Eigen::VectorXd& w, double f_min, double f_max, int cap,
+                               double tol) {
   using LD = long double;
   const Eigen::Index m = v.size();
   Eigen::Matrix<LD, Eigen::Dynamic, 1> f(m);

@@ -120,7 +120,7 @@ struct PaperIterate {
   int iterations = 0;
   bool violated = false;
 };
-PaperIterate paper_by_the_book(const Eigen::VectorXd& v, const Eigen::VectorXd& w, double f_min, double f_max,
-                               int cap, double tol);
+PaperIterate paper_by_the_book(const Eigen::VectorXd& v, const Eigen::VectorXd& w, double f_min, double f_max, int cap,
+                               double tol);
 
 }  // namespace tendon_test

@@ -89,7 +89,7 @@ SolveView solve_view(const Tda& tda, const typename Tda::JointVector& tau) {
 }
 
 constexpr tendon::Algorithm kAlgorithms[3] = {tendon::Algorithm::exact, tendon::Algorithm::paper,
-                                             tendon::Algorithm::simplex};
+                                              tendon::Algorithm::simplex};
 
 }  // namespace
 
@@ -123,8 +123,8 @@ void run_random_agreement(std::uint64_t salt, int cases) {
       typename Tda::Result res;
       const tendon::SolveStatus st = tda->solve(tau, res);
       const std::string what = std::string(tendon::to_string(kAlgorithms[a])) + " case " + std::to_string(c) +
-                               " (kind " + std::to_string(static_cast<int>(kind)) + ", f_min " +
-                               std::to_string(fmin) + ", f_max " + std::to_string(fmax) + ")";
+                               " (kind " + std::to_string(static_cast<int>(kind)) + ", f_min " + std::to_string(fmin) +
+                               ", f_max " + std::to_string(fmax) + ")";
       // The status is solve()'s return value alone; it agrees with the result.
       EXPECT_EQ(st == tendon::SolveStatus::scaled, res.alpha < S(1)) << what;
       expect_solution(rd, fmin, fmax, taud, view(st, res), ref, vw, what, tol, stats[a]);
@@ -308,7 +308,7 @@ void run_no_allocation(std::uint64_t salt) {
 }
 
 #define TENDON_TEST_TDA_SHAPE(N, S)                               \
-  template void run_random_agreement<N, S>(std::uint64_t, int); \
+  template void run_random_agreement<N, S>(std::uint64_t, int);   \
   template void run_section_5_1_claims<N, S>(std::uint64_t, int); \
   template void run_no_allocation<N, S>(std::uint64_t);
 TENDON_TEST_TDA_SHAPE(TENDON_TEST_SHAPE_N, double)

@@ -27,7 +27,7 @@ struct Analytic {
     const Eigen::Matrix<double, 3, 4> R = m.R;
     const Eigen::Vector3d K = m.K;
     const Eigen::Vector3d kp = report.law == Law::joint_space ? Eigen::Vector3d(report.gain.kp_joint)
-                                                                : Eigen::Vector3d::Constant(report.gain.kp_tendon);
+                                                              : Eigen::Vector3d::Constant(report.gain.kp_tendon);
     kt = kp.cwiseProduct(K) / (1.0 / m.dc_gain + m.kd);
     if (report.law == Law::tendon_space) M = (R * R.transpose()).inverse();
     A = M * kt.asDiagonal();

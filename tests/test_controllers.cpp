@@ -35,9 +35,9 @@ template struct tendon::TendonSpaceLaw<3, float>;
 namespace {
 
 using tendon::Algorithm;
+using tendon::ControllerConfigStatus;
 using tendon::ControlMode;
 using tendon::ControlStatus;
-using tendon::ControllerConfigStatus;
 using tendon::SolveStatus;
 using Js = tendon::JointSpaceController<3, double>;
 using Ts = tendon::TendonSpaceController<3, double>;
@@ -115,8 +115,9 @@ TEST(JointSpaceLaw, MatchesEquation30) {
     tau_bar_d << out.tda.alpha * tau_d, out.tda.t;
     Eigen::VectorXd kp_diag(4);
     kp_diag << g.gains.kp, g.gains.kp_internal;
-    const Eigen::VectorXd u = -ref30.P.transpose() * kp_diag.asDiagonal() * (ref30.P * Eigen::VectorXd(in.tension) - tau_bar_d) -
-                              g.gains.kd * Eigen::VectorXd(in.actuator_velocity);
+    const Eigen::VectorXd u =
+        -ref30.P.transpose() * kp_diag.asDiagonal() * (ref30.P * Eigen::VectorXd(in.tension) - tau_bar_d) -
+        g.gains.kd * Eigen::VectorXd(in.actuator_velocity);
     ASSERT_LT((out.u - u).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + u.cwiseAbs().maxCoeff())) << "case " << c;
   }
 }
@@ -458,8 +459,8 @@ TEST(JointSpaceLaw, PerJointTorqueGainsMatchEquation30) {
   const Tda tda = r2_tda();
   const Reference30 ref30(tendon::presets::r2_index_radii<double>());
   auto rng = tendon_test::make_rng(7003);
-  std::uniform_real_distribution<double> ug(1.0, 100.0), upi(0.01, 1.0), uf(5.0, 150.0), uv(-0.05, 0.05),
-      uq(-1.0, 1.0), ut(-0.3, 0.3);
+  std::uniform_real_distribution<double> ug(1.0, 100.0), upi(0.01, 1.0), uf(5.0, 150.0), uv(-0.05, 0.05), uq(-1.0, 1.0),
+      ut(-0.3, 0.3);
   for (int c = 0; c < tendon_test::random_cases(); ++c) {
     JsConfig g = js_config();
     g.gains.kp = Eigen::Vector3d(ug(rng), ug(rng), ug(rng));
@@ -473,8 +474,8 @@ TEST(JointSpaceLaw, PerJointTorqueGainsMatchEquation30) {
     for (int i = 0; i < 3; ++i) r.q_d(i) = uq(rng), r.tau_d(i) = ut(rng);
     Output out;
     (void)ctl.update(in, r, out);
-    const Eigen::Vector3d tau_d =
-        r.mode == ControlMode::torque ? r.tau_d
+    const Eigen::Vector3d tau_d = r.mode == ControlMode::torque
+                                      ? r.tau_d
                                       : Eigen::Vector3d(-g.stiffness.stiffness.cwiseProduct(in.joint_angle - r.q_d));
     ASSERT_LT((out.tau_d - tau_d).norm(), 1e-15) << "case " << c;
     const Eigen::VectorXd u = equation_30(ref30, g.gains.kp, g.gains.kp_internal, g.gains.kd, in, out, tau_d);
@@ -639,7 +640,8 @@ struct HasStatusMember : std::false_type {};
 template <class T>
 struct HasStatusMember<T, std::void_t<decltype(std::declval<T&>().status)>> : std::true_type {};
 static_assert(!HasStatusMember<Output>::value, "the status is update()'s return value only");
-static_assert(!HasStatusMember<tendon::ControllerOutput<3, float>>::value, "the status is update()'s return value only");
+static_assert(!HasStatusMember<tendon::ControllerOutput<3, float>>::value,
+              "the status is update()'s return value only");
 static_assert(!HasStatusMember<tendon::TdaResult<3, double>>::value, "the status is solve()'s return value only");
 
 // What a tick's status must be given the TDA's own status for its tau_d.
@@ -670,7 +672,8 @@ void status_agrees_with_the_tda_and_the_outputs(typename C::Config config, std::
         Reference r;
         r.mode = c % 2 == 0 ? ControlMode::stiffness : ControlMode::torque;
         // Torques from well inside the finger's reach to ten times beyond it.
-        for (int i = 0; i < 3; ++i) r.q_d(i) = uq(rng), r.tau_d(i) = (u01(rng) - 0.5) * std::pow(10.0, 2.0 * u01(rng) - 1.0);
+        for (int i = 0; i < 3; ++i)
+          r.q_d(i) = uq(rng), r.tau_d(i) = (u01(rng) - 0.5) * std::pow(10.0, 2.0 * u01(rng) - 1.0);
         Output out;
         const ControlStatus st = ctl.update(in, r, out);
         const std::string what = std::string(tendon::to_string(alg)) + " cap " + std::to_string(cap) + " case " +
@@ -711,7 +714,6 @@ TEST(ControllerStatus, AgreesWithTheTdaAndTheOutputsInJointSpace) {
 TEST(ControllerStatus, AgreesWithTheTdaAndTheOutputsInTendonSpace) {
   status_agrees_with_the_tda_and_the_outputs<Ts>(ts_config(), 7006);
 }
-
 
 TEST(ControlStatus, EveryValueHasAName) {
   for (auto s : {ControlStatus::ok, ControlStatus::scaled, ControlStatus::capped, ControlStatus::sensor_fault,
@@ -784,10 +786,10 @@ struct LawCase {
 };
 template <class T>
 class ControllerBadInput : public ::testing::Test {};
-using Laws = ::testing::Types<LawCase<tendon::JointSpaceController<3, double>>,
-                              LawCase<tendon::TendonSpaceController<3, double>>,
-                              LawCase<tendon::JointSpaceController<3, float>>,
-                              LawCase<tendon::TendonSpaceController<3, float>>>;
+using Laws =
+    ::testing::Types<LawCase<tendon::JointSpaceController<3, double>>,
+                     LawCase<tendon::TendonSpaceController<3, double>>, LawCase<tendon::JointSpaceController<3, float>>,
+                     LawCase<tendon::TendonSpaceController<3, float>>>;
 TYPED_TEST_SUITE(ControllerBadInput, Laws);
 
 template <class C>
@@ -842,7 +844,8 @@ TYPED_TEST(ControllerBadInput, NonFiniteOrOutOfRangeReadingsRaiseSensorFaultAndR
     for (int i = 0; i < 3; ++i) bads.push_back({2, i, v});
   }
   for (S sign : {S(1), S(-1)}) {
-    for (int i = 0; i < 4; ++i) bads.push_back({0, i, sign * beyond * lim_f}), bads.push_back({1, i, sign * beyond * lim_v});
+    for (int i = 0; i < 4; ++i)
+      bads.push_back({0, i, sign * beyond * lim_f}), bads.push_back({1, i, sign * beyond * lim_v});
     for (int i = 0; i < 3; ++i) bads.push_back({2, i, sign * beyond * lim_q});
     bads.push_back({0, 0, sign * std::numeric_limits<S>::max()});
   }
@@ -1130,10 +1133,10 @@ TYPED_TEST(ControllerBadInput, FaultTicksDoNotAllocate) {
   TENDON_EXPECT_NO_ALLOCATION({
     h = c.update(bad, good_reference<S>(), out);  // before any sane tick: held
     (void)c.update(good_input<S>(), good_reference<S>(), out);
-    a = c.update(bad, good_reference<S>(), out);  // preload
-    b = c.update(good_input<S>(), rbad, out);     // preload
+    a = c.update(bad, good_reference<S>(), out);        // preload
+    b = c.update(good_input<S>(), rbad, out);           // preload
     (void)c.update(one_bad, good_reference<S>(), out);  // stale
-    d = c.update(two_bad, good_reference<S>(), out);  // held
+    d = c.update(two_bad, good_reference<S>(), out);    // held
   });
   EXPECT_EQ(h, ControlStatus::sensor_fault);
   EXPECT_EQ(a, ControlStatus::sensor_fault);

@@ -58,7 +58,8 @@ TEST(R2IndexMap, FloatAgreesWithDouble) {
   const auto mf = tendon::presets::r2_index<float>();
   ASSERT_TRUE(md && mf);
   EXPECT_LT((mf->W().cast<double>() - md->W()).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_LT((mf->P_inverse().cast<double>() - md->P_inverse()).cwiseAbs().maxCoeff(), 1e-6 * md->P_inverse().cwiseAbs().maxCoeff() * 10);
+  EXPECT_LT((mf->P_inverse().cast<double>() - md->P_inverse()).cwiseAbs().maxCoeff(),
+            1e-6 * md->P_inverse().cwiseAbs().maxCoeff() * 10);
 }
 
 // ---------------------------------------------------------------- random maps
@@ -74,8 +75,8 @@ template <class T>
 class RandomMapTest : public ::testing::Test {};
 
 using Shapes = ::testing::Types<Shape<1, double>, Shape<2, double>, Shape<3, double>, Shape<4, double>,
-                                Shape<5, double>, Shape<6, double>, Shape<1, float>, Shape<2, float>,
-                                Shape<3, float>, Shape<4, float>, Shape<5, float>, Shape<6, float>>;
+                                Shape<5, double>, Shape<6, double>, Shape<1, float>, Shape<2, float>, Shape<3, float>,
+                                Shape<4, float>, Shape<5, float>, Shape<6, float>>;
 TYPED_TEST_SUITE(RandomMapTest, Shapes);
 
 namespace props = tendon_test::map_properties;
@@ -114,8 +115,7 @@ TEST(RejectedMap, ZeroNullSpaceElementIsRefused) {
   // Tendon 3 alone drives joint 2: w_3 = 0, so no preload can keep it taut
   // without a torque on that joint.
   Eigen::Matrix<double, 2, 3> r;
-  r << 0.01, -0.01, 0.0,
-       0.0, 0.0, 0.01;
+  r << 0.01, -0.01, 0.0, 0.0, 0.0, 0.01;
   tendon::MapStatus st = tendon::MapStatus::ok;
   EXPECT_FALSE(tendon::TendonMap<2>::create(r, &st).has_value());
   EXPECT_EQ(st, tendon::MapStatus::not_tendon_controllable);

@@ -171,7 +171,8 @@ struct Analytic {
     return g0 * v * (1.0 + ((p2 * std::exp(p1 * t) - p1 * std::exp(p2 * t)) / (p1 - p2)).real());
   }
   double travel(double v, double t) const {
-    const std::complex<double> e = (p2 / p1 * (std::exp(p1 * t) - 1.0) - p1 / p2 * (std::exp(p2 * t) - 1.0)) / (p1 - p2);
+    const std::complex<double> e =
+        (p2 / p1 * (std::exp(p1 * t) - 1.0) - p1 / p2 * (std::exp(p2 * t) - 1.0)) / (p1 - p2);
     return g0 * v * (t + e.real());
   }
 };
@@ -405,8 +406,8 @@ bool same(const Plant3::Readings& a, const Plant3::Readings& b) {
          a.time == b.time;
 }
 bool same(const Plant3::State& a, const Plant3::State& b) {
-  return same_bits(a.x, b.x) && same_bits(a.xdot, b.xdot) && same_bits(a.current, b.current) &&
-         same_bits(a.q, b.q) && same_bits(a.qdot, b.qdot) && same_bits(a.tension, b.tension);
+  return same_bits(a.x, b.x) && same_bits(a.xdot, b.xdot) && same_bits(a.current, b.current) && same_bits(a.q, b.q) &&
+         same_bits(a.qdot, b.qdot) && same_bits(a.tension, b.tension);
 }
 
 TEST(PlantDeterminism, SameSeedSameTraceBitForBit) {
@@ -441,8 +442,8 @@ TEST(PlantRealTime, OneStepIsAllocationFree) {
   Plant3 plant(tendon::sim::r2_index_plant_config());
   plant.set_actuator_position(V4(4e-4, 5e-4, 3e-4, 4e-4));
   const V4 u(0.5, -0.3, 0.2, 1e9);  // one saturated
-  ASSERT_TRUE(plant.set_sensor_fault(tendon::sim::SensorChannel::tension, 2,
-                                     {tendon::sim::SensorFaultKind::stuck, 0.0}));
+  ASSERT_TRUE(
+      plant.set_sensor_fault(tendon::sim::SensorChannel::tension, 2, {tendon::sim::SensorFaultKind::stuck, 0.0}));
   TENDON_EXPECT_NO_ALLOCATION(plant.step(u, 1e-3));
   TENDON_EXPECT_NO_ALLOCATION(plant.set_external_torque(V3(0.01, 0.02, 0.0)));
   TENDON_EXPECT_NO_ALLOCATION(plant.step(V4(std::nan(""), 0.0, 0.0, 0.0), 1e-3));

@@ -23,10 +23,10 @@ namespace {
 using tendon::Algorithm;
 using tendon::LimitsStatus;
 using tendon::SolveStatus;
+using tendon::TdaSettings;
 using tendon::TensionDistribution3d;
 using tendon::TensionDistribution3f;
 using tendon::TensionLimits;
-using tendon::TdaSettings;
 using tendon_test::solve;
 
 constexpr double kInLb = 0.1129848;  // N·m per in-lb
@@ -214,11 +214,12 @@ TEST(TdaFuzzFindings, PaperAlphaStaysInZeroOneWhenRoundingWouldCarryItOut) {
   // which would have reversed the torque.
   tendon::TendonMap<3, float>::RMatrix R;
   R << -100000000.0f, 10000000.0f, 0.0078417398035526276f, -1.1754943508222875e-38f,  //
-      0.0015147399390116334f, 1000000.0f, 0.019998988136649132f, -1000000.0f,          //
+      0.0015147399390116334f, 1000000.0f, 0.019998988136649132f, -1000000.0f,         //
       9.999999424161284e-19f, -1000000.0f, 1000000.0f, 0.014196070842444897f;
   const auto map = tendon::TendonMap<3, float>::create(R);
   ASSERT_TRUE(map.has_value());
-  const auto tda = TensionDistribution3f::create(*map, {14.196033477783203f, 141.9603271484375f}, {Algorithm::paper, 206});
+  const auto tda =
+      TensionDistribution3f::create(*map, {14.196033477783203f, 141.9603271484375f}, {Algorithm::paper, 206});
   ASSERT_TRUE(tda.has_value());
   const auto [st, r] = solve(*tda, Eigen::Vector3f(1.9483022237632569e-13f, -100000.0f, -100000000.0f));
   EXPECT_GE(r.alpha, 0.0f);
@@ -233,7 +234,7 @@ TEST(TdaFuzzFindings, SimplexHandingOverToAnInvalidInputKeepsZeroIterations) {
   // iterations = 0 (it had the simplex's pivot count).
   tendon::TendonMap<3, double>::RMatrix R;
   R << -9.9999999999999993e-41, 9.9999999999999993e-41, -9.9999999999999994e-37, 9.9999999999999993e-41,  //
-      -9.9999999999999994e-37, 9.9999999999999993e-41, 9.9999999999999993e-41, 9.9999999999999993e-41,     //
+      -9.9999999999999994e-37, 9.9999999999999993e-41, 9.9999999999999993e-41, 9.9999999999999993e-41,    //
       -9.9999999999999993e-41, 9.9999999999999993e-41, 9.9999999999999993e-41, -1.0000000000000001e-34;
   const auto map = tendon::TendonMap<3, double>::create(R);
   ASSERT_TRUE(map.has_value());
@@ -277,8 +278,8 @@ TEST(TdaR2, FloatAgreesWithDouble) {
     const auto td = TensionDistribution3d::create(md, {8.9, 178.0}, {alg, 13});
     const auto tf = TensionDistribution3f::create(mf, {8.9f, 178.0f}, {alg, 13});
     ASSERT_TRUE(td && tf);
-    for (const Eigen::Vector3d& tau : {Eigen::Vector3d(0.1, 1.0, -0.2), Eigen::Vector3d(11.3, -5.6, 11.3),
-                                       Eigen::Vector3d(-1.0, 2.0, 0.5)}) {
+    for (const Eigen::Vector3d& tau :
+         {Eigen::Vector3d(0.1, 1.0, -0.2), Eigen::Vector3d(11.3, -5.6, 11.3), Eigen::Vector3d(-1.0, 2.0, 0.5)}) {
       const auto [rd_st, rd] = solve(*td, tau);
       const auto [rf_st, rf] = solve(*tf, tau.cast<float>());
       EXPECT_EQ(rd_st, rf_st) << tendon::to_string(alg);
@@ -788,8 +789,8 @@ TEST(TdaBadLimits, AnUpperLimitNearOverflowIsRefused) {
   // status ok with f_0 clamped from infinity, so that R f was off by 1e36.
   using Tda = tendon::TensionDistribution<3, float>;
   LimitsStatus st = LimitsStatus::ok;
-  const auto tda = Tda::create(r2_map<float>(), {19.6107483f, std::numeric_limits<float>::max()}, {Algorithm::exact},
-                               &st);
+  const auto tda =
+      Tda::create(r2_map<float>(), {19.6107483f, std::numeric_limits<float>::max()}, {Algorithm::exact}, &st);
   EXPECT_FALSE(tda.has_value());
   EXPECT_EQ(st, LimitsStatus::not_finite);
   // The largest accepted f_max still gives exact answers there.

@@ -28,8 +28,8 @@ template <class T>
 class TdaRandom : public ::testing::Test {};
 
 using Shapes = ::testing::Types<Shape<1, double>, Shape<2, double>, Shape<3, double>, Shape<4, double>,
-                                Shape<5, double>, Shape<6, double>, Shape<1, float>, Shape<2, float>,
-                                Shape<3, float>, Shape<4, float>, Shape<5, float>, Shape<6, float>>;
+                                Shape<5, double>, Shape<6, double>, Shape<1, float>, Shape<2, float>, Shape<3, float>,
+                                Shape<4, float>, Shape<5, float>, Shape<6, float>>;
 TYPED_TEST_SUITE(TdaRandom, Shapes);
 
 // The reference costs far more than the solvers: a quarter of the default

@@ -32,11 +32,11 @@ class AllocationProbe {
 
 /// Runs statement with Eigen's malloc check armed and fails the test if any
 /// heap allocation happened meanwhile.
-#define TENDON_EXPECT_NO_ALLOCATION(statement)                                    \
-  do {                                                                            \
-    ::tendon_test::AllocationProbe tendon_probe_;                                 \
-    ::Eigen::internal::set_is_malloc_allowed(false);                              \
-    statement;                                                                    \
-    ::Eigen::internal::set_is_malloc_allowed(true);                               \
-    EXPECT_EQ(tendon_probe_.allocations(), 0u) << "allocated in: " #statement;    \
+#define TENDON_EXPECT_NO_ALLOCATION(statement)                                 \
+  do {                                                                         \
+    ::tendon_test::AllocationProbe tendon_probe_;                              \
+    ::Eigen::internal::set_is_malloc_allowed(false);                           \
+    statement;                                                                 \
+    ::Eigen::internal::set_is_malloc_allowed(true);                            \
+    EXPECT_EQ(tendon_probe_.allocations(), 0u) << "allocated in: " #statement; \
   } while (false)

@@ -15,6 +15,8 @@ std::uint64_t random_seed() noexcept;
 
 /// A generator seeded from the base seed and a per-test salt, so that each
 /// test draws its own reproducible stream.
-inline std::mt19937_64 make_rng(std::uint64_t salt) { return std::mt19937_64(random_seed() ^ (salt * 0x9E3779B97F4A7C15ull)); }
+inline std::mt19937_64 make_rng(std::uint64_t salt) {
+  return std::mt19937_64(random_seed() ^ (salt * 0x9E3779B97F4A7C15ull));
+}
 
 }  // namespace tendon_test

@@ -17,9 +17,9 @@ namespace tendon_test {
 
 template <int N, class Scalar>
 struct RandomMap {
-  Eigen::Matrix<Scalar, N, N + 1> R;       // [m]
-  Eigen::Matrix<Scalar, N + 1, 1> w;       // unit, all positive, R w = 0 (by SVD of R as stored)
-  double condition = 0.0;                  // of R, computed in double
+  Eigen::Matrix<Scalar, N, N + 1> R;  // [m]
+  Eigen::Matrix<Scalar, N + 1, 1> w;  // unit, all positive, R w = 0 (by SVD of R as stored)
+  double condition = 0.0;             // of R, computed in double
 };
 
 /// Draws a map whose null space direction has elements in [w_lo, 1] before
@@ -57,8 +57,7 @@ RandomMap<N, Scalar> random_map(std::mt19937_64& rng, double max_condition = 30.
 }
 
 #if defined(TENDON_TEST_COMPILED_SUPPORT)
-#define TENDON_TEST_RANDOM_MAP(N, S) \
-  extern template RandomMap<N, S> random_map<N, S>(std::mt19937_64&, double, double);
+#define TENDON_TEST_RANDOM_MAP(N, S) extern template RandomMap<N, S> random_map<N, S>(std::mt19937_64&, double, double);
 TENDON_TEST_RANDOM_MAP(1, double)
 TENDON_TEST_RANDOM_MAP(2, double)
 TENDON_TEST_RANDOM_MAP(3, double)

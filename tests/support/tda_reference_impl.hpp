@@ -33,8 +33,8 @@ TENDON_TEST_INLINE RangeAndNull range_and_null(const Eigen::MatrixXd& r, const E
 /// the least t, is the optimum of both stages of Problem 1 (an LP attains its
 /// optimum at a vertex, and the polygon is bounded because w > 0).
 /// feas_tol [N] is the slack allowed when testing a computed vertex.
-TENDON_TEST_INLINE ReferenceSolution reference_by_vertices(const Eigen::MatrixXd& r, const Eigen::VectorXd& tau, double f_min,
-                                               double f_max, double feas_tol) {
+TENDON_TEST_INLINE ReferenceSolution reference_by_vertices(const Eigen::MatrixXd& r, const Eigen::VectorXd& tau,
+                                                           double f_min, double f_max, double feas_tol) {
   const RangeAndNull vw = range_and_null(r, tau);
   const Eigen::Index m = vw.v.size();
   // Lines a * alpha + b * t = c.
@@ -89,7 +89,8 @@ TENDON_TEST_INLINE ReferenceSolution reference_by_vertices(const Eigen::MatrixXd
 
 /// The lower and upper bounds on t at a given alpha, L(alpha) and U(alpha),
 /// from the raw constraints: alpha is feasible iff L <= U.
-TENDON_TEST_INLINE std::pair<double, double> t_interval(const RangeAndNull& vw, double alpha, double f_min, double f_max) {
+TENDON_TEST_INLINE std::pair<double, double> t_interval(const RangeAndNull& vw, double alpha, double f_min,
+                                                        double f_max) {
   double lo = -std::numeric_limits<double>::infinity();
   double hi = std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < vw.v.size(); ++i) {
