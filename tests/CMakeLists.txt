@@ -23,6 +23,12 @@ function(tendon_add_test name)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Every class template of the core for N = 3 in float and double, compiled
+# once for the binaries that link it; their files include
+# support/instances.hpp, which keeps them from instantiating these again.
+add_library(tendon_test_instances OBJECT support/instances.cpp)
+target_link_libraries(tendon_test_instances PRIVATE tendon_test_support)
+
 # tendon_add_shape_objects(<test> <source> [libraries...]): <source> holds
 # the per-shape half of a typed suite's properties and is compiled once per
 # N = 1..6 (TENDON_TEST_SHAPE_N), one object each, linked into <test>: no
@@ -42,7 +48,10 @@ tendon_add_test(test_support test_support.cpp)
 tendon_add_test(test_map test_map.cpp map_properties.cpp)
 tendon_add_shape_objects(test_map map_shapes.cpp)
 # Both control laws, their configuration and their bad input.
-tendon_add_test(test_controllers test_controllers.cpp)
+tendon_add_test(test_controllers test_controllers.cpp test_controllers_bad_input.cpp)
+foreach(t test_map test_controllers)
+  target_link_libraries(${t} PRIVATE tendon_test_instances)
+endforeach()
 tendon_add_test(test_plant test_plant.cpp)
 target_link_libraries(test_plant PRIVATE tendon::sim)
 
@@ -91,6 +100,9 @@ tendon_add_test(test_tda test_tda.cpp)
 tendon_add_test(test_tda_random test_tda_random.cpp tda_properties.cpp)
 target_link_libraries(test_tda_random PRIVATE tendon_test_tda_reference)
 tendon_add_shape_objects(test_tda_random tda_shapes.cpp tendon_glpk)
+foreach(t test_tda test_tda_random)
+  target_link_libraries(${t} PRIVATE tendon_test_instances)
+endforeach()
 
 # The tda and tda-grid subcommands of tendon-sim.
 if(TARGET tendon-sim)

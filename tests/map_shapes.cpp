@@ -4,7 +4,8 @@
 //
 // Each object also instantiates TendonMap<N, float> and <N, double>
 // explicitly, so that every member compiles, not only those a test calls;
-// the members the properties use are instantiated here anyway.
+// the members the properties use are instantiated here anyway. N = 3 is
+// instantiated once for all test binaries, in support/instances.cpp.
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -22,8 +23,12 @@
 #error "compile with TENDON_TEST_SHAPE_N (1..6): tests/CMakeLists.txt does"
 #endif
 
+#if TENDON_TEST_SHAPE_N == 3
+#include "instances.hpp"
+#else
 template class tendon::TendonMap<TENDON_TEST_SHAPE_N, float>;
 template class tendon::TendonMap<TENDON_TEST_SHAPE_N, double>;
+#endif
 
 namespace tendon_test::map_properties {
 

@@ -5,6 +5,8 @@
 // Each object also instantiates TensionDistribution<N, float> and
 // <N, double> explicitly, so that every member compiles, not only those a
 // test calls; the members the properties use are instantiated here anyway.
+// N = 3 is instantiated once for all test binaries, in
+// support/instances.cpp.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -26,10 +28,14 @@
 #error "compile with TENDON_TEST_SHAPE_N (1..6): tests/CMakeLists.txt does"
 #endif
 
+#if TENDON_TEST_SHAPE_N == 3
+#include "instances.hpp"
+#else
 template class tendon::TensionDistribution<TENDON_TEST_SHAPE_N, float>;
 template class tendon::TensionDistribution<TENDON_TEST_SHAPE_N, double>;
 template struct tendon::TdaResult<TENDON_TEST_SHAPE_N, float>;
 template struct tendon::TdaResult<TENDON_TEST_SHAPE_N, double>;
+#endif
 #if TENDON_TEST_SHAPE_N == 1
 template struct tendon::TensionLimits<float>;
 template struct tendon::TensionLimits<double>;

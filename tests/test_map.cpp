@@ -9,7 +9,12 @@
 #include <tendon/presets.hpp>
 #include <tendon/tendon_map.hpp>
 
+#include "instances.hpp"
 #include "map_properties.hpp"
+
+// TendonMap<2, double> is instantiated in map_shapes.cpp (N = 2), linked
+// into this binary.
+extern template class tendon::TendonMap<2, double>;
 
 namespace {
 

@@ -15,6 +15,7 @@
 #include <tendon/tendon.hpp>
 
 #include "alloc_probe.hpp"
+#include "instances.hpp"
 #include "random.hpp"
 #include "tda_solve.hpp"
 

@@ -1,9 +1,10 @@
-// Randomized properties of TensionDistribution, N = 1..6 in double and
-// float, one typed suite: the exact, paper and simplex solvers against a
-// brute-force vertex reference and GLPK's simplex, the paper solver
-// against the transcribed Algorithm 2, the termination claims of section
-// 5.1, and no allocation. The bodies are in tda_shapes.cpp, compiled once
-// per N (tda_properties.hpp).
+// Randomized properties of TensionDistribution, one typed suite over
+// N = 1..6 in double and float (TdaRandom): the exact, paper and simplex
+// solvers against a brute-force vertex reference, the termination claims
+// of section 5.1, and no allocation; and the two double properties over the
+// double shapes (TdaRandomDouble): GLPK's simplex, and the paper solver
+// against the transcribed Algorithm 2. The bodies are in tda_shapes.cpp,
+// compiled once per N (tda_properties.hpp).
 #include <algorithm>
 #include <cstdint>
 #include <type_traits>
@@ -39,30 +40,6 @@ TYPED_TEST(TdaRandom, AllAlgorithmsMatchTheVertexReference) {
       TypeParam::salt(7000), std::max(1, tendon_test::random_cases() / 4));
 }
 
-// GLPK solves in double: its answer is a reference for the double solvers.
-// (The float solvers meet the double vertex reference above; on the float
-// maps, rounded from double, GLPK's own simplex reports failure for some
-// draws of N = 6.)
-TYPED_TEST(TdaRandom, AllAlgorithmsMatchGlpk) {
-  if constexpr (TypeParam::is_float) {
-    GTEST_SKIP() << "double only; float is checked against the vertex reference";
-  } else {
-    tendon_test::run_glpk_agreement<TypeParam::n, typename TypeParam::scalar>(
-        TypeParam::salt(7100), std::max(1, tendon_test::random_cases() / 20));
-  }
-}
-
-// The transcription's iterates are compared to 1e-9 of f_max: a double
-// property (a float solver's iterates carry float rounding).
-TYPED_TEST(TdaRandom, PaperSolverFollowsTheTranscribedAlgorithm2) {
-  if constexpr (TypeParam::is_float) {
-    GTEST_SKIP() << "double only: the iterates are compared to 1e-9 of f_max";
-  } else {
-    tendon_test::run_paper_transcription<TypeParam::n, typename TypeParam::scalar>(
-        TypeParam::salt(7300), std::max(1, tendon_test::random_cases() / 4));
-  }
-}
-
 TYPED_TEST(TdaRandom, PaperTerminatesBySecondIterationWhenFminIsZeroOrWIsEqual) {
   tendon_test::run_section_5_1_claims<TypeParam::n, typename TypeParam::scalar>(TypeParam::salt(7400),
                                                                                 tendon_test::random_cases());
@@ -70,6 +47,29 @@ TYPED_TEST(TdaRandom, PaperTerminatesBySecondIterationWhenFminIsZeroOrWIsEqual) 
 
 TYPED_TEST(TdaRandom, SolveAndCreateDoNotAllocate) {
   tendon_test::run_no_allocation<TypeParam::n, typename TypeParam::scalar>(TypeParam::salt(7200));
+}
+
+// The double-only properties run over the double shapes alone.
+template <class T>
+class TdaRandomDouble : public ::testing::Test {};
+using DoubleShapes = ::testing::Types<Shape<1, double>, Shape<2, double>, Shape<3, double>, Shape<4, double>,
+                                      Shape<5, double>, Shape<6, double>>;
+TYPED_TEST_SUITE(TdaRandomDouble, DoubleShapes);
+
+// GLPK solves in double: its answer is a reference for the double solvers.
+// (The float solvers meet the double vertex reference above; on the float
+// maps, rounded from double, GLPK's own simplex reports failure for some
+// draws of N = 6.)
+TYPED_TEST(TdaRandomDouble, AllAlgorithmsMatchGlpk) {
+  tendon_test::run_glpk_agreement<TypeParam::n, typename TypeParam::scalar>(
+      TypeParam::salt(7100), std::max(1, tendon_test::random_cases() / 20));
+}
+
+// The transcription's iterates are compared to 1e-9 of f_max: a double
+// property (a float solver's iterates carry float rounding).
+TYPED_TEST(TdaRandomDouble, PaperSolverFollowsTheTranscribedAlgorithm2) {
+  tendon_test::run_paper_transcription<TypeParam::n, typename TypeParam::scalar>(
+      TypeParam::salt(7300), std::max(1, tendon_test::random_cases() / 4));
 }
 
 }  // namespace
