@@ -28,7 +28,17 @@ add_executable(tendon-sim
   cmd_experiments.cpp
   cmd_tda.cpp
   cmd_tda_grid.cpp
-  cmd_faults.cpp)
+  cmd_faults.cpp
+  shapes.cpp)
+
+# The fixed-size work of map, tda and tda-grid, one source per N (shapes.hpp):
+# each N's map and solvers are instantiated once, in parallel, not in every
+# command's source.
+foreach(n RANGE 1 6)
+  set(TENDON_SHAPE_N ${n})
+  configure_file(shapes_n.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/shapes_${n}.cpp @ONLY)
+  target_sources(tendon-sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/shapes_${n}.cpp)
+endforeach()
 
 # The plotting script travels inside the program (it is fed to python3 on
 # stdin), so an installed tendon-sim needs no data files.

@@ -3,19 +3,18 @@
 #include <iostream>
 
 #include <Eigen/SVD>
-#include <tendon/tendon_map.hpp>
 
 #include "commands.hpp"
 #include "common.hpp"
 #include "json.hpp"
+#include "shapes.hpp"
 
 namespace tendon_cli {
 
 namespace {
 
-template <class Derived>
-double condition_number(const Eigen::MatrixBase<Derived>& r) {
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(r.template cast<double>()));
+double condition_number(const Eigen::MatrixXd& r) {
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(r);
   const auto& s = svd.singularValues();
   return s(0) / s(s.size() - 1);
 }
@@ -26,44 +25,43 @@ struct MapArgs {
   double f_min = -1.0;
 };
 
-template <int N>
 int run_map(const MapArgs& args, const MapSource& src) {
-  using Map = tendon::TendonMap<N, double>;
-  const Map map = build_map<Map>(src, radii_matrix<N>(src));
+  const MapFacts map = map_facts(src);
+  const int N = map.n;
+  const double min_f_max = args.f_min * map.w_ratio;  // TendonMap::min_f_max
   if (args.json) {
     nlohmann::json j;
     j["source"] = src.name;
     j["n"] = N;
     j["m"] = N + 1;
     j["units"] = {{"R", "m"}, {"pseudo_inverse", "1/m"}};
-    j["R"] = to_json(map.R());
-    j["W"] = to_json(map.W());
-    j["P"] = to_json(map.P());
-    j["P_inverse"] = to_json(map.P_inverse());
-    j["pseudo_inverse"] = to_json(map.pseudo_inverse());
-    j["RRt"] = to_json(map.RRt());
-    j["condition_number"] = condition_number(map.R());
-    j["w_ratio"] = map.w_ratio();
-    if (args.f_min >= 0.0) j["min_f_max"] = {{"f_min", args.f_min}, {"f_max", map.min_f_max(args.f_min)}};
+    j["R"] = to_json(map.R);
+    j["W"] = to_json(map.W);
+    j["P"] = to_json(map.P);
+    j["P_inverse"] = to_json(map.P_inverse);
+    j["pseudo_inverse"] = to_json(map.pseudo_inverse);
+    j["RRt"] = to_json(map.RRt);
+    j["condition_number"] = condition_number(map.R);
+    j["w_ratio"] = map.w_ratio;
+    if (args.f_min >= 0.0) j["min_f_max"] = {{"f_min", args.f_min}, {"f_max", min_f_max}};
     j["controllable"] = true;
     j["status"] = tendon::to_string(tendon::MapStatus::ok);
     std::cout << j.dump(2) << "\n";
     return 0;
   }
   std::cout << "tendon map '" << src.name << "': " << N << " joints, " << N + 1 << " tendons\n\n"
-            << format_matrix("R [m] (rows: joints, columns: tendons)", map.R(), 5) << "\n"
-            << format_matrix("W (unit, all-positive null space of R)", map.W(), 5) << "\n"
-            << format_matrix("P^-1 = [R^+ W^T]", map.P_inverse(), 3) << "\n"
-            << format_matrix("R^+ [1/m]", map.pseudo_inverse(), 3) << "\n";
+            << format_matrix("R [m] (rows: joints, columns: tendons)", map.R, 5) << "\n"
+            << format_matrix("W (unit, all-positive null space of R)", map.W, 5) << "\n"
+            << format_matrix("P^-1 = [R^+ W^T]", map.P_inverse, 3) << "\n"
+            << format_matrix("R^+ [1/m]", map.pseudo_inverse, 3) << "\n";
   char buf[200];
-  std::snprintf(buf, sizeof buf, "existence ratio of (15), max w_i / w_j: %.4f\n", map.w_ratio());
+  std::snprintf(buf, sizeof buf, "existence ratio of (15), max w_i / w_j: %.4f\n", map.w_ratio);
   std::cout << buf;
   if (args.f_min >= 0.0) {
-    std::snprintf(buf, sizeof buf, "smallest f_max for f_min = %.3f N: %.3f N\n", args.f_min,
-                  map.min_f_max(args.f_min));
+    std::snprintf(buf, sizeof buf, "smallest f_max for f_min = %.3f N: %.3f N\n", args.f_min, min_f_max);
     std::cout << buf;
   }
-  std::snprintf(buf, sizeof buf, "condition number of R: %.3f\n", condition_number(map.R()));
+  std::snprintf(buf, sizeof buf, "condition number of R: %.3f\n", condition_number(map.R));
   std::cout << buf << "tendon-controllable: yes (status ok)\n";
   return 0;
 }
@@ -79,7 +77,7 @@ void add_map_command(CLI::App& app, int& exit_code) {
       ->check(CLI::NonNegativeNumber);
   cmd->callback([args, &exit_code] {
     const MapSource src = load_map(args->map);
-    exit_code = with_joints(src.n(), [&](auto n) { return run_map<decltype(n)::value>(*args, src); });
+    exit_code = run_map(*args, src);
   });
 }
 

@@ -1,5 +1,6 @@
 // tendon-sim tda: tension distribution of torque rows read from stdin or a
 // file, one CSV row out per row in, in order.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,49 +10,15 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "common.hpp"
 #include "csv.hpp"
+#include "shapes.hpp"
 #include "tda_cli.hpp"
 
 namespace tendon_cli {
-
-std::map<std::string, tendon::Algorithm> algorithms() {
-  std::map<std::string, tendon::Algorithm> m;
-  for (tendon::Algorithm a : {tendon::Algorithm::exact, tendon::Algorithm::paper, tendon::Algorithm::simplex})
-    m[tendon::to_string(a)] = a;
-  return m;
-}
-
-std::string describe_limits_fault(tendon::LimitsStatus status, double f_min, double f_max, double w_ratio) {
-  char buf[400];
-  switch (status) {
-    case tendon::LimitsStatus::not_finite:
-      std::snprintf(buf, sizeof buf, "tension limits refused (not_finite): --fmin and --fmax must be finite numbers");
-      break;
-    case tendon::LimitsStatus::negative_f_min:
-      std::snprintf(buf, sizeof buf,
-                    "tension limits refused (negative_f_min): --fmin must be at least 0 N (a tendon cannot push), "
-                    "got %g N",
-                    f_min);
-      break;
-    case tendon::LimitsStatus::f_min_not_below_f_max:
-      std::snprintf(buf, sizeof buf,
-                    "tension limits refused (f_min_not_below_f_max): --fmin (%g N) must be below --fmax (%g N)", f_min,
-                    f_max);
-      break;
-    case tendon::LimitsStatus::breaks_condition_15:
-      std::snprintf(buf, sizeof buf,
-                    "tension limits refused (breaks_condition_15): condition (15) needs f_max / f_min >= "
-                    "max w_i / w_j = %.6g for this map; with --fmin %g N the smallest allowed --fmax is %.6g N, "
-                    "got %g N",
-                    w_ratio, f_min, f_min * w_ratio, f_max);
-      break;
-    case tendon::LimitsStatus::ok: std::snprintf(buf, sizeof buf, "tension limits accepted"); break;
-  }
-  return buf;
-}
 
 namespace {
 
@@ -90,15 +57,9 @@ bool parse_row(const std::string& line, int n, double* out) {
   return count == n;
 }
 
-template <int N>
 int run_tda(const TdaArgs& args, const MapSource& src) {
-  using Map = tendon::TendonMap<N, double>;
-  using Tda = tendon::TensionDistribution<N, double>;
-  const Map map = build_map<Map>(src, radii_matrix<N>(src));
-  require_limits(map, args.f_min, args.f_max);
-  const auto tda = Tda::create(map, {args.f_min, args.f_max}, {algorithms().at(args.algorithm), args.max_iterations});
-  if (!tda) throw UsageError("tension limits refused");
-
+  const auto tda = make_tda(src, args.f_min, args.f_max, {algorithms().at(args.algorithm), args.max_iterations});
+  const int N = tda->n();
   std::ifstream file;
   std::istream* in = &std::cin;
   if (!args.input.empty()) {
@@ -109,15 +70,17 @@ int run_tda(const TdaArgs& args, const MapSource& src) {
   CsvWriter csv(std::cout, 10);
   csv.row(indexed("f", N + 1), "alpha", "t", "iterations", "status");
   std::string line;
-  typename Tda::Result r;
+  std::vector<double> tau(static_cast<std::size_t>(N));
+  Eigen::VectorXd f(N + 1);
+  double alpha = 0.0, t = 0.0;
+  int iterations = 0;
   while (std::getline(*in, line)) {
-    typename Tda::JointVector tau;
     if (!parse_row(line, N, tau.data())) {
       // Not N finite numbers: the solver's own safe output, invalid_input.
-      tau.setConstant(std::numeric_limits<double>::quiet_NaN());
+      std::fill(tau.begin(), tau.end(), std::numeric_limits<double>::quiet_NaN());
     }
-    const tendon::SolveStatus status = tda->solve(tau, r);
-    csv.row(r.f, r.alpha, r.t, r.iterations, tendon::to_string(status));
+    const tendon::SolveStatus status = tda->solve(tau.data(), f.data(), alpha, t, iterations);
+    csv.row(f, alpha, t, iterations, tendon::to_string(status));
   }
   csv.flush();
   return 0;
@@ -143,7 +106,7 @@ void add_tda_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--input", args->input, "Read torque rows from this file instead of stdin");
   cmd->callback([args, &exit_code] {
     const MapSource src = load_map(args->map);
-    exit_code = with_joints(src.n(), [&](auto n) { return run_tda<decltype(n)::value>(*args, src); });
+    exit_code = run_tda(*args, src);
   });
 }
 

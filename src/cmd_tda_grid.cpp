@@ -4,7 +4,6 @@
 // algorithm with caps 1-4 and through the exact solver.
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -15,7 +14,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "json.hpp"
-#include "tda_cli.hpp"
+#include "shapes.hpp"
 
 namespace tendon_cli {
 
@@ -36,66 +35,9 @@ struct GridArgs {
   bool json = false;
 };
 
-struct RunStats {
-  std::string algorithm;
-  int cap = 0;  // 0: not the paper algorithm
-  long long points = 0, outside = 0, scaled = 0, iterations = 0;
-  int max_iterations_used = 0;
-  double max_tension = -INFINITY, min_tension = INFINITY;
-  double seconds = 0.0;
-};
-
-template <int N>
-RunStats run_grid(const tendon::TensionDistribution<N, double>& tda, const std::vector<double>& values,
-                  long long points, double tolerance, const std::string& label, bool progress_tty) {
-  using Tda = tendon::TensionDistribution<N, double>;
-  RunStats s;
-  s.algorithm = tendon::to_string(tda.settings().algorithm);
-  s.cap = tda.settings().algorithm == tendon::Algorithm::paper ? tda.settings().max_iterations : 0;
-  const double f_min = tda.limits().f_min - tolerance;
-  const double f_max = tda.limits().f_max + tolerance;
-  const int k = static_cast<int>(values.size());
-  int idx[static_cast<std::size_t>(N)] = {};
-  typename Tda::JointVector tau;
-  for (int j = 0; j < N; ++j) tau(j) = values[0];
-  typename Tda::Result r;
-  const long long report_every = points / 20 + 1;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (long long p = 0; p < points; ++p) {
-    static_cast<void>(tda.solve(tau, r));
-    const double hi = r.f.maxCoeff();
-    const double lo = r.f.minCoeff();
-    s.outside += (hi > f_max || lo < f_min) ? 1 : 0;
-    s.scaled += r.alpha < 1.0 ? 1 : 0;
-    s.iterations += r.iterations;
-    if (r.iterations > s.max_iterations_used) s.max_iterations_used = r.iterations;
-    if (hi > s.max_tension) s.max_tension = hi;
-    if (lo < s.min_tension) s.min_tension = lo;
-    // Odometer over the grid: the last joint fastest.
-    for (int j = N - 1; j >= 0; --j) {
-      if (++idx[j] < k) {
-        tau(j) = values[static_cast<std::size_t>(idx[j])];
-        break;
-      }
-      idx[j] = 0;
-      tau(j) = values[0];
-    }
-    if (progress_tty && (p + 1) % report_every == 0)
-      std::fprintf(stderr, "\rtda-grid: %s: %3d%%", label.c_str(), static_cast<int>(100 * (p + 1) / points));
-  }
-  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  s.points = points;
-  if (progress_tty) std::fprintf(stderr, "\r");
-  std::fprintf(stderr, "tda-grid: %s: %lld points in %.3f s\n", label.c_str(), points, s.seconds);
-  return s;
-}
-
-template <int N>
 int run_tda_grid(const GridArgs& args, const MapSource& src) {
-  using Map = tendon::TendonMap<N, double>;
-  using Tda = tendon::TensionDistribution<N, double>;
-  const Map map = build_map<Map>(src, radii_matrix<N>(src));
-  require_limits(map, args.f_min, args.f_max);
+  require_map_and_limits(src, args.f_min, args.f_max);
+  const int N = src.n();
   if (!(args.step > 0.0) || !std::isfinite(args.step)) throw UsageError("--step must be a positive number");
   if (!(args.tolerance >= 0.0) || !std::isfinite(args.tolerance)) throw UsageError("--tolerance must be >= 0 N");
   if (!std::isfinite(args.from) || !std::isfinite(args.to) || args.to < args.from)
@@ -115,13 +57,12 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
   const long long points = static_cast<long long>(points_d + 0.5);
   const bool tty = isatty(2) != 0;
 
-  std::vector<RunStats> runs;
-  for (int cap = 1; cap <= 4; ++cap) {
-    const auto tda = Tda::create(map, {args.f_min, args.f_max}, {tendon::Algorithm::paper, cap});
-    runs.push_back(run_grid<N>(*tda, values, points, args.tolerance, "paper, cap " + std::to_string(cap), tty));
-  }
-  const auto exact = Tda::create(map, {args.f_min, args.f_max}, {tendon::Algorithm::exact});
-  runs.push_back(run_grid<N>(*exact, values, points, args.tolerance, "exact", tty));
+  std::vector<GridStats> runs;
+  for (int cap = 1; cap <= 4; ++cap)
+    runs.push_back(run_grid(src, args.f_min, args.f_max, {tendon::Algorithm::paper, cap}, values, points,
+                            args.tolerance, "paper, cap " + std::to_string(cap), tty));
+  runs.push_back(
+      run_grid(src, args.f_min, args.f_max, {tendon::Algorithm::exact}, values, points, args.tolerance, "exact", tty));
 
   if (args.json) {
     nlohmann::json j;
@@ -133,7 +74,7 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
                  {"unit", args.unit}, {"per_joint", k}, {"joints", N}};
     j["outside_tolerance"] = args.tolerance;
     j["runs"] = nlohmann::json::array();
-    for (const RunStats& s : runs) {
+    for (const GridStats& s : runs) {
       nlohmann::json r;
       r["algorithm"] = s.algorithm;
       if (s.cap > 0) {
@@ -165,7 +106,7 @@ int run_tda_grid(const GridArgs& args, const MapSource& src) {
   std::snprintf(buf, sizeof buf, "%-9s %4s %12s %11s %11s %10s %8s %7s %9s\n", "algorithm", "cap", "outside[%]",
                 "max f [N]", "min f [N]", "scaled[%]", "mean it", "max it", "seconds");
   std::cout << buf;
-  for (const RunStats& s : runs) {
+  for (const GridStats& s : runs) {
     const std::string cap = s.cap > 0 ? std::to_string(s.cap) : "-";
     std::snprintf(buf, sizeof buf, "%-9s %4s %12.5f %11.3f %11.3f %10.4f %8.4f %7d %9.3f\n", s.algorithm.c_str(),
                   cap.c_str(), 100.0 * static_cast<double>(s.outside) / static_cast<double>(s.points), s.max_tension,
@@ -199,7 +140,7 @@ void add_tda_grid_command(CLI::App& app, int& exit_code) {
   cmd->add_flag("--json", args->json, "Print one JSON object instead of the table");
   cmd->callback([args, &exit_code] {
     const MapSource src = load_map(args->map);
-    exit_code = with_joints(src.n(), [&](auto n) { return run_tda_grid<decltype(n)::value>(*args, src); });
+    exit_code = run_tda_grid(*args, src);
   });
 }
 
