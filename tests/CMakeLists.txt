@@ -75,6 +75,10 @@ tendon_add_test(test_closed_loop test_closed_loop.cpp)
 target_link_libraries(test_closed_loop PRIVATE tendon_experiments)
 tendon_add_test(test_faults test_faults.cpp)
 target_link_libraries(test_faults PRIVATE tendon_experiments)
+# Gain design (gain_design.hpp), against the paper's formulas, the
+# experiments' gain rules and the simulated R2 finger.
+tendon_add_test(test_gain_design test_gain_design.cpp)
+target_link_libraries(test_gain_design PRIVATE tendon_experiments)
 
 # The program prints the default plant.
 if(TARGET tendon-sim)

@@ -2,7 +2,8 @@
 /// \file
 /// Every status of the library and its name. Errors are values, never
 /// exceptions. Configuration errors (MapStatus, LimitsStatus,
-/// ControllerConfigStatus), returned once by a create(), are kept apart
+/// ControllerConfigStatus), returned once by a create(), and the inputs of
+/// the start-up gain design (GainDesignStatus) are kept apart
 /// from the per-cycle outcomes of a solve (SolveStatus) or a controller
 /// tick (ControlStatus), each returned by its call and stored nowhere else.
 
@@ -46,6 +47,24 @@ enum class ControllerConfigStatus {
   bad_voltage_limit,         ///< u_max <= 0
   bad_period,                ///< dt <= 0
   bad_fault_limits,          ///< a reading limit or the fault decay time <= 0, or the integrator limit < 0
+};
+
+/// Why design_gains() refused its inputs (gain_design.hpp), the first bad
+/// one in this order.
+enum class GainDesignStatus {
+  ok,
+  not_finite,                     ///< an actuator, stiffness or target value is NaN or infinite
+  dc_gain_not_positive,           ///< G(0) <= 0
+  tendon_stiffness_not_positive,  ///< k_t <= 0
+  mechanical_pole_not_positive,   ///< the actuator's slow pole <= 0
+  electrical_pole_negative,       ///< the actuator's fast pole < 0 (0 means unknown)
+  stiffness_not_positive,         ///< some K_j <= 0
+  pole_not_positive,              ///< some wanted joint pole <= 0
+  internal_pole_negative,         ///< the wanted internal-tension pole < 0 (0 means k_pi = the tendon-space k_p)
+  kd_negative,                    ///< k_d < 0 (0 means G(0)^-1)
+  sample_rate_not_positive,       ///< sample rate <= 0
+  margin_not_positive,            ///< loop separation, mechanical margin or largest pole x dt <= 0
+  out_of_range,                   ///< a gain or pole of the design overflows Scalar or underflows to zero
 };
 
 /// Outcome of one controller tick.
@@ -103,6 +122,26 @@ constexpr const char* to_string(ControllerConfigStatus s) noexcept {
     case ControllerConfigStatus::bad_voltage_limit: return "bad_voltage_limit";
     case ControllerConfigStatus::bad_period: return "bad_period";
     case ControllerConfigStatus::bad_fault_limits: return "bad_fault_limits";
+  }
+  return "unknown";
+}
+
+/// \copydoc to_string(MapStatus)
+constexpr const char* to_string(GainDesignStatus s) noexcept {
+  switch (s) {
+    case GainDesignStatus::ok: return "ok";
+    case GainDesignStatus::not_finite: return "not_finite";
+    case GainDesignStatus::dc_gain_not_positive: return "dc_gain_not_positive";
+    case GainDesignStatus::tendon_stiffness_not_positive: return "tendon_stiffness_not_positive";
+    case GainDesignStatus::mechanical_pole_not_positive: return "mechanical_pole_not_positive";
+    case GainDesignStatus::electrical_pole_negative: return "electrical_pole_negative";
+    case GainDesignStatus::stiffness_not_positive: return "stiffness_not_positive";
+    case GainDesignStatus::pole_not_positive: return "pole_not_positive";
+    case GainDesignStatus::internal_pole_negative: return "internal_pole_negative";
+    case GainDesignStatus::kd_negative: return "kd_negative";
+    case GainDesignStatus::sample_rate_not_positive: return "sample_rate_not_positive";
+    case GainDesignStatus::margin_not_positive: return "margin_not_positive";
+    case GainDesignStatus::out_of_range: return "out_of_range";
   }
   return "unknown";
 }

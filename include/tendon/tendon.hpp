@@ -11,3 +11,4 @@
 #include "tendon/controller.hpp"
 #include "tendon/joint_space_controller.hpp"
 #include "tendon/tendon_space_controller.hpp"
+#include "tendon/gain_design.hpp"
