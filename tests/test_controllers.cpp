@@ -172,6 +172,49 @@ TEST(Controllers, CommandsSaturateAtTheRatedVoltage) {
   EXPECT_DOUBLE_EQ(b.u.cwiseAbs().maxCoeff(), 0.5);
 }
 
+// The command beyond u_max, limited: scaled as a whole (the default; its
+// direction kept) or clamped motor by motor, against the same tick run
+// with no voltage limit in reach.
+template <class C, class Config>
+void expect_saturation_modes(const Tda& tda, Config cfg) {
+  Input in;
+  in.tension << 150, 5, 150, 5;
+  Reference r;
+  r.mode = ControlMode::stiffness;
+  r.q_d << 0.5, -1.0, 1.5;
+  Output free_run, scaled, clamped;
+  cfg.safety.u_max = 1e9;
+  (void)C::create(tda, cfg)->update(in, r, free_run);
+  const Eigen::Vector4d u0 = free_run.u;
+  ASSERT_EQ(free_run.saturated, 0);
+  const double u_max = 0.25 * u0.cwiseAbs().maxCoeff();
+  ASSERT_GT(u0.cwiseAbs().minCoeff(), 0.0);
+  cfg.safety.u_max = u_max;
+  EXPECT_EQ(cfg.safety.saturation, tendon::Saturation::scale);  // the default
+  (void)C::create(tda, cfg)->update(in, r, scaled);
+  cfg.safety.saturation = tendon::Saturation::clamp;
+  (void)C::create(tda, cfg)->update(in, r, clamped);
+  const Eigen::Vector4d want_scaled = u0 * (u_max / u0.cwiseAbs().maxCoeff());
+  const Eigen::Vector4d want_clamped = u0.cwiseMax(-u_max).cwiseMin(u_max);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(scaled.u(i), want_scaled(i), 1e-12 * u_max) << i;
+    EXPECT_DOUBLE_EQ(clamped.u(i), want_clamped(i)) << i;
+  }
+  const int beyond = static_cast<int>((u0.cwiseAbs().array() > u_max).count());
+  EXPECT_EQ(scaled.saturated, beyond);
+  EXPECT_EQ(clamped.saturated, beyond);
+  EXPECT_LE(scaled.u.cwiseAbs().maxCoeff(), u_max);
+  // Clamping turns the command's direction; scaling does not.
+  EXPECT_GT((clamped.u.normalized() - u0.normalized()).norm(), 1e-3);
+  EXPECT_LT((scaled.u.normalized() - u0.normalized()).norm(), 1e-12);
+}
+
+TEST(Controllers, SaturationScalesTheWholeCommandOrClampsEachMotor) {
+  const Tda tda = r2_tda();
+  expect_saturation_modes<Js>(tda, js_config());
+  expect_saturation_modes<Ts>(tda, ts_config());
+}
+
 TEST(Controllers, TorqueModeUsesTheReferenceTorque) {
   const Tda tda = r2_tda();
   auto js = *Js::create(tda, js_config());

@@ -23,10 +23,32 @@ struct StiffnessSettings {
   Scalar integrator_limit = Scalar(0);  ///< bound on each joint's integral torque [N·m]
 };
 
+/// How a command beyond the rated voltage is brought back within it.
+enum class Saturation {
+  /// The whole command vector scaled by u_max / max_i |u_i| (the voltage
+  /// analogue of the TDA's alpha): its direction is kept, so under the
+  /// joint-space law u~ = P^-T u is scaled uniformly and (35) stays decoupled.
+  scale,
+  /// Each motor's command clamped on its own: the other motors keep their
+  /// full command, which turns the command's direction.
+  clamp,
+};
+
 /// Limits and fault handling every law shares (docs/faults.md).
 template <class Scalar = double>
 struct SafetySettings {
   Scalar u_max = Scalar(0);                   ///< rated voltage: every command within [-u_max, u_max] [V]
+  Saturation saturation = Saturation::scale;  ///< how a command beyond u_max (or drive_limit) is limited
+  /// The amplifier's current limit as the voltage across the winding,
+  /// i_max R [V]; 0: none. The motor current is about (u - e) / R with the
+  /// back-EMF e = back_emf * xdot (the electrical pole is far above the
+  /// rate). Under Saturation::scale the whole command is scaled by the
+  /// largest factor <= 1 that keeps every driving motor's u - e within
+  /// +-drive_limit, so that the amplifier does not cut one motor's current
+  /// alone, which would turn the command's direction as a clamp does. The
+  /// command is only ever scaled, never shifted by the modelled back-EMF.
+  Scalar drive_limit = Scalar(0);
+  Scalar back_emf = Scalar(0);                ///< back-EMF per tendon velocity, K_e / rho [V·s/m] (with drive_limit)
   Scalar max_tension_reading = Scalar(1000);  ///< a tension reading beyond +-this is a sensor fault [N]
   Scalar max_velocity_reading = Scalar(10);   ///< an actuator velocity beyond +-this is a sensor fault [m/s]
   Scalar max_angle_reading = Scalar(10);      ///< an angle (or q_d) beyond +-this is a sensor (reference) fault [rad]
@@ -69,7 +91,7 @@ struct ControllerOutput {
       Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max] [N]
   Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< requested torque before the TDA [N·m]
   TdaResult<N, Scalar> tda{};                                               ///< the TDA's solution for tau_d
-  int saturated = 0;                                                        ///< commands clamped at u_max this tick
+  int saturated = 0;  ///< motor commands beyond u_max or drive_limit before limiting (scaled or clamped) this tick
 };
 
 /// A torque controller: per tick, the readings and the reference in, motor

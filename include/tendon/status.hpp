@@ -44,7 +44,7 @@ enum class ControllerConfigStatus {
   kp_not_positive,           ///< a torque (joint space) or tension (tendon space) gain k_p <= 0: that loop would be off
   kp_internal_not_positive,  ///< joint space: k_pi <= 0, nothing would hold the internal tension
   negative_gain,             ///< k_d, K, k_i, the lock gain or the slack-guard gain below zero
-  bad_voltage_limit,         ///< u_max <= 0
+  bad_voltage_limit,         ///< u_max <= 0, or drive_limit or back_emf < 0
   bad_period,                ///< dt <= 0
   bad_fault_limits,          ///< a reading limit or the fault decay time <= 0, or the integrator limit < 0
 };

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "tendon/detail/numeric.hpp"
 #include "tendon/status.hpp"
@@ -41,6 +42,8 @@ class ControllerCore {
                               s.fault_decay_time,
                               s.lock_gain,
                               s.slack_guard_gain,
+                              s.drive_limit,
+                              s.back_emf,
                               c.dt};
     for (Scalar v : scalars)
       if (!std::isfinite(v)) return ControllerConfigStatus::not_finite;
@@ -49,6 +52,7 @@ class ControllerCore {
         k.stiffness.minCoeff() < Scalar(0))
       return ControllerConfigStatus::negative_gain;
     if (!(s.u_max > Scalar(0))) return ControllerConfigStatus::bad_voltage_limit;
+    if (s.drive_limit < Scalar(0) || s.back_emf < Scalar(0)) return ControllerConfigStatus::bad_voltage_limit;
     if (!(c.dt > Scalar(0))) return ControllerConfigStatus::bad_period;
     if (!(s.max_tension_reading > Scalar(0)) || !(s.max_velocity_reading > Scalar(0)) ||
         !(s.max_angle_reading > Scalar(0)) || !(s.fault_decay_time > Scalar(0)) || k.integrator_limit < Scalar(0))
@@ -175,10 +179,10 @@ class ControllerCore {
     return r.f.cwiseMax(limits.f_min).cwiseMin(limits.f_max);
   }
 
-  /// Adds the damping -k_d xdot and the slack guard to out.u, clamps it to
-  /// the rated voltage, records it as the last good command, advances the
-  /// integrator (on normal ticks, while neither the voltage nor the TDA
-  /// saturates, so it cannot wind up) and returns the status of the tick.
+  /// Adds the damping -k_d xdot and the slack guard to out.u, limits it to
+  /// the rated voltage (scaled or clamped, SafetySettings::saturation), records it as the last good command, advances
+  /// the integrator (on normal ticks, while neither the voltage nor the TDA saturates, so it cannot wind up) and
+  /// returns the status of the tick.
   template <class Config, class Input, class Reference, class Output>
   ControlStatus finish(const Config& c, const Input& in, const Reference& ref, Scalar f_min, SolveStatus solve,
                        Tick tick, Output& out) noexcept {
@@ -195,15 +199,32 @@ class ControllerCore {
       if (tick != Tick::normal) return fault_status_;
       return all_finite(out.tau_d) ? ControlStatus::sensor_fault : ControlStatus::reference_fault;
     }
-    for (int i = 0; i < N + 1; ++i) {
-      if (out.u(i) > s.u_max) {
-        out.u(i) = s.u_max;
-        ++out.saturated;
-      } else if (out.u(i) < -s.u_max) {
-        out.u(i) = -s.u_max;
-        ++out.saturated;
+    // (Saturation is declared in controller.hpp, after this header.)
+    const bool scale = s.saturation != std::decay_t<decltype(s.saturation)>::clamp;
+    bool limited[static_cast<std::size_t>(N) + 1] = {};
+    if (scale && s.drive_limit > Scalar(0)) {
+      // The largest c <= 1 with |c u_i - e_i| <= drive_limit for every
+      // motor that drives (current along u_i), e = back_emf * xdot: the
+      // current-limit analogue of alpha. The command is only scaled, never
+      // shifted by the modelled back-EMF, so an error in that model cannot
+      // feed velocity back positively. (A braking current beyond the limit,
+      // |e_i| > drive_limit, is not reachable by scaling; the amplifier
+      // clamps it. Under Saturation::clamp the amplifier clamps every motor
+      // on its own, as without drive_limit.)
+      Scalar factor = Scalar(1);
+      for (int i = 0; i < N + 1; ++i) {
+        const Scalar e = s.back_emf * in.actuator_velocity(i);
+        const Scalar u = out.u(i);
+        Scalar room = Scalar(1);
+        if (u > Scalar(0) && u - e > s.drive_limit) room = (s.drive_limit + e) / u;
+        if (u < Scalar(0) && e - u > s.drive_limit) room = (s.drive_limit - e) / -u;
+        if (room < Scalar(1)) limited[i] = true;
+        factor = std::min(factor, room);
       }
+      if (factor < Scalar(1)) out.u *= std::max(factor, Scalar(0));
     }
+    limit(out.u, s.u_max, scale, limited);
+    for (int i = 0; i < N + 1; ++i) out.saturated += limited[i] ? 1 : 0;
     last_u_ = out.u;
     if (tick != Tick::normal) return fault_status_;
     if (ref.mode == ControlMode::stiffness && c.stiffness.ki > Scalar(0) && out.saturated == 0 &&
@@ -245,6 +266,25 @@ class ControllerCore {
     if (!all_finite(v)) v = last_u_ * hold_decay_;
     u = v.cwiseMax(-c.safety.u_max).cwiseMin(c.safety.u_max);
     last_u_ = u;
+  }
+
+  // Brings v within +-bound: one factor for every element (scale) or each
+  // element clamped on its own; marks the elements that were beyond it.
+  // The clamp after scaling only takes off the rounding of the product.
+  static void limit(TendonVector& v, Scalar bound, bool scale, bool* marked) noexcept {
+    Scalar peak = Scalar(0);
+    bool any = false;
+    for (int i = 0; i < N + 1; ++i) {
+      const Scalar a = std::abs(v(i));
+      if (a > bound) {
+        marked[i] = true;
+        any = true;
+      }
+      peak = std::max(peak, a);
+    }
+    if (!any) return;
+    if (scale) v *= bound / peak;
+    v = v.cwiseMax(-bound).cwiseMin(bound);
   }
 
   static bool within(Scalar v, Scalar limit) noexcept { return std::abs(v) <= limit; }  // false for NaN too
