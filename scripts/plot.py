@@ -1,6 +1,6 @@
 # Plots of the tendon-sim experiments (matplotlib). tendon-sim passes this
 # script to /usr/bin/python3 on stdin; it can also be run by hand:
-#   /usr/bin/python3 scripts/plot.py compare out/step_joint.csv out/step_tendon.csv out
+#   /usr/bin/python3 scripts/plot.py compare out/step_joint.csv out/step_tendon.csv out [JOINT,NAMES FINGER]
 #   /usr/bin/python3 scripts/plot.py torque-ramp out/torque_ramp.csv out 4.4 36
 import csv
 import math
@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-JOINTS = ["yaw", "proximal", "medial"]
+JOINTS = ["yaw", "proximal", "medial"]  # the R2 index finger's, when no names are given
 
 
 def read(path):
@@ -23,11 +23,13 @@ def deg(v):
     return [x * 180.0 / math.pi for x in v]
 
 
-def compare(joint_csv, tendon_csv, outdir):
+def compare(joint_csv, tendon_csv, outdir, names=None, finger="r2-index"):
     js, ts = read(joint_csv), read(tendon_csv)
+    n = sum(1 for k in js if k.startswith("qref"))
+    joints = names.split(",") if names else JOINTS[:n]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, data, title in ((axes[0], ts, "tendon space (20)(21)"), (axes[1], js, "joint space (30)")):
-        for j, name in enumerate(JOINTS):
+        for j, name in enumerate(joints):
             line, = ax.plot(data["t"], deg(data["q%d" % j]), label=name)
             ax.plot(data["t"], deg(data["qref%d" % j]), "--", color=line.get_color(), linewidth=0.8)
         ax.set_title(title)
@@ -35,17 +37,20 @@ def compare(joint_csv, tendon_csv, outdir):
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("joint angle [deg]")
     axes[1].legend(loc="center right")
-    fig.suptitle("Step to q = (0, 45, 90) deg and back (dashed: reference)")
+    target = ", ".join("%g" % round(deg([js["qref%d" % j][0]])[0], 2) for j in range(n))
+    fig.suptitle("%s: step to q = (%s) deg and back (dashed: reference)" % (finger, target))
     fig.tight_layout()
     fig.savefig(outdir + "/step_compare.png", dpi=120)
 
+    # One joint under both laws: the second (R2's proximal), or the only one.
+    k = 1 if n > 1 else 0
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(ts["t"], deg(ts["q1"]), label="tendon space")
-    ax.plot(js["t"], deg(js["q1"]), label="joint space")
-    ax.plot(js["t"], deg(js["qref1"]), "k--", linewidth=0.8, label="reference")
+    ax.plot(ts["t"], deg(ts["q%d" % k]), label="tendon space")
+    ax.plot(js["t"], deg(js["q%d" % k]), label="joint space")
+    ax.plot(js["t"], deg(js["qref%d" % k]), "k--", linewidth=0.8, label="reference")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("proximal joint angle [deg]")
-    ax.set_title("Proximal joint under both laws")
+    ax.set_ylabel("%s joint angle [deg]" % joints[k])
+    ax.set_title("%s joint under both laws" % joints[k].capitalize())
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()
@@ -78,7 +83,7 @@ def torque_ramp(path, outdir, f_min, f_max):
 
 if __name__ == "__main__":
     if sys.argv[1] == "compare":
-        compare(sys.argv[2], sys.argv[3], sys.argv[4])
+        compare(sys.argv[2], sys.argv[3], sys.argv[4], *sys.argv[5:7])
     elif sys.argv[1] == "torque-ramp":
         torque_ramp(sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5]))
     else:

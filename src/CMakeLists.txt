@@ -1,15 +1,49 @@
 # tendon_experiments: the paper's experiments (section 8), the fault
 # scenarios and the closed-loop analysis they are checked against, on the
-# simulated finger. The program is built on it and the tests link it, so
-# it is built whenever either is; it needs neither CLI11 nor JSON.
+# simulated finger; finger files (finger_file.hpp) and the per-N work of the
+# map and tension-distribution commands (shapes.hpp). The program is built on
+# it and the tests link it, so it is built whenever either is. It needs
+# nlohmann_json (finger files are JSON), not CLI11.
+find_package(nlohmann_json 3 REQUIRED)
 add_library(tendon_experiments STATIC
   common.cpp
   csv.cpp
   analysis.cpp
   experiments.cpp
-  faults.cpp)
-target_include_directories(tendon_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tendon_experiments PUBLIC tendon::sim PRIVATE tendon_warnings)
+  faults.cpp
+  finger_file.cpp
+  shapes.cpp)
+# The fixed-size work, one source per N = 1..6 (kMaxJoints), generated:
+# shapes_<N>.cpp (map, tda, tda-grid, gain design) and experiments_<N>.cpp
+# (setup and step). Each N is instantiated once, and the sources build in
+# parallel.
+# TENDON_EXPERIMENT_JOINTS chooses the N the step experiment is compiled for
+# (all six by default; the sanitizer preset takes the fingers its tests run:
+# 2, 3 and 4 joints); run_step refuses another N with a message.
+set(TENDON_EXPERIMENT_JOINTS "1;2;3;4;5;6" CACHE STRING "The N (1..6) the step experiment is built for")
+set(TENDON_EXPERIMENT_FLAGS "")
+foreach(n RANGE 1 6)
+  set(TENDON_SHAPE_N ${n})
+  configure_file(shapes_n.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/shapes_${n}.cpp @ONLY)
+  target_sources(tendon_experiments PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/shapes_${n}.cpp)
+  if(n IN_LIST TENDON_EXPERIMENT_JOINTS)
+    configure_file(experiments_n.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/experiments_${n}.cpp @ONLY)
+    target_sources(tendon_experiments PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/experiments_${n}.cpp)
+    string(APPEND TENDON_EXPERIMENT_FLAGS "true, ")
+  else()
+    string(APPEND TENDON_EXPERIMENT_FLAGS "false, ")
+  endif()
+endforeach()
+if(NOT 3 IN_LIST TENDON_EXPERIMENT_JOINTS)
+  message(FATAL_ERROR "TENDON_EXPERIMENT_JOINTS must hold 3: the R2 finger's experiments and faults need it")
+endif()
+configure_file(experiment_joints.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/experiment_joints.hpp @ONLY)
+# The built-in finger is fingers/r2-index.json, compiled in.
+file(READ ${PROJECT_SOURCE_DIR}/fingers/r2-index.json TENDON_R2_FINGER_JSON)
+configure_file(finger_r2_index.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/finger_r2_index.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fingers/r2-index.json)
+target_include_directories(tendon_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(tendon_experiments PUBLIC tendon::sim PRIVATE nlohmann_json::nlohmann_json tendon_warnings)
 
 if(NOT TENDON_BUILD_TOOLS)
   return()
@@ -17,7 +51,6 @@ endif()
 
 # tendon-sim: the command line, the JSON output and the plots around the library.
 find_package(CLI11 REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
 add_executable(tendon-sim
   main.cpp
   options.cpp
@@ -29,16 +62,7 @@ add_executable(tendon-sim
   cmd_tda.cpp
   cmd_tda_grid.cpp
   cmd_faults.cpp
-  shapes.cpp)
-
-# The fixed-size work of map, tda and tda-grid, one source per N (shapes.hpp):
-# each N's map and solvers are instantiated once, in parallel, not in every
-# command's source.
-foreach(n RANGE 1 6)
-  set(TENDON_SHAPE_N ${n})
-  configure_file(shapes_n.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/shapes_${n}.cpp @ONLY)
-  target_sources(tendon-sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/shapes_${n}.cpp)
-endforeach()
+  cmd_finger.cpp)
 
 # The plotting script travels inside the program (it is fed to python3 on
 # stdin), so an installed tendon-sim needs no data files.

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "experiments.hpp"
+#include "finger_file.hpp"
 #include "json.hpp"
 #include "plot.hpp"
 
@@ -15,7 +16,9 @@ namespace tendon_cli {
 
 namespace {
 
-Eigen::Vector3d parse_target(const std::string& text) {
+// One angle per joint [deg] -> [rad]; an empty text: the finger's step_deg.
+Eigen::VectorXd parse_target(const std::string& text, const FingerSpec& finger) {
+  if (text.empty()) return finger.step_deg * (M_PI / 180.0);
   std::vector<double> v;
   std::stringstream ss(text);
   std::string cell;
@@ -23,27 +26,50 @@ Eigen::Vector3d parse_target(const std::string& text) {
     char* end = nullptr;
     const double d = std::strtod(cell.c_str(), &end);
     if (cell.empty() || *end != '\0' || !std::isfinite(d))
-      throw UsageError("--target-deg: '" + cell + "' is not a number (expected three angles in degrees, e.g. 0,45,90)");
+      throw UsageError("--target-deg: '" + cell + "' is not a number (expected one angle in degrees per joint, e.g. " +
+                       "0,45,90)");
     v.push_back(d);
   }
-  if (v.size() != 3)
-    throw UsageError("--target-deg: expected 3 angles in degrees (yaw,proximal,medial), got " +
-                     std::to_string(v.size()));
-  return Eigen::Vector3d(v[0], v[1], v[2]) * (M_PI / 180.0);
+  if (static_cast<int>(v.size()) != finger.n())
+    throw UsageError("--target-deg: expected " + std::to_string(finger.n()) + " angles in degrees (one per joint of '" +
+                     finger.name + "'), got " + std::to_string(v.size()));
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())) * (M_PI / 180.0);
 }
 
-void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target) {
-  cmd.add_option("--target-deg", target, "Step target (yaw,proximal,medial) [deg]")->capture_default_str();
+// Loads --finger and says what it took (stderr).
+FingerSpec finger_of(const std::string& name_or_path) {
+  FingerSpec f = load_finger(name_or_path);
+  for (const std::string& w : f.warnings) std::cerr << "warning: " << w << "\n";
+  const std::string d = describe_defaults(f);
+  if (!d.empty()) std::cerr << d << "\n";
+  return f;
+}
+
+std::string degrees(const Eigen::VectorXd& q) {
+  std::string s = "(";
+  char b[32];
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    std::snprintf(b, sizeof b, "%s%g", i ? ", " : "", q(i) * 180.0 / M_PI);
+    s += b;
+  }
+  return s + ")";
+}
+
+void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::string& finger) {
+  cmd.add_option("--finger", finger, "r2-index (the default, built in) or a finger file (tendon-sim finger --help)");
+  cmd.add_option("--target-deg", target,
+                 "Step target, one angle per joint, comma-separated [deg] (default: the finger's step_deg; R2: "
+                 "0,45,90)");
   cmd.add_option("--duration", s.duration, "Run length [s]; the reference returns to zero at half of it")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd.add_option("--fmin", s.f_min, "Lower tension limit [N]")->capture_default_str();
-  cmd.add_option("--fmax", s.f_max, "Upper tension limit [N]")->capture_default_str();
+  cmd.add_option("--fmin", s.f_min, "Lower tension limit [N] (default: the finger's; R2: 8.9)");
+  cmd.add_option("--fmax", s.f_max, "Upper tension limit [N] (default: the finger's; R2: 178)");
   cmd.add_option("--gain-rule", s.rule,
                  "How both laws' gains follow from --pole: fastest-pole (equal fastest analytic joint pole), "
                  "tension-gain (equal peak tension-feedback gain, --pole is the tendon tension-loop pole) or "
                  "every-joint-pole (joint space: every joint's pole of (35) at --pole, one k_p per joint; tendon "
-                 "space as fastest-pole)")
+                 "space as fastest-pole); a finger file's gains block, if any, is used instead")
       ->transform(CLI::CheckedTransformer(gain_rules()))
       ->capture_default_str();
   cmd.add_option("--pole", s.rule_value, "The gain rule's target pole [rad/s]")
@@ -69,9 +95,9 @@ std::string tensions(const StepSegmentReport& sg) {
 }
 
 void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
-  static const char* names[3] = {"yaw", "proximal", "medial"};
-  os << "Step to (0, 45, 90) deg at t = 0 and back at t = " << js.settings.duration / 2 << " s; " << js.report.gain_rule
-     << "\n\n";
+  const std::vector<std::string>& names = js.report.joints;
+  os << "Finger '" << js.report.finger << "': step to " << degrees(js.settings.target)
+     << " deg at t = 0 and back at t = " << js.settings.duration / 2 << " s; " << js.report.gain_rule << "\n\n";
   const double half = js.settings.duration / 2;
   char line[256];
   std::snprintf(line, sizeof line, "%-8s %-9s | %-29s | %-29s\n", "segment", "joint", "joint space (30)",
@@ -86,12 +112,13 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
   for (std::size_t sg = 0; sg < 2; ++sg) {
     const StepSegmentReport& sa = js.report.segments[sg];
     const StepSegmentReport& sb = ts.report.segments[sg];
-    for (std::size_t j = 0; j < 3; ++j) {
+    for (std::size_t j = 0; j < sa.joints.size(); ++j) {
       const JointStepReport& a = sa.joints[j];
       const JointStepReport& b = sb.joints[j];
-      std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back", names[j],
-                    fmt(a.settling_time, 2, half).c_str(), fmt(a.analytic_settling_time).c_str(), wrong(a).c_str(),
-                    fmt(b.settling_time, 2, half).c_str(), fmt(b.analytic_settling_time).c_str(), wrong(b).c_str());
+      std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back",
+                    names[j].c_str(), fmt(a.settling_time, 2, half).c_str(), fmt(a.analytic_settling_time).c_str(),
+                    wrong(a).c_str(), fmt(b.settling_time, 2, half).c_str(), fmt(b.analytic_settling_time).c_str(),
+                    wrong(b).c_str());
       os << line;
     }
     std::snprintf(line, sizeof line, "%-8s %-9s | %29s | %29s\n", "", "tensions", tensions(sa).c_str(),
@@ -99,7 +126,7 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
     os << line;
   }
   os << "(settle: 2% band, simulated; (35)/(27): the analytic model's settling time; wrong: motion against the step;\n"
-        " * for the yaw joint, which is not stepped: its largest excursion)\n";
+        " * for a joint that is not stepped: its largest excursion)\n";
 }
 
 }  // namespace
@@ -109,22 +136,25 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
   {
     struct Args {
       StepSettings s;
-      std::string target = "0,45,90";
+      std::string target;
+      std::string finger = "r2-index";
       std::string controller = law_name(Law::joint_space);
       std::string csv;
       bool json = false;
     };
     auto a = std::make_shared<Args>();
-    auto* cmd = app.add_subcommand("step", "The step of sections 8.1-8.2 on the simulated R2 index finger");
+    auto* cmd = app.add_subcommand(
+        "step", "The step of sections 8.1-8.2 on the simulated finger (R2 index finger, or --finger FILE)");
     cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
         ->check(CLI::IsMember(names_of(laws())))
         ->capture_default_str();
-    add_step_options(*cmd, a->s, a->target);
+    add_step_options(*cmd, a->s, a->target, a->finger);
     cmd->add_option("--csv", a->csv, "Write one row per controller tick to FILE");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--realtime", a->s.realtime, "Run on the wall clock at 1 kHz and report period lateness");
     cmd->callback([a, &exit_code] {
-      a->s.target = parse_target(a->target);
+      a->s.finger = finger_of(a->finger);
+      a->s.target = parse_target(a->target, a->s.finger);
       a->s.law = laws().at(a->controller);
       if (a->s.realtime) std::cerr << "tendon-sim: running " << a->s.duration << " s on the wall clock...\n";
       const StepRun run = run_step(a->s);
@@ -132,13 +162,13 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       if (a->json) {
         std::cout << to_json(run.report).dump(2) << "\n";
       } else {
-        static const char* names[3] = {"yaw", "proximal", "medial"};
-        std::cout << law_name(run.report.law) << "-space law; " << run.report.gain_rule << "\n";
+        std::cout << "finger '" << run.report.finger << "', " << law_name(run.report.law) << "-space law; "
+                  << run.report.gain_rule << "\n";
         for (std::size_t sg = 0; sg < 2; ++sg)
-          for (std::size_t j = 0; j < 3; ++j) {
+          for (std::size_t j = 0; j < run.report.segments[sg].joints.size(); ++j) {
             const JointStepReport& m = run.report.segments[sg].joints[j];
             std::printf("  %s %-8s settling %s s (analytic %s s), wrong-way %.2f deg, overshoot %.2f deg\n",
-                        sg == 0 ? "out " : "back", names[j], fmt(m.settling_time).c_str(),
+                        sg == 0 ? "out " : "back", run.report.joints[j].c_str(), fmt(m.settling_time).c_str(),
                         fmt(m.analytic_settling_time).c_str(), m.wrong_way_deg, m.overshoot_deg);
           }
         if (a->s.realtime) std::cout << "  timing: " << to_json(run.report)["timing"].dump() << "\n";
@@ -150,19 +180,21 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
   {
     struct Args {
       StepSettings s;
-      std::string target = "0,45,90";
+      std::string target;
+      std::string finger = "r2-index";
       std::string out = "out";
       bool json = false;
       bool no_plots = false;
     };
     auto a = std::make_shared<Args>();
     auto* cmd = app.add_subcommand("compare", "Both laws on the same step: a table, CSVs and plots (Fig. 9, Fig. 11)");
-    add_step_options(*cmd, a->s, a->target);
+    add_step_options(*cmd, a->s, a->target, a->finger);
     cmd->add_option("--out", a->out, "Folder for the CSV, JSON and PNG files")->capture_default_str();
     cmd->add_flag("--json", a->json, "Print both reports as one JSON object instead of the table");
     cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plots");
     cmd->callback([a, &exit_code] {
-      a->s.target = parse_target(a->target);
+      a->s.finger = finger_of(a->finger);
+      a->s.target = parse_target(a->target, a->s.finger);
       std::filesystem::create_directories(a->out);
       std::cerr << "tendon-sim: simulating the joint-space law...\n";
       StepSettings sj = a->s;
@@ -183,7 +215,11 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         print_table(js, ts, std::cout);
       }
       bool plotted = false;
-      if (!a->no_plots) plotted = plot({"compare", a->out + "/step_joint.csv", a->out + "/step_tendon.csv", a->out});
+      std::string names;
+      for (const std::string& j : js.report.joints) names += (names.empty() ? "" : ",") + j;
+      if (!a->no_plots)
+        plotted =
+            plot({"compare", a->out + "/step_joint.csv", a->out + "/step_tendon.csv", a->out, names, js.report.finger});
       std::cerr << "tendon-sim: wrote " << a->out << "/step_joint.csv, step_tendon.csv, compare.json"
                 << (plotted ? ", step_compare.png, step_proximal.png" : "") << "\n";
       exit_code = 0;

@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "finger_file.hpp"
 #include "json.hpp"
 #include "shapes.hpp"
 
@@ -76,7 +77,7 @@ void add_map_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--fmin", args->f_min, "Also print the smallest f_max that (15) allows for this f_min [N]")
       ->check(CLI::NonNegativeNumber);
   cmd->callback([args, &exit_code] {
-    const MapSource src = load_map(args->map);
+    const MapSource src = load_map_option(args->map);
     exit_code = run_map(*args, src);
   });
 }

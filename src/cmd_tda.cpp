@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "finger_file.hpp"
 #include "csv.hpp"
 #include "shapes.hpp"
 #include "tda_cli.hpp"
@@ -105,7 +106,7 @@ void add_tda_command(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--input", args->input, "Read torque rows from this file instead of stdin");
   cmd->callback([args, &exit_code] {
-    const MapSource src = load_map(args->map);
+    const MapSource src = load_map_option(args->map);
     exit_code = run_tda(*args, src);
   });
 }

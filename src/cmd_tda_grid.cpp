@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "finger_file.hpp"
 #include "json.hpp"
 #include "shapes.hpp"
 
@@ -139,7 +140,7 @@ void add_tda_grid_command(CLI::App& app, int& exit_code) {
                   "A tension beyond a limit by more than this counts as outside [N] (default 1e-9)");
   cmd->add_flag("--json", args->json, "Print one JSON object instead of the table");
   cmd->callback([args, &exit_code] {
-    const MapSource src = load_map(args->map);
+    const MapSource src = load_map_option(args->map);
     exit_code = run_tda_grid(*args, src);
   });
 }

@@ -1,7 +1,7 @@
 #pragma once
-// The paper's experiments on the simulated R2 index finger (host only):
-// the step of sections 8.1-8.2 under either law, and the torque ramp of
-// section 8.3.
+// The paper's experiments on the simulated finger (host only): the step of
+// sections 8.1-8.2 under either law on any finger (a finger file, or the
+// built-in R2 index finger), and the torque ramp of section 8.3 (R2).
 
 #include <array>
 #include <string>
@@ -14,42 +14,58 @@
 #include <tendon/tendon.hpp>
 
 #include "analysis.hpp"
+#include "finger_file.hpp"
 
 namespace tendon_cli {
 
+/// A simulated finger with its tension distribution (exact algorithm) and
+/// both laws' configurations, as the experiments use them.
+template <int N>
+struct SetupT {
+  tendon::sim::PlantConfig<N> plant;
+  tendon::TendonMap<N, double> map;
+  tendon::TensionDistribution<N, double> tda;
+  LoopModel model;
+  GainChoice choice;
+  typename tendon::JointSpaceController<N, double>::Config joint_config;
+  typename tendon::TendonSpaceController<N, double>::Config tendon_config;
+};
+
+/// The finger's plant (its sensors unless ideal_sensors), the limits
+/// [f_min, f_max] [N] (UsageError if refused), and the gains: the finger
+/// file's (explicit, or designed by tendon::design_gains from its targets),
+/// else the rule's. k_d = G(0)^-1 unless the file says otherwise, K of the
+/// file, u_max the rated voltage, 1 kHz. f.n() == N.
+template <int N>
+SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule rule, double rule_value,
+                     bool ideal_sensors);
+
+/// Puts the plant at rest with the TDA's zero-torque preload.
+template <int N>
+void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s);
+
+// The R2 index finger, on which the torque ramp and the fault scenarios run.
 using Map = tendon::TendonMap<3, double>;
 using Tda = tendon::TensionDistribution<3, double>;
 using JointController = tendon::JointSpaceController<3, double>;
 using TendonController = tendon::TendonSpaceController<3, double>;
+using Setup = SetupT<3>;
 
-/// The simulated R2 index finger with its tension distribution (exact
-/// algorithm) and both laws' configurations, as the experiments use them.
-struct Setup {
-  tendon::sim::PlantConfig<3> plant;
-  Map map;
-  Tda tda;
-  LoopModel model;
-  GainChoice choice;
-  JointController::Config joint_config;
-  TendonController::Config tendon_config;
-};
-
-/// The R2 plant configuration (realistic sensors unless ideal_sensors),
-/// the limits [f_min, f_max] [N] (UsageError if refused), and gains from
-/// the rule: k_d = G(0)^-1, K of Table 1, u_max the rated voltage, 1 kHz.
+/// The built-in R2 finger's setup (make_setup<3>(builtin_finger(), ...)).
 Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, bool ideal_sensors);
 
-/// Puts the plant at rest with the TDA's zero-torque preload.
-void preload(tendon::sim::Plant<3>& plant, const Setup& s);
+extern template SetupT<3> make_setup<3>(const FingerSpec&, double, double, GainRule, double, bool);
+extern template void preload<3>(tendon::sim::Plant<3>&, const SetupT<3>&);
 
 /// Settings of a step experiment.
 struct StepSettings {
   Law law = Law::joint_space;
-  Eigen::Vector3d target = Eigen::Vector3d(0.0, 45.0, 90.0) * (M_PI / 180.0);  // [rad]
+  FingerSpec finger = builtin_finger();
+  Eigen::VectorXd target;   // [rad]; empty: the finger's step_deg
   double duration = 8.0;    // [s]; the reference returns to zero at half of it
   double rate_hz = 1000.0;  // [Hz]
-  double f_min = 8.9;       // [N] (section 5.2)
-  double f_max = 178.0;     // [N]
+  double f_min = -1.0;      // [N]; negative: the finger's (R2: 8.9 N, section 5.2)
+  double f_max = -1.0;      // [N]; negative: the finger's (R2: 178 N)
   GainRule rule = GainRule::fastest_pole;
   double rule_value = 4.0;     // [rad/s], the gain rule's target (see GainRule)
   bool realtime = false;       // run on the wall clock
@@ -59,8 +75,8 @@ struct StepSettings {
 /// One controller tick of a logged run.
 struct StepRow {
   double t;
-  Eigen::Vector3d q, q_ref;
-  Eigen::Vector4d f, u;
+  Eigen::VectorXd q, q_ref;  // [rad], one per joint
+  Eigen::VectorXd f, u;      // [N], [V], one per tendon
   double alpha;
 };
 
@@ -80,13 +96,16 @@ struct JointStepReport {
 /// One segment of the step: out to the target, or back to zero.
 struct StepSegmentReport {
   double t_start = 0;                       // [s]
-  std::array<JointStepReport, 3> joints;    // yaw, proximal, medial
+  std::vector<JointStepReport> joints;      // one per joint, in the finger's order
   double tension_min = 0, tension_max = 0;  // true tensions over the segment [N]
 };
 
 /// What a step run measured (its JSON form is to_json() in the program).
 struct StepReport {
   Law law = Law::joint_space;
+  std::string finger;                // the finger's name
+  std::string finger_source;         // its file, or "built-in r2-index"
+  std::vector<std::string> joints;   // joint names
   double rate_hz = 0, duration = 0;  // [Hz], [s]
   double f_min = 0, f_max = 0;       // [N]
   LoopModel model;                   // R, K, k_t, G(0), k_d of the analysis
@@ -103,13 +122,17 @@ struct StepReport {
 
 /// A finished step run.
 struct StepRun {
-  StepSettings settings;
+  StepSettings settings;  // as run: target, f_min and f_max resolved
   std::vector<StepRow> rows;
   StepReport report;
 };
 
+/// Runs the step on s.finger (any N in 1..kMaxJoints).
 StepRun run_step(const StepSettings& s);
-/// One row per tick: t, q0..q2, qref0..qref2, f0..f3, u0..u3, alpha (SI).
+/// The step on a finger of N joints (experiments_impl.hpp; one source per N).
+template <int N>
+StepRun run_step_n(const StepSettings& s);
+/// One row per tick: t, q0..q(N-1), qref0.., f0..fN, u0..uN, alpha (SI).
 void write_step_csv(const StepRun& run, const std::string& path);
 
 /// Settings of the torque ramp of section 8.3.

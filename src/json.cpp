@@ -50,6 +50,7 @@ nlohmann::json timing_json(const StepReport& r) {
 nlohmann::json to_json(const StepReport& r) {
   nlohmann::json rep;
   rep["controller"] = law_name(r.law);
+  rep["finger"] = {{"name", r.finger}, {"source", r.finger_source}, {"joints", r.joints}};
   rep["rate_hz"] = r.rate_hz;
   rep["duration"] = r.duration;
   rep["limits"] = {{"f_min", r.f_min}, {"f_max", r.f_max}};
@@ -66,6 +67,7 @@ nlohmann::json to_json(const StepReport& r) {
     for (std::size_t j = 0; j < sg.joints.size(); ++j) {
       const JointStepReport& m = sg.joints[j];
       js["joints"].push_back({{"joint", j},
+                              {"name", j < r.joints.size() ? r.joints[j] : std::string()},
                               {"start_deg", m.start_deg},
                               {"target_deg", m.target_deg},
                               {"settling_time", m.settling_time},

@@ -5,7 +5,9 @@
 namespace tendon_cli {
 
 void add_map_options(CLI::App& cmd, MapOptions& opts) {
-  auto* f = cmd.add_option("--finger", opts.finger, "Finger preset (r2-index: the Robonaut 2 index finger, (18))");
+  auto* f = cmd.add_option("--finger", opts.finger,
+                           "r2-index (the Robonaut 2 index finger, (18); the default) or a finger file (JSON; "
+                           "tendon-sim finger --template N writes one)");
   auto* m = cmd.add_option("--map", opts.file,
                            "CSV file of R: N rows of N+1 signed pulley radii in metres, '#' starts a comment");
   f->excludes(m);

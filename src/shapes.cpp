@@ -63,4 +63,8 @@ GridStats run_grid(const MapSource& src, double f_min, double f_max, tendon::Tda
   });
 }
 
+DesignResult design_gains(const DesignInput& in) {
+  return with_joints(static_cast<int>(in.R.rows()), [&](auto n) { return Shape<decltype(n)::value>::design(in); });
+}
+
 }  // namespace tendon_cli

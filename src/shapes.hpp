@@ -60,6 +60,30 @@ GridStats run_grid(const MapSource& src, double f_min, double f_max, tendon::Tda
                    const std::vector<double>& values, long long points, double tolerance, const std::string& label,
                    bool progress_tty);
 
+/// What tendon::design_gains returned for a finger (tune), as dynamic values.
+struct DesignInput {
+  Eigen::MatrixXd R;                     // [m]
+  Eigen::VectorXd stiffness;             // K of (22) [N·m/rad]
+  double dc_gain = 0.0;                  // G(0) [m/(s·V)]
+  double mechanical_pole = 0.0;          // [rad/s], positive
+  double electrical_pole = 0.0;          // [rad/s], positive
+  double tendon_stiffness = 0.0;         // k_t [N/m]
+  Eigen::VectorXd joint_poles;           // [rad/s]
+  double internal_pole = 0.0, kd = 0.0;  // 0: the defaults of tendon::GainTargets
+  double sample_rate = 1000.0;           // [Hz]
+};
+struct DesignResult {
+  std::string status;  // "ok" or the tendon::GainDesignStatus that refused the input
+  Eigen::VectorXd joint_kp;
+  double joint_kp_internal = 0.0, joint_kd = 0.0, tendon_kp = 0.0, tendon_kd = 0.0;
+  Eigen::VectorXd joint_space_poles, tendon_space_poles, torque_loop_poles;  // [rad/s]
+  double internal_pole = 0.0, tension_pole = 0.0;                            // [rad/s]
+  std::vector<std::string> warnings;                                         // to_string of each GainWarning raised
+  // The thresholds the warnings were checked against.
+  double loop_separation = 0.0, mechanical_margin = 0.0, max_pole_dt = 0.0;
+};
+DesignResult design_gains(const DesignInput& in);
+
 /// The per-N implementations behind the functions above (shapes_impl.hpp;
 /// instantiated once per N in the generated shapes_<N>.cpp).
 template <int N>
@@ -70,6 +94,7 @@ struct Shape {
   static GridStats grid(const MapSource& src, double f_min, double f_max, tendon::TdaSettings settings,
                         const std::vector<double>& values, long long points, double tolerance, const std::string& label,
                         bool progress_tty);
+  static DesignResult design(const DesignInput& in);
 };
 
 extern template struct Shape<1>;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include <tendon/gain_design.hpp>
 #include <tendon/tendon_map.hpp>
 #include <tendon/tension_distribution.hpp>
 
@@ -133,6 +134,49 @@ GridStats Shape<N>::grid(const MapSource& src, double f_min, double f_max, tendo
   if (progress_tty) std::fprintf(stderr, "\r");
   std::fprintf(stderr, "tda-grid: %s: %lld points in %.3f s\n", label.c_str(), points, s.seconds);
   return s;
+}
+
+template <int N>
+DesignResult Shape<N>::design(const DesignInput& in) {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  const auto map = tendon::TendonMap<N, double>::create(in.R);
+  DesignResult out;
+  if (!map) {
+    out.status = "map refused";
+    return out;
+  }
+  tendon::ActuatorModel<double> act;
+  act.dc_gain = in.dc_gain;
+  act.mechanical_pole = in.mechanical_pole;
+  act.electrical_pole = in.electrical_pole;
+  act.tendon_stiffness = in.tendon_stiffness;
+  tendon::GainTargets<N, double> targets;
+  targets.joint_poles = in.joint_poles;
+  targets.internal_pole = in.internal_pole;
+  targets.kd = in.kd;
+  targets.sample_rate = in.sample_rate;
+  tendon::GainDesign<N, double> d;
+  const Vec stiffness = in.stiffness;
+  const tendon::GainDesignStatus st = tendon::design_gains(*map, act, stiffness, targets, d);
+  out.status = tendon::to_string(st);
+  out.loop_separation = targets.loop_separation;
+  out.mechanical_margin = targets.mechanical_margin;
+  out.max_pole_dt = targets.max_pole_dt;
+  if (st != tendon::GainDesignStatus::ok) return out;
+  out.joint_kp = d.joint.kp;
+  out.joint_kp_internal = d.joint.kp_internal;
+  out.joint_kd = d.joint.kd;
+  out.tendon_kp = d.tendon.kp;
+  out.tendon_kd = d.tendon.kd;
+  out.joint_space_poles = d.joint_space_poles;
+  out.tendon_space_poles = d.tendon_space_poles;
+  out.torque_loop_poles = d.torque_loop_poles;
+  out.internal_pole = d.internal_pole;
+  out.tension_pole = d.tension_pole;
+  for (tendon::GainWarning w : {tendon::GainWarning::torque_loop_not_faster, tendon::GainWarning::near_mechanical_pole,
+                                tendon::GainWarning::near_electrical_pole, tendon::GainWarning::too_fast_for_sampling})
+    if ((d.warnings & static_cast<unsigned>(w)) != 0u) out.warnings.push_back(tendon::to_string(w));
+  return out;
 }
 
 }  // namespace tendon_cli

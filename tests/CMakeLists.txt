@@ -31,11 +31,20 @@ target_link_libraries(tendon_test_instances PRIVATE tendon_test_support)
 
 # tendon_add_shape_objects(<test> <source> [libraries...]): <source> holds
 # the per-shape half of a typed suite's properties and is compiled once per
-# N = 1..6 (TENDON_TEST_SHAPE_N), one object each, linked into <test>: no
+# N in TENDON_TEST_SHAPES (TENDON_TEST_SHAPE_N), one object each, linked into <test>: no
 # single translation unit instantiates every shape, and the objects build
 # in parallel.
+# TENDON_TEST_SHAPES chooses the N compiled (all six by default; the
+# sanitizer preset builds 1, 3 and 6, which cover the smallest shape, the
+# paper's and the largest, since the release tree already runs every shape).
+set(TENDON_TEST_SHAPES "1;2;3;4;5;6" CACHE STRING "The N (1..6) of the per-shape property suites")
+foreach(n IN LISTS TENDON_TEST_SHAPES)
+  if(NOT n MATCHES "^[1-6]$")
+    message(FATAL_ERROR "TENDON_TEST_SHAPES: '${n}' is not an N in 1..6")
+  endif()
+endforeach()
 function(tendon_add_shape_objects test source)
-  foreach(n RANGE 1 6)
+  foreach(n IN LISTS TENDON_TEST_SHAPES)
     add_library(${test}_n${n} OBJECT ${source})
     target_link_libraries(${test}_n${n} PRIVATE tendon_test_support ${ARGN})
     target_compile_definitions(${test}_n${n} PRIVATE TENDON_TEST_SHAPE_N=${n})
@@ -55,19 +64,22 @@ endforeach()
 tendon_add_test(test_plant test_plant.cpp)
 target_link_libraries(test_plant PRIVATE tendon::sim)
 
-# An outside project consumes the package both ways, compiled with
-# -fno-exceptions -fno-rtti -Werror.
-add_test(NAME consumer.find_package
-  COMMAND ${CMAKE_COMMAND}
-    -DMODE=find_package -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
-    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-find_package
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
-add_test(NAME consumer.add_subdirectory
-  COMMAND ${CMAKE_COMMAND}
-    -DMODE=add_subdirectory -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
-    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-add_subdirectory
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
-set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
+option(TENDON_TEST_CONSUMER "Test that outside projects consume the package (find_package, add_subdirectory)" ON)
+if(TENDON_TEST_CONSUMER)
+  # An outside project consumes the package both ways, compiled with
+  # -fno-exceptions -fno-rtti -Werror.
+  add_test(NAME consumer.find_package
+    COMMAND ${CMAKE_COMMAND}
+      -DMODE=find_package -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-find_package
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  add_test(NAME consumer.add_subdirectory
+    COMMAND ${CMAKE_COMMAND}
+      -DMODE=add_subdirectory -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-add_subdirectory
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
+endif()
 
 # The experiments of section 8, against the analytic closed loops, and the
 # fault scenarios: tendon_experiments (src/) is built whenever the tests are.
@@ -75,6 +87,11 @@ tendon_add_test(test_closed_loop test_closed_loop.cpp)
 target_link_libraries(test_closed_loop PRIVATE tendon_experiments)
 tendon_add_test(test_faults test_faults.cpp)
 target_link_libraries(test_faults PRIVATE tendon_experiments)
+# Finger files: the shipped R2 file against the simulated R2 finger, the
+# defaults, and the step on fingers of our own design.
+tendon_add_test(test_finger test_finger.cpp)
+target_link_libraries(test_finger PRIVATE tendon_experiments)
+target_compile_definitions(test_finger PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Gain design (gain_design.hpp), against the paper's formulas, the
 # experiments' gain rules and the simulated R2 finger.
 tendon_add_test(test_gain_design test_gain_design.cpp)
@@ -89,6 +106,11 @@ if(TARGET tendon-sim)
   add_test(NAME cli.map
     COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-map
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
+  # Finger files: the template of every N, one-line errors for bad files.
+  add_test(NAME cli.finger
+    COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-finger
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/finger.cmake)
+  set_tests_properties(cli.finger PROPERTIES TIMEOUT 120)
 else()
   message(STATUS "tendon: cli tests skipped: TENDON_BUILD_TOOLS is OFF")
 endif()

@@ -76,17 +76,34 @@ double max_deviation(const tendon_cli::StepRun& r, int joint) {
 void expect_time_constant(const tendon_cli::StepRun& r, int j, double pole) {
   const auto k = static_cast<std::size_t>(1.0 / pole * r.settings.rate_hz);
   const double frac = r.rows[k].q(j) / r.settings.target(j);
-  EXPECT_NEAR(frac, 1.0 - std::exp(-1.0), 0.06) << "joint " << j << ", pole " << pole << " rad/s";
+  EXPECT_NEAR(frac, 1.0 - std::exp(-1.0), 0.08) << "joint " << j << ", pole " << pole << " rad/s";
 }
 
 TEST(JointSpaceStep, EachJointFollowsTheFirstOrderResponseOf35) {
   const auto& r = joint_run();
-  // The analysis neglects the motor dynamics and the finger's inertia; the
-  // simulated plant has both, so allow 4% of the 90 deg step (3.6 deg).
-  for (int j = 1; j < 3; ++j) EXPECT_LT(max_deviation(r, j), 3.6 * kDeg) << "joint " << j;
+  // The analysis neglects the motor dynamics, the finger's inertia and the
+  // amplifier's current limit; the simulated plant has all three. In the
+  // first 0.1 s of the 90 deg step the current limit binds, and the
+  // controller scales every motor's command to stay within it
+  // (SafetySettings::drive_limit), which delays the start of the step: allow
+  // 5% of the 90 deg step (4.5 deg).
+  for (int j = 1; j < 3; ++j) EXPECT_LT(max_deviation(r, j), 4.5 * kDeg) << "joint " << j;
   // And the time constant: at t = 1 / K~_jj the step is 1 - 1/e done.
   const Analytic an(r.report);
   for (int j = 1; j < 3; ++j) expect_time_constant(r, j, an.A(j, j));
+}
+
+TEST(JointSpaceStep, TheUnsteppedYawJointStaysWithinHalfADegree) {
+  // The yaw joint is not stepped. When one motor's command was clamped on
+  // its own (by u_max, or by the amplifier's current limit) the command
+  // turned and yaw moved 1.86 deg; scaled as a whole, the command keeps its
+  // direction in the augmented joint space and (35) stays decoupled.
+  const auto& r = joint_run();
+  for (std::size_t sg = 0; sg < 2; ++sg) {
+    const tendon_cli::JointStepReport& yaw = r.report.segments[sg].joints[0];
+    ASSERT_FALSE(yaw.stepped());
+    EXPECT_LT(yaw.max_deviation_deg, 0.5) << "segment " << sg;
+  }
 }
 
 TEST(JointSpaceGains, TheSameKpOnEveryJointUnderTheFastestPoleRule) {
@@ -133,12 +150,13 @@ TEST(JointSpaceStep, WithPerJointGainsEachJointFollowsItsOwnPole) {
   const auto r = run(Law::joint_space, tendon_cli::GainRule::every_joint_pole);
   const Analytic an(r.report);
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(an.A(j, j), 4.0, 1e-9) << "joint " << j;
-  // The faster loop leaves more to the motor and finger dynamics that the
-  // analysis neglects: 8% of the 90 deg step (7.2 deg) instead of 4%, and
-  // each joint's settling time within 15% of the analytic one (2% band).
+  // The faster loop leaves more to the motor and finger dynamics and the
+  // current limit that the analysis neglects: 10% of the 90 deg step
+  // (9 deg) instead of 5%, and each joint's settling time within 15% of the
+  // analytic one (2% band).
   const auto& a = r.report.segments[0].joints;
   for (int j = 1; j < 3; ++j) {
-    EXPECT_LT(max_deviation(r, j), 7.2 * kDeg) << "joint " << j;
+    EXPECT_LT(max_deviation(r, j), 9.0 * kDeg) << "joint " << j;
     expect_time_constant(r, j, 4.0);
     const tendon_cli::JointStepReport& m = a[static_cast<std::size_t>(j)];
     EXPECT_NEAR(m.settling_time, m.analytic_settling_time, 0.15 * m.analytic_settling_time) << "joint " << j;

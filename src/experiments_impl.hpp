@@ -1,0 +1,293 @@
+#pragma once
+// The per-N part of the experiments (experiments.hpp): the setup of a finger
+// and the step. Included by the generated experiments_<N>.cpp, each of which
+// instantiates them for its one N.
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <tendon/gain_design.hpp>
+#include <tendon/sim/loop.hpp>
+#include <tendon/sim/plant.hpp>
+#include <tendon/tendon.hpp>
+
+#include "common.hpp"
+#include "experiments.hpp"
+
+namespace tendon_cli {
+
+namespace experiments_detail {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// The gains of the finger file: explicit, or designed from its targets.
+template <int N>
+GainChoice file_gains(const FingerSpec& f, const tendon::TendonMap<N, double>& map, const ActuatorFacts& a,
+                      double rate_hz, double& joint_kd, double& tendon_kd) {
+  GainChoice g;
+  const GainSpec& s = f.gains;
+  std::ostringstream os;
+  if (s.explicit_gains) {
+    g.kp_joint = s.joint_kp;
+    g.kp_internal = s.joint_kp_internal;
+    g.kp_tendon = s.tendon_kp;
+    joint_kd = s.joint_kd;
+    tendon_kd = s.tendon_kd;
+    os << "the finger file's explicit gains";
+  } else {
+    tendon::ActuatorModel<double> act;
+    act.dc_gain = a.dc_gain;
+    act.mechanical_pole = a.mechanical_pole;
+    act.electrical_pole = a.electrical_pole;
+    act.tendon_stiffness = a.tendon_stiffness;
+    tendon::GainTargets<N, double> targets;
+    targets.joint_poles = s.joint_poles;
+    targets.internal_pole = s.internal_pole;
+    targets.kd = s.kd;
+    targets.sample_rate = rate_hz;
+    tendon::GainDesign<N, double> d;
+    const Eigen::Matrix<double, N, 1> k = f.stiffness;
+    const tendon::GainDesignStatus st = tendon::design_gains(map, act, k, targets, d);
+    if (st != tendon::GainDesignStatus::ok)
+      throw UsageError(f.source + ": gains: the design refused the targets (" + tendon::to_string(st) + ")");
+    g.kp_joint = d.joint.kp;
+    g.kp_internal = d.joint.kp_internal;
+    g.kp_tendon = d.tendon.kp;
+    joint_kd = d.joint.kd;
+    tendon_kd = d.tendon.kd;
+    os << "designed from the finger file's targets (tendon::design_gains): joint space, every joint's pole of (35) "
+          "at its target; tendon space, the fastest pole of (27) at the fastest target";
+  }
+  g.rule = os.str();
+  return g;
+}
+
+}  // namespace experiments_detail
+
+template <int N>
+SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule rule, double rule_value,
+                     bool ideal_sensors) {
+  using MapN = tendon::TendonMap<N, double>;
+  using TdaN = tendon::TensionDistribution<N, double>;
+  auto cfg = plant_config<N>(f, ideal_sensors);
+  tendon::MapStatus ms = tendon::MapStatus::ok;
+  const auto map = MapN::create(cfg.R, &ms);
+  if (!map) throw UsageError(describe_map_fault(map_source(f), ms));
+  tendon::LimitsStatus ls = tendon::LimitsStatus::ok;
+  const auto tda = TdaN::create(*map, {f_min, f_max}, {tendon::Algorithm::exact}, &ls);
+  if (!tda) {
+    std::ostringstream os;
+    os << "tension limits [" << f_min << ", " << f_max << "] N refused: " << tendon::to_string(ls);
+    if (ls == tendon::LimitsStatus::breaks_condition_15)
+      os << " (the smallest f_max that (15) allows for f_min = " << f_min << " N is " << map->min_f_max(f_min) << " N)";
+    throw UsageError(os.str());
+  }
+  const ActuatorFacts a = actuator_facts(f);
+  LoopModel m;
+  m.R = map->R();
+  m.K = f.stiffness;
+  m.tendon_stiffness = a.tendon_stiffness;
+  m.dc_gain = a.dc_gain;
+  // k_d equal to G(0)^-1: the controller doubles the velocity damping the
+  // motor's back EMF already gives (collocated, so it cannot destabilise).
+  m.kd = 1.0 / m.dc_gain;
+  constexpr double kRate = 1000.0;  // [Hz]
+  GainChoice choice;
+  double joint_kd = m.kd, tendon_kd = m.kd;
+  if (f.gains.given) {
+    choice = experiments_detail::file_gains<N>(f, *map, a, kRate, joint_kd, tendon_kd);
+  } else {
+    choice = choose_gains(m, rule, rule_value);
+  }
+  m.kd = joint_kd;
+  choice.fastest_pole =
+      std::max(analytic_poles(m, choice.joint_gain()).maxCoeff(), analytic_poles(m, choice.tendon_gain()).maxCoeff());
+  choice.tension_pole = m.tendon_stiffness * choice.kp_tendon / (1.0 / m.dc_gain + tendon_kd);
+  tendon::StiffnessSettings<N> stiffness;
+  stiffness.stiffness = f.stiffness;
+  tendon::SafetySettings<> safety;
+  safety.u_max = a.u_max;
+  // The amplifier's current limit as a drive voltage (controller.hpp), from
+  // the first actuator's resistance, back-EMF and transmission.
+  const tendon::sim::MotorParams& motor = f.actuators.front();
+  if (std::isfinite(motor.current_limit)) {
+    safety.drive_limit = motor.current_limit * motor.resistance;
+    safety.back_emf = motor.back_emf_constant / tendon::sim::transmission_ratio(motor);
+  }
+  // Actuator lock for when the tension loop cannot run: its slow pole at
+  // about 100 rad/s, well below the R2 motor's mechanical pole (341 rad/s),
+  // and never above a third of this finger's. It never acts in a fault-free run.
+  const double lock_pole = std::min(100.0, a.mechanical_pole / 3.0);  // [rad/s]
+  safety.lock_gain = (1.0 / m.dc_gain) * lock_pole;
+  typename tendon::JointSpaceController<N, double>::Config jc;
+  jc.gains.kp = choice.kp_joint;
+  jc.gains.kp_internal = choice.kp_internal;
+  jc.gains.kd = joint_kd;
+  jc.stiffness = stiffness;
+  jc.safety = safety;
+  jc.dt = 1.0 / kRate;
+  typename tendon::TendonSpaceController<N, double>::Config tc;
+  tc.gains.kp = choice.kp_tendon;
+  tc.gains.kd = tendon_kd;
+  tc.stiffness = stiffness;
+  tc.safety = safety;
+  tc.dt = 1.0 / kRate;
+  return SetupT<N>{cfg, *map, *tda, m, choice, jc, tc};
+}
+
+template <int N>
+void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s) {
+  typename tendon::TensionDistribution<N, double>::Result r;
+  (void)s.tda.solve(Eigen::Matrix<double, N, 1>::Zero(), r);
+  Eigen::Matrix<double, N + 1, 1> x;
+  for (int i = 0; i < N + 1; ++i) x(i) = r.f(i) / s.plant.tendon_stiffness(i);
+  plant.set_actuator_position(x);
+}
+
+namespace experiments_detail {
+
+template <int N, class Controller>
+StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller controller, const LawGain& gain,
+                  double kp_internal, const LoopModel& model) {
+  using JointVector = Eigen::Matrix<double, N, 1>;
+  tendon::sim::Plant<N> plant(s.plant);
+  preload(plant, s);
+  StepRun run;
+  run.settings = st;
+  const JointVector target = st.target;
+  const JointVector zero = JointVector::Zero();
+  const double half = st.duration / 2.0;
+  const auto n = static_cast<std::size_t>(st.duration * st.rate_hz + 0.5);
+  run.rows.reserve(n);
+  auto reference = [&](std::int64_t, double t) {
+    typename Controller::Reference ref;
+    ref.mode = tendon::ControlMode::stiffness;
+    ref.q_d = t < half ? target : zero;
+    return ref;
+  };
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input&,
+                 const typename Controller::Output& out, tendon::ControlStatus) {
+    StepRow r;
+    r.t = t + 1.0 / st.rate_hz;  // the plant state after the tick's period
+    r.q = p.state().q;
+    r.q_ref = t < half ? target : zero;
+    r.f = p.state().tension;
+    r.u = out.u;
+    r.alpha = out.tda.alpha;
+    run.rows.push_back(r);
+  };
+  tendon::sim::LoopConfig lc;
+  lc.rate_hz = st.rate_hz;
+  lc.duration = st.duration;
+  StepReport& rep = run.report;
+  if (st.realtime) {
+    rep.wall_clock = true;
+    rep.timing = tendon::sim::run_wall_clock(plant, controller, lc, reference, log, true);
+  } else {
+    tendon::sim::run_simulated(plant, controller, lc, reference, log);
+  }
+
+  // Metrics per segment and joint, beside the analytic prediction.
+  std::vector<double> t(run.rows.size());
+  for (std::size_t k = 0; k < run.rows.size(); ++k) t[k] = run.rows[k].t;
+  rep.law = st.law;
+  rep.finger = st.finger.name;
+  rep.finger_source = st.finger.source;
+  rep.joints = st.finger.joints;
+  rep.rate_hz = st.rate_hz;
+  rep.duration = st.duration;
+  rep.f_min = st.f_min;
+  rep.f_max = st.f_max;
+  rep.model = model;
+  rep.gain = gain;
+  rep.kp_internal = kp_internal;
+  rep.rule = st.rule;
+  rep.gain_rule = s.choice.rule;
+  rep.analytic_poles = analytic_poles(model, gain);
+  struct Seg {
+    double t0, t1;
+    Eigen::VectorXd from, to;
+  };
+  const Seg segs[2] = {{0.0, half + 0.5 / st.rate_hz, zero, target},
+                       {half + 0.5 / st.rate_hz, st.duration + 1.0, target, zero}};
+  double worst_dev = 0.0;
+  for (std::size_t g = 0; g < 2; ++g) {
+    const Seg& sg = segs[g];
+    StepSegmentReport& js = rep.segments[g];
+    js.t_start = sg.t0;
+    js.joints.assign(static_cast<std::size_t>(N), JointStepReport{});
+    double fmin = 1e300, fmax = -1e300;
+    for (std::size_t k = 0; k < run.rows.size(); ++k) {
+      if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
+      fmin = std::min(fmin, run.rows[k].f.minCoeff());
+      fmax = std::max(fmax, run.rows[k].f.maxCoeff());
+    }
+    // The analytic response starts from the simulated state at the step.
+    Eigen::VectorXd q0 = sg.from;
+    for (std::size_t k = 0; k < run.rows.size(); ++k)
+      if (t[k] < sg.t0) q0 = run.rows[k].q;
+    std::vector<Eigen::VectorXd> analytic(run.rows.size(), q0);
+    for (std::size_t k = 0; k < run.rows.size(); ++k) {
+      if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
+      analytic[k] = analytic_response(model, gain, q0, sg.to, t[k] - sg.t0);
+      worst_dev = std::max(worst_dev, (run.rows[k].q - analytic[k]).cwiseAbs().maxCoeff());
+    }
+    for (int j = 0; j < N; ++j) {
+      std::vector<double> q(run.rows.size()), qa(run.rows.size());
+      for (std::size_t k = 0; k < run.rows.size(); ++k) {
+        q[k] = run.rows[k].q(j);
+        qa[k] = analytic[k](j);
+      }
+      const JointStepMetrics m = step_metrics(t, q, sg.t0, sg.t1, sg.from(j), sg.to(j));
+      const JointStepMetrics ma = step_metrics(t, qa, sg.t0, sg.t1, sg.from(j), sg.to(j));
+      JointStepReport& jr = js.joints[static_cast<std::size_t>(j)];
+      jr.start_deg = sg.from(j) / kDeg;
+      jr.target_deg = sg.to(j) / kDeg;
+      jr.settling_time = m.settling_time;
+      jr.analytic_settling_time = analytic_settling_time(model, gain, q0, sg.to, j);
+      jr.overshoot_deg = m.overshoot / kDeg;
+      jr.wrong_way_deg = m.wrong_way / kDeg;
+      jr.analytic_wrong_way_deg = ma.wrong_way / kDeg;
+      jr.max_deviation_deg = m.max_deviation / kDeg;
+    }
+    js.tension_min = fmin;
+    js.tension_max = fmax;
+  }
+  rep.max_deviation_from_analytic_deg = worst_dev / kDeg;
+  return run;
+}
+
+// The controller, or UsageError naming the setting it refused.
+template <class Controller, class Tda, class Config>
+Controller controller_or_throw(const Tda& tda, const Config& config) {
+  tendon::ControllerConfigStatus cs = tendon::ControllerConfigStatus::ok;
+  auto c = Controller::create(tda, config, &cs);
+  if (!c) throw UsageError(std::string("controller configuration refused: ") + tendon::to_string(cs));
+  return *c;
+}
+
+}  // namespace experiments_detail
+
+template <int N>
+StepRun run_step_n(const StepSettings& st) {
+  const SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
+  switch (st.law) {
+    case Law::joint_space: {
+      auto c = experiments_detail::controller_or_throw<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config);
+      return experiments_detail::step_with<N>(st, s, c, joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp)),
+                                              s.joint_config.gains.kp_internal, s.model);
+    }
+    case Law::tendon_space: {
+      auto c =
+          experiments_detail::controller_or_throw<tendon::TendonSpaceController<N, double>>(s.tda, s.tendon_config);
+      LoopModel m = s.model;
+      m.kd = s.tendon_config.gains.kd;
+      return experiments_detail::step_with<N>(st, s, c, tendon_space_gain(s.tendon_config.gains.kp), 0.0, m);
+    }
+  }
+  throw std::logic_error("run_step: unknown law");
+}
+
+}  // namespace tendon_cli

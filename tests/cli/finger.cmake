@@ -1,0 +1,126 @@
+# Runs tendon-sim on good and malformed finger files: the template of every
+# N is accepted by finger, tune and map; every bad file exits with status 2
+# and one line on stderr naming the file, the key path and the problem.
+# Invoked by ctest as
+#   cmake -DTENDON_SIM=<path> -DWORK_DIR=<dir> -P finger.cmake
+
+file(MAKE_DIRECTORY ${WORK_DIR})
+
+function(fail msg)
+  message(FATAL_ERROR "${msg}")
+endfunction()
+
+# Templates for 1..6 joints run as they are.
+foreach(n RANGE 1 6)
+  set(path ${WORK_DIR}/template${n}.json)
+  file(REMOVE ${path})
+  execute_process(COMMAND ${TENDON_SIM} finger --template ${n} --out ${path} RESULT_VARIABLE rc ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    fail("finger --template ${n}: exit ${rc}: ${err}")
+  endif()
+  execute_process(COMMAND ${TENDON_SIM} tune --finger ${path} --json RESULT_VARIABLE rc OUTPUT_VARIABLE js
+                  ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    fail("tune --finger template${n}.json: exit ${rc}: ${err}")
+  endif()
+  string(JSON nwarn LENGTH "${js}" warnings)
+  if(NOT nwarn EQUAL 0)
+    fail("tune --finger template${n}.json: the template's own design warns:\n${js}")
+  endif()
+  string(JSON joints GET "${js}" finger joints)
+  if(NOT joints EQUAL n)
+    fail("tune --finger template${n}.json: ${joints} joints, expected ${n}")
+  endif()
+  execute_process(COMMAND ${TENDON_SIM} map --finger ${path} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT out MATCHES "${n} joints, ")
+    fail("map --finger template${n}.json: exit ${rc}: ${out}${err}")
+  endif()
+endforeach()
+# The template is not overwritten without --force.
+execute_process(COMMAND ${TENDON_SIM} finger --template 2 --out ${WORK_DIR}/template2.json RESULT_VARIABLE rc
+                ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "exists; not overwritten")
+  fail("finger --template over an existing file: exit ${rc}: ${err}")
+endif()
+
+# A finger that leaves everything optional out is told what it took.
+file(WRITE ${WORK_DIR}/minimal.json
+  "{\"R\": [[0.008, -0.008, 0.0], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]}")
+execute_process(COMMAND ${TENDON_SIM} finger ${WORK_DIR}/minimal.json RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT err MATCHES "took the R2 index finger's values for: joints, step_deg, actuators, tendons")
+  fail("finger minimal.json: exit ${rc}: stderr '${err}'")
+endif()
+
+# expect_refusal(<name> <file text> <stderr pattern>)
+function(expect_refusal name text pattern)
+  set(path ${WORK_DIR}/${name}.json)
+  file(WRITE ${path} "${text}")
+  execute_process(COMMAND ${TENDON_SIM} finger ${path} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 2)
+    fail("finger ${name}.json: exit ${rc}, expected 2 (stderr: ${err})")
+  endif()
+  if(NOT out STREQUAL "")
+    fail("finger ${name}.json: printed to stdout: ${out}")
+  endif()
+  string(REGEX REPLACE "\n$" "" line "${err}")
+  if(line MATCHES "\n")
+    fail("finger ${name}.json: more than one line on stderr:\n${err}")
+  endif()
+  if(NOT line MATCHES "${name}\\.json: ${pattern}")
+    fail("finger ${name}.json: stderr '${line}' does not match '${pattern}'")
+  endif()
+endfunction()
+
+set(good_r "\"R\": [[0.008, -0.008, 0.0], [0.0, 0.006, -0.006]]")
+set(good "${good_r}, \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]")
+expect_refusal(not_json "{\"R\": [[0.008, -0.008, 0.0],, }" "not valid JSON: parse error at line 1, column")
+expect_refusal(not_object "[1, 2]" "the file must hold one JSON object, got a list")
+expect_refusal(no_r "{\"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]}" "R: missing")
+expect_refusal(ragged "{\"R\": [[0.008, -0.008, 0.0], [0.0, 0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [1, 1]}"
+               "R\\[1\\]: expected 3 radii .*got 2 values")
+expect_refusal(radius_text "{\"R\": [[0.008, \"x\", 0.0], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [1, 1]}"
+               "R\\[0\\]\\[1\\]: expected a number, got a string")
+expect_refusal(rank_deficient "{\"R\": [[0.008, -0.008, 0.0], [0.016, -0.016, 0.0]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [1, 1]}"
+               "R is not full row rank")
+expect_refusal(not_controllable "{\"R\": [[0.008, 0.008, 0.004], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [1, 1]}"
+               "not tendon-controllable")
+expect_refusal(no_stiffness "{${good_r}, \"f_min\": 5, \"f_max\": 100}" "stiffness: missing")
+expect_refusal(short_stiffness "{${good_r}, \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2]}"
+               "stiffness: expected 2 values \\(one per joint\\), got 1")
+expect_refusal(zero_stiffness "{${good_r}, \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0]}"
+               "stiffness\\[1\\]: must be positive, got 0")
+expect_refusal(limits_reversed "{${good_r}, \"f_min\": 50, \"f_max\": 10, \"stiffness\": [0.2, 0.12]}"
+               "f_max: must be above f_min")
+expect_refusal(negative_fmin "{${good_r}, \"f_min\": -1, \"f_max\": 10, \"stiffness\": [0.2, 0.12]}"
+               "f_min: must be at least 0 N")
+expect_refusal(breaks_15 "{\"R\": [[0.008, -0.004, 0.0], [0.0, 0.006, -0.006]], \"f_min\": 10, \"f_max\": 15, \"stiffness\": [0.2, 0.12]}"
+               "f_max: condition \\(15\\) needs f_max / f_min >= max w_i / w_j = 2 ")
+expect_refusal(unknown_key "{${good}, \"stifness\": [1, 1]}" "stifness: unknown key \\(known: name, joints, R,")
+expect_refusal(bad_voltage "{${good}, \"actuators\": [{}, {}, {\"rated_voltage\": -24}]}"
+               "actuators\\[2\\]\\.rated_voltage: must be positive, got -24")
+expect_refusal(actuator_count "{${good}, \"actuators\": [{}, {}]}"
+               "actuators: expected one object for all tendons or a list of 3, got 2 entries")
+expect_refusal(actuator_key "{${good}, \"actuators\": {\"voltage\": 24}}"
+               "actuators\\.voltage: unknown key \\(known in actuators: resistance,")
+expect_refusal(joint_limit "{${good}, \"finger\": {\"q_min_deg\": [5, -10]}}"
+               "finger\\.q_min_deg\\[0\\]: must be <= 0")
+expect_refusal(sensors_bool "{${good}, \"sensors\": {\"ideal\": 1}}" "sensors\\.ideal: expected true or false")
+expect_refusal(gains_both "{${good}, \"gains\": {\"pole\": 4, \"joint\": {}}}"
+               "gains: give either design targets .* or explicit gains")
+expect_refusal(gains_half "{${good}, \"gains\": {\"joint\": {\"kp\": [1, 1], \"kp_internal\": 1, \"kd\": 1}}}"
+               "gains: explicit gains need both blocks")
+expect_refusal(gains_pole "{${good}, \"gains\": {\"pole\": 0}}" "gains\\.pole: must be positive, got 0")
+expect_refusal(too_many_joints
+  "{\"R\": [[1,0,0,0,0,0,0,0],[0,1,0,0,0,0,0,0],[0,0,1,0,0,0,0,0],[0,0,0,1,0,0,0,0],[0,0,0,0,1,0,0,0],[0,0,0,0,0,1,0,0],[0,0,0,0,0,0,1,0]], \"f_min\": 1, \"f_max\": 2, \"stiffness\": 1}"
+  "R: 7 rows \\(joints\\); tendon-sim handles 1 to 6")
+
+# Radii in millimetres make a valid map but an absurd finger: a warning says so.
+file(WRITE ${WORK_DIR}/millimetres.json
+  "{\"R\": [[8, -8, 0.0], [0.0, 6, -6]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]}")
+execute_process(COMMAND ${TENDON_SIM} finger ${WORK_DIR}/millimetres.json RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT err MATCHES "warning: .*millimetres.json: the largest radius is 8 m .*are these millimetres")
+  fail("finger millimetres.json: exit ${rc}: stderr '${err}'")
+endif()
+message(STATUS "tendon-sim refuses every malformed finger file with one line")
