@@ -245,6 +245,11 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         ->capture_default_str();
     cmd->add_option("--fmin", a->s.f_min, "Lower tension limit [N]")->capture_default_str();
     cmd->add_option("--fmax", a->s.f_max, "Upper tension limit [N]")->capture_default_str();
+    cmd->add_option("--settle", a->s.settle,
+                    "Time on the surface at the preload before the ramp, not recorded, so that the trace starts "
+                    "from rest [s]")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     cmd->add_flag("--ideal-sensors", a->s.ideal_sensors, "No sensor noise or quantisation");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");

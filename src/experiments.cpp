@@ -86,6 +86,21 @@ RampRun run_torque_ramp(const RampSettings& st) {
     r.alpha = out.tda.alpha;
     run.rows.push_back(r);
   };
+  // The finger first settles onto the surface at the preload (torque mode,
+  // no torque), unrecorded, so that the trace starts from rest and shows
+  // the ramp, not the settling.
+  tendon::sim::LoopConfig pre;
+  pre.rate_hz = st.rate_hz;
+  pre.duration = st.settle;
+  auto rest = [&](std::int64_t, double) {
+    JointController::Reference ref;
+    ref.mode = tendon::ControlMode::torque;
+    ref.tau_d.setZero();
+    return ref;
+  };
+  auto unlogged = [](std::int64_t, double, const tendon::sim::Plant<3>&, const JointController::Input&,
+                     const JointController::Output&, tendon::ControlStatus) {};
+  if (st.settle > 0.0) tendon::sim::run_simulated(plant, controller, pre, rest, unlogged);
   tendon::sim::LoopConfig lc;
   lc.rate_hz = st.rate_hz;
   lc.duration = st.duration;
@@ -103,7 +118,6 @@ RampRun run_torque_ramp(const RampSettings& st) {
   double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, yaw = 0.0, medial = 0.0, track = 0.0;
   for (const RampRow& r : run.rows) {
     if (sat_ref < 0 && r.alpha < 1.0) sat_ref = r.tau_ref(1);
-    if (r.t < 0.2) continue;  // skip the first 0.2 s while the loop settles on the preload
     fmin = std::min(fmin, r.f.minCoeff());
     fmax = std::max(fmax, r.f.maxCoeff());
     yaw = std::max(yaw, std::abs(r.tau(0)));

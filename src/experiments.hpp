@@ -145,6 +145,7 @@ struct RampSettings {
   GainRule rule = GainRule::fastest_pole;  // as for the step
   double rule_value = 4.0;
   bool ideal_sensors = false;
+  double settle = 2.0;  // [s] on the surface at the preload before the ramp, not recorded
 };
 
 struct RampRow {
@@ -154,8 +155,8 @@ struct RampRow {
   double alpha;
 };
 
-/// What the torque ramp measured (after the first 0.2 s, while the loop
-/// settles on the preload, except the saturation point).
+/// What the torque ramp measured, from its first tick: the finger has
+/// settled onto the surface at the preload before it (RampSettings::settle).
 struct RampReport {
   double rate_hz = 0;
   double f_min = 0, f_max = 0;  // [N]

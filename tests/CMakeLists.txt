@@ -31,20 +31,11 @@ target_link_libraries(tendon_test_instances PRIVATE tendon_test_support)
 
 # tendon_add_shape_objects(<test> <source> [libraries...]): <source> holds
 # the per-shape half of a typed suite's properties and is compiled once per
-# N in TENDON_TEST_SHAPES (TENDON_TEST_SHAPE_N), one object each, linked into <test>: no
+# N = 1..6 (TENDON_TEST_SHAPE_N), one object each, linked into <test>: no
 # single translation unit instantiates every shape, and the objects build
 # in parallel.
-# TENDON_TEST_SHAPES chooses the N compiled (all six by default; the
-# sanitizer preset builds 1, 3 and 6, which cover the smallest shape, the
-# paper's and the largest, since the release tree already runs every shape).
-set(TENDON_TEST_SHAPES "1;2;3;4;5;6" CACHE STRING "The N (1..6) of the per-shape property suites")
-foreach(n IN LISTS TENDON_TEST_SHAPES)
-  if(NOT n MATCHES "^[1-6]$")
-    message(FATAL_ERROR "TENDON_TEST_SHAPES: '${n}' is not an N in 1..6")
-  endif()
-endforeach()
 function(tendon_add_shape_objects test source)
-  foreach(n IN LISTS TENDON_TEST_SHAPES)
+  foreach(n RANGE 1 6)
     add_library(${test}_n${n} OBJECT ${source})
     target_link_libraries(${test}_n${n} PRIVATE tendon_test_support ${ARGN})
     target_compile_definitions(${test}_n${n} PRIVATE TENDON_TEST_SHAPE_N=${n})
@@ -93,9 +84,14 @@ tendon_add_test(test_finger test_finger.cpp)
 target_link_libraries(test_finger PRIVATE tendon_experiments)
 target_compile_definitions(test_finger PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Gain design (gain_design.hpp), against the paper's formulas, the
-# experiments' gain rules and the simulated R2 finger.
+# experiments' gain rules and the simulated R2 finger; its random-map
+# properties compiled per N (gain_design_shapes.cpp), the reference
+# (support/gain_reference.cpp) once.
+add_library(tendon_test_gain_reference OBJECT support/gain_reference.cpp)
+target_link_libraries(tendon_test_gain_reference PUBLIC tendon_test_support)
 tendon_add_test(test_gain_design test_gain_design.cpp)
-target_link_libraries(test_gain_design PRIVATE tendon_experiments)
+target_link_libraries(test_gain_design PRIVATE tendon_experiments tendon_test_gain_reference)
+tendon_add_shape_objects(test_gain_design gain_design_shapes.cpp tendon_test_gain_reference)
 
 # The program prints the default plant.
 if(TARGET tendon-sim)
@@ -109,6 +105,8 @@ if(TARGET tendon-sim)
   # Finger files: the template of every N, one-line errors for bad files.
   add_test(NAME cli.finger
     COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-finger
+      -DFINGERS=${PROJECT_SOURCE_DIR}/fingers -DCXX=${CMAKE_CXX_COMPILER} -DTENDON_INCLUDE=${PROJECT_SOURCE_DIR}/include
+      "-DEIGEN_INCLUDE=$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/finger.cmake)
   set_tests_properties(cli.finger PROPERTIES TIMEOUT 120)
 else()

@@ -217,8 +217,16 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
   // Saturation begins where the TDA alone says it must.
   EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_predicted, 0.01);
   bool saturated = false;
+  // The first recorded tick is the finger at rest on the surface with the
+  // preload (RampSettings::settle): no torque, every tension at f_min or above.
+  ASSERT_FALSE(r.rows.empty());
+  EXPECT_LT(r.rows.front().tau.cwiseAbs().maxCoeff(), 0.01);
+  EXPECT_GE(r.rows.front().f.minCoeff(), s.f_min - 0.1);
   for (const auto& row : r.rows) {
-    if (row.t < 1.0) continue;  // the finger settles onto the surface first
+    // In the ramp's first second the finger presses into the compliant
+    // surface (2e4 N/m), which loads the medial joint through the contact
+    // (up to 0.022 N*m) and lets a tension lag (to 2.9 N); see the README.
+    if (row.t < 1.0) continue;
     saturated = saturated || row.alpha < 1.0;
     EXPECT_GE(row.f.minCoeff(), s.f_min - 1.0) << "t = " << row.t;
     EXPECT_LE(row.f.maxCoeff(), s.f_max + 1.0) << "t = " << row.t;

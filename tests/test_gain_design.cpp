@@ -29,6 +29,7 @@
 #include "experiments.hpp"
 #include "random.hpp"
 #include "random_maps.hpp"
+#include "gain_reference.hpp"
 
 namespace {
 
@@ -37,75 +38,14 @@ using tendon::GainDesign;
 using tendon::GainDesignStatus;
 using tendon::GainTargets;
 using tendon::GainWarning;
+using tendon_test::max_rel;
+using tendon_test::Reference;
+using tendon_test::reference;
+using tendon_test::rel;
 
 constexpr unsigned bit(GainWarning w) { return static_cast<unsigned>(w); }
 
 // ---------------------------------------------------------------- references
-
-// Real parts of the eigenvalues of a, ascending, by Eigen's general
-// (non-symmetric) solver; the largest imaginary part goes to *imag.
-Eigen::VectorXd real_eigenvalues(const Eigen::MatrixXd& a, double* imag) {
-  Eigen::EigenSolver<Eigen::MatrixXd> es(a, false);
-  Eigen::VectorXd re = es.eigenvalues().real();
-  *imag = es.eigenvalues().imag().cwiseAbs().maxCoeff();
-  std::sort(re.data(), re.data() + re.size());
-  return re;
-}
-
-// The design recomputed in double from the paper's formulas, written out
-// unsymmetrised: (35), (27) with A = (R R^T)^-1 K~, and (33), whose poles
-// s solve det(K_p + s b (k_t R R^T)^-1) = 0.
-struct Reference {
-  double b = 0;  // G(0)^-1 + k_d [V·s/m]
-  Eigen::VectorXd kp_joint, joint_poles, tendon_poles, torque_poles;
-  double kp_tendon = 0, tension_pole = 0, kp_internal = 0, internal_pole = 0;
-  double max_imag = 0;  // of both eigen-solves: zero up to rounding, the poles are real
-
-  double fastest_force() const { return std::max({torque_poles.maxCoeff(), tension_pole, internal_pole}); }
-  double fastest() const { return std::max({fastest_force(), joint_poles.maxCoeff(), tendon_poles.maxCoeff()}); }
-};
-
-Reference reference(const Eigen::MatrixXd& R, const Eigen::VectorXd& K, double dc_gain, double kt,
-                    const Eigen::VectorXd& poles, double internal_pole, double kd_target) {
-  Reference r;
-  const double kd = kd_target > 0 ? kd_target : 1.0 / dc_gain;
-  r.b = 1.0 / dc_gain + kd;
-  const Eigen::MatrixXd RRt = R * R.transpose();
-  r.kp_joint = (poles * r.b).cwiseQuotient(K);
-  r.joint_poles = r.kp_joint.cwiseProduct(K) / r.b;
-  // (27): eigenvalues of (R R^T)^-1 K~ with K~ = k_p K / b; k_p puts the
-  // fastest at the fastest wanted joint pole.
-  double im1 = 0, im2 = 0;
-  const Eigen::VectorXd lam = real_eigenvalues(RRt.inverse() * Eigen::MatrixXd(K.asDiagonal()), &im1);
-  r.kp_tendon = poles.maxCoeff() * r.b / lam.maxCoeff();
-  r.tendon_poles = lam * (r.kp_tendon / r.b);
-  r.tension_pole = kt * r.kp_tendon / r.b;  // (25)
-  // (33): s tau = -(b (k_t R R^T)^-1)^-1 K_p tau.
-  const Eigen::MatrixXd A = (r.b * (kt * RRt).inverse()).inverse() * Eigen::MatrixXd(r.kp_joint.asDiagonal());
-  r.torque_poles = real_eigenvalues(A, &im2);
-  r.max_imag = std::max(im1 / lam.maxCoeff(), im2 / r.torque_poles.maxCoeff());
-  r.kp_internal = internal_pole > 0 ? internal_pole * r.b / kt : r.kp_tendon;
-  r.internal_pole = kt * r.kp_internal / r.b;
-  return r;
-}
-
-template <int N, class S>
-Reference reference(const tendon::TendonMap<N, S>& map, const ActuatorModel<S>& a, const Eigen::Matrix<S, N, 1>& K,
-                    const GainTargets<N, S>& t) {
-  return reference(map.R().template cast<double>(), K.template cast<double>(), double(a.dc_gain),
-                   double(a.tendon_stiffness), t.joint_poles.template cast<double>(), double(t.internal_pole),
-                   double(t.kd));
-}
-
-double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
-
-// Largest relative difference, element by element.
-template <class A>
-double max_rel(const A& got, const Eigen::VectorXd& want) {
-  double worst = 0;
-  for (Eigen::Index i = 0; i < want.size(); ++i) worst = std::max(worst, rel(double(got(i)), want(i)));
-  return worst;
-}
 
 // ---------------------------------------------------------------- R2
 
@@ -271,103 +211,6 @@ TEST(GainDesignR2, KdAndTheInternalPoleAreHonoured) {
 }
 
 // ---------------------------------------------------------------- random maps
-
-double log_uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
-}
-
-// Largest error of got against want in units of cond2 |want_i| + max_i
-// |want_i|: the first term is the Jacobi solve's (relative to each
-// eigenvalue, the condition of R R^T), the second the reference
-// non-symmetric solve's (relative to the largest).
-template <class A>
-double max_scaled_error(const A& got, const Eigen::VectorXd& want, double cond2) {
-  const double top = want.cwiseAbs().maxCoeff();
-  double worst = 0;
-  for (Eigen::Index i = 0; i < want.size(); ++i)
-    worst = std::max(worst, std::abs(double(got(i)) - want(i)) / (cond2 * std::abs(want(i)) + top));
-  return worst;
-}
-
-template <int N, class S>
-void check_random_shape(double kp_tol) {
-  constexpr double kEps = std::numeric_limits<S>::epsilon();
-  auto rng = tendon_test::make_rng(0x6a1d + std::uint64_t(N) * 17 + (sizeof(S) == 4 ? 1000u : 0u));
-  const int cases = tendon_test::random_cases() / 4;
-  double worst_kp = 0, worst_pole = 0;
-  for (int c = 0; c < cases; ++c) {
-    const auto rm = tendon_test::random_map<N, S>(rng);
-    const auto map = tendon::TendonMap<N, S>::create(rm.R);
-    ASSERT_TRUE(map.has_value()) << "N = " << N << ", case " << c;
-    Eigen::Matrix<S, N, 1> K;
-    GainTargets<N, S> t;
-    for (int j = 0; j < N; ++j) {
-      K(j) = S(log_uniform(rng, 0.05, 1.0));
-      t.joint_poles(j) = S(log_uniform(rng, 0.5, 20.0));
-    }
-    ActuatorModel<S> a;
-    a.dc_gain = S(log_uniform(rng, 1e-3, 1e-2));
-    a.tendon_stiffness = S(log_uniform(rng, 1e4, 1e5));
-    a.mechanical_pole = S(300);
-    if (c % 2 == 1) t.kd = S(log_uniform(rng, 0.5, 2.0) / double(a.dc_gain));
-    if (c % 3 == 1) t.internal_pole = S(log_uniform(rng, 5.0, 200.0));
-    GainDesign<N, S> d;
-    ASSERT_EQ(tendon::design_gains(*map, a, K, t, d), GainDesignStatus::ok) << "N = " << N << ", case " << c;
-    const Reference r = reference(*map, a, K, t);
-    const std::string where = "N = " + std::to_string(N) + ", case " + std::to_string(c);
-    // Each k_pj gives its wanted pole, k_pj K_j / (G(0)^-1 + k_d), in double.
-    for (int j = 0; j < N; ++j) {
-      const double pole = double(d.joint.kp(j)) * double(K(j)) / r.b;
-      worst_kp = std::max(worst_kp, rel(pole, double(t.joint_poles(j))));
-      ASSERT_LT(rel(pole, double(t.joint_poles(j))), kp_tol) << where << ", joint " << j;
-    }
-    ASSERT_LT(max_rel(d.joint_space_poles, t.joint_poles.template cast<double>()), kp_tol) << where;
-    ASSERT_LT(rel(double(d.joint.kd), r.b - 1.0 / double(a.dc_gain)), kp_tol) << where;
-    // The eigenvalues, within 64 eps of max_scaled_error's scale.
-    const double cond2 = rm.condition * rm.condition;
-    const double tol = 64 * kEps;
-    ASSERT_LT(r.max_imag, 1e-9) << where;
-    const double e1 = max_scaled_error(d.tendon_space_poles, r.tendon_poles, cond2);
-    const double e2 = max_scaled_error(d.torque_loop_poles, r.torque_poles, cond2);
-    worst_pole = std::max({worst_pole, e1, e2});
-    ASSERT_LT(e1, tol) << where << "\n" << d.tendon_space_poles.transpose() << "\n" << r.tendon_poles.transpose();
-    ASSERT_LT(e2, tol) << where << "\n" << d.torque_loop_poles.transpose() << "\n" << r.torque_poles.transpose();
-    // The tendon-space k_p puts the fastest pole of (27) at max_j p_j.
-    const double rel_tol = tol * (cond2 + 1);
-    ASSERT_LT(rel(double(d.tendon_space_poles(N - 1)), double(t.joint_poles.maxCoeff())), rel_tol) << where;
-    ASSERT_LT(rel(double(d.tendon.kp), r.kp_tendon), rel_tol) << where;
-    ASSERT_LT(rel(double(d.tension_pole), r.tension_pole), rel_tol) << where;
-    ASSERT_LT(rel(double(d.joint.kp_internal), r.kp_internal), rel_tol) << where;
-    ASSERT_LT(rel(double(d.internal_pole), r.internal_pole), rel_tol) << where;
-    for (int i = 1; i < N; ++i) ASSERT_LE(d.tendon_space_poles(i - 1), d.tendon_space_poles(i)) << where;
-    for (int i = 1; i < N; ++i) ASSERT_LE(d.torque_loop_poles(i - 1), d.torque_loop_poles(i)) << where;
-  }
-  const std::string shape = std::to_string(N) + (sizeof(S) == 4 ? "f" : "d");
-  ::testing::Test::RecordProperty("worst_kp_rel_in_eps_" + shape, std::to_string(worst_kp / kEps));
-  ::testing::Test::RecordProperty("worst_pole_error_in_eps_" + shape, std::to_string(worst_pole / kEps));
-}
-
-// k_pj: a handful of roundings (1e-9 leaves room in double; 1e-5 is some
-// 80 eps in float). The eigenvalues: see max_scaled_error (cond(R) <= 30).
-constexpr double kKpTolD = 1e-9, kKpTolF = 1e-5;
-
-TEST(GainDesignRandom, EveryShapeInDoublePutsThePolesWhereTheAnalysisSays) {
-  check_random_shape<1, double>(kKpTolD);
-  check_random_shape<2, double>(kKpTolD);
-  check_random_shape<3, double>(kKpTolD);
-  check_random_shape<4, double>(kKpTolD);
-  check_random_shape<5, double>(kKpTolD);
-  check_random_shape<6, double>(kKpTolD);
-}
-
-TEST(GainDesignRandom, EveryShapeInFloatPutsThePolesWhereTheAnalysisSays) {
-  check_random_shape<1, float>(kKpTolF);
-  check_random_shape<2, float>(kKpTolF);
-  check_random_shape<3, float>(kKpTolF);
-  check_random_shape<4, float>(kKpTolF);
-  check_random_shape<5, float>(kKpTolF);
-  check_random_shape<6, float>(kKpTolF);
-}
 
 // ---------------------------------------------------------------- warnings
 

@@ -43,6 +43,31 @@ if(NOT rc EQUAL 2 OR NOT err MATCHES "exists; not overwritten")
   fail("finger --template over an existing file: exit ${rc}: ${err}")
 endif()
 
+# tune --emit-cpp writes constants that build the map, the TDA and both
+# controllers as they are (compiled and run here with the host compiler).
+if(CXX)
+  set(hdr ${WORK_DIR}/two_joint_finger.hpp)
+  file(REMOVE ${hdr})
+  execute_process(COMMAND ${TENDON_SIM} tune --finger ${FINGERS}/examples/two-joint.json --emit-cpp ${hdr}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT EXISTS ${hdr})
+    fail("tune --emit-cpp: exit ${rc}: ${err}")
+  endif()
+  set(EMITTED ${hdr})
+  set(JOINTS 2)
+  configure_file(${CMAKE_CURRENT_LIST_DIR}/emit_check.cpp.in ${WORK_DIR}/emit_check.cpp @ONLY)
+  execute_process(COMMAND ${CXX} -std=c++17 -I${TENDON_INCLUDE} -isystem ${EIGEN_INCLUDE} -Wall -Wextra -Werror
+                          ${WORK_DIR}/emit_check.cpp -o ${WORK_DIR}/emit_check
+                  RESULT_VARIABLE rc ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    fail("the header of tune --emit-cpp does not compile: ${err}")
+  endif()
+  execute_process(COMMAND ${WORK_DIR}/emit_check RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    fail("the constants of tune --emit-cpp were refused (step ${rc} of emit_check.cpp)")
+  endif()
+endif()
+
 # A finger that leaves everything optional out is told what it took.
 file(WRITE ${WORK_DIR}/minimal.json
   "{\"R\": [[0.008, -0.008, 0.0], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]}")
