@@ -319,15 +319,18 @@ class Checker {
     e.head(3) = e.head(3).cwiseProduct(g.kp);
     e(3) *= g.kp_internal;
     const TendonVector law = -(map.P().transpose() * e) - g.kd * in.actuator_velocity;
+    // Beyond u_max the whole command is scaled by u_max / max |u_i|
+    // (Saturation::scale, the default; no drive limit here).
     int clamped = 0;
+    S peak = S(0);
     for (int i = 0; i < 4; ++i) {
-      if (std::fabs(law(i)) > c.safety.u_max) {
-        ++clamped;
-        expect(out.u(i) == (law(i) > S(0) ? c.safety.u_max : -c.safety.u_max),
-               "a command beyond u_max is clamped to it");
-      } else {
-        expect(std::fabs(out.u(i) - law(i)) <= tolerance(Kind::command), "u follows (30)");
-      }
+      if (std::fabs(law(i)) > c.safety.u_max) ++clamped;
+      peak = std::max(peak, std::fabs(law(i)));
+    }
+    const S scale = clamped > 0 ? c.safety.u_max / peak : S(1);
+    for (int i = 0; i < 4; ++i) {
+      expect(std::fabs(out.u(i)) <= c.safety.u_max, "every command within u_max");
+      expect(std::fabs(out.u(i) - scale * law(i)) <= tolerance(Kind::command), "u follows (30), scaled within u_max");
     }
     expect(out.saturated == clamped, "saturated counts the clamped commands");
     prev_u_ = out.u;
