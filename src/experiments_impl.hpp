@@ -8,13 +8,13 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <tendon/gain_design.hpp>
 #include <tendon/sim/loop.hpp>
 #include <tendon/sim/plant.hpp>
 #include <tendon/tendon.hpp>
 
 #include "common.hpp"
 #include "experiments.hpp"
+#include "shapes.hpp"
 
 namespace tendon_cli {
 
@@ -37,26 +37,24 @@ GainChoice file_gains(const FingerSpec& f, const tendon::TendonMap<N, double>& m
     tendon_kd = s.tendon_kd;
     os << "the finger file's explicit gains";
   } else {
-    tendon::ActuatorModel<double> act;
-    act.dc_gain = a.dc_gain;
-    act.mechanical_pole = a.mechanical_pole;
-    act.electrical_pole = a.electrical_pole;
-    act.tendon_stiffness = a.tendon_stiffness;
-    tendon::GainTargets<N, double> targets;
-    targets.joint_poles = s.joint_poles;
-    targets.internal_pole = s.internal_pole;
-    targets.kd = s.kd;
-    targets.sample_rate = rate_hz;
-    tendon::GainDesign<N, double> d;
-    const Eigen::Matrix<double, N, 1> k = f.stiffness;
-    const tendon::GainDesignStatus st = tendon::design_gains(map, act, k, targets, d);
-    if (st != tendon::GainDesignStatus::ok)
-      throw UsageError(f.source + ": gains: the design refused the targets (" + tendon::to_string(st) + ")");
-    g.kp_joint = d.joint.kp;
-    g.kp_internal = d.joint.kp_internal;
-    g.kp_tendon = d.tendon.kp;
-    joint_kd = d.joint.kd;
-    tendon_kd = d.tendon.kd;
+    DesignInput in;  // the same design as tune's (shapes.hpp)
+    in.R = map.R();
+    in.stiffness = f.stiffness;
+    in.dc_gain = a.dc_gain;
+    in.mechanical_pole = a.mechanical_pole;
+    in.electrical_pole = a.electrical_pole;
+    in.tendon_stiffness = a.tendon_stiffness;
+    in.joint_poles = s.joint_poles;
+    in.internal_pole = s.internal_pole;
+    in.kd = s.kd;
+    in.sample_rate = rate_hz;
+    const DesignResult d = design_gains(in);
+    if (d.status != "ok") throw UsageError(f.source + ": gains: the design refused the targets (" + d.status + ")");
+    g.kp_joint = d.joint_kp;
+    g.kp_internal = d.joint_kp_internal;
+    g.kp_tendon = d.tendon_kp;
+    joint_kd = d.joint_kd;
+    tendon_kd = d.tendon_kd;
     os << "designed from the finger file's targets (tendon::design_gains): joint space, every joint's pole of (35) "
           "at its target; tendon space, the fastest pole of (27) at the fastest target";
   }
