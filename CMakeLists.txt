@@ -48,6 +48,11 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
     $<$<BOOL:${TENDON_WERROR}>:-Werror>)
 endif()
+# clang's -Wpedantic flags GoogleTest's TYPED_TEST_SUITE(Name, Types), whose
+# macro leaves its `...` empty; nothing of the project's own is affected.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  target_compile_options(tendon_warnings INTERFACE -Wno-gnu-zero-variadic-macro-arguments)
+endif()
 
 # ---------------------------------------------------------------- install
 install(TARGETS tendon EXPORT tendonTargets)

@@ -18,3 +18,11 @@ tendon_add_benchmark(bench_tda bench_tda.cpp)
 # The GLPK baseline and the random maps are shared with the tests.
 target_include_directories(bench_tda PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(bench_tda PRIVATE tendon_glpk)
+# The random maps of every shape, one object per N, compiled in parallel.
+foreach(n RANGE 1 6)
+  add_library(bench_tda_n${n} OBJECT bench_tda_random.cpp)
+  target_compile_definitions(bench_tda_n${n} PRIVATE TENDON_BENCH_N=${n})
+  target_include_directories(bench_tda_n${n} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  target_link_libraries(bench_tda_n${n} PRIVATE tendon::tendon benchmark::benchmark tendon_warnings)
+  target_link_libraries(bench_tda PRIVATE bench_tda_n${n})
+endforeach()

@@ -34,19 +34,18 @@
 
 #include <tendon/tendon.hpp>
 
-#include "random_maps.hpp"
+#include "bench_tda_pool.hpp"
 #include "tda_reference.hpp"
 
 namespace {
 
+using tendon_bench::JointVectors;
+using tendon_bench::kMask;
+using tendon_bench::kPool;
+
 constexpr double kInLb = 0.1129848;
 constexpr double kFmin = 8.9;
 constexpr double kFmax = 178.0;
-constexpr std::size_t kPool = 4096;  // a power of two
-constexpr std::size_t kMask = kPool - 1;
-
-template <int N, class S>
-using JointVectors = std::vector<Eigen::Matrix<S, N, 1>, Eigen::aligned_allocator<Eigen::Matrix<S, N, 1>>>;
 
 template <class S>
 JointVectors<3, S> r2_pool(bool feasible) {
@@ -118,53 +117,6 @@ void glpk_bench(benchmark::State& state, bool feasible, bool dual) {
     benchmark::DoNotOptimize(f);
   }
   state.counters["failures"] = static_cast<double>(failures);
-}
-
-// Random maps with N joints; torques far outside (Gaussian, 0.1 to 10 times
-// the finger's strength), cycling through 16 maps.
-template <int N>
-struct RandomSetup {
-  std::vector<tendon::TensionDistribution<N, double>> tdas;
-  JointVectors<N, double> pool;
-  RandomSetup() {
-    std::mt19937_64 rng(100 + N);
-    std::normal_distribution<double> g(0.0, 1.0);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (int k = 0; k < 16; ++k) {
-      const auto rm = tendon_test::random_map<N, double>(rng);
-      const auto map = *tendon::TendonMap<N, double>::create(rm.R);
-      tdas.push_back(*tendon::TensionDistribution<N, double>::create(map, {5.0, map.min_f_max(5.0) * 4.0}));
-    }
-    for (std::size_t i = 0; i < kPool; ++i) {
-      Eigen::Matrix<double, N, 1> d;
-      for (int j = 0; j < N; ++j) d(j) = g(rng);
-      pool.push_back(d.normalized() * 0.006 * 100.0 * std::pow(10.0, u(rng)));
-    }
-  }
-};
-
-template <int N>
-void random_exact_bench(benchmark::State& state) {
-  const RandomSetup<N> s;
-  std::size_t i = 0;
-  typename tendon::TensionDistribution<N, double>::Result r;
-  for (auto _ : state) {
-    const std::size_t k = i++;
-    static_cast<void>(s.tdas[k & 15].solve(s.pool[k & kMask], r));
-    benchmark::DoNotOptimize(r);
-  }
-}
-
-template <int N>
-void random_floor_bench(benchmark::State& state) {
-  const RandomSetup<N> s;
-  std::size_t i = 0;
-  Eigen::Matrix<double, N + 1, 1> v;
-  for (auto _ : state) {
-    const std::size_t k = i++;
-    v.noalias() = s.tdas[k & 15].map().pseudo_inverse() * s.pool[k & kMask];
-    benchmark::DoNotOptimize(v);
-  }
 }
 
 void grid_bench(benchmark::State& state, tendon::Algorithm alg) {
@@ -298,18 +250,12 @@ void register_all() {
       solver_bench<float>(s, Algorithm::simplex, feasible);
     });
   }
-  benchmark::RegisterBenchmark("tda/N1/floor/random", random_floor_bench<1>);
-  benchmark::RegisterBenchmark("tda/N1/exact/random", random_exact_bench<1>);
-  benchmark::RegisterBenchmark("tda/N2/floor/random", random_floor_bench<2>);
-  benchmark::RegisterBenchmark("tda/N2/exact/random", random_exact_bench<2>);
-  benchmark::RegisterBenchmark("tda/N3/floor/random", random_floor_bench<3>);
-  benchmark::RegisterBenchmark("tda/N3/exact/random", random_exact_bench<3>);
-  benchmark::RegisterBenchmark("tda/N4/floor/random", random_floor_bench<4>);
-  benchmark::RegisterBenchmark("tda/N4/exact/random", random_exact_bench<4>);
-  benchmark::RegisterBenchmark("tda/N5/floor/random", random_floor_bench<5>);
-  benchmark::RegisterBenchmark("tda/N5/exact/random", random_exact_bench<5>);
-  benchmark::RegisterBenchmark("tda/N6/floor/random", random_floor_bench<6>);
-  benchmark::RegisterBenchmark("tda/N6/exact/random", random_exact_bench<6>);
+  tendon_bench::register_random<1>();
+  tendon_bench::register_random<2>();
+  tendon_bench::register_random<3>();
+  tendon_bench::register_random<4>();
+  tendon_bench::register_random<5>();
+  tendon_bench::register_random<6>();
   benchmark::RegisterBenchmark("tda/grid/exact", [](benchmark::State& s) {
     grid_bench(s, Algorithm::exact);
   })->Unit(benchmark::kMillisecond);

@@ -1,14 +1,12 @@
 #!/usr/bin/env bash
 # Installs what tendon needs on a fresh Debian/Ubuntu machine (apt; sudo when
-# not root). Installs only what is missing.
+# not root). Installs only what is missing. clang builds the sanitizer tree
+# and the fuzz harnesses.
 set -euo pipefail
 pkgs=(cmake ninja-build g++ libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-      libglpk-dev python3-matplotlib clang-format)
+      libglpk-dev python3-matplotlib clang-format clang libclang-rt-14-dev)
 if [ "${TENDON_FIRMWARE:-1}" = 1 ]; then
   pkgs+=(gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
-fi
-if [ "${TENDON_FUZZ:-1}" = 1 ]; then
-  pkgs+=(clang libclang-rt-14-dev)
 fi
 missing=()
 for p in "${pkgs[@]}"; do
