@@ -215,6 +215,61 @@ TEST(Controllers, SaturationScalesTheWholeCommandOrClampsEachMotor) {
   expect_saturation_modes<Ts>(tda, ts_config());
 }
 
+// SafetySettings::drive_limit: the command is scaled by the largest c <= 1
+// that keeps every motor's drive voltage |c u_i - e_i| (e = back_emf *
+// xdot) within the limit, recomputed here from the unlimited command. A
+// motor back-driven so fast that no c >= 0 can meet the limit is left to
+// the amplifier and does not zero the others' commands.
+template <class C>
+void expect_drive_limit(const Tda& tda, typename C::Config cfg) {
+  Input in;
+  in.tension << 150, 5, 150, 5;
+  typename C::Reference r;
+  r.mode = ControlMode::stiffness;
+  r.q_d << 0.5, -1.0, 1.5;
+  cfg.safety.u_max = 1e9;
+  cfg.safety.back_emf = 1.0e4;  // [V*s/m], so that the velocities below are readings the controller accepts
+  for (int backdriven = -1; backdriven < 4; ++backdriven) {
+    in.actuator_velocity.setZero();
+    Output free_run;
+    cfg.safety.drive_limit = 0.0;  // off
+    (void)C::create(tda, cfg)->update(in, r, free_run);
+    const double limit = 0.25 * free_run.u.cwiseAbs().maxCoeff();
+    if (backdriven >= 0) {
+      // Against its command, three times the limit of back-EMF.
+      const double sign = free_run.u(backdriven) > 0 ? 1.0 : -1.0;
+      in.actuator_velocity(backdriven) = -sign * 3.0 * limit / cfg.safety.back_emf;
+      (void)C::create(tda, cfg)->update(in, r, free_run);  // k_d xdot changes the law's command
+    }
+    const Eigen::Vector4d u0 = free_run.u.template cast<double>();
+    const Eigen::Vector4d e = cfg.safety.back_emf * in.actuator_velocity.template cast<double>();
+    double c = 1.0;
+    int limited = 0;
+    for (int i = 0; i < 4; ++i) {
+      if (std::abs(u0(i) - e(i)) <= limit || u0(i) * (u0(i) - e(i)) <= 0) continue;  // within, or braking
+      ++limited;
+      const double room = (limit + (u0(i) > 0 ? e(i) : -e(i))) / std::abs(u0(i));
+      if (room > 0) c = std::min(c, room);
+    }
+    ASSERT_LT(c, 1.0) << "backdriven " << backdriven << " u0 " << u0.transpose() << " e " << e.transpose() << " limit "
+                      << limit;
+    Output out;
+    cfg.safety.drive_limit = limit;
+    (void)C::create(tda, cfg)->update(in, r, out);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(out.u(i), c * u0(i), 1e-12 * limit) << "backdriven " << backdriven;
+    EXPECT_EQ(out.saturated, limited) << "backdriven " << backdriven;
+    if (backdriven >= 0) {
+      EXPECT_GT(out.u.cwiseAbs().maxCoeff(), 0.1 * limit) << "backdriven " << backdriven;
+    }
+  }
+}
+
+TEST(Controllers, DriveLimitScalesTheCommandAndLeavesABackDrivenMotorToTheAmplifier) {
+  const Tda tda = r2_tda();
+  expect_drive_limit<Js>(tda, js_config());
+  expect_drive_limit<Ts>(tda, ts_config());
+}
+
 TEST(Controllers, TorqueModeUsesTheReferenceTorque) {
   const Tda tda = r2_tda();
   auto js = *Js::create(tda, js_config());

@@ -207,9 +207,11 @@ class ControllerCore {
       // motor that drives (current along u_i), e = back_emf * xdot: the
       // current-limit analogue of alpha. The command is only scaled, never
       // shifted by the modelled back-EMF, so an error in that model cannot
-      // feed velocity back positively. (A braking current beyond the limit,
-      // |e_i| > drive_limit, is not reachable by scaling; the amplifier
-      // clamps it. Under Saturation::clamp the amplifier clamps every motor
+      // feed velocity back positively. A motor back-driven so fast that
+      // even c = 0 leaves it beyond the limit (|e_i| > drive_limit against
+      // u_i) is not reachable by scaling and does not take part: the
+      // amplifier clamps its current, and the other motors keep their
+      // command. (Under Saturation::clamp the amplifier clamps every motor
       // on its own, as without drive_limit.)
       Scalar factor = Scalar(1);
       for (int i = 0; i < N + 1; ++i) {
@@ -219,9 +221,9 @@ class ControllerCore {
         if (u > Scalar(0) && u - e > s.drive_limit) room = (s.drive_limit + e) / u;
         if (u < Scalar(0) && e - u > s.drive_limit) room = (s.drive_limit - e) / -u;
         if (room < Scalar(1)) limited[i] = true;
-        factor = std::min(factor, room);
+        if (room > Scalar(0)) factor = std::min(factor, room);
       }
-      if (factor < Scalar(1)) out.u *= std::max(factor, Scalar(0));
+      if (factor < Scalar(1)) out.u *= factor;
     }
     limit(out.u, s.u_max, scale, limited);
     for (int i = 0; i < N + 1; ++i) out.saturated += limited[i] ? 1 : 0;
