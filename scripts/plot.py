@@ -1,7 +1,7 @@
 # Plots of the tendon-sim experiments (matplotlib). tendon-sim passes this
 # script to /usr/bin/python3 on stdin; it can also be run by hand:
 #   /usr/bin/python3 scripts/plot.py compare out/step_joint.csv out/step_tendon.csv out [JOINT,NAMES FINGER]
-#   /usr/bin/python3 scripts/plot.py torque-ramp out/torque_ramp.csv out 4.4 36
+#   /usr/bin/python3 scripts/plot.py torque-ramp out/torque_ramp.csv out 4.4 36 [JOINT FINGER NAME...]
 import csv
 import math
 import sys
@@ -57,21 +57,24 @@ def compare(joint_csv, tendon_csv, outdir, names=None, finger="r2-index"):
     fig.savefig(outdir + "/step_proximal.png", dpi=120)
 
 
-def torque_ramp(path, outdir, f_min, f_max):
+def torque_ramp(path, outdir, f_min, f_max, joint=1, finger="r2-index", joints=None):
     d = read(path)
+    joints = joints or JOINTS
+    ramped = joints[joint]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    for i in range(4):
+    for i in range(len(joints) + 1):
         a1.plot(d["t"], d["f%d" % i], label="tendon %d" % i)
     a1.axhline(f_min, color="k", linestyle=":", label="f_min")
     a1.axhline(f_max, color="k", linestyle="--", label="f_max")
     a1.set_ylabel("tension [N]")
-    a1.set_title("Tensions stay in [f_min, f_max]")
+    a1.set_title("%s: %s torque ramp, tensions stay in [f_min, f_max]" % (finger, ramped))
     a1.grid(True, alpha=0.3)
     a1.legend(ncol=3, fontsize=8)
-    scaled = [a * r for a, r in zip(d["alpha"], d["tauref1"])]
-    for j, name in enumerate(JOINTS):
+    ref = d["tauref%d" % joint]
+    scaled = [a * r for a, r in zip(d["alpha"], ref)]
+    for j, name in enumerate(joints):
         a2.plot(d["t"], d["tau%d" % j], label=name + " (from tensions, (4))")
-    a2.plot(d["t"], d["tauref1"], "k-", linewidth=0.8, label="proximal reference")
+    a2.plot(d["t"], ref, "k-", linewidth=0.8, label=ramped + " reference")
     a2.plot(d["t"], scaled, "k--", linewidth=0.8, label="scaled solution alpha * reference")
     a2.set_xlabel("time [s]")
     a2.set_ylabel("joint torque [N m]")
@@ -85,6 +88,8 @@ if __name__ == "__main__":
     if sys.argv[1] == "compare":
         compare(sys.argv[2], sys.argv[3], sys.argv[4], *sys.argv[5:7])
     elif sys.argv[1] == "torque-ramp":
-        torque_ramp(sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5]))
+        extra = sys.argv[6:]
+        torque_ramp(sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5]),
+                    int(extra[0]) if extra else 1, extra[1] if len(extra) > 1 else "r2-index", extra[2:] or None)
     else:
         sys.exit("unknown plot " + sys.argv[1])

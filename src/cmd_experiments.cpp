@@ -14,6 +14,24 @@
 
 namespace tendon_cli {
 
+FingerSpec finger_of(const std::string& name_or_path) {
+  FingerSpec f = load_finger(name_or_path);
+  for (const std::string& w : f.warnings) std::cerr << "warning: " << w << "\n";
+  const std::string d = describe_defaults(f);
+  if (!d.empty()) std::cerr << d << "\n";
+  return f;
+}
+
+std::string degrees(const Eigen::VectorXd& q) {
+  std::string s = "(";
+  char b[32];
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    std::snprintf(b, sizeof b, "%s%g", i ? ", " : "", q(i) * 180.0 / M_PI);
+    s += b;
+  }
+  return s + ")";
+}
+
 namespace {
 
 // One angle per joint [deg] -> [rad]; an empty text: the finger's step_deg.
@@ -36,23 +54,17 @@ Eigen::VectorXd parse_target(const std::string& text, const FingerSpec& finger) 
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())) * (M_PI / 180.0);
 }
 
-// Loads --finger and says what it took (stderr).
-FingerSpec finger_of(const std::string& name_or_path) {
-  FingerSpec f = load_finger(name_or_path);
-  for (const std::string& w : f.warnings) std::cerr << "warning: " << w << "\n";
-  const std::string d = describe_defaults(f);
-  if (!d.empty()) std::cerr << d << "\n";
-  return f;
-}
-
-std::string degrees(const Eigen::VectorXd& q) {
-  std::string s = "(";
-  char b[32];
-  for (Eigen::Index i = 0; i < q.size(); ++i) {
-    std::snprintf(b, sizeof b, "%s%g", i ? ", " : "", q(i) * 180.0 / M_PI);
-    s += b;
-  }
-  return s + ")";
+// A joint of the finger by name or by index.
+int joint_index(const FingerSpec& f, const std::string& text) {
+  for (std::size_t j = 0; j < f.joints.size(); ++j)
+    if (f.joints[j] == text) return static_cast<int>(j);
+  char* end = nullptr;
+  const long k = std::strtol(text.c_str(), &end, 10);
+  if (!text.empty() && *end == '\0' && k >= 0 && k < f.n()) return static_cast<int>(k);
+  std::string names;
+  for (const std::string& j : f.joints) names += (names.empty() ? "" : ", ") + j;
+  throw UsageError("--joint: '" + text + "' is not a joint of '" + f.name + "' (" + names + ", or 0.." +
+                   std::to_string(f.n() - 1) + ")");
 }
 
 void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::string& finger) {
@@ -229,6 +241,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
   {
     struct Args {
       RampSettings s;
+      std::string finger = "r2-index";
+      std::string joint;
       std::string csv;
       std::string out = "out";
       bool json = false;
@@ -236,15 +250,29 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     };
     auto a = std::make_shared<Args>();
     auto* cmd = app.add_subcommand("torque-ramp",
-                                   "Section 8.3: joint-space torque mode against a hard surface, proximal torque "
-                                   "ramped 0 -> 3 in-lb -> 0 with f in [4.4, 36] N (Fig. 12)");
+                                   "Section 8.3: joint-space torque mode against a hard surface, one joint's torque "
+                                   "ramped up and back down (R2: proximal, 0 -> 3 in-lb -> 0 with f in [4.4, 36] N, "
+                                   "Fig. 12)");
+    cmd->add_option("--finger", a->finger,
+                    "r2-index (the default, built in) or a finger file; its torque_ramp block sets the defaults of "
+                    "--joint, --peak, --fmin and --fmax")
+        ->capture_default_str();
+    cmd->add_option("--joint", a->joint,
+                    "Joint to ramp, by name or index (default: the file's torque_ramp.joint, else the joint with "
+                    "the largest surface normal)");
+    cmd->add_option("--peak", a->s.peak,
+                    "Peak reference torque [N*m] (default: the file's, else 4/3 of where the tension distribution "
+                    "begins to scale)")
+        ->check(CLI::PositiveNumber);
     cmd->add_option("--csv", a->csv, "CSV file (default: OUT/torque_ramp.csv)");
     cmd->add_option("--out", a->out, "Folder for the CSV and PNG files")->capture_default_str();
     cmd->add_option("--duration", a->s.duration, "Ramp up for half, down for half [s]")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
-    cmd->add_option("--fmin", a->s.f_min, "Lower tension limit [N]")->capture_default_str();
-    cmd->add_option("--fmax", a->s.f_max, "Upper tension limit [N]")->capture_default_str();
+    cmd->add_option("--fmin", a->s.f_min, "Lower tension limit [N] (default: the file's torque_ramp, else its f_min)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--fmax", a->s.f_max, "Upper tension limit [N] (default: the file's torque_ramp, else its f_max)")
+        ->check(CLI::PositiveNumber);
     cmd->add_option("--settle", a->s.settle,
                     "Time on the surface at the preload before the ramp, not recorded, so that the trace starts "
                     "from rest [s]")
@@ -254,27 +282,40 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
     cmd->callback([a, &exit_code] {
+      a->s.finger = finger_of(a->finger);
+      if (!a->joint.empty()) a->s.joint = joint_index(a->s.finger, a->joint);
       std::filesystem::create_directories(a->out);
       const RampRun run = run_torque_ramp(a->s);
       const std::string csv = a->csv.empty() ? a->out + "/torque_ramp.csv" : a->csv;
       write_ramp_csv(run, csv);
       const RampReport& r = run.report;
+      const std::string& name = r.joints[static_cast<std::size_t>(r.joint)];
       if (a->json) {
         std::cout << to_json(r).dump(2) << "\n";
       } else {
         std::printf(
-            "Torque ramp (section 8.3), joint-space torque mode, f in [%.1f, %.1f] N:\n"
-            "  saturation began at a proximal reference of %.3f N*m (the TDA predicts %.3f N*m)\n"
-            "  tensions %.2f .. %.2f N\n"
-            "  largest |yaw| torque %.4f N*m, largest |medial| torque %.4f N*m\n"
-            "  proximal torque within %.4f N*m of the scaled solution alpha * reference\n",
-            a->s.f_min, a->s.f_max, r.saturation_reference_torque, r.saturation_reference_torque_predicted,
-            r.tension_min, r.tension_max, r.max_abs_yaw_torque, r.max_abs_medial_torque,
-            r.max_proximal_error_to_scaled_solution);
+            "Torque ramp (section 8.3) on %s, joint-space torque mode, %s torque to %.4f N*m and back, "
+            "f in [%.1f, %.1f] N:\n"
+            "  saturation began at a %s reference of %.3f N*m (the TDA predicts %.3f N*m)\n"
+            "  tensions %.2f .. %.2f N\n",
+            r.finger.c_str(), name.c_str(), r.peak, r.f_min, r.f_max, name.c_str(), r.saturation_reference_torque,
+            r.saturation_reference_torque_predicted, r.tension_min, r.tension_max);
+        std::printf("  largest torque of the joints not ramped:");
+        for (std::size_t j = 0; j < r.joints.size(); ++j)
+          if (static_cast<int>(j) != r.joint)
+            std::printf(" %s %.4f", r.joints[j].c_str(), r.max_abs_torque(static_cast<Eigen::Index>(j)));
+        std::printf(" N*m\n  %s torque within %.4f N*m of the scaled solution alpha * reference\n", name.c_str(),
+                    r.max_error_to_scaled_solution);
       }
       bool plotted = false;
-      if (!a->no_plots)
-        plotted = plot({"torque-ramp", csv, a->out, std::to_string(a->s.f_min), std::to_string(a->s.f_max)});
+      if (!a->no_plots) {
+        std::vector<std::string> args = {"torque-ramp", csv, a->out, std::to_string(r.f_min)};
+        args.push_back(std::to_string(r.f_max));
+        args.push_back(std::to_string(r.joint));
+        args.push_back(r.finger);
+        args.insert(args.end(), r.joints.begin(), r.joints.end());
+        plotted = plot(args);
+      }
       std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a->out + "/torque_ramp.png" : std::string())
                 << "\n";
       exit_code = 0;

@@ -1,4 +1,4 @@
-// tendon-sim faults: the fault scenarios on the simulated R2 index finger.
+// tendon-sim faults: the fault scenarios on a simulated finger (R2 by default).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +15,7 @@ namespace tendon_cli {
 void add_faults_command(CLI::App& app, int& exit_code) {
   struct Args {
     std::vector<std::string> only;
+    std::string finger = "r2-index";
     std::string csv_dir;
     bool json = false;
     FaultSettings st;
@@ -22,8 +23,13 @@ void add_faults_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(
       "faults",
-      "Fault scenarios on the simulated R2 index finger: joint-space law (30) in stiffness mode, step to "
-      "(0, 45, 90) deg and back, sensor, actuator and contact faults (docs/faults.md)");
+      "Fault scenarios on the simulated finger (R2 index finger, or --finger FILE): joint-space law (30) in "
+      "stiffness mode, step to the finger's step_deg and back, sensor, actuator and contact faults "
+      "(docs/faults.md)");
+  cmd->add_option("--finger", a->finger,
+                  "r2-index (the default, built in) or a finger file; its faults block picks the joint, the tendon "
+                  "and the impacts")
+      ->capture_default_str();
   cmd->add_flag("--json", a->json, "Print one JSON object instead of the table");
   cmd->add_option("--scenario", a->only, "Run only this scenario (repeatable)");
   cmd->add_option("--csv-dir", a->csv_dir, "Write one CSV per scenario (one row per tick) into this folder");
@@ -48,22 +54,34 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->callback([a, &exit_code] {
+    {
+      // The finger's step and limits; the timeline and gains as given.
+      FaultSettings f = fault_settings(finger_of(a->finger));
+      f.step_back = a->st.step_back;
+      f.fault_start = a->st.fault_start;
+      f.fault_end = a->st.fault_end;
+      f.duration = a->st.duration;
+      f.rule = a->st.rule;
+      f.rule_value = a->st.rule_value;
+      f.slack_guard = a->st.slack_guard;
+      f.lock_pole = a->st.lock_pole;
+      a->st = f;
+    }
     const FaultSettings& st = a->st;
     for (double v : {st.fault_start, st.fault_end, st.step_back, st.duration})
       if (!std::isfinite(v) || v < 0)
         throw UsageError("--fault-start, --fault-end, --step-back and --duration must be finite and >= 0");
     if (!(st.fault_start < st.fault_end) || !(st.fault_end + st.settle_hold <= st.duration))
       throw UsageError("need --fault-start < --fault-end <= --duration - " + std::to_string(st.settle_hold) + " s");
-    std::vector<std::string> names = a->only.empty() ? fault_scenario_names() : a->only;
-    std::vector<FaultRun> runs;
-    for (const std::string& n : names) {
-      FaultRun run = run_fault_scenario(n, st);  // throws UsageError for an unknown name before any output
-      if (!a->csv_dir.empty()) {
-        std::filesystem::create_directories(a->csv_dir);
-        write_fault_csv(run, a->csv_dir + "/faults_" + n + ".csv");
+    const std::vector<std::string> names = a->only.empty() ? fault_scenario_names() : a->only;
+    // Throws UsageError for an unknown name before any output.
+    std::vector<FaultRun> runs = run_fault_runs(names, st, !a->csv_dir.empty());
+    if (!a->csv_dir.empty()) {
+      std::filesystem::create_directories(a->csv_dir);
+      for (FaultRun& run : runs) {
+        write_fault_csv(run, a->csv_dir + "/faults_" + run.result.name + ".csv");
+        run.rows.clear();
       }
-      run.rows.clear();
-      runs.push_back(std::move(run));
     }
     if (a->json) {
       nlohmann::json j;
@@ -73,9 +91,10 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       std::cout << j.dump(2) << "\n";
     } else {
       std::printf(
-          "Fault scenarios: joint-space law, stiffness mode, step to (0, 45, 90) deg at 0 s and back at %.1f s;\n"
+          "Fault scenarios on %s: joint-space law, stiffness mode, step to %s deg at 0 s and back at %.1f s;\n"
           "transient faults during [%.1f, %.1f] s; f in [%.1f, %.1f] N; slack: f < %.2f N\n\n",
-          st.step_back, st.fault_start, st.fault_end, st.f_min, st.f_max, st.f_min / 2);
+          st.finger.name.c_str(), degrees(st.target).c_str(), st.step_back, st.fault_start, st.fault_end, st.f_min,
+          st.f_max, st.f_min / 2);
       std::printf("%-19s %8s %8s %8s %8s %9s %9s %10s\n", "scenario", "f min N", "f max N", "slack ms", "nonfin",
                   "fault tk", "recovered", "dev deg");
       for (const FaultRun& run : runs) {

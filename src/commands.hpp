@@ -8,10 +8,18 @@
 
 #include <CLI/CLI.hpp>
 
+#include <Eigen/Core>
+
 #include "analysis.hpp"
+#include "finger.hpp"
 
 namespace tendon_cli {
 struct MapOptions;
+
+/// Loads --finger (a name or a file) and says on stderr what it took.
+FingerSpec finger_of(const std::string& name_or_path);
+/// Angles [rad] as "(a, b, ...)" in degrees.
+std::string degrees(const Eigen::VectorXd& q);
 
 /// Adds --finger NAME | --map FILE (mutually exclusive) to a subcommand.
 void add_map_options(CLI::App& cmd, MapOptions& opts);

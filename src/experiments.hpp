@@ -1,7 +1,7 @@
 #pragma once
 // The paper's experiments on the simulated finger (host only): the step of
 // sections 8.1-8.2 under either law on any finger (a finger file, or the
-// built-in R2 index finger), and the torque ramp of section 8.3 (R2).
+// built-in R2 index finger), and the torque ramp of section 8.3.
 
 #include <array>
 #include <string>
@@ -44,7 +44,7 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
 template <int N>
 void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s);
 
-// The R2 index finger, on which the torque ramp and the fault scenarios run.
+// The built-in R2 index finger, as the tests and the firmware's host generator use it.
 using Map = tendon::TendonMap<3, double>;
 using Tda = tendon::TensionDistribution<3, double>;
 using JointController = tendon::JointSpaceController<3, double>;
@@ -135,13 +135,19 @@ StepRun run_step_n(const StepSettings& s);
 /// One row per tick: t, q0..q(N-1), qref0.., f0..fN, u0..uN, alpha (SI).
 void write_step_csv(const StepRun& run, const std::string& path);
 
-/// Settings of the torque ramp of section 8.3.
+/// Settings of the torque ramp of section 8.3: joint-space torque mode,
+/// the finger on its surface (the finger file's `surface`), one joint's
+/// torque ramped up and back down, the others' held at zero.
 struct RampSettings {
-  double peak = 3.0 * 0.1129848;  // 3 in-lb [N·m]
-  double duration = 10.0;         // up for half, down for half [s]
+  FingerSpec finger = builtin_finger();
+  // Negative: the finger file's torque_ramp, else what the finger gives
+  // (RampSpec); on R2 the paper's: proximal, 3 in-lb, [4.4, 36] N.
+  int joint = -1;          // the joint ramped; else the one with the largest surface normal
+  double peak = -1.0;      // [N·m]; else 4/3 of where the TDA begins to scale on that joint
+  double f_min = -1.0;     // [N]; else the finger's f_min
+  double f_max = -1.0;     // [N]; else the finger's f_max
+  double duration = 10.0;  // up for half, down for half [s]
   double rate_hz = 1000.0;
-  double f_min = 4.4;                      // 1 lb [N]
-  double f_max = 36.0;                     // 8 lb [N]
   GainRule rule = GainRule::fastest_pole;  // as for the step
   double rule_value = 4.0;
   bool ideal_sensors = false;
@@ -150,14 +156,18 @@ struct RampSettings {
 
 struct RampRow {
   double t;
-  Eigen::Vector3d tau_ref, tau;
-  Eigen::Vector4d f;
+  Eigen::VectorXd tau_ref, tau;  // [N·m], one per joint
+  Eigen::VectorXd f;             // [N], one per tendon
   double alpha;
 };
 
 /// What the torque ramp measured, from its first tick: the finger has
 /// settled onto the surface at the preload before it (RampSettings::settle).
 struct RampReport {
+  std::string finger;               // the finger's name
+  std::string finger_source;        // its file, or "built-in r2-index"
+  std::vector<std::string> joints;  // joint names
+  int joint = 0;                    // the joint ramped
   double rate_hz = 0;
   double f_min = 0, f_max = 0;  // [N]
   double peak = 0;              // peak reference torque [N·m]
@@ -165,21 +175,26 @@ struct RampReport {
   LawGain gain;            // joint space
   double kp_internal = 0;  // [V/N]
   std::string gain_rule;
-  double saturation_reference_torque = -1;            // proximal reference at the first alpha < 1; -1: never [N·m]
+  double saturation_reference_torque = -1;  // ramped joint's reference at the first alpha < 1; -1: never [N·m]
   double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first [N·m]
   double tension_min = 0, tension_max = 0;            // measured [N]
-  double max_abs_yaw_torque = 0, max_abs_medial_torque = 0;  // from measured tensions (4) [N·m]
-  double max_proximal_error_to_scaled_solution = 0;          // |tau_1 - alpha tau_ref,1| [N·m]
+  Eigen::VectorXd max_abs_torque;                     // per joint, from measured tensions (4) [N·m]
+  double max_abs_unramped_torque = 0;                 // the largest of max_abs_torque over the joints not ramped [N·m]
+  double max_error_to_scaled_solution = 0;            // ramped joint's |tau - alpha tau_ref| [N·m]
 };
 
 struct RampRun {
-  RampSettings settings;
+  RampSettings settings;  // as run: joint, peak, f_min and f_max resolved
   std::vector<RampRow> rows;
   RampReport report;
 };
 
+/// The torque ramp on s.finger (any N in 1..kMaxJoints).
 RampRun run_torque_ramp(const RampSettings& s);
-/// One row per tick: t, tauref0..2, tau0..2, f0..f3, alpha (SI).
+/// The torque ramp on a finger of N joints, s resolved (experiments_impl.hpp).
+template <int N>
+RampRun run_torque_ramp_n(const RampSettings& s);
+/// One row per tick: t, tauref0.., tau0.., f0..fN, alpha (SI).
 void write_ramp_csv(const RampRun& run, const std::string& path);
 
 }  // namespace tendon_cli

@@ -288,4 +288,117 @@ StepRun run_step_n(const StepSettings& st) {
   throw std::logic_error("run_step: unknown law");
 }
 
+template <int N>
+RampRun run_torque_ramp_n(const RampSettings& st) {
+  using JointVector = Eigen::Matrix<double, N, 1>;
+  using Controller = tendon::JointSpaceController<N, double>;
+  SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
+  const int jr = st.joint;
+  // Where (15) and the limits say saturation must begin on the ramped
+  // joint, from the TDA alone: the first torque of a fine scan up to `top`
+  // whose alpha falls below 1.
+  auto onset = [&](double top) {
+    typename tendon::TensionDistribution<N, double>::Result sol;
+    for (int k = 0; k <= 10000; ++k) {
+      const double tau = top * k / 10000.0;
+      JointVector t = JointVector::Zero();
+      t(jr) = tau;
+      (void)s.tda.solve(t, sol);
+      if (sol.alpha < 1.0) return tau;  // as the run's own saturation point is judged
+    }
+    return -1.0;
+  };
+  RampRun run;
+  run.settings = st;
+  if (run.settings.peak < 0.0) {
+    // 4/3 of the onset, which the TDA finds from alpha of a torque far beyond it.
+    typename tendon::TensionDistribution<N, double>::Result sol;
+    JointVector big = JointVector::Zero();
+    big(jr) = 1.0e3;
+    (void)s.tda.solve(big, sol);
+    run.settings.peak = sol.alpha * big(jr) * 4.0 / 3.0;
+  }
+  const double peak = run.settings.peak;
+  // The finger rests on a hard surface; the ramped joint presses into it.
+  s.plant.surface.enabled = true;
+  auto controller = experiments_detail::controller_or_throw<Controller>(s.tda, s.joint_config);
+  tendon::sim::Plant<N> plant(s.plant);
+  preload(plant, s);
+  const double half = st.duration / 2.0;
+  auto ref_torque = [&](double t) {
+    const double a = t < half ? t / half : std::max(0.0, (st.duration - t) / half);
+    JointVector tau = JointVector::Zero();
+    tau(jr) = peak * a;
+    return tau;
+  };
+  auto reference = [&](std::int64_t, double t) {
+    typename Controller::Reference ref;
+    ref.mode = tendon::ControlMode::torque;
+    ref.tau_d = ref_torque(t);
+    return ref;
+  };
+  run.rows.reserve(static_cast<std::size_t>(st.duration * st.rate_hz + 0.5));
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>&, const typename Controller::Input& in,
+                 const typename Controller::Output& out, tendon::ControlStatus) {
+    RampRow r;
+    r.t = t;
+    r.tau_ref = ref_torque(t);
+    r.f = in.tension;                                // measured, as the controller saw it
+    r.tau = s.map.joint_torques(in.tension).eval();  // (4), from measured tensions
+    r.alpha = out.tda.alpha;
+    run.rows.push_back(r);
+  };
+  // The finger first settles onto the surface at the preload (torque mode,
+  // no torque), unrecorded, so that the trace starts from rest and shows
+  // the ramp, not the settling.
+  tendon::sim::LoopConfig pre;
+  pre.rate_hz = st.rate_hz;
+  pre.duration = st.settle;
+  auto rest = [&](std::int64_t, double) {
+    typename Controller::Reference ref;
+    ref.mode = tendon::ControlMode::torque;
+    ref.tau_d.setZero();
+    return ref;
+  };
+  auto unlogged = [](std::int64_t, double, const tendon::sim::Plant<N>&, const typename Controller::Input&,
+                     const typename Controller::Output&, tendon::ControlStatus) {};
+  if (st.settle > 0.0) tendon::sim::run_simulated(plant, controller, pre, rest, unlogged);
+  tendon::sim::LoopConfig lc;
+  lc.rate_hz = st.rate_hz;
+  lc.duration = st.duration;
+  tendon::sim::run_simulated(plant, controller, lc, reference, log);
+
+  RampReport& rep = run.report;
+  rep.finger = st.finger.name;
+  rep.finger_source = st.finger.source;
+  rep.joints = st.finger.joints;
+  rep.joint = jr;
+  rep.rate_hz = st.rate_hz;
+  rep.f_min = st.f_min;
+  rep.f_max = st.f_max;
+  rep.peak = peak;
+  rep.model = s.model;
+  rep.gain = joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp));
+  rep.kp_internal = s.joint_config.gains.kp_internal;
+  rep.gain_rule = s.choice.rule;
+  double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, track = 0.0;
+  Eigen::VectorXd most = Eigen::VectorXd::Zero(N);
+  for (const RampRow& r : run.rows) {
+    if (sat_ref < 0 && r.alpha < 1.0) sat_ref = r.tau_ref(jr);
+    fmin = std::min(fmin, r.f.minCoeff());
+    fmax = std::max(fmax, r.f.maxCoeff());
+    most = most.cwiseMax(r.tau.cwiseAbs());
+    track = std::max(track, std::abs(r.tau(jr) - r.alpha * r.tau_ref(jr)));
+  }
+  rep.saturation_reference_torque = sat_ref;
+  rep.saturation_reference_torque_predicted = onset(peak);
+  rep.tension_min = fmin;
+  rep.tension_max = fmax;
+  rep.max_abs_torque = most;
+  for (int j = 0; j < N; ++j)
+    if (j != jr) rep.max_abs_unramped_torque = std::max(rep.max_abs_unramped_torque, most(j));
+  rep.max_error_to_scaled_solution = track;
+  return run;
+}
+
 }  // namespace tendon_cli

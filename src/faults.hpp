@@ -1,9 +1,10 @@
 #pragma once
-// Fault scenarios on the simulated R2 index finger (host only): the
-// joint-space controller (30) in stiffness mode (22), with the gains and
-// setup of the step experiment, against sensor faults, actuator faults, an
-// impact, a mismatched tendon and a hard surface. docs/faults.md states
-// what the controller promises under each and the measured figures.
+// Fault scenarios on a simulated finger (host only; the built-in R2 index
+// finger or a finger file): the joint-space controller (30) in stiffness
+// mode (22), with the gains and setup of the step experiment, against
+// sensor faults, actuator faults, an impact, a mismatched tendon and a hard
+// surface. docs/faults.md states what the controller promises under each
+// and the measured figures.
 
 #include <cstdint>
 #include <string>
@@ -13,12 +14,15 @@
 #include <tendon/status.hpp>
 
 #include "analysis.hpp"
+#include "finger_file.hpp"
 
 namespace tendon_cli {
 
-/// The timeline and limits every scenario shares.
+/// The timeline and limits every scenario shares. The defaults are the
+/// built-in R2 finger's; fault_settings(finger) gives another finger's.
 struct FaultSettings {
-  Eigen::Vector3d target = Eigen::Vector3d(0.0, 45.0, 90.0) * (M_PI / 180.0);  // step at t = 0 [rad]
+  FingerSpec finger = builtin_finger();  // its `faults` block picks the joint, tendon and impacts (FaultSpec)
+  Eigen::VectorXd target = Eigen::Vector3d(0.0, 45.0, 90.0) * (M_PI / 180.0);  // step at t = 0 [rad]
   double step_back = 2.5;                                                      // the reference returns to zero [s]
   double fault_start = 2.0;                                                    // a transient fault is set [s]
   double fault_end = 3.0;  // and cleared [s]; recovery is judged from here
@@ -33,16 +37,18 @@ struct FaultSettings {
   double lock_pole = 100.0;  // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
 };
 
+/// The defaults of FaultSettings for `finger`: its step target and limits.
+FaultSettings fault_settings(const FingerSpec& finger);
+
 /// One controller tick of a fault run (plant values after the tick's period).
 struct FaultRow {
-  double t = 0;                                      // [s]
-  Eigen::Vector3d q = Eigen::Vector3d::Zero();       // true joint angles [rad]
-  Eigen::Vector3d q_d = Eigen::Vector3d::Zero();     // reference [rad]
-  Eigen::Vector4d f = Eigen::Vector4d::Zero();       // true tensions [N]
-  Eigen::Vector4d f_read = Eigen::Vector4d::Zero();  // tension readings the controller got [N]
-  Eigen::Vector4d f_d = Eigen::Vector4d::Zero();     // commanded tensions (TDA) [N]
-  Eigen::Vector4d u = Eigen::Vector4d::Zero();       // motor commands [V]
-  double surface_force = 0;                          // [N]
+  double t = 0;              // [s]
+  Eigen::VectorXd q, q_d;    // true joint angles, reference [rad], one per joint
+  Eigen::VectorXd f;         // true tensions [N], one per tendon
+  Eigen::VectorXd f_read;    // tension readings the controller got [N]
+  Eigen::VectorXd f_d;       // commanded tensions (TDA) [N]
+  Eigen::VectorXd u;         // motor commands [V]
+  double surface_force = 0;  // [N]
   tendon::ControlStatus status = tendon::ControlStatus::ok;
   bool fault_active = false;  // inside the scenario's fault window
 };
@@ -91,7 +97,15 @@ FaultRun run_fault_scenario(const std::string& name, const FaultSettings& s = {}
 /// Runs every scenario.
 std::vector<FaultResult> run_fault_scenarios(const FaultSettings& s = {});
 
-/// One row per tick: t, q0..2, qd0..2, f0..3, fread0..3, fd0..3, u0..3,
+/// Runs the named scenarios against one fault-free baseline, in order
+/// (UsageError for an unknown name, before any run); rows kept if asked.
+std::vector<FaultRun> run_fault_runs(const std::vector<std::string>& names, const FaultSettings& s, bool keep_rows);
+
+/// The same on a finger of N joints (faults_impl.hpp; one source per N).
+template <int N>
+std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, const FaultSettings& s, bool keep_rows);
+
+/// One row per tick: t, q0.., qd0.., f0..fN, fread0.., fd0.., u0..,
 /// surface, status (its name), fault (1 inside the fault window) (SI).
 void write_fault_csv(const FaultRun& run, const std::string& path);
 

@@ -43,6 +43,26 @@ struct SensorSpec {
   double joint_resolution = 0.0;        // [rad]; 0: none
 };
 
+/// The torque ramp of section 8.3 on this finger (`torque_ramp`); what is
+/// left out is derived from the finger, not taken from R2 (RampSettings).
+struct RampSpec {
+  std::string joint;    // the joint ramped, by name; empty: "proximal" if there is one, else the first
+  double peak = -1.0;   // [N·m]; negative: 4/3 of where the TDA begins to scale
+  double f_min = -1.0;  // [N]; negative: the finger's
+  double f_max = -1.0;  // [N]; negative: the finger's
+};
+
+/// The fault scenarios on this finger (`faults`, docs/faults.md); what is
+/// left out is derived from the finger, not taken from R2.
+struct FaultSpec {
+  std::string joint;             // the joint of the angle dropout and the impacts; empty: the largest step
+  int tendon = -1;               // the tendon of the single-sensor, stiffness and actuator faults; -1: the
+                                 // one that pulls that joint hardest against its step
+  double impact = -1.0;          // heavy impact torque [N·m]; negative: 40% of the joint's strength
+  double light_impact = -1.0;    // light impact torque [N·m]; negative: 4% of the joint's strength
+  double surface_offset = -1.0;  // hard_surface's table [m]; negative: half of normal . step target
+};
+
 struct FingerSpec {
   std::string name;    // "name", or the file's name
   std::string source;  // the file path, or "built-in"
@@ -51,6 +71,8 @@ struct FingerSpec {
   double f_min = 0.0, f_max = 0.0;                   // [N]
   Eigen::VectorXd stiffness;                         // diagonal of K of (22) [N·m/rad]
   Eigen::VectorXd step_deg;                          // the step experiment's target [deg]
+  RampSpec torque_ramp;                              // the torque ramp's joint, peak and limits
+  FaultSpec faults;                                  // the fault scenarios' joint, tendon and magnitudes
   std::vector<tendon::sim::MotorParams> actuators;   // one per tendon
   Eigen::VectorXd tendon_stiffness, tendon_damping;  // [N/m], [N·s/m], one per tendon
   Eigen::VectorXd inertia, damping;                  // [kg·m^2], [N·m·s/rad], one per joint

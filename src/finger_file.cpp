@@ -45,8 +45,8 @@ class Reader {
   FingerSpec read(const json& top) {
     if (!top.is_object()) fail("", "the file must hold one JSON object, got " + type_name(top));
     check_keys(top, "",
-               {"name", "joints", "R", "f_min", "f_max", "stiffness", "step_deg", "actuators", "tendons", "finger",
-                "surface", "sensors", "gains"});
+               {"name", "joints", "R", "f_min", "f_max", "stiffness", "step_deg", "torque_ramp", "faults", "actuators",
+                "tendons", "finger", "surface", "sensors", "gains"});
     FingerSpec f;
     f.source = source_;
     read_map(top, f);
@@ -75,6 +75,8 @@ class Reader {
         f.joints.push_back(n == d_->n() ? d_->joints[static_cast<std::size_t>(i)] : "joint " + std::to_string(i));
     }
     f.step_deg = optional_joints(top, "step_deg", n, Sign::any, &d_->step_deg);
+    read_ramp(top, f);
+    read_faults(top, f);
     read_actuators(top, f);
     read_tendons(top, f);
     read_links(top, f);
@@ -306,6 +308,43 @@ class Reader {
     if (!b.is_object()) fail(key, "expected an object, got " + type_name(b));
     check_keys(b, key, known);
     return b;
+  }
+
+  // Not defaulted from R2: a ramp left out is derived from this finger.
+  void read_ramp(const json& top, FingerSpec& f) {
+    const json& b = block(top, "torque_ramp", {"joint", "peak", "f_min", "f_max"});
+    RampSpec& r = f.torque_ramp;
+    if (b.contains("joint")) {
+      r.joint = text(b["joint"], "torque_ramp.joint");
+      if (std::find(f.joints.begin(), f.joints.end(), r.joint) == f.joints.end())
+        fail("torque_ramp.joint", "'" + r.joint + "' is not one of the finger's joints");
+    }
+    if (b.contains("peak")) r.peak = number(b["peak"], "torque_ramp.peak", Sign::positive);
+    if (b.contains("f_min")) r.f_min = number(b["f_min"], "torque_ramp.f_min", Sign::nonnegative);
+    if (b.contains("f_max")) r.f_max = number(b["f_max"], "torque_ramp.f_max", Sign::positive);
+    const double lo = r.f_min < 0.0 ? f.f_min : r.f_min, hi = r.f_max < 0.0 ? f.f_max : r.f_max;
+    if (!(hi > lo)) fail("torque_ramp.f_max", "must be above f_min (" + str(lo) + " N), got " + str(hi));
+  }
+
+  // Not defaulted from R2 either: derived from this finger (FaultSpec).
+  void read_faults(const json& top, FingerSpec& f) {
+    const json& b = block(top, "faults", {"joint", "tendon", "impact", "light_impact", "surface_offset"});
+    FaultSpec& s = f.faults;
+    if (b.contains("joint")) {
+      s.joint = text(b["joint"], "faults.joint");
+      if (std::find(f.joints.begin(), f.joints.end(), s.joint) == f.joints.end())
+        fail("faults.joint", "'" + s.joint + "' is not one of the finger's joints");
+    }
+    if (b.contains("tendon")) {
+      const json& t = b["tendon"];
+      if (!t.is_number_integer() || t.get<int>() < 0 || t.get<int>() > f.n())
+        fail("faults.tendon", "expected a tendon index 0.." + std::to_string(f.n()) + ", got " + t.dump());
+      s.tendon = t.get<int>();
+    }
+    if (b.contains("impact")) s.impact = number(b["impact"], "faults.impact", Sign::positive);
+    if (b.contains("light_impact")) s.light_impact = number(b["light_impact"], "faults.light_impact", Sign::positive);
+    if (b.contains("surface_offset"))
+      s.surface_offset = number(b["surface_offset"], "faults.surface_offset", Sign::positive);
   }
 
   void read_links(const json& top, FingerSpec& f) {
@@ -596,6 +635,10 @@ std::string finger_template(int n) {
         "  \"step_deg\": "
      << list([&](int j) { return j % 2 == 0 ? 30.0 : 45.0; }, n, 3)
      << ",\n"
+        "  // The torque ramp of section 8.3 (tendon-sim torque-ramp): left out, it ramps the\n"
+        "  // joint with the largest surface normal to 4/3 of where the tension distribution\n"
+        "  // begins to scale, with the tensions in [f_min, f_max].\n"
+        "  // \"torque_ramp\": {\"joint\": \"j0\", \"peak\": 0.2, \"f_min\": 5.0, \"f_max\": 120.0},\n"
         "  // The actuator of every tendon (or a list of N+1 objects, one per tendon).\n"
         "  \"actuators\": {\"rated_voltage\": 24.0, \"current_limit\": 0.7},\n"
         "  \"tendons\": {\"stiffness\": 7.0e4, \"damping\": 50.0},  // [N/m], [N·s/m]\n"

@@ -87,8 +87,10 @@ nlohmann::json to_json(const StepReport& r) {
 
 nlohmann::json to_json(const RampReport& r) {
   nlohmann::json rep;
+  rep["finger"] = {{"name", r.finger}, {"source", r.finger_source}, {"joints", r.joints}};
   rep["controller"] = law_name(r.gain.law);
   rep["mode"] = tendon::to_string(tendon::ControlMode::torque);
+  rep["joint"] = r.joints[static_cast<std::size_t>(r.joint)];
   rep["rate_hz"] = r.rate_hz;
   rep["limits"] = {{"f_min", r.f_min}, {"f_max", r.f_max}};
   rep["peak_reference_torque"] = r.peak;
@@ -98,9 +100,11 @@ nlohmann::json to_json(const RampReport& r) {
   rep["saturation_reference_torque_predicted"] = r.saturation_reference_torque_predicted;
   rep["tension_min"] = r.tension_min;
   rep["tension_max"] = r.tension_max;
-  rep["max_abs_yaw_torque"] = r.max_abs_yaw_torque;
-  rep["max_abs_medial_torque"] = r.max_abs_medial_torque;
-  rep["max_proximal_error_to_scaled_solution"] = r.max_proximal_error_to_scaled_solution;
+  nlohmann::json most = nlohmann::json::object();
+  for (std::size_t j = 0; j < r.joints.size(); ++j) most[r.joints[j]] = r.max_abs_torque(static_cast<Eigen::Index>(j));
+  rep["max_abs_torque"] = most;
+  rep["max_abs_unramped_torque"] = r.max_abs_unramped_torque;
+  rep["max_error_to_scaled_solution"] = r.max_error_to_scaled_solution;
   return rep;
 }
 
@@ -127,9 +131,10 @@ nlohmann::json to_json(const FaultResult& r) {
 }
 
 nlohmann::json to_json(const FaultSettings& s) {
-  return {{"controller", law_name(Law::joint_space)},
+  return {{"finger", {{"name", s.finger.name}, {"source", s.finger.source}, {"joints", s.finger.joints}}},
+          {"controller", law_name(Law::joint_space)},
           {"mode", tendon::to_string(tendon::ControlMode::stiffness)},
-          {"target_deg", to_json(Eigen::Vector3d(s.target / kDeg))},
+          {"target_deg", to_json(Eigen::VectorXd(s.target / kDeg))},
           {"step_back", s.step_back},
           {"fault_start", s.fault_start},
           {"fault_end", s.fault_end},

@@ -78,6 +78,7 @@ tendon_add_test(test_closed_loop test_closed_loop.cpp)
 target_link_libraries(test_closed_loop PRIVATE tendon_experiments)
 tendon_add_test(test_faults test_faults.cpp)
 target_link_libraries(test_faults PRIVATE tendon_experiments)
+target_compile_definitions(test_faults PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Finger files: the shipped R2 file against the simulated R2 finger, the
 # defaults, and the step on fingers of our own design.
 tendon_add_test(test_finger test_finger.cpp)

@@ -214,6 +214,11 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
   s.ideal_sensors = true;
   const auto r = tendon_cli::run_torque_ramp(s);
   const auto& rep = r.report;
+  // The built-in finger's torque_ramp is section 8.3's.
+  EXPECT_EQ(rep.joint, 1);
+  EXPECT_DOUBLE_EQ(rep.peak, 3.0 * 0.1129848);
+  EXPECT_DOUBLE_EQ(rep.f_min, 4.4);
+  EXPECT_DOUBLE_EQ(rep.f_max, 36.0);
   // Saturation begins where the TDA alone says it must.
   EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_predicted, 0.01);
   bool saturated = false;
@@ -221,15 +226,15 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
   // preload (RampSettings::settle): no torque, every tension at f_min or above.
   ASSERT_FALSE(r.rows.empty());
   EXPECT_LT(r.rows.front().tau.cwiseAbs().maxCoeff(), 0.01);
-  EXPECT_GE(r.rows.front().f.minCoeff(), s.f_min - 0.1);
+  EXPECT_GE(r.rows.front().f.minCoeff(), rep.f_min - 0.1);
   for (const auto& row : r.rows) {
     // In the ramp's first second the finger presses into the compliant
     // surface (2e4 N/m), which loads the medial joint through the contact
     // (up to 0.022 N*m) and lets a tension lag (to 2.9 N); see the README.
     if (row.t < 1.0) continue;
     saturated = saturated || row.alpha < 1.0;
-    EXPECT_GE(row.f.minCoeff(), s.f_min - 1.0) << "t = " << row.t;
-    EXPECT_LE(row.f.maxCoeff(), s.f_max + 1.0) << "t = " << row.t;
+    EXPECT_GE(row.f.minCoeff(), rep.f_min - 1.0) << "t = " << row.t;
+    EXPECT_LE(row.f.maxCoeff(), rep.f_max + 1.0) << "t = " << row.t;
     // The proximal torque follows the scaled solution; yaw and medial stay near zero.
     EXPECT_NEAR(row.tau(1), row.alpha * row.tau_ref(1), 0.015) << "t = " << row.t;
     EXPECT_LT(std::abs(row.tau(0)), 0.01) << "t = " << row.t;

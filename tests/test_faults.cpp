@@ -20,6 +20,7 @@
 
 #include "experiments.hpp"
 #include "faults.hpp"
+#include "finger_file.hpp"
 
 namespace {
 
@@ -187,5 +188,63 @@ TEST(FaultHold, TheActuatorLockKeepsTwoLostLoadCellsTaut) {
   st.lock_pole = 0;
   EXPECT_GT(tendon_cli::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 100);
 }
+
+// The same scenarios on fingers of our own design, from their files (the
+// joint, the tendon and the impacts derived from each finger, FaultSpec):
+// the promises that hold for any finger. No non-finite command, no request
+// outside [f_min, f_max], the lost readings detected for exactly the fault
+// window and the plausible ones not at all, no slack in the sensor and
+// actuator faults, none a second after any fault, and recovery from every
+// fault but 10x load-cell noise (which keeps the thumb outside its 0.8 deg
+// band). The impacts and the table may slacken a tendon here
+// (docs/faults.md gives the figures); R2's slack guard does not ride out
+// the two-joint finger's light impact.
+class FaultsOnAFile : public ::testing::TestWithParam<std::string> {};
+
+tendon_cli::FingerSpec example_finger(const std::string& name) {
+  return tendon_cli::load_finger(TENDON_SOURCE_DIR "/fingers/examples/" + name + ".json");
+}
+
+TEST_P(FaultsOnAFile, KeepsTheFingerIndependentPromises) {
+  const FaultSettings st = tendon_cli::fault_settings(example_finger(GetParam()));
+  const auto names = tendon_cli::fault_scenario_names();
+  const std::vector<FaultRun> runs = tendon_cli::run_fault_runs(names, st, true);
+  ASSERT_EQ(runs.size(), names.size());
+  const auto window = static_cast<std::int64_t>((st.fault_end - st.fault_start) * 1000.0 + 0.5);
+  const double tol = 1e-9 * st.f_max;
+  for (const FaultRun& run : runs) {
+    const FaultResult& r = run.result;
+    EXPECT_EQ(r.nonfinite_commands, 0) << r.name;
+    EXPECT_GE(r.commanded_min, st.f_min - tol) << r.name;
+    EXPECT_LE(r.commanded_max, st.f_max + tol) << r.name;
+    const bool lost = r.name == "tension_dropout" || r.name == "tension_dropout_two" || r.name == "angle_dropout";
+    EXPECT_EQ(r.fault_ticks, lost ? window : 0) << r.name;
+    const bool may_slacken = r.name == "impact" || r.name == "impact_light" || r.name == "hard_surface";
+    if (!may_slacken) {
+      EXPECT_EQ(r.slack_ms, 0) << r.name << ": tension_min " << r.tension_min;
+    }
+    for (const auto& row : run.rows) {
+      if (row.t > r.fault_end + 1.0) {
+        ASSERT_GE(row.f.minCoeff(), st.f_min / 2) << r.name << " t = " << row.t;
+      }
+    }
+    if (r.name != "tension_noise") {
+      EXPECT_TRUE(r.recovered) << r.name;
+    }
+  }
+  // The faults do act: each but the baseline changes the motion.
+  for (const FaultRun& run : runs) {
+    if (run.result.name != "baseline") {
+      EXPECT_GT(run.result.max_deviation_deg, 0.05) << run.result.name;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, FaultsOnAFile, ::testing::Values("two-joint", "thumb"),
+                         [](const ::testing::TestParamInfo<std::string>& p) {
+                           std::string n = p.param;
+                           std::replace(n.begin(), n.end(), '-', '_');
+                           return n;
+                         });
 
 }  // namespace

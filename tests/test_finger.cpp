@@ -204,4 +204,37 @@ TEST(FingerClosedLoop, JointSpaceStepFollowsTheFilesPoles) {
   }
 }
 
+// The torque ramp of section 8.3 on the same fingers, on their files'
+// surfaces: the ramped joint's torque follows the scaled solution alpha *
+// reference, saturation begins where the TDA alone says, the other joints
+// carry no torque to speak of, and the tensions stay within the limits.
+TEST(FingerClosedLoop, TorqueRampScalesOnTheFilesFingers) {
+  for (const char* name : {"two-joint", "thumb"}) {
+    tendon_cli::RampSettings s;
+    s.finger = example(name);
+    s.ideal_sensors = true;
+    const tendon_cli::RampRun r = tendon_cli::run_torque_ramp(s);
+    const tendon_cli::RampReport& rep = r.report;
+    // Neither file has a torque_ramp: the joint with the largest surface
+    // normal is ramped (two-joint: proximal, thumb: cmc-flexion).
+    EXPECT_EQ(rep.joint, std::string(name) == "thumb" ? 1 : 0) << name;
+    EXPECT_DOUBLE_EQ(rep.f_min, s.finger.f_min) << name;
+    ASSERT_GT(rep.saturation_reference_torque_predicted, 0.0) << name;
+    // The default peak is 4/3 of the onset.
+    EXPECT_NEAR(rep.peak, rep.saturation_reference_torque_predicted * 4.0 / 3.0, 1e-3 * rep.peak) << name;
+    EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_predicted, 0.04 * rep.peak) << name;
+    double unramped = 0.0;  // the largest torque of a joint not ramped after the first second
+    for (const tendon_cli::RampRow& row : r.rows) {
+      if (row.t < 1.0) continue;  // pressing into the surface, as on R2
+      ASSERT_GE(row.f.minCoeff(), rep.f_min - 1.0) << name << " t = " << row.t;
+      ASSERT_LE(row.f.maxCoeff(), rep.f_max + 1.0) << name << " t = " << row.t;
+      ASSERT_NEAR(row.tau(rep.joint), row.alpha * row.tau_ref(rep.joint), 0.05 * rep.peak) << name << " t = " << row.t;
+      for (int j = 0; j < s.finger.n(); ++j)
+        if (j != rep.joint) unramped = std::max(unramped, std::abs(row.tau(j)));
+    }
+    EXPECT_LT(unramped, 0.05 * rep.peak) << name;
+    RecordProperty(std::string(name) + "_unramped", std::to_string(unramped / rep.peak));
+  }
+}
+
 }  // namespace

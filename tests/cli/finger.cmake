@@ -126,6 +126,14 @@ expect_refusal(bad_voltage "{${good}, \"actuators\": [{}, {}, {\"rated_voltage\"
                "actuators\\[2\\]\\.rated_voltage: must be positive, got -24")
 expect_refusal(actuator_count "{${good}, \"actuators\": [{}, {}]}"
                "actuators: expected one object for all tendons or a list of 3, got 2 entries")
+expect_refusal(ramp_joint "{${good}, \"torque_ramp\": {\"joint\": \"knuckle\"}}"
+               "torque_ramp\\.joint: 'knuckle' is not one of the finger's joints")
+expect_refusal(ramp_limits "{${good}, \"torque_ramp\": {\"f_min\": 150}}"
+               "torque_ramp\\.f_max: must be above f_min \\(150 N\\), got 100")
+expect_refusal(faults_tendon "{${good}, \"faults\": {\"tendon\": 7}}"
+               "faults\\.tendon: expected a tendon index 0\\.\\.2, got 7")
+expect_refusal(faults_joint "{${good}, \"faults\": {\"joint\": \"wrist\"}}"
+               "faults\\.joint: 'wrist' is not one of the finger's joints")
 expect_refusal(actuator_key "{${good}, \"actuators\": {\"voltage\": 24}}"
                "actuators\\.voltage: unknown key \\(known in actuators: resistance,")
 expect_refusal(joint_limit "{${good}, \"finger\": {\"q_min_deg\": [5, -10]}}"
@@ -149,3 +157,36 @@ if(NOT rc EQUAL 0 OR NOT err MATCHES "warning: .*millimetres.json: the largest r
   fail("finger millimetres.json: exit ${rc}: stderr '${err}'")
 endif()
 message(STATUS "tendon-sim refuses every malformed finger file with one line")
+
+# torque-ramp on a file's finger: the JSON names the finger and the joint
+# ramped; a joint the finger lacks is refused in one line.
+execute_process(COMMAND ${TENDON_SIM} torque-ramp --finger ${FINGERS}/examples/two-joint.json --duration 1
+                        --settle 0.2 --json --no-plots --out ${WORK_DIR}/ramp
+                RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("torque-ramp --finger two-joint.json: exit ${rc}: ${err}")
+endif()
+string(JSON ramp_finger GET "${js}" finger name)
+string(JSON ramp_joint GET "${js}" joint)
+if(NOT ramp_finger STREQUAL "two-joint" OR NOT ramp_joint STREQUAL "proximal")
+  fail("torque-ramp --finger two-joint.json: finger '${ramp_finger}', joint '${ramp_joint}'")
+endif()
+execute_process(COMMAND ${TENDON_SIM} torque-ramp --finger ${FINGERS}/examples/two-joint.json --joint knuckle
+                        --no-plots --out ${WORK_DIR}/ramp
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--joint: 'knuckle' is not a joint of 'two-joint' \\(proximal, distal, or 0\\.\\.1\\)")
+  fail("torque-ramp --joint knuckle: exit ${rc}: ${err}")
+endif()
+
+# faults on a file's finger: the JSON names the finger and its step.
+execute_process(COMMAND ${TENDON_SIM} faults --finger ${FINGERS}/examples/two-joint.json --scenario baseline --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("faults --finger two-joint.json: exit ${rc}: ${err}")
+endif()
+string(JSON faults_finger GET "${js}" settings finger name)
+string(JSON faults_target GET "${js}" settings target_deg 1)
+string(JSON faults_slack GET "${js}" scenarios 0 slack_ms)
+if(NOT faults_finger STREQUAL "two-joint" OR NOT faults_target MATCHES "^(59\\.99999|60)" OR NOT faults_slack EQUAL 0)
+  fail("faults --finger two-joint.json: finger '${faults_finger}', target ${faults_target}, slack ${faults_slack}")
+endif()
