@@ -33,10 +33,10 @@ constexpr double kDeg = M_PI / 180.0;
 
 // What the scenarios act on, resolved from the finger's FaultSpec.
 struct Plan {
-  int joint = 0;         // angle dropout, impacts
-  int tendon = 0;        // single-sensor, stiffness and actuator faults
-  int second = 1;        // the other lost load cell of tension_dropout_two
-  double direction = 1;  // the impacts push the joint this way (its step's)
+  int joint = 0;                        // angle dropout, impacts
+  int tendon = 0;                       // single-sensor, stiffness and actuator faults
+  int second = 1;                       // the other lost load cell of tension_dropout_two
+  double direction = 1;                 // the impacts push the joint this way (its step's)
   double impact = 0, light_impact = 0;  // [N·m]
   double surface_offset = 0;            // [m]
   double noise = 0;                     // tension_noise's standard deviation [N]
@@ -48,8 +48,8 @@ struct Scenario {
   std::string name;
   std::string description;
   Window window;
-  std::function<void(SetupT<N>&)> configure;        // changes the plant before the run (permanent faults)
-  std::function<void(tendon::sim::Plant<N>&)> set;  // sets the fault at fault_start (transient faults)
+  std::function<void(SetupT<N>&)> configure;          // changes the plant before the run (permanent faults)
+  std::function<void(tendon::sim::Plant<N>&)> set;    // sets the fault at fault_start (transient faults)
   std::function<void(tendon::sim::Plant<N>&)> clear;  // clears it at fault_end
 };
 
@@ -118,11 +118,9 @@ std::vector<Scenario<N>> scenarios(const Plan& p, const FingerSpec& f, const Set
   std::vector<Scenario<N>> v;
   v.push_back({"baseline", "no fault: the reference run", Window::whole_run, none, nothing, nothing});
   v.push_back({"tension_noise", "load-cell noise " + num(p.noise) + " N rms on every tendon", Window::whole_run,
-               [n = p.noise](SetupT<N>& c) { c.plant.sensors.tension.noise_stddev.setConstant(n); }, nothing,
-               nothing});
+               [n = p.noise](SetupT<N>& c) { c.plant.sensors.tension.noise_stddev.setConstant(n); }, nothing, nothing});
   v.push_back({"tension_bias", "load cell of " + tendon + " reads " + num(kBias) + " N high during the fault window",
-               Window::transient, none, [=](Plant& pl) { lose(pl, p.tendon, SensorFaultKind::offset, kBias); },
-               clear});
+               Window::transient, none, [=](Plant& pl) { lose(pl, p.tendon, SensorFaultKind::offset, kBias); }, clear});
   v.push_back({"tension_dropout", "load cell of " + tendon + " reads NaN during the fault window", Window::transient,
                none, [=](Plant& pl) { lose(pl, p.tendon, SensorFaultKind::not_a_number, 0.0); }, clear});
   v.push_back({"tension_stuck", "load cell of " + tendon + " repeats its last reading during the fault window",
@@ -162,11 +160,10 @@ std::vector<Scenario<N>> scenarios(const Plan& p, const FingerSpec& f, const Set
                    "fault start",
                Window::impact, none, [=](Plant& pl) { pl.set_external_torque(heavy); },
                [](Plant& pl) { pl.set_external_torque(Eigen::Matrix<double, N, 1>::Zero()); }});
-  v.push_back({"stiff_tendon",
-               tendon + " 30% stiffer than the others (" + num(1.3 * kt / 1e3) + " kN/m instead of " + num(kt / 1e3) +
-                   " kN/m)",
-               Window::whole_run, [t = p.tendon](SetupT<N>& c) { c.plant.tendon_stiffness(t) *= 1.3; }, nothing,
-               nothing});
+  v.push_back(
+      {"stiff_tendon",
+       tendon + " 30% stiffer than the others (" + num(1.3 * kt / 1e3) + " kN/m instead of " + num(kt / 1e3) + " kN/m)",
+       Window::whole_run, [t = p.tendon](SetupT<N>& c) { c.plant.tendon_stiffness(t) *= 1.3; }, nothing, nothing});
   v.push_back({"weak_actuator",
                "actuator " + std::to_string(p.tendon) +
                    " 30% weaker: torque and back-EMF constants at 70% (breaks the identical-actuator assumption "
@@ -282,8 +279,7 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
 }  // namespace faults_detail
 
 template <int N>
-std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, const FaultSettings& st,
-                                       bool keep_rows) {
+std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, const FaultSettings& st, bool keep_rows) {
   using namespace faults_detail;
   SetupT<N> setup = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, false);
   setup.joint_config.safety.slack_guard_gain = st.slack_guard;
