@@ -12,7 +12,7 @@ set(TENDON_FUZZ_SECONDS 15 CACHE STRING "Length of each harness's ctest run [s]"
 set(TENDON_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers besides fuzzer for the harnesses")
 set(TENDON_FUZZ_FLAGS -fsanitize=fuzzer,${TENDON_FUZZ_SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
 
-# tendon_add_fuzzer(<name> <source> [definitions...])
+# tendon_add_fuzzer(<name> <sources> [definitions...]); <sources> a list.
 function(tendon_add_fuzzer name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE tendon::tendon tendon_warnings)
@@ -51,7 +51,13 @@ function(tendon_add_fuzzer name source)
 endfunction()
 
 tendon_add_fuzzer(fuzz_map fuzz_map.cpp)
-tendon_add_fuzzer(fuzz_tda_exact fuzz_tda.cpp TENDON_FUZZ_ALGORITHM=exact)
-tendon_add_fuzzer(fuzz_tda_paper fuzz_tda.cpp TENDON_FUZZ_ALGORITHM=paper)
-tendon_add_fuzzer(fuzz_tda_simplex fuzz_tda.cpp TENDON_FUZZ_ALGORITHM=simplex)
+# The three TDA harnesses share one object of fuzz_tda.cpp; each names its
+# algorithm in a one-line object of its own.
+add_library(tendon_fuzz_tda OBJECT fuzz_tda.cpp)
+target_link_libraries(tendon_fuzz_tda PRIVATE tendon::tendon tendon_warnings)
+target_compile_options(tendon_fuzz_tda PRIVATE ${TENDON_FUZZ_FLAGS})
+foreach(alg exact paper simplex)
+  tendon_add_fuzzer(fuzz_tda_${alg} "fuzz_tda_algorithm.cpp;$<TARGET_OBJECTS:tendon_fuzz_tda>"
+                    TENDON_FUZZ_ALGORITHM=${alg})
+endforeach()
 tendon_add_fuzzer(fuzz_controller fuzz_controller.cpp)

@@ -1,5 +1,6 @@
-// libFuzzer harness: one tension distribution algorithm (chosen at build
-// time with TENDON_FUZZ_ALGORITHM = exact | paper | simplex), in double and
+// libFuzzer harness: one tension distribution algorithm (the harness's
+// fuzz_tda_algorithm.cpp, built with TENDON_FUZZ_ALGORITHM = exact | paper
+// | simplex, names it; this file is compiled once for all three), in double and
 // float, on the R2 map or an arbitrary one, with arbitrary limits and
 // torques.
 //
@@ -23,14 +24,14 @@
 
 #include "fuzz_support.hpp"
 
-#ifndef TENDON_FUZZ_ALGORITHM
-#error "define TENDON_FUZZ_ALGORITHM as exact, paper or simplex"
-#endif
+namespace tendon_fuzz {
+extern const tendon::Algorithm kTdaAlgorithm;  // fuzz_tda_algorithm.cpp
+}  // namespace tendon_fuzz
 
 namespace {
 
 using tendon_fuzz::Reader;
-constexpr tendon::Algorithm kAlgorithm = tendon::Algorithm::TENDON_FUZZ_ALGORITHM;
+const tendon::Algorithm kAlgorithm = tendon_fuzz::kTdaAlgorithm;
 
 template <class S>
 void check_tda(Reader& rd) {

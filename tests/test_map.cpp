@@ -9,6 +9,7 @@
 #include <tendon/presets.hpp>
 #include <tendon/tendon_map.hpp>
 
+#include "test_shapes.hpp"  // generated: TENDON_TEST_SHAPES_OF
 #include "instances.hpp"
 #include "map_properties.hpp"
 
@@ -79,9 +80,7 @@ struct Shape {
 template <class T>
 class RandomMapTest : public ::testing::Test {};
 
-using Shapes = ::testing::Types<Shape<1, double>, Shape<2, double>, Shape<3, double>, Shape<4, double>,
-                                Shape<5, double>, Shape<6, double>, Shape<1, float>, Shape<2, float>, Shape<3, float>,
-                                Shape<4, float>, Shape<5, float>, Shape<6, float>>;
+using Shapes = ::testing::Types<TENDON_TEST_SHAPES_OF(double), TENDON_TEST_SHAPES_OF(float)>;
 TYPED_TEST_SUITE(RandomMapTest, Shapes);
 
 namespace props = tendon_test::map_properties;

@@ -443,11 +443,11 @@ GridStats run_subgrid(const TensionDistribution3d& tda, const TensionDistributio
   return s;
 }
 
-TEST(TdaSection52, SubgridMatchesThePapersFigures) {
+// The subgrid's figures, one test per solver so that they run in parallel.
+TEST(TdaSection52, ExactMeetsTheBoundsOnTheSubgrid) {
   const auto map = r2();
   const auto exact = TensionDistribution3d::create(map, {8.9, 178.0});
-  int disagreements = 0;
-  const GridStats ex = run_subgrid(*exact, nullptr, &disagreements);
+  const GridStats ex = run_subgrid(*exact, nullptr, nullptr);
   EXPECT_EQ(ex.outside, 0);
   EXPECT_LE(ex.max_f, 178.0);
   EXPECT_GE(ex.min_f, 8.9);
@@ -455,13 +455,23 @@ TEST(TdaSection52, SubgridMatchesThePapersFigures) {
   // The grid reaches 11.3 N·m per joint against a finger that makes 2.9:
   // nearly every point is scaled.
   EXPECT_GT(ex.scaled, ex.points * 99 / 100);
+}
 
-  const auto paper = [&](int cap) {
-    return run_subgrid(*TensionDistribution3d::create(map, {8.9, 178.0}, {Algorithm::paper, cap}), &*exact,
-                       &disagreements);
-  };
+// Algorithm 2 with `cap` iterations on the subgrid; whenever it stops
+// inside the bounds it has the exact solver's optimum.
+GridStats paper_on_subgrid(int cap) {
+  const auto map = r2();
+  const auto exact = TensionDistribution3d::create(map, {8.9, 178.0});
+  int disagreements = 0;
+  const GridStats p =
+      run_subgrid(*TensionDistribution3d::create(map, {8.9, 178.0}, {Algorithm::paper, cap}), &*exact, &disagreements);
+  EXPECT_EQ(disagreements, 0) << "cap " << cap;
+  return p;
+}
+
+TEST(TdaSection52, PaperWithTwoIterationsLeavesTheBoundsLikeThePaperSays) {
   // "less than 2%" outside with two iterations, extremes 183 N and 5.3 N.
-  const GridStats p2 = paper(2);
+  const GridStats p2 = paper_on_subgrid(2);
   EXPECT_GT(p2.outside, 0);
   EXPECT_LT(p2.outside, p2.points * 3 / 100);
   EXPECT_EQ(p2.outside, p2.capped);
@@ -469,17 +479,20 @@ TEST(TdaSection52, SubgridMatchesThePapersFigures) {
   EXPECT_LT(p2.max_f, 184.0);
   EXPECT_LT(p2.min_f, 6.5);
   EXPECT_GT(p2.min_f, 5.0);
+}
+
+TEST(TdaSection52, PaperWithThreeIterationsIsEffectivelyInside) {
   // "effectively 0%" with three, extremes 179 N and 8.9 N.
-  const GridStats p3 = paper(3);
+  const GridStats p3 = paper_on_subgrid(3);
   EXPECT_LT(p3.outside, p3.points / 10000);
   EXPECT_LT(p3.max_f, 179.5);
   EXPECT_GT(p3.min_f, 8.5);
-  // Four are always enough on this grid.
-  const GridStats p4 = paper(4);
+}
+
+TEST(TdaSection52, PaperWithFourIterationsIsAlwaysInside) {
+  const GridStats p4 = paper_on_subgrid(4);
   EXPECT_EQ(p4.outside, 0);
   EXPECT_EQ(p4.capped, 0);
-  // Whenever the paper algorithm stops inside the bounds it has the optimum.
-  EXPECT_EQ(disagreements, 0);
 }
 
 // ---------------------------------------------------------------- the status

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "test_shapes.hpp"  // generated: TENDON_TEST_SHAPES_OF
 #include "random.hpp"
 #include "tda_properties.hpp"
 
@@ -28,9 +29,7 @@ struct Shape {
 template <class T>
 class TdaRandom : public ::testing::Test {};
 
-using Shapes = ::testing::Types<Shape<1, double>, Shape<2, double>, Shape<3, double>, Shape<4, double>,
-                                Shape<5, double>, Shape<6, double>, Shape<1, float>, Shape<2, float>, Shape<3, float>,
-                                Shape<4, float>, Shape<5, float>, Shape<6, float>>;
+using Shapes = ::testing::Types<TENDON_TEST_SHAPES_OF(double), TENDON_TEST_SHAPES_OF(float)>;
 TYPED_TEST_SUITE(TdaRandom, Shapes);
 
 // The reference costs far more than the solvers: a quarter of the default
@@ -52,8 +51,7 @@ TYPED_TEST(TdaRandom, SolveAndCreateDoNotAllocate) {
 // The double-only properties run over the double shapes alone.
 template <class T>
 class TdaRandomDouble : public ::testing::Test {};
-using DoubleShapes = ::testing::Types<Shape<1, double>, Shape<2, double>, Shape<3, double>, Shape<4, double>,
-                                      Shape<5, double>, Shape<6, double>>;
+using DoubleShapes = ::testing::Types<TENDON_TEST_SHAPES_OF(double)>;
 TYPED_TEST_SUITE(TdaRandomDouble, DoubleShapes);
 
 // GLPK solves in double: its answer is a reference for the double solvers.

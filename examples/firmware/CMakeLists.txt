@@ -1,6 +1,8 @@
 # The firmware image for a Cortex-M core (preset firmware-m4, or firmware-m7
 # for the Cortex-M7 with double): what a firmware project copies.
 #   fw_control, fw_control_os  the image a user would flash, at -O2 and -Os
+#   fw_finger                  the same for a finger of your own, from the
+#                              header of `tendon-sim tune --emit-cpp`
 # Sources: startup.cpp (vector table, reset handler), mps2.ld (memory map),
 # board.hpp (SysTick, timer), control_loop.hpp and sensor_log.hpp (one
 # control tick), fw_control.cpp (the SysTick handler). The self-test, the
@@ -38,3 +40,5 @@ endfunction()
 # fw_control at -O2 and -Os.
 tendon_fw_image(fw_control OPT -O2 SOURCES fw_control.cpp)
 tendon_fw_image(fw_control_os OPT -Os SOURCES fw_control.cpp)
+# fw_finger: finger_loop.hpp on fingers/two_joint.hpp, as tune emitted it.
+tendon_fw_image(fw_finger OPT -O2 SOURCES fw_finger.cpp)

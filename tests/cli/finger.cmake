@@ -53,6 +53,18 @@ if(CXX)
   if(NOT rc EQUAL 0 OR NOT EXISTS ${hdr})
     fail("tune --emit-cpp: exit ${rc}: ${err}")
   endif()
+  # The firmware example's copy (examples/firmware/fingers/two_joint.hpp) is
+  # what tune writes today, from the same file named the same way.
+  set(fw_hdr ${WORK_DIR}/two_joint_fw.hpp)
+  file(REMOVE ${fw_hdr})
+  execute_process(COMMAND ${TENDON_SIM} tune --finger fingers/examples/two-joint.json --emit-cpp ${fw_hdr}
+                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  file(READ ${fw_hdr} fresh)
+  file(READ ${FINGERS}/../examples/firmware/fingers/two_joint.hpp committed)
+  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
+    fail("examples/firmware/fingers/two_joint.hpp is not what tune writes now (exit ${rc}): regenerate it with "
+         "tendon-sim tune --finger fingers/examples/two-joint.json --emit-cpp examples/firmware/fingers/two_joint.hpp")
+  endif()
   set(EMITTED ${hdr})
   set(JOINTS 2)
   configure_file(${CMAKE_CURRENT_LIST_DIR}/emit_check.cpp.in ${WORK_DIR}/emit_check.cpp @ONLY)

@@ -2,6 +2,7 @@
 # firmware-m4, or firmware-m7), run under QEMU:
 #   fw.control_*.stack, .symbols  stack bound and symbol table of fw_control, fw_control_os
 #   fw_selftest                   semihosting self-test against host-computed values
+#   fw.finger.symbols, fw.finger  fw_finger's symbol table, and its controller under QEMU
 #   fw_canary                     links what fw_control must not, so the checks are seen to fail
 # Added after examples/firmware/, whose tendon_fw_image() and images it uses.
 if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
@@ -83,6 +84,18 @@ add_dependencies(fw_selftest tendon_fw_expected)
 # also catches a failure whose exit code got lost.
 add_test(NAME fw.selftest COMMAND fw_selftest)
 set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "FAIL|MISMATCH")
+
+# ------------------------------------------------ a finger of your own
+# fw_finger (examples/firmware/fw_finger.cpp) links what fw_control may, and
+# fw_finger_check runs its controller, built from the emitted constants of
+# fingers/two_joint.hpp, on the target (semihosting).
+add_test(NAME fw.finger.symbols
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_finger> -DFORBID_DOUBLE=ON
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
+tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp)
+target_include_directories(fw_finger_check PRIVATE ${image_dir})
+add_test(NAME fw.finger COMMAND fw_finger_check)
+set_tests_properties(fw.finger PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "1000 ticks ok" FAIL_REGULAR_EXPRESSION "FAIL")
 
 # ------------------------------------------------ canary
 # The canary links malloc and double arithmetic, prints a line and returns 1:

@@ -1,0 +1,64 @@
+#pragma once
+/// \file
+/// One 1 kHz control tick on a finger of your own: the joint-space
+/// controller (30) in stiffness mode (22), built from the constants that
+/// `tendon-sim tune --finger FILE --emit-cpp HEADER` writes (namespace
+/// tendon_finger; fingers/two_joint.hpp is fingers/examples/two-joint.json's).
+/// Include that header before this one. Host and target code; no I/O, no heap.
+
+#include <optional>
+
+#include <tendon/tendon.hpp>
+
+namespace fw {
+
+/// The finger's map, tension distribution and joint-space controller.
+template <class S>
+class FingerLoop {
+ public:
+  static constexpr int N = tendon_finger::kJoints;
+  using Controller = tendon::JointSpaceController<N, S>;
+  using Input = typename Controller::Input;
+  using Output = typename Controller::Output;
+  using Reference = typename Controller::Reference;
+
+  /// Builds map, tension distribution and controller from the constants;
+  /// false if any was refused.
+  bool init() noexcept {
+    Eigen::Matrix<S, N, N + 1> r;
+    for (int j = 0; j < N; ++j)
+      for (int i = 0; i < N + 1; ++i) r(j, i) = S(tendon_finger::kR[j][i]);
+    const auto map = tendon::TendonMap<N, S>::create(r);
+    if (!map) return false;
+    const auto tda =
+        tendon::TensionDistribution<N, S>::create(*map, {S(tendon_finger::kFMin), S(tendon_finger::kFMax)});
+    if (!tda) return false;
+    typename Controller::Config c;
+    for (int j = 0; j < N; ++j) {
+      c.gains.kp(j) = S(tendon_finger::kJointKp[j]);
+      c.stiffness.stiffness(j) = S(tendon_finger::kStiffness[j]);
+    }
+    c.gains.kp_internal = S(tendon_finger::kJointKpInternal);
+    c.gains.kd = S(tendon_finger::kJointKd);
+    c.safety.u_max = S(tendon_finger::kUMax);
+    c.dt = S(tendon_finger::kDt);
+    controller_ = Controller::create(*tda, c);
+    return controller_.has_value();
+  }
+
+  /// One tick on the readings `in` towards `ref`; the motor voltages in out.u.
+  tendon::ControlStatus tick(const Input& in, const Reference& ref, Output& out) noexcept {
+    if (!controller_) {
+      out = Output{};
+      return tendon::ControlStatus::reference_fault;
+    }
+    return controller_->update(in, ref, out);
+  }
+
+  const Controller& controller() const noexcept { return *controller_; }
+
+ private:
+  std::optional<Controller> controller_;
+};
+
+}  // namespace fw
