@@ -16,26 +16,10 @@ target_compile_options(tendon_test_support PUBLIC -UNDEBUG -fno-builtin-malloc -
 target_link_options(tendon_test_support PUBLIC
   -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
 
-# GoogleTest, Eigen and the core as one precompiled header (g++), parsed
-# once per tree instead of in each of the ~60 test translation units; every
-# test target reuses it (tendon_use_test_pch), so their flags must match.
-option(TENDON_TEST_PCH "Precompile GoogleTest, Eigen and the core for the tests (g++)" ON)
-if(TENDON_TEST_PCH AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  add_library(tendon_test_pch OBJECT support/pch.cpp)
-  target_link_libraries(tendon_test_pch PRIVATE tendon_test_support)
-  target_precompile_headers(tendon_test_pch PRIVATE <gtest/gtest.h> <Eigen/Dense> <tendon/tendon.hpp>)
-endif()
-function(tendon_use_test_pch target)
-  if(TARGET tendon_test_pch)
-    target_precompile_headers(${target} REUSE_FROM tendon_test_pch)
-  endif()
-endfunction()
-
 # tendon_add_test(<name> <sources>...): one GoogleTest binary, discovered by ctest.
 function(tendon_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE tendon_test_support)
-  tendon_use_test_pch(${name})
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -44,11 +28,11 @@ endfunction()
 # support/instances.hpp, which keeps them from instantiating these again.
 add_library(tendon_test_instances OBJECT support/instances.cpp)
 target_link_libraries(tendon_test_instances PRIVATE tendon_test_support)
-tendon_use_test_pch(tendon_test_instances)
 
-# The shapes N the typed property suites run (all of 1..6 by default; the
-# sanitizer preset runs 1, 3 and 6, the release tree every one). The
-# suites' type lists come from the generated test_shapes.hpp.
+# The shapes N the typed property suites run (all of 1..6 by default). The
+# presets split them: the release tree runs 2, 3, 4 and 5, the sanitizer
+# tree 1, 3 and 6, so that every shape runs once and R2's shape in both.
+# The suites' type lists come from the generated test_shapes.hpp.
 set(TENDON_TEST_SHAPES "1;2;3;4;5;6" CACHE STRING "Joint counts N of the typed property suites (a subset of 1..6)")
 set(shape_list "")
 foreach(n IN LISTS TENDON_TEST_SHAPES)
@@ -74,7 +58,6 @@ function(tendon_add_shape_objects test source)
   foreach(n IN LISTS TENDON_TEST_SHAPES)
     add_library(${test}_n${n} OBJECT ${source})
     target_link_libraries(${test}_n${n} PRIVATE tendon_test_support ${ARGN})
-    tendon_use_test_pch(${test}_n${n})
     target_compile_definitions(${test}_n${n} PRIVATE TENDON_TEST_SHAPE_N=${n})
     target_link_libraries(${test} PRIVATE ${test}_n${n})
   endforeach()
@@ -127,7 +110,6 @@ target_compile_definitions(test_finger PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOUR
 # (support/gain_reference.cpp) once.
 add_library(tendon_test_gain_reference OBJECT support/gain_reference.cpp)
 target_link_libraries(tendon_test_gain_reference PUBLIC tendon_test_support)
-tendon_use_test_pch(tendon_test_gain_reference)
 tendon_add_test(test_gain_design test_gain_design.cpp)
 target_link_libraries(test_gain_design PRIVATE tendon_experiments tendon_test_gain_reference)
 tendon_add_shape_objects(test_gain_design gain_design_shapes.cpp tendon_test_gain_reference)
@@ -159,7 +141,6 @@ endif()
 include(${PROJECT_SOURCE_DIR}/cmake/glpk.cmake)
 add_library(tendon_test_tda_reference OBJECT support/tda_reference.cpp)
 target_link_libraries(tendon_test_tda_reference PUBLIC tendon_test_support tendon_glpk)
-tendon_use_test_pch(tendon_test_tda_reference)
 tendon_add_test(test_tda test_tda.cpp)
 tendon_add_test(test_tda_random test_tda_random.cpp tda_properties.cpp)
 target_link_libraries(test_tda_random PRIVATE tendon_test_tda_reference)

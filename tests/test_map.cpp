@@ -13,10 +13,6 @@
 #include "instances.hpp"
 #include "map_properties.hpp"
 
-// TendonMap<2, double> is instantiated in map_shapes.cpp (N = 2), linked
-// into this binary.
-extern template class tendon::TendonMap<2, double>;
-
 namespace {
 
 using tendon::MapStatus;
