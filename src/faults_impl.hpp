@@ -296,10 +296,15 @@ std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, co
     }
     picked.push_back(&*it);
   }
-  const FaultRun base = run_one<N>(all.front(), st, setup, nullptr);
+  FaultRun base;
+  if (st.baseline) base = run_one<N>(all.front(), st, setup, nullptr);
   std::vector<FaultRun> runs;
   for (const Scenario<N>* sc : picked) {
-    runs.push_back(sc == &all.front() ? base : run_one<N>(*sc, st, setup, &base.rows));
+    if (sc == &all.front()) {
+      runs.push_back(st.baseline ? base : run_one<N>(*sc, st, setup, nullptr));
+    } else {
+      runs.push_back(run_one<N>(*sc, st, setup, st.baseline ? &base.rows : nullptr));
+    }
     if (!keep_rows) runs.back().rows.clear();
   }
   return runs;

@@ -16,6 +16,16 @@ target_compile_options(tendon_test_support PUBLIC -UNDEBUG -fno-builtin-malloc -
 target_link_options(tendon_test_support PUBLIC
   -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
 
+# The test binaries' own optimisation level, after the build type's (empty:
+# the build type's). The release preset sets -O1: g++ compiles the tests a
+# fifth faster than at -O2, and on x86-64 (no FMA contraction, no
+# -ffast-math) the arithmetic is the same; the program, the examples and the
+# benchmarks stay at -O2.
+set(TENDON_TEST_OPTIMIZATION "" CACHE STRING "Optimisation flag of the test binaries, e.g. -O1 (empty: the build type's)")
+if(TENDON_TEST_OPTIMIZATION)
+  target_compile_options(tendon_test_support PUBLIC ${TENDON_TEST_OPTIMIZATION})
+endif()
+
 # tendon_add_test(<name> <sources>...): one GoogleTest binary, discovered by ctest.
 function(tendon_add_test name)
   add_executable(${name} ${ARGN})

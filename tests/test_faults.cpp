@@ -35,7 +35,8 @@ bool slack_allowed(const std::string& name) { return name == "impact"; }
 class FaultScenario : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(FaultScenario, KeepsItsPromises) {
-  const FaultSettings st;
+  FaultSettings st;
+  st.baseline = false;  // no deviation is checked here
   const FaultRun run = tendon_cli::run_fault_scenario(GetParam(), st);
   const FaultResult& r = run.result;
   ASSERT_EQ(run.rows.size(), static_cast<std::size_t>(st.duration * 1000.0 + 0.5));
@@ -78,23 +79,25 @@ INSTANTIATE_TEST_SUITE_P(All, FaultScenario, ::testing::ValuesIn(tendon_cli::fau
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 
 TEST(FaultDetection, MissingReadingsRaiseAFaultForTheWholeWindow) {
-  const FaultSettings st;
+  FaultSettings st;
+  st.baseline = false;
   const auto window = static_cast<std::int64_t>((st.fault_end - st.fault_start) * 1000.0 + 0.5);
-  for (const char* name : {"tension_dropout", "tension_dropout_two", "angle_dropout"}) {
-    const FaultResult r = tendon_cli::run_fault_scenario(name, st).result;
-    EXPECT_EQ(r.fault_ticks, window) << name;
-  }
+  for (const FaultRun& r :
+       tendon_cli::run_fault_runs({"tension_dropout", "tension_dropout_two", "angle_dropout"}, st, false))
+    EXPECT_EQ(r.result.fault_ticks, window) << r.result.name;
   // Plausible but wrong readings cannot be told from true ones.
-  for (const char* name : {"baseline", "tension_noise", "tension_bias", "tension_stuck"}) {
-    EXPECT_EQ(tendon_cli::run_fault_scenario(name, st).result.fault_ticks, 0) << name;
-  }
+  for (const FaultRun& r :
+       tendon_cli::run_fault_runs({"baseline", "tension_noise", "tension_bias", "tension_stuck"}, st, false))
+    EXPECT_EQ(r.result.fault_ticks, 0) << r.result.name;
 }
 
 TEST(FaultDetection, OneLostLoadCellChangesTheMotionButKeepsEveryTendonTaut) {
   const FaultSettings st;
-  const FaultResult base = tendon_cli::run_fault_scenario("baseline", st).result;
-  for (const char* name : {"tension_dropout", "tension_stuck"}) {
-    const FaultResult r = tendon_cli::run_fault_scenario(name, st).result;
+  const auto runs = tendon_cli::run_fault_runs({"baseline", "tension_dropout", "tension_stuck"}, st, false);
+  const FaultResult& base = runs[0].result;
+  for (std::size_t k = 1; k < runs.size(); ++k) {
+    const FaultResult& r = runs[k].result;
+    const std::string& name = r.name;
     EXPECT_EQ(r.slack_ms, 0) << name;
     // The stale reading does matter (the motion differs from the fault-free
     // run), so this test would notice a scenario that injected nothing.
@@ -156,7 +159,8 @@ int slackest_tendon(const FaultRun& run) {
 }
 
 TEST(ImpactSlack, TheHeavyImpactIsBeyondAnyCommand) {
-  const FaultSettings st;
+  FaultSettings st;
+  st.baseline = false;
   const FaultRun run = tendon_cli::run_fault_scenario("impact", st);
   ASSERT_GT(run.result.slack_ms, 0) << "the exception is no longer needed; update docs/faults.md";
   const int tendon = slackest_tendon(run);
@@ -171,6 +175,7 @@ TEST(ImpactSlack, TheHeavyImpactIsBeyondAnyCommand) {
 // tendon goes slack.
 TEST(ImpactSlack, TheSlackGuardRidesOutTheLightImpact) {
   FaultSettings st;
+  st.baseline = false;
   const FaultRun guarded = tendon_cli::run_fault_scenario("impact_light", st);
   EXPECT_EQ(guarded.result.slack_ms, 0);
   st.slack_guard = 0;
@@ -184,6 +189,7 @@ TEST(ImpactSlack, TheSlackGuardRidesOutTheLightImpact) {
 // locking them keeps the tensions.
 TEST(FaultHold, TheActuatorLockKeepsTwoLostLoadCellsTaut) {
   FaultSettings st;
+  st.baseline = false;
   EXPECT_EQ(tendon_cli::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 0);
   st.lock_pole = 0;
   EXPECT_GT(tendon_cli::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 100);
