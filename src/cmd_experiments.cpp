@@ -88,6 +88,9 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_flag("--ideal-sensors", s.ideal_sensors, "No sensor noise or quantisation");
+  cmd.add_flag_callback(
+      "--no-floor", [&s] { s.floor = false; },
+      "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
 }
 
 // A settling time of -1 means not settled within the segment.
@@ -279,6 +282,9 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     cmd->add_flag("--ideal-sensors", a->s.ideal_sensors, "No sensor noise or quantisation");
+    cmd->add_flag_callback(
+        "--no-floor", [a] { a->s.floor = false; },
+        "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
     cmd->callback([a, &exit_code] {
@@ -295,11 +301,20 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       } else {
         std::printf(
             "Torque ramp (section 8.3) on %s, joint-space torque mode, %s torque to %.4f N*m and back, "
-            "f in [%.1f, %.1f] N:\n"
-            "  saturation began at a %s reference of %.3f N*m (the TDA predicts %.3f N*m)\n"
-            "  tensions %.2f .. %.2f N\n",
-            r.finger.c_str(), name.c_str(), r.peak, r.f_min, r.f_max, name.c_str(), r.saturation_reference_torque,
-            r.saturation_reference_torque_predicted, r.tension_min, r.tension_max);
+            "f in [%.1f, %.1f] N:\n",
+            r.finger.c_str(), name.c_str(), r.peak, r.f_min, r.f_max);
+        if (r.planning_f_min > r.f_min) {
+          std::printf(
+              "  saturation began at a %s reference of %.3f N*m (the TDA predicts %.3f N*m at the tension floor's "
+              "%.2f N, %.3f N*m at f_min)\n",
+              name.c_str(), r.saturation_reference_torque, r.saturation_reference_torque_planned, r.planning_f_min,
+              r.saturation_reference_torque_predicted);
+        } else {
+          std::printf("  saturation began at a %s reference of %.3f N*m (the TDA predicts %.3f N*m)\n", name.c_str(),
+                      r.saturation_reference_torque, r.saturation_reference_torque_predicted);
+        }
+        std::printf("  tensions %.2f .. %.2f N as measured; the least true tension %.2f N\n", r.tension_min,
+                    r.tension_max, r.true_tension_min);
         std::printf("  largest torque of the joints not ramped:");
         for (std::size_t j = 0; j < r.joints.size(); ++j)
           if (static_cast<int>(j) != r.joint)

@@ -42,6 +42,9 @@ void add_faults_command(CLI::App& app, int& exit_code) {
                   "How the gains follow from --pole (as for step): fastest-pole, tension-gain or every-joint-pole")
       ->transform(CLI::CheckedTransformer(gain_rules()))
       ->capture_default_str();
+  cmd->add_flag_callback(
+      "--no-floor", [a] { a->st.floor = false; },
+      "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
   cmd->add_option("--slack-guard", a->st.slack_guard,
                   "Slack guard gain [V/N]: extra pull on a tendon read below f_min (0: the law as written)")
       ->check(CLI::NonNegativeNumber)
@@ -65,6 +68,7 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       f.rule_value = a->st.rule_value;
       f.slack_guard = a->st.slack_guard;
       f.lock_pole = a->st.lock_pole;
+      f.floor = a->st.floor;
       a->st = f;
     }
     const FaultSettings& st = a->st;

@@ -43,6 +43,30 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
 /// Puts the plant at rest with the TDA's zero-torque preload.
 template <int N>
 void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s);
+/// Puts the plant at rest with the tensions `controller` asks for at rest
+/// (q = q_d = 0): the TDA's preload raised by the tension floor's margin,
+/// as if the controller had been holding the finger (a copy runs one tick).
+template <int N, class Controller>
+void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s, Controller controller) {
+  preload(plant, s);
+  typename Controller::Input in;
+  in.tension = plant.state().tension;
+  in.joint_angle = plant.state().q;
+  typename Controller::Reference ref;
+  ref.mode = tendon::ControlMode::stiffness;
+  ref.q_d.setZero();
+  typename Controller::Output out;
+  (void)controller.update(in, ref, out);
+  Eigen::Matrix<double, N + 1, 1> x;
+  for (int i = 0; i < N + 1; ++i) x(i) = out.f_d(i) / s.plant.tendon_stiffness(i);
+  plant.set_actuator_position(x);
+}
+/// Turns the tension floor off in both laws' configurations.
+template <int N>
+void without_floor(SetupT<N>& s) {
+  s.joint_config.floor = {};
+  s.tendon_config.floor = {};
+}
 
 // The built-in R2 index finger, as the tests and the firmware's host generator use it.
 using Map = tendon::TendonMap<3, double>;
@@ -70,6 +94,7 @@ struct StepSettings {
   double rule_value = 4.0;     // [rad/s], the gain rule's target (see GainRule)
   bool realtime = false;       // run on the wall clock
   bool ideal_sensors = false;  // no noise or quantisation
+  bool floor = true;           // the tension floor's margin (tendon::FloorSettings); false: the law as written
 };
 
 /// One controller tick of a logged run.
@@ -78,6 +103,7 @@ struct StepRow {
   Eigen::VectorXd q, q_ref;  // [rad], one per joint
   Eigen::VectorXd f, u;      // [N], [V], one per tendon
   double alpha;
+  double margin = 0;  // the tension floor's margin along w [N]
 };
 
 /// What one joint did over one segment of the step, beside the analytic
@@ -98,6 +124,7 @@ struct StepSegmentReport {
   double t_start = 0;                       // [s]
   std::vector<JointStepReport> joints;      // one per joint, in the finger's order
   double tension_min = 0, tension_max = 0;  // true tensions over the segment [N]
+  double margin_max = 0;                    // the tension floor's largest margin along w [N]
 };
 
 /// What a step run measured (its JSON form is to_json() in the program).
@@ -118,6 +145,8 @@ struct StepReport {
   tendon::sim::LatenessStats timing;
   std::array<StepSegmentReport, 2> segments;  // out, back
   double max_deviation_from_analytic_deg = 0;
+  tendon::FloorSettings<> floor;  // the tension floor as the controller ran
+  double planning_f_min = 0;      // the controller's TDA's f_min: f_min + floor.offset when on [N]
 };
 
 /// A finished step run.
@@ -151,14 +180,17 @@ struct RampSettings {
   GainRule rule = GainRule::fastest_pole;  // as for the step
   double rule_value = 4.0;
   bool ideal_sensors = false;
+  bool floor = true;    // as for the step
   double settle = 2.0;  // [s] on the surface at the preload before the ramp, not recorded
 };
 
 struct RampRow {
   double t;
   Eigen::VectorXd tau_ref, tau;  // [N·m], one per joint
-  Eigen::VectorXd f;             // [N], one per tendon
+  Eigen::VectorXd f;             // [N], one per tendon, measured
+  double f_true_min = 0;         // the least true tension [N]
   double alpha;
+  double margin = 0;  // the tension floor's margin along w [N]
 };
 
 /// What the torque ramp measured, from its first tick: the finger has
@@ -176,8 +208,13 @@ struct RampReport {
   double kp_internal = 0;  // [V/N]
   std::string gain_rule;
   double saturation_reference_torque = -1;  // ramped joint's reference at the first alpha < 1; -1: never [N·m]
-  double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first [N·m]
+  double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first, at f_min [N·m]
+  double saturation_reference_torque_planned = -1;    // the same at the controller's planning floor [N·m]
+  tendon::FloorSettings<> floor;                      // the tension floor as the controller ran
+  double planning_f_min = 0;                          // f_min + floor.offset when on [N]
   double tension_min = 0, tension_max = 0;            // measured [N]
+  double true_tension_min = 0;                        // the plant's own [N]
+  double margin_max = 0;                              // the tension floor's largest margin along w [N]
   Eigen::VectorXd max_abs_torque;                     // per joint, from measured tensions (4) [N·m]
   double max_abs_unramped_torque = 0;                 // the largest of max_abs_torque over the joints not ramped [N·m]
   double max_error_to_scaled_solution = 0;            // ramped joint's |tau - alpha tau_ref| [N·m]

@@ -132,6 +132,13 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
   tc.stiffness = stiffness;
   tc.safety = safety;
   tc.dt = 1.0 / kRate;
+  // The tension floor (tendon::FloorSettings, finger.hpp's floor_facts):
+  // callers turn it off on request.
+  const FloorFacts ff = floor_facts(f, f_min, f_max);
+  jc.floor.motor_dc_gain = ff.motor_dc_gain;
+  jc.floor.stall_voltage = ff.stall_voltage;
+  jc.floor.offset = ff.offset;
+  tc.floor = jc.floor;
   return SetupT<N>{cfg, *map, *tda, m, choice, jc, tc};
 }
 
@@ -151,7 +158,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
                   double kp_internal, const LoopModel& model) {
   using JointVector = Eigen::Matrix<double, N, 1>;
   tendon::sim::Plant<N> plant(s.plant);
-  preload(plant, s);
+  preload(plant, s, controller);
   StepRun run;
   run.settings = st;
   const JointVector target = st.target;
@@ -174,6 +181,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
     r.f = p.state().tension;
     r.u = out.u;
     r.alpha = out.tda.alpha;
+    r.margin = out.margin;
     run.rows.push_back(r);
   };
   tendon::sim::LoopConfig lc;
@@ -198,6 +206,8 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
   rep.duration = st.duration;
   rep.f_min = st.f_min;
   rep.f_max = st.f_max;
+  rep.floor = controller.config().floor;
+  rep.planning_f_min = controller.tda().limits().f_min;
   rep.model = model;
   rep.gain = gain;
   rep.kp_internal = kp_internal;
@@ -221,6 +231,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
       if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
       fmin = std::min(fmin, run.rows[k].f.minCoeff());
       fmax = std::max(fmax, run.rows[k].f.maxCoeff());
+      js.margin_max = std::max(js.margin_max, run.rows[k].margin);
     }
     // The analytic response starts from the simulated state at the step.
     Eigen::VectorXd q0 = sg.from;
@@ -270,7 +281,8 @@ Controller controller_or_throw(const Tda& tda, const Config& config) {
 
 template <int N>
 StepRun run_step_n(const StepSettings& st) {
-  const SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
+  SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
+  if (!st.floor) without_floor(s);
   switch (st.law) {
     case Law::joint_space: {
       auto c = experiments_detail::controller_or_throw<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config);
@@ -293,17 +305,18 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   using JointVector = Eigen::Matrix<double, N, 1>;
   using Controller = tendon::JointSpaceController<N, double>;
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
+  if (!st.floor) without_floor(s);
   const int jr = st.joint;
   // Where (15) and the limits say saturation must begin on the ramped
   // joint, from the TDA alone: the first torque of a fine scan up to `top`
   // whose alpha falls below 1.
-  auto onset = [&](double top) {
+  auto onset = [&](double top, const tendon::TensionDistribution<N, double>& tda) {
     typename tendon::TensionDistribution<N, double>::Result sol;
     for (int k = 0; k <= 10000; ++k) {
       const double tau = top * k / 10000.0;
       JointVector t = JointVector::Zero();
       t(jr) = tau;
-      (void)s.tda.solve(t, sol);
+      (void)tda.solve(t, sol);
       if (sol.alpha < 1.0) return tau;  // as the run's own saturation point is judged
     }
     return -1.0;
@@ -323,7 +336,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   s.plant.surface.enabled = true;
   auto controller = experiments_detail::controller_or_throw<Controller>(s.tda, s.joint_config);
   tendon::sim::Plant<N> plant(s.plant);
-  preload(plant, s);
+  preload(plant, s, controller);
   const double half = st.duration / 2.0;
   auto ref_torque = [&](double t) {
     const double a = t < half ? t / half : std::max(0.0, (st.duration - t) / half);
@@ -338,14 +351,16 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     return ref;
   };
   run.rows.reserve(static_cast<std::size_t>(st.duration * st.rate_hz + 0.5));
-  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>&, const typename Controller::Input& in,
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input& in,
                  const typename Controller::Output& out, tendon::ControlStatus) {
     RampRow r;
+    r.f_true_min = p.state().tension.minCoeff();
     r.t = t;
     r.tau_ref = ref_torque(t);
     r.f = in.tension;                                // measured, as the controller saw it
     r.tau = s.map.joint_torques(in.tension).eval();  // (4), from measured tensions
     r.alpha = out.tda.alpha;
+    r.margin = out.margin;
     run.rows.push_back(r);
   };
   // The finger first settles onto the surface at the preload (torque mode,
@@ -382,16 +397,22 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   rep.kp_internal = s.joint_config.gains.kp_internal;
   rep.gain_rule = s.choice.rule;
   double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, track = 0.0;
+  rep.true_tension_min = 1e300;
   Eigen::VectorXd most = Eigen::VectorXd::Zero(N);
   for (const RampRow& r : run.rows) {
     if (sat_ref < 0 && r.alpha < 1.0) sat_ref = r.tau_ref(jr);
     fmin = std::min(fmin, r.f.minCoeff());
     fmax = std::max(fmax, r.f.maxCoeff());
+    rep.margin_max = std::max(rep.margin_max, r.margin);
+    rep.true_tension_min = std::min(rep.true_tension_min, r.f_true_min);
     most = most.cwiseMax(r.tau.cwiseAbs());
     track = std::max(track, std::abs(r.tau(jr) - r.alpha * r.tau_ref(jr)));
   }
   rep.saturation_reference_torque = sat_ref;
-  rep.saturation_reference_torque_predicted = onset(peak);
+  rep.saturation_reference_torque_predicted = onset(peak, s.tda);
+  rep.saturation_reference_torque_planned = onset(peak, controller.tda());
+  rep.planning_f_min = controller.tda().limits().f_min;
+  rep.floor = controller.config().floor;
   rep.tension_min = fmin;
   rep.tension_max = fmax;
   rep.max_abs_torque = most;

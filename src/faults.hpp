@@ -35,6 +35,7 @@ struct FaultSettings {
   double settle_hold = 0.5;  // the band must hold for at least this long before the end [s]
   double slack_guard = 2.0;  // SafetySettings::slack_guard_gain of the joint-space law [V/N]
   double lock_pole = 100.0;  // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
+  bool floor = true;         // the tension floor's margin (tendon::FloorSettings); false: the law as written
   bool baseline = true;      // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
 };
 

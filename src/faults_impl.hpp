@@ -195,8 +195,8 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
   SetupT<N> setup = base_setup;
   sc.configure(setup);
   tendon::sim::Plant<N> plant(setup.plant);
-  preload(plant, setup);
   auto controller = *Controller::create(setup.tda, setup.joint_config);
+  preload(plant, setup, controller);
 
   const double dt = 1e-3;
   const auto ticks = static_cast<std::int64_t>(st.duration / dt + 0.5);
@@ -282,6 +282,7 @@ template <int N>
 std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, const FaultSettings& st, bool keep_rows) {
   using namespace faults_detail;
   SetupT<N> setup = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, false);
+  if (!st.floor) without_floor(setup);
   setup.joint_config.safety.slack_guard_gain = st.slack_guard;
   setup.joint_config.safety.lock_gain = setup.joint_config.gains.kd * st.lock_pole;
   const Plan plan = plan_of<N>(st, setup);

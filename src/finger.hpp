@@ -99,9 +99,21 @@ struct ActuatorFacts {
   double electrical_pole = 0;   // fast pole [rad/s]
   double tendon_stiffness = 0;  // k_t [N/m]
   double u_max = 0;             // rated voltage [V]
+  double stall_voltage = 0;     // the voltage that holds 1 N at stall, R rho / K_t [V/N]
   bool identical = true;
 };
 ActuatorFacts actuator_facts(const FingerSpec& f);
+
+/// The tension floor the experiments and `tune --emit-cpp` configure
+/// (tendon::FloorSettings): G(0) and the stall voltage of the first
+/// actuator, and an offset of three standard deviations of the load-cell
+/// noise, at most 90% of the headroom that (15) leaves above f_min.
+struct FloorFacts {
+  double motor_dc_gain = 0;  // [m/(s·V)]
+  double stall_voltage = 0;  // [V/N]
+  double offset = 0;         // [N]
+};
+FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max);
 
 /// The map part of a finger, for the commands that take a map.
 MapSource map_source(const FingerSpec& f);

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 #include "finger_r2_index.hpp"  // generated: kR2IndexFingerJson
@@ -516,6 +517,7 @@ ActuatorFacts actuator_facts(const FingerSpec& f) {
   a.electrical_pole = std::abs(poles[1]);
   a.tendon_stiffness = f.tendon_stiffness(0);
   a.u_max = m.rated_voltage;
+  a.stall_voltage = m.resistance * tendon::sim::transmission_ratio(m) / m.torque_constant;
   for (std::size_t i = 1; i < f.actuators.size(); ++i) {
     const double g = tendon::sim::dc_gain(f.actuators[i]);
     if (std::abs(g - a.dc_gain) > 1e-3 * a.dc_gain) a.identical = false;
@@ -523,6 +525,19 @@ ActuatorFacts actuator_facts(const FingerSpec& f) {
       a.identical = false;
   }
   return a;
+}
+
+FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max) {
+  const ActuatorFacts a = actuator_facts(f);
+  FloorFacts ff;
+  ff.motor_dc_gain = a.dc_gain;
+  ff.stall_voltage = a.stall_voltage;
+  // w spans the null space of R; (15) needs f_max >= f_min max w / min w.
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(f.R);
+  const Eigen::VectorXd w = lu.kernel().col(0).cwiseAbs();
+  const double headroom = f_max * w.minCoeff() / w.maxCoeff() - f_min;
+  ff.offset = std::max(0.0, std::min(3.0 * f.sensors.tension_noise, 0.9 * headroom));
+  return ff;
 }
 
 MapSource map_source(const FingerSpec& f) {

@@ -7,6 +7,17 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 // The analysis model and the law's gains, as the reports give them.
+// The tension floor as the controller ran (tendon::FloorSettings); its
+// planning floor is f_min + offset.
+nlohmann::json floor_json(const tendon::FloorSettings<>& f, double planning_f_min) {
+  return {{"on", f.motor_dc_gain > 0},
+          {"motor_dc_gain", f.motor_dc_gain},
+          {"stall_voltage", f.stall_voltage},
+          {"offset", f.offset},
+          {"planning_f_min", planning_f_min},
+          {"units", {{"motor_dc_gain", "m/s/V"}, {"stall_voltage", "V/N"}, {"offset", "N"}, {"planning_f_min", "N"}}}};
+}
+
 nlohmann::json model_json(const LoopModel& m, const LawGain& gain, double kp_internal) {
   nlohmann::json j;
   j["R"] = to_json(m.R);
@@ -79,13 +90,16 @@ nlohmann::json to_json(const StepReport& r) {
     }
     js["tension_min"] = sg.tension_min;
     js["tension_max"] = sg.tension_max;
+    js["margin_max"] = sg.margin_max;
     rep["segments"].push_back(js);
   }
   rep["max_deviation_from_analytic_deg"] = r.max_deviation_from_analytic_deg;
+  rep["tension_floor"] = floor_json(r.floor, r.planning_f_min);
   return rep;
 }
 
 nlohmann::json to_json(const RampReport& r) {
+  nlohmann::json floor = floor_json(r.floor, r.planning_f_min);
   nlohmann::json rep;
   rep["finger"] = {{"name", r.finger}, {"source", r.finger_source}, {"joints", r.joints}};
   rep["controller"] = law_name(r.gain.law);
@@ -98,8 +112,12 @@ nlohmann::json to_json(const RampReport& r) {
   rep["gain_rule"] = r.gain_rule;
   rep["saturation_reference_torque"] = r.saturation_reference_torque;
   rep["saturation_reference_torque_predicted"] = r.saturation_reference_torque_predicted;
+  rep["saturation_reference_torque_planned"] = r.saturation_reference_torque_planned;
+  rep["tension_floor"] = floor;
   rep["tension_min"] = r.tension_min;
   rep["tension_max"] = r.tension_max;
+  rep["true_tension_min"] = r.true_tension_min;
+  rep["margin_max"] = r.margin_max;
   nlohmann::json most = nlohmann::json::object();
   for (std::size_t j = 0; j < r.joints.size(); ++j) most[r.joints[j]] = r.max_abs_torque(static_cast<Eigen::Index>(j));
   rep["max_abs_torque"] = most;
@@ -145,6 +163,7 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"pole", s.rule_value},
           {"slack_guard_gain", s.slack_guard},
           {"lock_pole", s.lock_pole},
+          {"tension_floor", s.floor},
           {"slack_threshold", s.f_min / 2},
           {"recovery_band_deg", s.band * s.target.cwiseAbs().maxCoeff() / kDeg},
           {"settle_hold", s.settle_hold},

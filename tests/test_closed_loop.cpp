@@ -1,6 +1,7 @@
 // The experiments of section 8 on the simulated finger, checked against the
 // analytic closed loops (27) and (35), which this file computes on its own
 // (a symmetric eigen-decomposition, not the program's analysis code).
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Dense>
@@ -173,13 +174,42 @@ TEST(JointSpaceStep, NoJointMovesTheWrongWay) {
       EXPECT_LT(r.report.segments[sg].joints[j].wrong_way_deg, 0.2) << "segment " << sg << ", joint " << j;
 }
 
-TEST(JointSpaceStep, TensionsStayWithinTheLimits) {
-  const auto& r = joint_run();
-  // The TDA puts the lowest tension exactly at f_min, so transient tracking
-  // error dips under it; it must stay taut and well above half of f_min.
-  for (const auto& row : r.rows) {
-    ASSERT_GE(row.f.minCoeff(), 0.75 * r.settings.f_min) << "t = " << row.t;
-    ASSERT_LE(row.f.maxCoeff(), r.settings.f_max) << "t = " << row.t;
+// The tension floor (tendon::FloorSettings) makes f_min a promise: the true
+// tensions stay within [f_min, f_max] through the step under either law.
+TEST(StepTensions, StayWithinTheLimitsUnderEitherLaw) {
+  for (const tendon_cli::StepRun* r : {&joint_run(), &tendon_run()}) {
+    const char* law = r == &joint_run() ? "joint space" : "tendon space";
+    for (const auto& row : r->rows) {
+      ASSERT_GE(row.f.minCoeff(), r->settings.f_min) << law << ", t = " << row.t;
+      ASSERT_LE(row.f.maxCoeff(), r->settings.f_max) << law << ", t = " << row.t;
+    }
+    EXPECT_GT(r->report.segments[0].margin_max, 0.0) << law;
+    EXPECT_GT(r->report.planning_f_min, r->settings.f_min) << law;
+  }
+}
+
+// Without the floor, the TDA's lowest tendon sits at f_min itself and the
+// tension loop's tracking error shows below it, by more than a newton in
+// tendon space and more than a bit in joint space, with the same motion.
+TEST(StepTensions, WithoutTheFloorDipBelowFminWithTheSameMotion) {
+  for (Law law : {Law::joint_space, Law::tendon_space}) {
+    tendon_cli::StepSettings s;
+    s.law = law;
+    s.ideal_sensors = true;
+    s.floor = false;
+    const tendon_cli::StepRun r = tendon_cli::run_step(s);
+    const tendon_cli::StepRun& with = law == Law::joint_space ? joint_run() : tendon_run();
+    double lowest = 1e300, motion = 0.0;
+    for (std::size_t k = 0; k < r.rows.size(); ++k) {
+      lowest = std::min(lowest, r.rows[k].f.minCoeff());
+      motion = std::max(motion, (r.rows[k].q - with.rows[k].q).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(lowest, r.settings.f_min - (law == Law::joint_space ? 1.0 : 1.4)) << static_cast<int>(law);
+    // Along w the floor changes no joint torque: the motion differs by under
+    // a tenth of a degree (the tension loop's transients, in tendon space).
+    EXPECT_LT(motion, 0.1 * kDeg) << static_cast<int>(law);
+    RecordProperty(law == Law::joint_space ? "joint_space_motion_deg" : "tendon_space_motion_deg",
+                   std::to_string(motion / kDeg));
   }
 }
 
@@ -219,22 +249,26 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
   EXPECT_DOUBLE_EQ(rep.peak, 3.0 * 0.1129848);
   EXPECT_DOUBLE_EQ(rep.f_min, 4.4);
   EXPECT_DOUBLE_EQ(rep.f_max, 36.0);
-  // Saturation begins where the TDA alone says it must.
-  EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_predicted, 0.01);
+  // Saturation begins where the controller's TDA says it must: planning at
+  // f_min plus the tension floor's offset, under 5% from where f_min puts it.
+  EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_planned, 0.01);
+  EXPECT_LT(rep.saturation_reference_torque_planned, rep.saturation_reference_torque_predicted);
+  EXPECT_GT(rep.saturation_reference_torque, 0.95 * rep.saturation_reference_torque_predicted);
   bool saturated = false;
   // The first recorded tick is the finger at rest on the surface with the
-  // preload (RampSettings::settle): no torque, every tension at f_min or above.
+  // preload (RampSettings::settle): no torque.
   ASSERT_FALSE(r.rows.empty());
   EXPECT_LT(r.rows.front().tau.cwiseAbs().maxCoeff(), 0.01);
-  EXPECT_GE(r.rows.front().f.minCoeff(), rep.f_min - 0.1);
   for (const auto& row : r.rows) {
+    // Ideal sensors: the readings are the true tensions, within the limits
+    // from the first tick (the tension floor), also where the TDA scales.
+    ASSERT_GE(row.f.minCoeff(), rep.f_min) << "t = " << row.t;
+    ASSERT_LE(row.f.maxCoeff(), rep.f_max + 0.1) << "t = " << row.t;
     // In the ramp's first second the finger presses into the compliant
     // surface (2e4 N/m), which loads the medial joint through the contact
-    // (up to 0.022 N*m) and lets a tension lag (to 2.9 N); see the README.
+    // (up to 0.022 N*m); see the README.
     if (row.t < 1.0) continue;
     saturated = saturated || row.alpha < 1.0;
-    EXPECT_GE(row.f.minCoeff(), rep.f_min - 1.0) << "t = " << row.t;
-    EXPECT_LE(row.f.maxCoeff(), rep.f_max + 1.0) << "t = " << row.t;
     // The proximal torque follows the scaled solution; yaw and medial stay near zero.
     EXPECT_NEAR(row.tau(1), row.alpha * row.tau_ref(1), 0.015) << "t = " << row.t;
     EXPECT_LT(std::abs(row.tau(0)), 0.01) << "t = " << row.t;

@@ -71,6 +71,15 @@ TsConfig ts_config() {
   return with_test_blocks(c);
 }
 
+// The tension floor on (FloorSettings): G(0), the stall voltage, the offset.
+template <class Config>
+Config with_floor(Config c, double g0, double r, double offset) {
+  c.floor.motor_dc_gain = g0;
+  c.floor.stall_voltage = r;
+  c.floor.offset = offset;
+  return c;
+}
+
 // Independent evaluation of (30) and (21) with dynamic matrices built from
 // the raw radii, not from TendonMap.
 struct Reference30 {
@@ -504,8 +513,8 @@ TEST(Controllers, IntegratorIsOffByDefaultAndBounded) {
 
 TEST(Controllers, TickDoesNotAllocate) {
   const Tda tda = r2_tda();
-  auto js = *Js::create(tda, js_config());
-  auto ts = *Ts::create(tda, ts_config());
+  auto js = *Js::create(tda, with_floor(js_config(), 3.1e-3, 6.3e-3, 0.6));
+  auto ts = *Ts::create(tda, with_floor(ts_config(), 3.1e-3, 6.3e-3, 0.6));
   const auto tdaf = *tendon::TensionDistribution<3, float>::create(*tendon::presets::r2_index<float>(), {8.9f, 178.f});
   tendon::JointSpaceController3f::Config gf;
   gf.gains.kp.setConstant(30.f);
@@ -513,9 +522,12 @@ TEST(Controllers, TickDoesNotAllocate) {
   gf.gains.kd = 20.f;
   gf.stiffness.stiffness << 0.3f, 0.2f, 0.2f;
   gf.safety.u_max = 24.f;
+  gf.floor.motor_dc_gain = 3.1e-3f;
+  gf.floor.stall_voltage = 6.3e-3f;
   auto jf = *tendon::JointSpaceController3f::create(tdaf, gf);
   Input in;
   in.tension << 20, 30, 25, 25;
+  in.actuator_velocity << 0.01, -0.02, 0.01, 0.0;
   Reference r;
   r.q_d << 0.1, 0.5, 0.9;
   Output out;
@@ -804,6 +816,136 @@ TEST(ControllerStatus, AgreesWithTheTdaAndTheOutputsInJointSpace) {
 
 TEST(ControllerStatus, AgreesWithTheTdaAndTheOutputsInTendonSpace) {
   status_agrees_with_the_tda_and_the_outputs<Ts>(ts_config(), 7006);
+}
+
+// ---------------------------------------------------------------- tension floor
+
+// The floor's margin, found without the controller: the predicted error
+// e = (G(0)^-1 + k_d) M (xdot - w (w . xdot)) + r M f, with M the inverse of
+// the law's tension feedback (inverted here as a dense matrix), and the
+// least m >= 0 with f + m w - e >= f_min by bisection.
+struct FloorReference {
+  Eigen::MatrixXd M;
+  Eigen::VectorXd w;
+  double margin(const Eigen::VectorXd& f, const Eigen::VectorXd& xdot, double g0, double kd, double r,
+                double f_min) const {
+    const Eigen::VectorXd moving = xdot - w * w.dot(xdot);
+    const Eigen::VectorXd e = (1.0 / g0 + kd) * M * moving + r * M * f;
+    auto holds = [&](double m) { return ((f + m * w - e).array() >= f_min - 1e-12).all(); };
+    if (holds(0.0)) return 0.0;
+    double lo = 0.0, hi = 1.0;
+    while (!holds(hi)) hi *= 2.0;
+    for (int k = 0; k < 200; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (holds(mid) ? hi : lo) = mid;
+    }
+    return hi;
+  }
+};
+
+// Every law: with the floor on, f_d = the TDA's f + margin w, the margin the
+// least that keeps every predicted tension at or above the planning floor
+// (f_min + offset), the joint torques unchanged.
+template <class C>
+void expect_floor(const typename C::Config& base, const Eigen::MatrixXd& feedback, std::uint64_t salt) {
+  const double g0 = 3.1e-3, r = 6.3e-3, offset = 0.6;
+  const Tda tda = r2_tda();
+  const auto cfg = with_floor(base, g0, r, offset);
+  auto with = *C::create(tda, cfg);
+  auto without = *C::create(tda, base);
+  EXPECT_DOUBLE_EQ(with.tda().limits().f_min, 8.9 + offset);
+  EXPECT_DOUBLE_EQ(without.tda().limits().f_min, 8.9);
+  FloorReference ref;
+  ref.M = feedback.inverse();
+  ref.w = Eigen::VectorXd(tda.map().w());
+  std::mt19937_64 rng(salt);
+  std::uniform_real_distribution<double> angle(-0.5, 1.5), speed(-0.05, 0.05), tension(5.0, 60.0);
+  int raised = 0;
+  for (int k = 0; k < 500; ++k) {
+    Input in;
+    for (int i = 0; i < 4; ++i) in.tension(i) = tension(rng);
+    for (int i = 0; i < 4; ++i) in.actuator_velocity(i) = speed(rng);
+    Reference rr;
+    for (int j = 0; j < 3; ++j) rr.q_d(j) = angle(rng);
+    Output out;
+    (void)with.update(in, rr, out);
+    const Eigen::VectorXd f = out.tda.f;  // the planning TDA's, before the margin
+    const double expected =
+        ref.margin(f, Eigen::VectorXd(in.actuator_velocity), g0, cfg.gains.kd, r, with.tda().limits().f_min);
+    const double room = ((178.0 - f.array()) / ref.w.array()).minCoeff();
+    ASSERT_NEAR(out.margin, std::min(expected, room), 1e-9 * (1.0 + expected)) << "k = " << k;
+    ASSERT_LE((Eigen::VectorXd(out.f_d) - (f + out.margin * ref.w)).cwiseAbs().maxCoeff(), 1e-9) << "k = " << k;
+    ASSERT_LE(out.f_d.maxCoeff(), 178.0);
+    ASSERT_LE((tda.map().R() * (out.f_d - out.tda.f)).cwiseAbs().maxCoeff(), 1e-9) << "joint torques changed";
+    raised += out.margin > 0 ? 1 : 0;
+  }
+  EXPECT_GT(raised, 100);  // the draws exercise the margin
+  // A finger at rest: the margin is the load term's alone, and the lowest
+  // predicted tension sits exactly on the planning floor.
+  Input rest;
+  rest.tension << 12, 12, 12, 12;
+  Output out;
+  (void)with.update(rest, Reference{}, out);
+  const Eigen::VectorXd predicted = Eigen::VectorXd(out.f_d) - r * ref.M * Eigen::VectorXd(out.tda.f);
+  EXPECT_GT(out.margin, 0.0);
+  EXPECT_NEAR(predicted.minCoeff(), 8.9 + offset, 1e-9);
+}
+
+TEST(TensionFloor, RaisesAlongWJustEnoughForThePredictedErrorInJointSpace) {
+  const JsConfig c = js_config();
+  const Tda tda = r2_tda();
+  const auto& map = tda.map();
+  Eigen::Vector4d kp;
+  kp << c.gains.kp, c.gains.kp_internal;
+  const Eigen::MatrixXd P = map.P();
+  expect_floor<Js>(c, P.transpose() * kp.asDiagonal() * P, 11);
+}
+
+TEST(TensionFloor, RaisesAlongWJustEnoughForThePredictedErrorInTendonSpace) {
+  const TsConfig c = ts_config();
+  expect_floor<Ts>(c, c.gains.kp * Eigen::MatrixXd::Identity(4, 4), 12);
+}
+
+// Near f_max the margin yields: f_d never leaves the limits.
+TEST(TensionFloor, YieldsAtFmax) {
+  const Tda tda = r2_tda(8.9, 40.0);
+  auto c = *Js::create(tda, with_floor(js_config(), 3.1e-3, 6.3e-3, 0.0));
+  Input in;
+  in.tension << 20, 30, 25, 25;
+  in.actuator_velocity << 0.05, -0.05, 0.05, -0.05;
+  Reference r;
+  r.q_d << 0.0, 3.0, 3.0;  // far: the TDA scales, its tensions span [f_min, f_max]
+  Output out;
+  EXPECT_EQ(c.update(in, r, out), ControlStatus::scaled);
+  EXPECT_NEAR(out.margin, 0.0, 1e-12);  // no room along w, to rounding
+  EXPECT_LE(out.f_d.maxCoeff(), 40.0);
+  EXPECT_GE(out.f_d.minCoeff(), 8.9);
+}
+
+// The floor is off by default and with G(0) = 0, offset or not; an offset
+// that leaves limits the TDA refuses is refused; bad values are refused.
+TEST(TensionFloor, OffByDefaultAndRefusesBadSettings) {
+  const Tda tda = r2_tda(8.9, 20.0);
+  auto off = *Js::create(tda, with_floor(js_config(), 0.0, 6.3e-3, 0.6));
+  EXPECT_DOUBLE_EQ(off.tda().limits().f_min, 8.9);
+  Input in;
+  in.tension << 12, 12, 12, 12;
+  in.actuator_velocity << 0.05, -0.05, 0.05, -0.05;
+  Output out;
+  (void)off.update(in, Reference{}, out);
+  EXPECT_EQ(out.margin, 0.0);
+  EXPECT_EQ(out.f_d, out.tda.f);
+  // R2's w ratio is about 1.45: f_max = 20 N allows f_min up to about 13.8 N.
+  ControllerConfigStatus s = ControllerConfigStatus::ok;
+  EXPECT_FALSE(Js::create(tda, with_floor(js_config(), 3.1e-3, 0.0, 6.0), &s).has_value());
+  EXPECT_EQ(s, ControllerConfigStatus::floor_offset_refused);
+  EXPECT_TRUE(Js::create(tda, with_floor(js_config(), 3.1e-3, 0.0, 1.0), &s).has_value());
+  EXPECT_EQ(s, ControllerConfigStatus::ok);
+  EXPECT_EQ(Js::check(with_floor(js_config(), -1.0, 0.0, 0.0)), ControllerConfigStatus::negative_gain);
+  EXPECT_EQ(Js::check(with_floor(js_config(), 1.0, -1.0, 0.0)), ControllerConfigStatus::negative_gain);
+  EXPECT_EQ(Js::check(with_floor(js_config(), 1.0, 0.0, -0.1)), ControllerConfigStatus::negative_gain);
+  EXPECT_EQ(Js::check(with_floor(js_config(), std::nan(""), 0.0, 0.0)), ControllerConfigStatus::not_finite);
+  EXPECT_STREQ(tendon::to_string(ControllerConfigStatus::floor_offset_refused), "floor_offset_refused");
 }
 
 TEST(ControlStatus, EveryValueHasAName) {

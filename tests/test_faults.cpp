@@ -171,17 +171,23 @@ TEST(ImpactSlack, TheHeavyImpactIsBeyondAnyCommand) {
 
 // The light impact's slack is the linear law's, not physics: full voltage
 // one tick after the impact (what a 1 kHz controller could do at best)
-// keeps the tendon taut, and so does the slack guard; without the guard the
-// tendon goes slack.
-TEST(ImpactSlack, TheSlackGuardRidesOutTheLightImpact) {
+// keeps the tendon taut, and so do the slack guard and the tension floor,
+// each on its own; with neither the tendon goes slack.
+TEST(ImpactSlack, TheSlackGuardOrTheFloorRidesOutTheLightImpact) {
   FaultSettings st;
   st.baseline = false;
-  const FaultRun guarded = tendon_cli::run_fault_scenario("impact_light", st);
-  EXPECT_EQ(guarded.result.slack_ms, 0);
-  st.slack_guard = 0;
-  const FaultRun plain = tendon_cli::run_fault_scenario("impact_light", st);
-  EXPECT_GT(plain.result.slack_ms, 0) << "the law alone now rides it out; docs/faults.md says otherwise";
-  EXPECT_GT(oracle_min_tension(0.05, slackest_tendon(plain), 1), st.f_min / 2);
+  EXPECT_EQ(tendon_cli::run_fault_scenario("impact_light", st).result.slack_ms, 0);
+  FaultSettings guard_only = st;
+  guard_only.floor = false;
+  EXPECT_EQ(tendon_cli::run_fault_scenario("impact_light", guard_only).result.slack_ms, 0);
+  FaultSettings floor_only = st;
+  floor_only.slack_guard = 0;
+  EXPECT_EQ(tendon_cli::run_fault_scenario("impact_light", floor_only).result.slack_ms, 0);
+  FaultSettings plain = guard_only;
+  plain.slack_guard = 0;
+  const FaultRun run = tendon_cli::run_fault_scenario("impact_light", plain);
+  EXPECT_GT(run.result.slack_ms, 0) << "the law alone now rides it out; docs/faults.md says otherwise";
+  EXPECT_GT(oracle_min_tension(0.05, slackest_tendon(run), 1), st.f_min / 2);
 }
 
 // With two load cells lost the tension loop cannot run; releasing the

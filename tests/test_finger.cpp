@@ -2,6 +2,7 @@
 // experiments ran on before finger files existed (sim::r2_index_plant_config
 // and the experiments' limits, stiffness and step), and a file's missing
 // keys take the documented defaults.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -199,7 +200,33 @@ TEST(FingerClosedLoop, JointSpaceStepFollowsTheFilesPoles) {
     }
     for (const tendon_cli::StepRow& row : r.rows) {
       ASSERT_LE(row.f.maxCoeff(), r.settings.f_max) << name << " t = " << row.t;
-      ASSERT_GE(row.f.minCoeff(), 0.5 * r.settings.f_min) << name << " t = " << row.t;
+      ASSERT_GE(row.f.minCoeff(), r.settings.f_min) << name << " t = " << row.t;  // the tension floor
+    }
+  }
+}
+
+// The tension floor on the same fingers under the tendon-space law: the
+// true tensions stay within [f_min, f_max] through the step, and without
+// the floor they dip below f_min.
+TEST(FingerClosedLoop, TendonSpaceStepKeepsTheFloor) {
+  for (const char* name : {"two-joint", "thumb"}) {
+    tendon_cli::StepSettings s;
+    s.finger = example(name);
+    s.law = tendon_cli::Law::tendon_space;
+    s.ideal_sensors = true;
+    for (bool floor : {true, false}) {
+      s.floor = floor;
+      const tendon_cli::StepRun r = tendon_cli::run_step(s);
+      double lowest = 1e300;
+      for (const tendon_cli::StepRow& row : r.rows) {
+        ASSERT_LE(row.f.maxCoeff(), r.settings.f_max) << name << " t = " << row.t;
+        lowest = std::min(lowest, row.f.minCoeff());
+      }
+      if (floor) {
+        EXPECT_GE(lowest, r.settings.f_min) << name;
+      } else {
+        EXPECT_LT(lowest, r.settings.f_min) << name;
+      }
     }
   }
 }
@@ -222,12 +249,16 @@ TEST(FingerClosedLoop, TorqueRampScalesOnTheFilesFingers) {
     ASSERT_GT(rep.saturation_reference_torque_predicted, 0.0) << name;
     // The default peak is 4/3 of the onset.
     EXPECT_NEAR(rep.peak, rep.saturation_reference_torque_predicted * 4.0 / 3.0, 1e-3 * rep.peak) << name;
-    EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_predicted, 0.04 * rep.peak) << name;
+    // Saturation begins where the controller's TDA (at f_min plus the tension
+    // floor's offset) says, under 5% from where f_min itself puts it.
+    EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_planned, 0.04 * rep.peak) << name;
+    EXPECT_GT(rep.saturation_reference_torque, 0.95 * rep.saturation_reference_torque_predicted) << name;
     double unramped = 0.0;  // the largest torque of a joint not ramped after the first second
     for (const tendon_cli::RampRow& row : r.rows) {
-      if (row.t < 1.0) continue;  // pressing into the surface, as on R2
-      ASSERT_GE(row.f.minCoeff(), rep.f_min - 1.0) << name << " t = " << row.t;
+      // Ideal sensors: the readings are the true tensions (the tension floor).
+      ASSERT_GE(row.f.minCoeff(), rep.f_min) << name << " t = " << row.t;
       ASSERT_LE(row.f.maxCoeff(), rep.f_max + 1.0) << name << " t = " << row.t;
+      if (row.t < 1.0) continue;  // pressing into the surface, as on R2
       ASSERT_NEAR(row.tau(rep.joint), row.alpha * row.tau_ref(rep.joint), 0.05 * rep.peak) << name << " t = " << row.t;
       for (int j = 0; j < s.finger.n(); ++j)
         if (j != rep.joint) unramped = std::max(unramped, std::abs(row.tau(j)));

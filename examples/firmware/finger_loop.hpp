@@ -42,6 +42,9 @@ class FingerLoop {
     c.gains.kd = S(tendon_finger::kJointKd);
     c.safety.u_max = S(tendon_finger::kUMax);
     c.dt = S(tendon_finger::kDt);
+    c.floor.motor_dc_gain = S(tendon_finger::kMotorDcGain);
+    c.floor.stall_voltage = S(tendon_finger::kStallVoltage);
+    c.floor.offset = S(tendon_finger::kFloorOffset);
     controller_ = Controller::create(*tda, c);
     return controller_.has_value();
   }

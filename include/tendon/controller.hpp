@@ -57,6 +57,41 @@ struct SafetySettings {
   Scalar slack_guard_gain = Scalar(0);        ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
 };
 
+/// The tension floor (docs/controllers.md, "The tension floor"). The TDA
+/// asks for exactly f_min on its lowest tendon, and the tension loop's
+/// tracking error shows below it. An actuator that moves at xdot against
+/// a tension f takes the voltage G(0)^-1 xdot + r f (r the stall voltage
+/// per newton), and a proportional tension loop makes that voltage, with
+/// its damping k_d xdot on top, only from an error:
+///     f_d - f = M ((G(0)^-1 + k_d) xdot + r f),
+/// M the inverse of the law's tension feedback (I / k_p in tendon space,
+/// P^-1 K_p^-1 P^-T in joint space). Each tick the controller predicts
+/// that error from the velocity readings and the TDA's tensions, and
+/// raises the tensions along w by the least margin that keeps every
+/// predicted tension at or above the planning floor (and none above
+/// f_max): along w the joint torques R f_d do not change. The planning
+/// floor is f_min + offset: the controller's TDA plans with it, so that the
+/// margin holds where the TDA saturates too (there the tensions span
+/// [floor, f_max] and leave no room along w), at a cost of about
+/// offset / (f_max - f_min) of the torque the TDA can give. The velocity's own
+/// component along w is left out of the prediction: a margin that answered
+/// it would cancel the actuators' damping of the internal tension
+/// (positive feedback).
+template <class Scalar = double>
+struct FloorSettings {
+  /// The actuators' DC gain G(0), tendon velocity per volt [m/(s·V)]; 0 (the
+  /// default) turns the floor off: the TDA's tensions, as the law was written.
+  Scalar motor_dc_gain = Scalar(0);
+  /// r, the voltage that holds one newton of tension at stall, R rho / K_t
+  /// for a DC motor of resistance R and torque constant K_t behind a
+  /// transmission of ratio rho [V/N]; 0: not predicted.
+  Scalar stall_voltage = Scalar(0);
+  /// The planning floor's height above f_min, for what the prediction
+  /// leaves out (load-cell noise, the transient after a jump of the
+  /// reference) [N]; it applies with motor_dc_gain > 0 only.
+  Scalar offset = Scalar(0);
+};
+
 /// Everything a controller is configured with: its law's gains, the shared
 /// blocks and the period.
 template <class Gains, int N, class Scalar = double>
@@ -64,7 +99,8 @@ struct ControllerConfig {
   Gains gains{};                             ///< the law's gains (their type fixes their units)
   StiffnessSettings<N, Scalar> stiffness{};  ///< (22)
   SafetySettings<Scalar> safety{};
-  Scalar dt = Scalar(0.001);  ///< controller period [s]
+  FloorSettings<Scalar> floor{};  ///< the margin above f_min (off by default)
+  Scalar dt = Scalar(0.001);      ///< controller period [s]
 };
 
 /// Sensor readings of one tick.
@@ -88,9 +124,10 @@ template <int N, class Scalar = double>
 struct ControllerOutput {
   Eigen::Matrix<Scalar, N + 1, 1> u = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< motor voltages [V]
   Eigen::Matrix<Scalar, N + 1, 1> f_d =
-      Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max] [N]
+      Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max], the margin included [N]
   Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< requested torque before the TDA [N·m]
   TdaResult<N, Scalar> tda{};                                               ///< the TDA's solution for tau_d
+  Scalar margin = Scalar(0);  ///< the floor's margin along w this tick: f_d = tda.f + margin w (FloorSettings) [N]
   int saturated = 0;  ///< motor commands beyond u_max or drive_limit before limiting (scaled or clamped) this tick
 };
 
@@ -118,14 +155,20 @@ class Controller {
   }
 
   /// Builds the controller from a tension distribution (copied) and a
-  /// configuration; nothing if check() refuses it (`status`, if not null,
-  /// receives why).
+  /// configuration; nothing if check() refuses it, or if the tension
+  /// floor's f_min + offset leaves limits the TDA refuses
+  /// (`floor_offset_refused`); `status`, if not null, receives why.
   [[nodiscard]] static std::optional<Controller> create(const Tda& tda, const Config& config,
                                                         ControllerConfigStatus* status = nullptr) noexcept {
-    const ControllerConfigStatus s = check(config);
+    ControllerConfigStatus s = check(config);
+    std::optional<Tda> planned;
+    if (s == ControllerConfigStatus::ok) {
+      planned = planning_tda(tda, config.floor);
+      if (!planned) s = ControllerConfigStatus::floor_offset_refused;
+    }
     if (status != nullptr) *status = s;
     if (s != ControllerConfigStatus::ok) return std::nullopt;
-    return Controller(tda, config);
+    return Controller(*planned, config);
   }
 
   /// One tick of the law (with (22) in stiffness mode).
@@ -137,6 +180,7 @@ class Controller {
     out.tau_d = core_.desired_torque(config_, in, ref, tick);
     const SolveStatus solve = tda_.solve(out.tau_d, out.tda);
     out.f_d = Core::requested_tensions(out.tda, solve, tda_.limits());
+    out.margin = floor_.raise(in.actuator_velocity, tda_.limits(), out.f_d);
     out.u = Law::command(config_.gains, tda_.map(), in.tension, out, solve);
     return core_.finish(config_, in, ref, tda_.limits().f_min, solve, tick, out);
   }
@@ -144,17 +188,33 @@ class Controller {
   /// Clears the integrator and the fault hold.
   void reset() noexcept { core_.reset(); }
 
+  /// The TDA the controller plans with: the one it was built from, its f_min
+  /// raised by the tension floor's offset when the floor is on.
   const Tda& tda() const noexcept { return tda_; }
   const Config& config() const noexcept { return config_; }
 
  private:
   using Core = detail::ControllerCore<kJoints, Scalar>;
 
-  Controller(const Tda& tda, const Config& config) noexcept : tda_(tda), config_(config), core_(config) {}
+  using Floor = detail::TensionFloor<kJoints, Scalar>;
+
+  static std::optional<Tda> planning_tda(const Tda& tda, const FloorSettings<Scalar>& floor) noexcept {
+    if (!(floor.motor_dc_gain > Scalar(0)) || !(floor.offset > Scalar(0))) return tda;
+    TensionLimits<Scalar> limits = tda.limits();
+    limits.f_min += floor.offset;
+    return Tda::create(tda.map(), limits, tda.settings());
+  }
+
+  Controller(const Tda& tda, const Config& config) noexcept
+      : tda_(tda),
+        config_(config),
+        core_(config),
+        floor_(tda.map(), config.floor, config.gains.kd, Law::tension_compliance(config.gains, tda.map())) {}
 
   Tda tda_;
   Config config_;
   Core core_;
+  Floor floor_;
 };
 
 }  // namespace tendon

@@ -37,6 +37,16 @@ struct JointSpaceLaw {
     return ControllerConfigStatus::ok;
   }
 
+  /// M = (P^T K_p P)^-1 = P^-1 K_p^-1 P^-T, the inverse of the law's
+  /// tension feedback (the tension floor's prediction, FloorSettings).
+  static Eigen::Matrix<Scalar, N + 1, N + 1> tension_compliance(const Gains& g,
+                                                                const TendonMap<N, Scalar>& map) noexcept {
+    TendonVector inverse_gain;
+    for (int j = 0; j < N; ++j) inverse_gain(j) = g.kp(j) > Scalar(0) ? Scalar(1) / g.kp(j) : Scalar(0);
+    inverse_gain(N) = g.kp_internal > Scalar(0) ? Scalar(1) / g.kp_internal : Scalar(0);
+    return map.P_inverse() * inverse_gain.asDiagonal() * map.P_inverse().transpose();
+  }
+
   /// -P^T K_p (tau_bar - tau_bar_d) of (30); the damping term is shared.
   template <class Output>
   static TendonVector command(const Gains& g, const TendonMap<N, Scalar>& map, const TendonVector& tension,
@@ -48,7 +58,7 @@ struct JointSpaceLaw {
       e -= map.augmented_torques(out.f_d);
     } else {
       e.template head<N>() -= out.tda.alpha * out.tau_d;
-      e(N) -= out.tda.t;
+      e(N) -= out.tda.t + out.margin;
     }
     e.template head<N>() = e.template head<N>().cwiseProduct(g.kp);
     e(N) *= g.kp_internal;

@@ -47,6 +47,7 @@ enum class ControllerConfigStatus {
   bad_voltage_limit,         ///< u_max <= 0, or drive_limit or back_emf < 0
   bad_period,                ///< dt <= 0
   bad_fault_limits,          ///< a reading limit or the fault decay time <= 0, or the integrator limit < 0
+  floor_offset_refused,      ///< the tension floor's f_min + offset leaves limits the TDA refuses (create() only)
 };
 
 /// Why design_gains() refused its inputs (gain_design.hpp), the first bad
@@ -122,6 +123,7 @@ constexpr const char* to_string(ControllerConfigStatus s) noexcept {
     case ControllerConfigStatus::bad_voltage_limit: return "bad_voltage_limit";
     case ControllerConfigStatus::bad_period: return "bad_period";
     case ControllerConfigStatus::bad_fault_limits: return "bad_fault_limits";
+    case ControllerConfigStatus::floor_offset_refused: return "floor_offset_refused";
   }
   return "unknown";
 }

@@ -33,6 +33,14 @@ struct TendonSpaceLaw {
     return ControllerConfigStatus::ok;
   }
 
+  /// M = I / k_p, the inverse of the law's tension feedback (the tension
+  /// floor's prediction, FloorSettings).
+  static Eigen::Matrix<Scalar, N + 1, N + 1> tension_compliance(const Gains& g,
+                                                                const TendonMap<N, Scalar>& /*map*/) noexcept {
+    const Scalar inverse = g.kp > Scalar(0) ? Scalar(1) / g.kp : Scalar(0);
+    return Eigen::Matrix<Scalar, N + 1, N + 1>::Identity() * inverse;
+  }
+
   /// -k_p (f - f_d) of (21); (20)'s P^-1 (alpha tau_d; t_d) is the TDA's f_d.
   template <class Output>
   static TendonVector command(const Gains& g, const TendonMap<N, Scalar>& /*map*/, const TendonVector& tension,

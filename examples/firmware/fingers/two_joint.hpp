@@ -17,5 +17,9 @@ inline constexpr double kTendonKp = 0.36790806551031036;  // [V/N]
 inline constexpr double kTendonKd = 319.85237761122374;  // [V·s/m]
 inline constexpr double kUMax = 24;  // rated voltage [V]
 inline constexpr double kDt = 0.001;  // [s]
+// The tension floor (tendon::FloorSettings, docs/api.md)
+inline constexpr double kMotorDcGain = 0.0031264422902476797;  // G(0) [m/(s·V)]
+inline constexpr double kStallVoltage = 0.006290709213118393;  // [V/N]
+inline constexpr double kFloorOffset = 0.60000000000000009;  // [N]
 }  // namespace tendon_finger
 // clang-format on

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include "tendon/detail/numeric.hpp"
@@ -44,12 +45,16 @@ class ControllerCore {
                               s.slack_guard_gain,
                               s.drive_limit,
                               s.back_emf,
+                              c.floor.motor_dc_gain,
+                              c.floor.stall_voltage,
+                              c.floor.offset,
                               c.dt};
     for (Scalar v : scalars)
       if (!std::isfinite(v)) return ControllerConfigStatus::not_finite;
     if (!all_finite(k.stiffness)) return ControllerConfigStatus::not_finite;
     if (c.gains.kd < Scalar(0) || k.ki < Scalar(0) || s.lock_gain < Scalar(0) || s.slack_guard_gain < Scalar(0) ||
-        k.stiffness.minCoeff() < Scalar(0))
+        k.stiffness.minCoeff() < Scalar(0) || c.floor.motor_dc_gain < Scalar(0) || c.floor.stall_voltage < Scalar(0) ||
+        c.floor.offset < Scalar(0))
       return ControllerConfigStatus::negative_gain;
     if (!(s.u_max > Scalar(0))) return ControllerConfigStatus::bad_voltage_limit;
     if (s.drive_limit < Scalar(0) || s.back_emf < Scalar(0)) return ControllerConfigStatus::bad_voltage_limit;
@@ -301,6 +306,55 @@ class ControllerCore {
   ControlStatus fault_status_ = ControlStatus::sensor_fault;
   bool locked_ = false;
   bool primed_ = false;
+};
+
+/// The tension floor's margin (FloorSettings in controller.hpp): the
+/// predicted tracking error e = C xdot + S f_d, C = (G(0)^-1 + k_d) M
+/// (I - w w^T) and S = r M, formed once here; a tick costs two
+/// (N+1)x(N+1) products.
+template <int N, class Scalar>
+class TensionFloor {
+ public:
+  using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
+  using TendonMatrix = Eigen::Matrix<Scalar, N + 1, N + 1>;
+
+  /// `compliance` is M, the inverse of the law's tension feedback.
+  template <class Map, class Settings>
+  TensionFloor(const Map& map, const Settings& s, Scalar kd, const TendonMatrix& compliance) noexcept
+      : w_(map.w()), on_(s.motor_dc_gain > Scalar(0)) {
+    if (!on_) return;
+    const TendonMatrix project = TendonMatrix::Identity() - w_ * w_.transpose();
+    velocity_ = (Scalar(1) / s.motor_dc_gain + kd) * compliance * project;
+    load_ = s.stall_voltage * compliance;
+    for (int i = 0; i < N + 1; ++i) w_inverse_(i) = Scalar(1) / w_(i);
+  }
+
+  /// Raises f_d along w by the least margin m >= 0 with
+  /// f_d + m w - e >= f_min (the planning TDA's, offset included), but
+  /// never above f_max; returns m.
+  template <class Limits>
+  Scalar raise(const TendonVector& xdot, const Limits& limits, TendonVector& f_d) const noexcept {
+    if (!on_) return Scalar(0);
+    const TendonVector e = velocity_ * xdot + load_ * f_d;
+    Scalar need = Scalar(0);
+    Scalar room = std::numeric_limits<Scalar>::infinity();
+    for (int i = 0; i < N + 1; ++i) {
+      need = std::max(need, (e(i) + limits.f_min - f_d(i)) * w_inverse_(i));
+      room = std::min(room, (limits.f_max - f_d(i)) * w_inverse_(i));
+    }
+    // Readings reach here finite (accept() replaces a bad one).
+    const Scalar m = std::min(need, std::max(room, Scalar(0)));
+    if (!(m > Scalar(0))) return Scalar(0);
+    f_d = (f_d + m * w_).cwiseMin(limits.f_max);
+    return m;
+  }
+
+ private:
+  TendonVector w_;
+  TendonVector w_inverse_ = TendonVector::Ones();
+  TendonMatrix velocity_ = TendonMatrix::Zero();
+  TendonMatrix load_ = TendonMatrix::Zero();
+  bool on_;
 };
 
 }  // namespace tendon::detail
