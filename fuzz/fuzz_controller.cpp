@@ -97,6 +97,11 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     safety.max_angle_reading = rd.scalar<S>(S(10));
   }
   read_signed_gains(rd, config.gains);
+  if (rd.flag()) {  // the tension floor (FloorSettings); any offset, refused when (15) does not allow it
+    config.floor.motor_dc_gain = std::abs(rd.scalar<S>(S(3e-3)));
+    config.floor.stall_voltage = std::abs(rd.scalar<S>(S(6e-3)));
+    config.floor.offset = std::abs(rd.scalar<S>(S(0.6)));
+  }
   tendon::ControllerConfigStatus cs = tendon::ControllerConfigStatus::ok;
   auto made = Controller::create(tda, config, &cs);
   TENDON_FUZZ_CHECK(made.has_value() == (cs == tendon::ControllerConfigStatus::ok), "create and status disagree");
@@ -155,6 +160,13 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
       TENDON_FUZZ_CHECK(out.f_d.allFinite() && out.f_d.minCoeff() >= lim.f_min && out.f_d.maxCoeff() <= lim.f_max,
                         "f_d outside the limits (%s)", name);
       TENDON_FUZZ_CHECK(out.tda.alpha >= S(0) && out.tda.alpha <= S(1), "alpha %g", static_cast<double>(out.tda.alpha));
+      // The floor's margin is along w only: f_d - tda.f = margin w.
+      TENDON_FUZZ_CHECK(std::isfinite(out.margin) && out.margin >= S(0), "margin %g", static_cast<double>(out.margin));
+      if (st != tendon::ControlStatus::capped) {
+        const auto moved = (out.f_d - out.tda.f - out.margin * tda.map().w()).cwiseAbs().maxCoeff();
+        TENDON_FUZZ_CHECK(moved <= S(1e-4) * (S(1) + out.f_d.cwiseAbs().maxCoeff()), "f_d off w by %g",
+                          static_cast<double>(moved));
+      }
     }
     if (st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled) {
       TENDON_FUZZ_CHECK((st == tendon::ControlStatus::ok) == (out.tda.alpha == S(1)), "%s with alpha %g", name,

@@ -230,6 +230,12 @@ int run_tune(const TuneArgs& args) {
                    {"mechanical_margin", d.mechanical_margin},
                    {"max_pole_dt", d.max_pole_dt}};
     j["warnings"] = d.warnings;
+    const FloorFacts ff = floor_facts(f, f.f_min, f.f_max);
+    j["tension_floor"] = {{"motor_dc_gain", ff.motor_dc_gain},
+                          {"stall_voltage", ff.stall_voltage},
+                          {"offset", ff.offset},
+                          {"planning_f_min", f.f_min + ff.offset},
+                          {"torque_cost_max", ff.torque_cost}};
     j["units"] = {{"poles", "rad/s"},     {"settling_time", "s (2%)"}, {"joint.kp", "V/(N*m^2)"},
                   {"kp_internal", "V/N"}, {"tendon.kp", "V/N"},        {"kd", "V*s/m"}};
     std::cout << j.dump(2) << "\n";
@@ -266,6 +272,11 @@ int run_tune(const TuneArgs& args) {
     std::cout << d.warnings.size() << " fail\n";
     for (const std::string& w : d.warnings) std::cout << "  warning: " << w << "\n";
   }
+  const FloorFacts ff = floor_facts(f, f.f_min, f.f_max);
+  std::cout << "tension floor (tendon::FloorSettings): stall voltage " << fmt(ff.stall_voltage, "%.4g")
+            << " V/N, offset " << fmt(ff.offset, "%.2f") << " N (3x the load-cell noise): plans at "
+            << fmt(f.f_min + ff.offset, "%.2f") << " N, at most " << fmt(100.0 * ff.torque_cost, "%.1f")
+            << "% less torque than at f_min\n";
   return 0;
 }
 

@@ -112,6 +112,10 @@ struct FloorFacts {
   double motor_dc_gain = 0;  // [m/(s·V)]
   double stall_voltage = 0;  // [V/N]
   double offset = 0;         // [N]
+  double w_ratio = 0;        // max w / min w
+  // The most the offset lowers the torque the TDA can give on any joint,
+  // as a fraction: offset w_ratio / (f_max - w_ratio f_min).
+  double torque_cost = 0;
 };
 FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max);
 

@@ -535,8 +535,10 @@ FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max) {
   // w spans the null space of R; (15) needs f_max >= f_min max w / min w.
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(f.R);
   const Eigen::VectorXd w = lu.kernel().col(0).cwiseAbs();
-  const double headroom = f_max * w.minCoeff() / w.maxCoeff() - f_min;
+  ff.w_ratio = w.maxCoeff() / w.minCoeff();
+  const double headroom = f_max / ff.w_ratio - f_min;
   ff.offset = std::max(0.0, std::min(3.0 * f.sensors.tension_noise, 0.9 * headroom));
+  ff.torque_cost = ff.offset * ff.w_ratio / (f_max - ff.w_ratio * f_min);
   return ff;
 }
 

@@ -44,7 +44,15 @@ struct JointSpaceLaw {
     TendonVector inverse_gain;
     for (int j = 0; j < N; ++j) inverse_gain(j) = g.kp(j) > Scalar(0) ? Scalar(1) / g.kp(j) : Scalar(0);
     inverse_gain(N) = g.kp_internal > Scalar(0) ? Scalar(1) / g.kp_internal : Scalar(0);
-    return map.P_inverse() * inverse_gain.asDiagonal() * map.P_inverse().transpose();
+    const auto& pinv = map.P_inverse();
+    Eigen::Matrix<Scalar, N + 1, N + 1> m;
+    for (int i = 0; i < N + 1; ++i)  // loops: once per controller, small on a microcontroller
+      for (int j = 0; j < N + 1; ++j) {
+        Scalar sum = Scalar(0);
+        for (int k = 0; k < N + 1; ++k) sum += pinv(i, k) * inverse_gain(k) * pinv(j, k);
+        m(i, j) = sum;
+      }
+    return m;
   }
 
   /// -P^T K_p (tau_bar - tau_bar_d) of (30); the damping term is shared.

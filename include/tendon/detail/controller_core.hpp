@@ -287,7 +287,7 @@ class ControllerCore {
         marked[i] = true;
         any = true;
       }
-      peak = std::max(peak, a);
+      if (a > peak) peak = a;  // not std::max: arm-none-eabi g++ 12 -Os warns of a dangling reference
     }
     if (!any) return;
     if (scale) v *= bound / peak;
@@ -318,15 +318,24 @@ class TensionFloor {
   using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
   using TendonMatrix = Eigen::Matrix<Scalar, N + 1, N + 1>;
 
-  /// `compliance` is M, the inverse of the law's tension feedback.
+  /// `compliance` is M, the inverse of the law's tension feedback. Plain
+  /// loops, not Eigen products: this runs once, and on a microcontroller
+  /// the unrolled products cost a kilobyte of flash.
   template <class Map, class Settings>
   TensionFloor(const Map& map, const Settings& s, Scalar kd, const TendonMatrix& compliance) noexcept
       : w_(map.w()), on_(s.motor_dc_gain > Scalar(0)) {
     if (!on_) return;
-    const TendonMatrix project = TendonMatrix::Identity() - w_ * w_.transpose();
-    velocity_ = (Scalar(1) / s.motor_dc_gain + kd) * compliance * project;
-    load_ = s.stall_voltage * compliance;
-    for (int i = 0; i < N + 1; ++i) w_inverse_(i) = Scalar(1) / w_(i);
+    // C = a M (I - w w^T) = a (M - (M w) w^T), a = G(0)^-1 + k_d; S = r M.
+    const Scalar a = Scalar(1) / s.motor_dc_gain + kd;
+    for (int i = 0; i < N + 1; ++i) {
+      Scalar mw = Scalar(0);
+      for (int k = 0; k < N + 1; ++k) mw += compliance(i, k) * w_(k);
+      for (int j = 0; j < N + 1; ++j) {
+        velocity_(i, j) = a * (compliance(i, j) - mw * w_(j));
+        load_(i, j) = s.stall_voltage * compliance(i, j);
+      }
+      w_inverse_(i) = Scalar(1) / w_(i);
+    }
   }
 
   /// Raises f_d along w by the least margin m >= 0 with
