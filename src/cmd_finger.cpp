@@ -162,20 +162,9 @@ int run_tune(const TuneArgs& args) {
   if (f.gains.given && f.gains.explicit_gains && args.pole <= 0.0)
     std::cerr << "tune: " << f.source << " gives explicit gains; designing from the targets instead (--pole, or every "
               << "joint at 4 rad/s)\n";
-  DesignInput in;
-  in.R = f.R;
-  in.stiffness = f.stiffness;
-  in.dc_gain = a.dc_gain;
-  in.mechanical_pole = a.mechanical_pole;
-  in.electrical_pole = a.electrical_pole;
-  in.tendon_stiffness = a.tendon_stiffness;
-  const bool file_targets = f.gains.given && !f.gains.explicit_gains;
-  in.joint_poles = args.pole > 0.0 ? Eigen::VectorXd::Constant(n, args.pole)
-                   : file_targets  ? f.gains.joint_poles
-                                   : Eigen::VectorXd::Constant(n, 4.0);
-  in.internal_pole = args.internal_pole > 0.0 ? args.internal_pole : (file_targets ? f.gains.internal_pole : 0.0);
-  in.kd = file_targets ? f.gains.kd : 0.0;
-  in.sample_rate = args.rate_hz;
+  DesignInput in = design_input(f, args.rate_hz);  // the file's targets, else 4 rad/s; the options override them
+  if (args.pole > 0.0) in.joint_poles = Eigen::VectorXd::Constant(n, args.pole);
+  if (args.internal_pole > 0.0) in.internal_pole = args.internal_pole;
   const DesignResult d = design_gains(in);
   if (d.status != "ok") throw UsageError(f.source + ": gain design refused the input (" + d.status + ")");
 

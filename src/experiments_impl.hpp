@@ -23,9 +23,7 @@ namespace experiments_detail {
 constexpr double kDeg = M_PI / 180.0;
 
 // The gains of the finger file: explicit, or designed from its targets.
-template <int N>
-GainChoice file_gains(const FingerSpec& f, const tendon::TendonMap<N, double>& map, const ActuatorFacts& a,
-                      double rate_hz, double& joint_kd, double& tendon_kd) {
+inline GainChoice file_gains(const FingerSpec& f, double rate_hz, double& joint_kd, double& tendon_kd) {
   GainChoice g;
   const GainSpec& s = f.gains;
   std::ostringstream os;
@@ -37,17 +35,7 @@ GainChoice file_gains(const FingerSpec& f, const tendon::TendonMap<N, double>& m
     tendon_kd = s.tendon_kd;
     os << "the finger file's explicit gains";
   } else {
-    DesignInput in;  // the same design as tune's (shapes.hpp)
-    in.R = map.R();
-    in.stiffness = f.stiffness;
-    in.dc_gain = a.dc_gain;
-    in.mechanical_pole = a.mechanical_pole;
-    in.electrical_pole = a.electrical_pole;
-    in.tendon_stiffness = a.tendon_stiffness;
-    in.joint_poles = s.joint_poles;
-    in.internal_pole = s.internal_pole;
-    in.kd = s.kd;
-    in.sample_rate = rate_hz;
+    const DesignInput in = design_input(f, rate_hz);  // the same design as tune's
     const DesignResult d = design_gains(in);
     if (d.status != "ok") throw UsageError(f.source + ": gains: the design refused the targets (" + d.status + ")");
     g.kp_joint = d.joint_kp;
@@ -95,7 +83,7 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
   GainChoice choice;
   double joint_kd = m.kd, tendon_kd = m.kd;
   if (f.gains.given) {
-    choice = experiments_detail::file_gains<N>(f, *map, a, kRate, joint_kd, tendon_kd);
+    choice = experiments_detail::file_gains(f, kRate, joint_kd, tendon_kd);
   } else {
     choice = choose_gains(m, rule, rule_value);
   }

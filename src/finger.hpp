@@ -13,6 +13,7 @@
 #include <tendon/sim/plant_config.hpp>
 
 #include "common.hpp"
+#include "shapes.hpp"
 
 namespace tendon_cli {
 
@@ -118,6 +119,11 @@ struct FloorFacts {
   double torque_cost = 0;
 };
 FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max);
+
+/// The input of the gain design for the finger at `rate_hz`: its map, K and
+/// first actuator, and its gains block's targets (every joint at 4 rad/s
+/// when it has none, or explicit gains).
+DesignInput design_input(const FingerSpec& f, double rate_hz);
 
 /// The map part of a finger, for the commands that take a map.
 MapSource map_source(const FingerSpec& f);

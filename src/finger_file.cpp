@@ -542,6 +542,26 @@ FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max) {
   return ff;
 }
 
+DesignInput design_input(const FingerSpec& f, double rate_hz) {
+  const ActuatorFacts a = actuator_facts(f);
+  DesignInput in;
+  in.R = f.R;
+  in.stiffness = f.stiffness;
+  in.dc_gain = a.dc_gain;
+  in.mechanical_pole = a.mechanical_pole;
+  in.electrical_pole = a.electrical_pole;
+  in.tendon_stiffness = a.tendon_stiffness;
+  in.sample_rate = rate_hz;
+  if (f.gains.given && !f.gains.explicit_gains) {
+    in.joint_poles = f.gains.joint_poles;
+    in.internal_pole = f.gains.internal_pole;
+    in.kd = f.gains.kd;
+  } else {
+    in.joint_poles = Eigen::VectorXd::Constant(f.n(), 4.0);
+  }
+  return in;
+}
+
 MapSource map_source(const FingerSpec& f) {
   MapSource src;
   src.name = f.source;

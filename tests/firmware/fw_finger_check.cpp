@@ -6,7 +6,8 @@
 /// step reference runs 1000 ticks on readings at rest. Every tick must be
 /// ok, its command finite and within the rated voltage, its tensions within
 /// [f_min, f_max], and R f_d the stiffness torque K (q_d - q) of (22) (the
-/// step is small enough that the TDA need not scale). Prints one line and
+/// step is small enough that the TDA need not scale; the tension floor's
+/// margin lies along w, which R does not see). Prints one line and
 /// returns 0, or names the first failure and returns 1.
 #include <cmath>
 #include <cstdio>
@@ -51,6 +52,10 @@ int main() {
   static Loop loop;
   if (!loop.init()) return fail("the emitted constants were refused", 0, 0.0);
   const auto& tda = loop.controller().tda();
+  // The tension floor is on: the controller's TDA plans at f_min + offset.
+  const S floor = S(tendon_finger::kFMin + tendon_finger::kFloorOffset);
+  if (!(tendon_finger::kFloorOffset > 0.0) || std::abs(tda.limits().f_min - floor) > S(1e-5f) * floor)
+    return fail("the planning floor is not f_min + the floor's offset", 0, static_cast<double>(tda.limits().f_min));
   typename Loop::Controller::Tda::Result rest;
   (void)tda.solve(Eigen::Matrix<S, N, 1>::Zero(), rest);
   Loop::Input in;
@@ -64,6 +69,7 @@ int main() {
     Loop::Output out;
     const tendon::ControlStatus st = loop.tick(in, ref, out);
     if (st != tendon::ControlStatus::ok) return fail("status not ok", k, static_cast<double>(st));
+    if (!(out.margin >= S(0))) return fail("negative floor margin", k, static_cast<double>(out.margin));
     for (int i = 0; i < N + 1; ++i) {
       if (!std::isfinite(out.u(i)) || std::abs(out.u(i)) > u_max) return fail("command beyond u_max", k, out.u(i));
       if (out.f_d(i) < S(tendon_finger::kFMin) * S(0.9999f) || out.f_d(i) > S(tendon_finger::kFMax) * S(1.0001f))
