@@ -121,7 +121,7 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     // faulty ticks follow each other.
     const int changes = rd.choice(6);
     for (int c2 = 0; c2 < changes; ++c2) {
-      const int field = rd.choice(14);
+      const int field = rd.choice(15);
       if (field < 4)
         in.tension(field) = rd.scalar<S>(S(50));
       else if (field < 8)
@@ -132,8 +132,10 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
         ref.q_d(rd.choice(3)) = rd.scalar<S>(S(1));
       else if (field == 12)
         ref.tau_d(rd.choice(3)) = rd.scalar<S>(S(0.5));
-      else
+      else if (field == 13)
         ref.mode = rd.flag() ? tendon::ControlMode::stiffness : tendon::ControlMode::torque;
+      else
+        in.interval = rd.scalar<S>(S(1e-3));  // the measured period, any value
     }
     const tendon::ControlStatus st = c.update(in, ref, out);
     const char* name = tendon::to_string(st);

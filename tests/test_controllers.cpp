@@ -451,6 +451,75 @@ TEST(Controllers, ActuatorLockHoldsWhereTheTensionLoopCannotRun) {
   EXPECT_LT((out.u - u_good).norm(), 1e-12);
 }
 
+// A late loop passes the measured interval: the integrator advances by
+// k_i h (q_d - q), the fault hold decays by exp(-h / T), the lock
+// integrates h xdot. No interval (0), or a bad one, is the configured dt.
+TEST(Controllers, MeasuredIntervalDrivesTheIntegratorTheHoldAndTheLock) {
+  const Tda tda = r2_tda();
+  JsConfig g = js_config();
+  g.stiffness.ki = 2.0;
+  g.stiffness.integrator_limit = 10.0;
+  g.safety.fault_decay_time = 0.01;
+  const Reference r = sane_reference();
+  Output out;
+  // Integrator: one tick 3 ms late equals three on time.
+  {
+    auto late = *Js::create(tda, g);
+    auto on_time = *Js::create(tda, g);
+    Input in = sane_input();
+    in.interval = 0.003;
+    (void)late.update(in, r, out);
+    in.interval = 0.0;
+    (void)late.update(in, r, out);
+    const Eigen::Vector3d late_tau = out.tau_d;
+    for (int k = 0; k < 4; ++k) (void)on_time.update(in, r, out);
+    EXPECT_LT((late_tau - out.tau_d).norm(), 1e-12);
+    // The integral after 3 ms: k_i 0.003 (q_d - 0), on top of K q_d.
+    const Eigen::Vector3d want = Eigen::Vector3d(0.3, 0.2, 0.2).cwiseProduct(r.q_d) + 2.0 * 0.003 * r.q_d;
+    EXPECT_LT((late_tau - want).norm(), 1e-12);
+  }
+  // Fault hold: two lost load cells, 5 ms between ticks.
+  {
+    auto js = *Js::create(tda, g);
+    (void)js.update(sane_input(), r, out);
+    const Eigen::Vector4d u0 = out.u;
+    Input bad = sane_input();
+    bad.tension(1) = std::numeric_limits<double>::quiet_NaN();
+    bad.tension(2) = std::numeric_limits<double>::quiet_NaN();
+    bad.interval = 0.005;
+    ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
+    EXPECT_LT((out.u - std::exp(-0.5) * u0).norm(), 1e-12);
+    for (double interval : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+      const Eigen::Vector4d before = out.u;
+      bad.interval = interval;
+      ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
+      EXPECT_LT((out.u - std::exp(-0.1) * before).norm(), 1e-12) << "interval " << interval;
+    }
+    // A gap beyond 1000 periods counts as 1000: the hold has decayed away.
+    bad.interval = 1e300;
+    ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
+    EXPECT_TRUE(out.u.allFinite());
+    EXPECT_LT(out.u.norm(), 1e-12 * u0.norm());
+  }
+  // Actuator lock: dx grows by h xdot.
+  {
+    JsConfig lg = g;
+    lg.safety.lock_gain = 3e4;
+    auto js = *Js::create(tda, lg);
+    (void)js.update(sane_input(), r, out);
+    const Eigen::Vector4d u0 = out.u;
+    Input bad = sane_input();
+    bad.tension(0) = std::numeric_limits<double>::quiet_NaN();
+    bad.tension(3) = std::numeric_limits<double>::quiet_NaN();
+    const Eigen::Vector4d v(1e-4, -2e-4, 3e-4, 0.0);
+    bad.actuator_velocity = v;
+    bad.interval = 0.004;
+    ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
+    const Eigen::Vector4d want = u0 - 3e4 * 0.004 * v - lg.gains.kd * v;
+    EXPECT_LT((out.u - want).norm(), 1e-9);
+  }
+}
+
 TEST(Controllers, SlackGuardAddsPullOnlyBelowFmin) {
   const Tda tda = r2_tda();
   JsConfig gj = js_config();

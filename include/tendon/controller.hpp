@@ -109,6 +109,12 @@ struct ControllerInput {
   Eigen::Matrix<Scalar, N + 1, 1> tension = Eigen::Matrix<Scalar, N + 1, 1>::Zero();            ///< f [N]
   Eigen::Matrix<Scalar, N + 1, 1> actuator_velocity = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< xdot [m/s]
   Eigen::Matrix<Scalar, N, 1> joint_angle = Eigen::Matrix<Scalar, N, 1>::Zero();                ///< q [rad]
+  /// The measured time since the previous tick [s], for the integrator, the
+  /// fault hold's decay and the actuator lock: a loop that runs late says
+  /// so here, up to 1000 periods (a longer gap counts as 1000). 0 (the
+  /// default), or a value that is not finite and positive: the configured
+  /// period dt.
+  Scalar interval = Scalar(0);
 };
 
 /// Reference of one tick.

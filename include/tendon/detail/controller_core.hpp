@@ -66,7 +66,12 @@ class ControllerCore {
   }
 
   template <class Config>
-  explicit ControllerCore(const Config& c) noexcept : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)) {}
+  explicit ControllerCore(const Config& c) noexcept
+      : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)), step_(c.dt), decay_(hold_decay_) {}
+
+  /// A measured interval counts for at most this many periods (1 s at
+  /// 1 kHz), which keeps every product of the tick finite.
+  static constexpr int kMaxIntervalPeriods = 1000;
 
   void reset() noexcept {
     integral_.setZero();
@@ -96,6 +101,11 @@ class ControllerCore {
   template <class Config, class Input, class Reference, class Output>
   Tick accept(const Config& c, const Input& in, const Reference& ref, Input& use, Output& out) noexcept {
     const auto& s = c.safety;
+    // This tick's period: the measured interval if it is one, else dt.
+    step_ = std::isfinite(in.interval) && in.interval > Scalar(0)
+                ? std::min(in.interval, Scalar(kMaxIntervalPeriods) * c.dt)
+                : c.dt;
+    decay_ = step_ == c.dt ? hold_decay_ : std::exp(-step_ / s.fault_decay_time);
     use = in;
     int bad_tensions = 0;
     for (int i = 0; i < N + 1; ++i) {
@@ -164,7 +174,7 @@ class ControllerCore {
   template <class Config, class Input, class Reference>
   JointVector desired_torque(const Config& c, const Input& in, const Reference& ref, Tick tick) noexcept {
     if (tick == Tick::preload) {
-      last_tau_d_ *= hold_decay_;
+      last_tau_d_ *= decay_;
       return last_tau_d_;
     }
     const JointVector tau =
@@ -236,7 +246,7 @@ class ControllerCore {
     if (tick != Tick::normal) return fault_status_;
     if (ref.mode == ControlMode::stiffness && c.stiffness.ki > Scalar(0) && out.saturated == 0 &&
         solve == SolveStatus::ok) {
-      integral_ += c.stiffness.ki * c.dt * (ref.q_d - in.joint_angle);
+      integral_ += c.stiffness.ki * step_ * (ref.q_d - in.joint_angle);
       const Scalar lim = c.stiffness.integrator_limit;
       integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
     }
@@ -253,7 +263,7 @@ class ControllerCore {
   // Full hold: the last command decays towards zero volts, which lets the
   // actuators settle instead of driving on stale or bad data.
   void hold(TendonVector& u) noexcept {
-    last_u_ *= hold_decay_;
+    last_u_ *= decay_;
     u = last_u_;
   }
 
@@ -267,10 +277,10 @@ class ControllerCore {
       lock_u0_ = last_u_;
       lock_dx_.setZero();
     }
-    lock_dx_ += c.dt * in.actuator_velocity;
+    lock_dx_ += step_ * in.actuator_velocity;
     TendonVector v = lock_u0_ - c.safety.lock_gain * lock_dx_ - c.gains.kd * in.actuator_velocity;
     // Finite for accepted readings unless gain * reading overflows; then release.
-    if (!all_finite(v)) v = last_u_ * hold_decay_;
+    if (!all_finite(v)) v = last_u_ * decay_;
     u = v.cwiseMax(-c.safety.u_max).cwiseMin(c.safety.u_max);
     last_u_ = u;
   }
@@ -296,7 +306,9 @@ class ControllerCore {
 
   static bool within(Scalar v, Scalar limit) noexcept { return std::abs(v) <= limit; }  // false for NaN too
 
-  Scalar hold_decay_;
+  Scalar hold_decay_;  // exp(-dt / fault_decay_time)
+  Scalar step_;        // this tick's period: ControllerInput::interval, else dt [s]
+  Scalar decay_;       // exp(-step_ / fault_decay_time)
   JointVector integral_ = JointVector::Zero();
   TendonVector last_u_ = TendonVector::Zero();
   JointVector last_tau_d_ = JointVector::Zero();
