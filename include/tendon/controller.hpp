@@ -54,10 +54,12 @@ struct SafetySettings {
   Scalar max_angle_reading = Scalar(10);      ///< an angle (or q_d) beyond +-this is a sensor (reference) fault [rad]
   Scalar fault_decay_time = Scalar(0.02);     ///< time constant of the fault hold's decay [s]
   Scalar lock_gain = Scalar(0);               ///< actuator lock when the tension loop cannot run [V/m]; 0: decay to 0 V
-  Scalar slack_guard_gain = Scalar(0);        ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
+  /// Extra pull on a tendon read below f_min (the planning floor f_min +
+  /// offset when the tension floor is on) [V/N]; 0: the law as written.
+  Scalar slack_guard_gain = Scalar(0);
 };
 
-/// The tension floor (docs/controllers.md, "The tension floor"). The TDA
+/// The tension floor (docs/api.md, "The tension floor"). The TDA
 /// asks for exactly f_min on its lowest tendon, and the tension loop's
 /// tracking error shows below it. An actuator that moves at xdot against
 /// a tension f takes the voltage G(0)^-1 xdot + r f (r the stall voltage
@@ -72,8 +74,9 @@ struct SafetySettings {
 /// f_max): along w the joint torques R f_d do not change. The planning
 /// floor is f_min + offset: the controller's TDA plans with it, so that the
 /// margin holds where the TDA saturates too (there the tensions span
-/// [floor, f_max] and leave no room along w), at a cost of about
-/// offset / (f_max - f_min) of the torque the TDA can give. The velocity's own
+/// [floor, f_max] and leave no room along w), at a cost of at most
+/// offset rho / (f_max - rho f_min) of the torque the TDA can give on any
+/// joint, rho = max w / min w. The velocity's own
 /// component along w is left out of the prediction: a margin that answered
 /// it would cancel the actuators' damping of the internal tension
 /// (positive feedback).
