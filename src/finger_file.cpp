@@ -538,7 +538,7 @@ FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max) {
   ff.w_ratio = w.maxCoeff() / w.minCoeff();
   const double headroom = f_max / ff.w_ratio - f_min;
   ff.offset = std::max(0.0, std::min(3.0 * f.sensors.tension_noise, 0.9 * headroom));
-  ff.torque_cost = ff.offset * ff.w_ratio / (f_max - ff.w_ratio * f_min);
+  ff.torque_cost = ff.offset > 0.0 ? ff.offset * ff.w_ratio / (f_max - ff.w_ratio * f_min) : 0.0;
   return ff;
 }
 

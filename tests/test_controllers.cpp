@@ -495,11 +495,18 @@ TEST(Controllers, MeasuredIntervalDrivesTheIntegratorTheHoldAndTheLock) {
       ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
       EXPECT_LT((out.u - std::exp(-0.1) * before).norm(), 1e-12) << "interval " << interval;
     }
-    // A gap beyond 1000 periods counts as 1000: the hold has decayed away.
-    bad.interval = 1e300;
-    ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
-    EXPECT_TRUE(out.u.allFinite());
-    EXPECT_LT(out.u.norm(), 1e-12 * u0.norm());
+  }
+  // A gap beyond 1000 periods, +inf included, counts as 1000 (1 s): the
+  // integrator advances by k_i 1 s (q_d - q), no more.
+  for (double gap : {1e300, std::numeric_limits<double>::infinity()}) {
+    auto js = *Js::create(tda, g);
+    Input in = sane_input();
+    in.interval = gap;
+    (void)js.update(in, r, out);
+    in.interval = 0.0;
+    (void)js.update(in, r, out);
+    const Eigen::Vector3d want = Eigen::Vector3d(0.3, 0.2, 0.2).cwiseProduct(r.q_d) + 2.0 * 1.0 * r.q_d;
+    EXPECT_LT((Eigen::Vector3d(out.tau_d) - want).norm(), 1e-12) << "gap " << gap;
   }
   // Actuator lock: dx grows by h xdot.
   {

@@ -54,9 +54,7 @@ struct SafetySettings {
   Scalar max_angle_reading = Scalar(10);      ///< an angle (or q_d) beyond +-this is a sensor (reference) fault [rad]
   Scalar fault_decay_time = Scalar(0.02);     ///< time constant of the fault hold's decay [s]
   Scalar lock_gain = Scalar(0);               ///< actuator lock when the tension loop cannot run [V/m]; 0: decay to 0 V
-  /// Extra pull on a tendon read below f_min (the planning floor f_min +
-  /// offset when the tension floor is on) [V/N]; 0: the law as written.
-  Scalar slack_guard_gain = Scalar(0);
+  Scalar slack_guard_gain = Scalar(0);        ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
 };
 
 /// The tension floor (docs/api.md, "The tension floor"). The TDA
@@ -73,8 +71,8 @@ struct SafetySettings {
 /// predicted tension at or above the planning floor (and none above
 /// f_max): along w the joint torques R f_d do not change. The planning
 /// floor is f_min + offset: the controller's TDA plans with it, so that the
-/// margin holds where the TDA saturates too (there the tensions span
-/// [floor, f_max] and leave no room along w), at a cost of at most
+/// offset still stands above f_min where the TDA saturates (there the
+/// tensions span [floor, f_max] and leave no room along w), at a cost of at most
 /// offset rho / (f_max - rho f_min) of the torque the TDA can give on any
 /// joint, rho = max w / min w. The velocity's own
 /// component along w is left out of the prediction: a margin that answered
@@ -114,9 +112,8 @@ struct ControllerInput {
   Eigen::Matrix<Scalar, N, 1> joint_angle = Eigen::Matrix<Scalar, N, 1>::Zero();                ///< q [rad]
   /// The measured time since the previous tick [s], for the integrator, the
   /// fault hold's decay and the actuator lock: a loop that runs late says
-  /// so here, up to 1000 periods (a longer gap counts as 1000). 0 (the
-  /// default), or a value that is not finite and positive: the configured
-  /// period dt.
+  /// so here, up to 1000 periods (a longer gap, +inf too, counts as 1000).
+  /// 0 (the default), NaN or a negative value: the configured period dt.
   Scalar interval = Scalar(0);
 };
 
@@ -136,7 +133,10 @@ struct ControllerOutput {
       Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max], the margin included [N]
   Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< requested torque before the TDA [N·m]
   TdaResult<N, Scalar> tda{};                                               ///< the TDA's solution for tau_d
-  Scalar margin = Scalar(0);  ///< the floor's margin along w this tick: f_d = tda.f + margin w (FloorSettings) [N]
+  /// The floor's margin along w this tick: f_d = the requested tensions
+  /// (tda.f, or a capped paper iterate clamped into the limits) + margin w
+  /// (FloorSettings) [N]; left as it was on a held tick.
+  Scalar margin = Scalar(0);
   int saturated = 0;  ///< motor commands beyond u_max or drive_limit before limiting (scaled or clamped) this tick
 };
 
@@ -177,7 +177,7 @@ class Controller {
     }
     if (status != nullptr) *status = s;
     if (s != ControllerConfigStatus::ok) return std::nullopt;
-    return Controller(*planned, config);
+    return Controller(*planned, config, tda.limits().f_min);
   }
 
   /// One tick of the law (with (22) in stiffness mode).
@@ -191,7 +191,7 @@ class Controller {
     out.f_d = Core::requested_tensions(out.tda, solve, tda_.limits());
     out.margin = floor_.raise(in.actuator_velocity, tda_.limits(), out.f_d);
     out.u = Law::command(config_.gains, tda_.map(), in.tension, out, solve);
-    return core_.finish(config_, in, ref, tda_.limits().f_min, solve, tick, out);
+    return core_.finish(config_, in, ref, f_min_, solve, tick, out);
   }
 
   /// Clears the integrator and the fault hold.
@@ -214,16 +214,19 @@ class Controller {
     return Tda::create(tda.map(), limits, tda.settings());
   }
 
-  Controller(const Tda& tda, const Config& config) noexcept
+  // `tda` plans at the tension floor; f_min is the limit it was built from.
+  Controller(const Tda& tda, const Config& config, Scalar f_min) noexcept
       : tda_(tda),
         config_(config),
         core_(config),
-        floor_(tda.map(), config.floor, config.gains.kd, Law::tension_compliance(config.gains, tda.map())) {}
+        floor_(tda.map(), config.floor, config.gains.kd, Law::tension_compliance(config.gains, tda.map())),
+        f_min_(f_min) {}
 
   Tda tda_;
   Config config_;
   Core core_;
   Floor floor_;
+  Scalar f_min_;  // the slack guard's threshold: f_min itself, not the planning floor
 };
 
 }  // namespace tendon

@@ -70,7 +70,7 @@ class ControllerCore {
       : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)), step_(c.dt), decay_(hold_decay_) {}
 
   /// A measured interval counts for at most this many periods (1 s at
-  /// 1 kHz), which keeps every product of the tick finite.
+  /// 1 kHz): the integrator's step and the lock's displacement stay bounded.
   static constexpr int kMaxIntervalPeriods = 1000;
 
   void reset() noexcept {
@@ -102,9 +102,8 @@ class ControllerCore {
   Tick accept(const Config& c, const Input& in, const Reference& ref, Input& use, Output& out) noexcept {
     const auto& s = c.safety;
     // This tick's period: the measured interval if it is one, else dt.
-    step_ = std::isfinite(in.interval) && in.interval > Scalar(0)
-                ? std::min(in.interval, Scalar(kMaxIntervalPeriods) * c.dt)
-                : c.dt;
+    // NaN, 0 and negative give dt; +inf and any other long gap the cap.
+    step_ = in.interval > Scalar(0) ? std::min(in.interval, Scalar(kMaxIntervalPeriods) * c.dt) : c.dt;
     decay_ = step_ == c.dt ? hold_decay_ : std::exp(-step_ / s.fault_decay_time);
     use = in;
     int bad_tensions = 0;
@@ -246,7 +245,9 @@ class ControllerCore {
     if (tick != Tick::normal) return fault_status_;
     if (ref.mode == ControlMode::stiffness && c.stiffness.ki > Scalar(0) && out.saturated == 0 &&
         solve == SolveStatus::ok) {
-      integral_ += c.stiffness.ki * step_ * (ref.q_d - in.joint_angle);
+      // step_ (q_d - q) first: finite, so a huge k_i gives inf (clamped
+      // below), never inf * 0.
+      integral_ += c.stiffness.ki * (step_ * (ref.q_d - in.joint_angle));
       const Scalar lim = c.stiffness.integrator_limit;
       integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
     }
