@@ -8,7 +8,6 @@
 #include <set>
 #include <sstream>
 
-#include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 #include "finger_r2_index.hpp"  // generated: kR2IndexFingerJson
@@ -532,10 +531,8 @@ FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max) {
   FloorFacts ff;
   ff.motor_dc_gain = a.dc_gain;
   ff.stall_voltage = a.stall_voltage;
-  // w spans the null space of R; (15) needs f_max >= f_min max w / min w.
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(f.R);
-  const Eigen::VectorXd w = lu.kernel().col(0).cwiseAbs();
-  ff.w_ratio = w.maxCoeff() / w.minCoeff();
+  // (15) needs f_max >= f_min max w / min w; the library's map gives w.
+  ff.w_ratio = map_facts(map_source(f)).w_ratio;
   const double headroom = f_max / ff.w_ratio - f_min;
   ff.offset = std::max(0.0, std::min(3.0 * f.sensors.tension_noise, 0.9 * headroom));
   ff.torque_cost = ff.offset > 0.0 ? ff.offset * ff.w_ratio / (f_max - ff.w_ratio * f_min) : 0.0;
