@@ -1,6 +1,7 @@
 // One controller tick (TDA + law) for both laws, in double and float, and
-// the full 1 kHz loop with the simulated plant in simulated seconds per
-// wall second (the "sim_s_per_wall_s" counter).
+// the R2 step out and back in the 1 kHz loop with the simulated plant, on
+// both integrators, in simulated seconds per wall second (the
+// "sim_s_per_wall_s" counter).
 #include <random>
 #include <type_traits>
 #include <vector>
@@ -67,34 +68,61 @@ BENCHMARK_TEMPLATE(controller_tick, tendon::TendonSpaceController<3, double>, do
 BENCHMARK_TEMPLATE(controller_tick, tendon::JointSpaceController<3, float>, float)->Name("tick/joint/float");
 BENCHMARK_TEMPLATE(controller_tick, tendon::TendonSpaceController<3, float>, float)->Name("tick/tendon/float");
 
-// One simulated second of the step experiment per iteration: 1000 ticks of
-// read, update, write with the R2 plant.
+// The R2 step out and back per iteration, as `tendon-sim step` runs it:
+// 8 simulated seconds, the reference at (0, 45, 90) deg for the first half
+// and at zero for the second, 8000 ticks of read, update, write against the
+// R2 plant with its noisy sensors, on either integrator (the plant reset
+// and preloaded at the start of each iteration, outside the timing).
 template <class Controller>
-void full_loop(benchmark::State& state) {
+void step_loop(benchmark::State& state, tendon::sim::PlantIntegrator integrator) {
   const auto map = *tendon::presets::r2_index<double>();
   const auto tda = *tendon::TensionDistribution<3, double>::create(map, {8.9, 178.0});
-  auto ctl = *Controller::create(tda, config<Controller>());
-  const auto cfg = tendon::sim::r2_index_plant_config();
+  auto cfg = tendon::sim::r2_index_plant_config();
+  cfg.integrator = integrator;
   tendon::sim::Plant<3> plant(cfg);
-  plant.set_actuator_position(Eigen::Vector4d::Constant(10.0 / 7e4));
-  typename Controller::Reference ref;
-  ref.q_d << 0.0, 0.785, 1.571;
+  typename Controller::Reference out_ref, back_ref;
+  out_ref.q_d << 0.0, 0.785, 1.571;
+  back_ref.q_d.setZero();
   typename Controller::Input in;
   typename Controller::Output out;
   double simulated = 0.0;
   for (auto _ : state) {
-    for (int k = 0; k < 1000; ++k) (void)tendon::sim::tick(plant, ctl, in, ref, out, 1e-3);
-    simulated += 1.0;
+    state.PauseTiming();
+    plant.reset();
+    plant.set_actuator_position(Eigen::Vector4d::Constant(10.0 / 7e4));
+    auto ctl = *Controller::create(tda, config<Controller>());
+    state.ResumeTiming();
+    for (int k = 0; k < 8000; ++k) (void)tendon::sim::tick(plant, ctl, in, k < 4000 ? out_ref : back_ref, out, 1e-3);
+    simulated += 8.0;
     benchmark::DoNotOptimize(plant.state().q.data());
   }
   state.counters["sim_s_per_wall_s"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  const auto& s = plant.state();
+  const double segments = static_cast<double>(s.exact_segments + s.rk4_segments);
+  state.counters["exact_fraction"] = segments > 0 ? static_cast<double>(s.exact_segments) / segments : 0.0;
 }
-BENCHMARK_TEMPLATE(full_loop, tendon::JointSpaceController<3, double>)
-    ->Name("loop/joint/1s")
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(full_loop, tendon::TendonSpaceController<3, double>)
-    ->Name("loop/tendon/1s")
-    ->Unit(benchmark::kMillisecond);
+void step_loop_joint(benchmark::State& state, tendon::sim::PlantIntegrator integrator) {
+  step_loop<tendon::JointSpaceController<3, double>>(state, integrator);
+}
+void step_loop_tendon(benchmark::State& state, tendon::sim::PlantIntegrator integrator) {
+  step_loop<tendon::TendonSpaceController<3, double>>(state, integrator);
+}
+BENCHMARK_CAPTURE(step_loop_joint, native, tendon::sim::PlantIntegrator::fast)
+    ->Name("loop/joint/r2-step-8s/native")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(step_loop_joint, reference, tendon::sim::PlantIntegrator::reference)
+    ->Name("loop/joint/r2-step-8s/reference")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(step_loop_tendon, native, tendon::sim::PlantIntegrator::fast)
+    ->Name("loop/tendon/r2-step-8s/native")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(step_loop_tendon, reference, tendon::sim::PlantIntegrator::reference)
+    ->Name("loop/tendon/r2-step-8s/reference")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

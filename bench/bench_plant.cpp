@@ -1,8 +1,12 @@
-// Cost of the simulated plant: one 1 ms controller period (40 RK4 sub-steps
-// of 25 us for the R2 default) plus the sensor update. The counter
+// Cost of the simulated plant, both integrators side by side: one 1 ms
+// controller period of the R2 default and the sensor update, for the fast
+// integrator (two exact 500 us segments where the plant is linear) and the
+// reference (40 Runge-Kutta sub-steps of 25 us). The counter
 // sim_s_per_wall_s is simulated seconds per wall-clock second for the plant
 // alone (1 ms of simulated time per iteration), by wall-clock time: on a
-// busy machine compare the CPU column too.
+// busy machine compare the CPU column too. exact_fraction is the share of
+// segments the fast plant solved exactly (the rest ran as Runge-Kutta
+// sub-steps).
 #include <cmath>
 
 #include <benchmark/benchmark.h>
@@ -10,28 +14,69 @@
 
 namespace {
 
-void plant_step_r2(benchmark::State& state, bool noisy) {
+using tendon::sim::PlantIntegrator;
+
+void plant_step_r2(benchmark::State& state, PlantIntegrator integrator, bool noisy) {
   auto config = tendon::sim::r2_index_plant_config();
   if (!noisy) config.sensors = tendon::sim::ideal_sensors<3>();
+  config.integrator = integrator;
   tendon::sim::Plant<3> plant(config);
-  plant.set_actuator_position(Eigen::Vector4d(4e-4, 6e-4, 5e-4, 5e-4));
-  // A voltage pattern that keeps the finger moving with every tendon taut.
-  Eigen::Vector4d u(0.3, -0.2, 0.25, -0.15);
-  int n = 0;
+  // Every motor pulling, mostly along R2's null space w (tensions that
+  // give no joint torque) and a little across it: the internal tension
+  // swings between about 40 and 60 N, the finger moves by a few tenths of a
+  // degree, every tendon stays taut, no limit is reached (the plant starts
+  // over every 20 simulated seconds).
+  const Eigen::Vector4d w(0.347, 0.632, 0.490, 0.490);
+  const Eigen::Vector4d high = 0.4 * w / 0.632 + Eigen::Vector4d(0.01, 0.0, -0.01, 0.0);
+  const Eigen::Vector4d low = 0.27 * w / 0.632 - Eigen::Vector4d(0.01, 0.0, -0.01, 0.0);
+  plant.set_actuator_position(50.0 * w / 7.0e4);
+  Eigen::Vector4d u = high;
+  int n = 0, since_reset = 0;
   for (auto _ : state) {
     if (++n == 200) {
-      u = -u;
+      u = u == high ? low : high;
       n = 0;
+    }
+    if (++since_reset == 20000) {  // before the slow drift of q reaches a limit
+      plant.reset();
+      plant.set_actuator_position(50.0 * w / 7.0e4);
+      since_reset = 0;
     }
     plant.step(u, 1e-3);
     benchmark::DoNotOptimize(plant.sensors());
   }
   state.counters["sim_s_per_wall_s"] =
       benchmark::Counter(1e-3 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["substeps"] = std::ceil(1e-3 / plant.substep() * (1.0 - 1e-12));
+  const auto& s = plant.state();
+  const double segments = static_cast<double>(s.exact_segments + s.rk4_segments);
+  state.counters["exact_fraction"] = segments > 0 ? static_cast<double>(s.exact_segments) / segments : 0.0;
 }
-BENCHMARK_CAPTURE(plant_step_r2, noisy_sensors, true)->Name("plant/step_1ms/r2-index")->UseRealTime();
-BENCHMARK_CAPTURE(plant_step_r2, ideal_sensors, false)->Name("plant/step_1ms/r2-index/ideal-sensors")->UseRealTime();
+BENCHMARK_CAPTURE(plant_step_r2, native, PlantIntegrator::fast, true)
+    ->Name("plant/step_1ms/r2-index/native")
+    ->UseRealTime();
+BENCHMARK_CAPTURE(plant_step_r2, reference, PlantIntegrator::reference, true)
+    ->Name("plant/step_1ms/r2-index/reference")
+    ->UseRealTime();
+BENCHMARK_CAPTURE(plant_step_r2, native_ideal, PlantIntegrator::fast, false)
+    ->Name("plant/step_1ms/r2-index/ideal-sensors/native")
+    ->UseRealTime();
+BENCHMARK_CAPTURE(plant_step_r2, reference_ideal, PlantIntegrator::reference, false)
+    ->Name("plant/step_1ms/r2-index/ideal-sensors/reference")
+    ->UseRealTime();
+
+// Building a plant: the fast integrator computes its matrix exponentials
+// here (campaigns build one per run).
+void plant_construct_r2(benchmark::State& state, PlantIntegrator integrator) {
+  auto config = tendon::sim::r2_index_plant_config();
+  config.integrator = integrator;
+  for (auto _ : state) {
+    tendon::sim::Plant<3> plant(config);
+    benchmark::DoNotOptimize(plant.state());
+  }
+}
+BENCHMARK_CAPTURE(plant_construct_r2, native, PlantIntegrator::fast)->Name("plant/construct/r2-index/native");
+BENCHMARK_CAPTURE(plant_construct_r2, reference, PlantIntegrator::reference)
+    ->Name("plant/construct/r2-index/reference");
 
 }  // namespace
 

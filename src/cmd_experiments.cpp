@@ -91,6 +91,7 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::
   cmd.add_flag_callback(
       "--no-floor", [&s] { s.floor = false; },
       "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
+  add_plant_option(cmd, s.plant);
 }
 
 // A settling time of -1 means not settled within the segment.
@@ -285,6 +286,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_flag_callback(
         "--no-floor", [a] { a->s.floor = false; },
         "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
+    add_plant_option(*cmd, a->s.plant);
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
     cmd->callback([a, &exit_code] {

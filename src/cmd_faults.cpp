@@ -45,6 +45,7 @@ void add_faults_command(CLI::App& app, int& exit_code) {
   cmd->add_flag_callback(
       "--no-floor", [a] { a->st.floor = false; },
       "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
+  add_plant_option(*cmd, a->st.plant);
   cmd->add_option("--slack-guard", a->st.slack_guard,
                   "Slack guard gain [V/N]: extra pull on a tendon read below f_min (0: the law as written)")
       ->check(CLI::NonNegativeNumber)
@@ -69,6 +70,7 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       f.slack_guard = a->st.slack_guard;
       f.lock_pole = a->st.lock_pole;
       f.floor = a->st.floor;
+      f.plant = a->st.plant;
       a->st = f;
     }
     const FaultSettings& st = a->st;

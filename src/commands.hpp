@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include <tendon/sim/plant_config.hpp>
+
 #include "analysis.hpp"
 #include "finger.hpp"
 
@@ -27,6 +29,8 @@ void add_map_options(CLI::App& cmd, MapOptions& opts);
 std::map<std::string, GainRule> gain_rules();
 /// The --controller names (law_name()) and their laws.
 std::map<std::string, Law> laws();
+/// Adds --plant native|reference (tendon::sim::PlantIntegrator) to a subcommand.
+void add_plant_option(CLI::App& cmd, tendon::sim::PlantIntegrator& plant);
 
 /// The names of a name -> value map, for CLI::IsMember.
 template <class T>

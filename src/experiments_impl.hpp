@@ -195,6 +195,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
   rep.f_min = st.f_min;
   rep.f_max = st.f_max;
   rep.floor = controller.config().floor;
+  rep.plant = s.plant.integrator;
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.model = model;
   rep.gain = gain;
@@ -271,6 +272,7 @@ template <int N>
 StepRun run_step_n(const StepSettings& st) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
+  s.plant.integrator = st.plant;
   switch (st.law) {
     case Law::joint_space: {
       auto c = experiments_detail::controller_or_throw<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config);
@@ -294,6 +296,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   using Controller = tendon::JointSpaceController<N, double>;
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
+  s.plant.integrator = st.plant;
   const int jr = st.joint;
   // Where (15) and the limits say saturation must begin on the ramped
   // joint, from the TDA alone: the first torque of a fine scan up to `top`
@@ -401,6 +404,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   rep.saturation_reference_torque_planned = onset(peak, controller.tda());
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.floor = controller.config().floor;
+  rep.plant = s.plant.integrator;
   rep.tension_min = fmin;
   rep.tension_max = fmax;
   rep.max_abs_torque = most;

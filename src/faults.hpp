@@ -36,7 +36,8 @@ struct FaultSettings {
   double slack_guard = 2.0;  // SafetySettings::slack_guard_gain of the joint-space law [V/N]
   double lock_pole = 100.0;  // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
   bool floor = true;         // the tension floor's margin (tendon::FloorSettings); false: the law as written
-  bool baseline = true;      // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
+  tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // --plant native | reference
+  bool baseline = true;  // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
 };
 
 /// The defaults of FaultSettings for `finger`: its step target and limits.

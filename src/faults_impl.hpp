@@ -283,6 +283,7 @@ std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, co
   using namespace faults_detail;
   SetupT<N> setup = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, false);
   if (!st.floor) without_floor(setup);
+  setup.plant.integrator = st.plant;
   setup.joint_config.safety.slack_guard_gain = st.slack_guard;
   setup.joint_config.safety.lock_gain = setup.joint_config.gains.kd * st.lock_pole;
   const Plan plan = plan_of<N>(st, setup);

@@ -62,6 +62,7 @@ nlohmann::json to_json(const StepReport& r) {
   nlohmann::json rep;
   rep["controller"] = law_name(r.law);
   rep["finger"] = {{"name", r.finger}, {"source", r.finger_source}, {"joints", r.joints}};
+  rep["plant"] = tendon::sim::to_string(r.plant);
   rep["rate_hz"] = r.rate_hz;
   rep["duration"] = r.duration;
   rep["limits"] = {{"f_min", r.f_min}, {"f_max", r.f_max}};
@@ -102,6 +103,7 @@ nlohmann::json to_json(const RampReport& r) {
   nlohmann::json floor = floor_json(r.floor, r.planning_f_min);
   nlohmann::json rep;
   rep["finger"] = {{"name", r.finger}, {"source", r.finger_source}, {"joints", r.joints}};
+  rep["plant"] = tendon::sim::to_string(r.plant);
   rep["controller"] = law_name(r.gain.law);
   rep["mode"] = tendon::to_string(tendon::ControlMode::torque);
   rep["joint"] = r.joints[static_cast<std::size_t>(r.joint)];
@@ -164,6 +166,7 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"slack_guard_gain", s.slack_guard},
           {"lock_pole", s.lock_pole},
           {"tension_floor", s.floor},
+          {"plant", tendon::sim::to_string(s.plant)},
           {"slack_threshold", s.f_min / 2},
           {"recovery_band_deg", s.band * s.target.cwiseAbs().maxCoeff() / kDeg},
           {"settle_hold", s.settle_hold},

@@ -26,4 +26,16 @@ std::map<std::string, GainRule> gain_rules() {
   return m;
 }
 
+void add_plant_option(CLI::App& cmd, tendon::sim::PlantIntegrator& plant) {
+  std::map<std::string, tendon::sim::PlantIntegrator> m;
+  for (auto p : {tendon::sim::PlantIntegrator::fast, tendon::sim::PlantIntegrator::reference})
+    m[tendon::sim::to_string(p)] = p;
+  cmd.add_option("--plant", plant,
+                 "The simulated finger's integrator: native (exact where the plant is linear, Runge-Kutta "
+                 "elsewhere; the default) or reference (Runge-Kutta sub-steps of 25 us throughout, about 30 "
+                 "times slower; the same physics)")
+      ->transform(CLI::CheckedTransformer(m))
+      ->default_str("native");
+}
+
 }  // namespace tendon_cli

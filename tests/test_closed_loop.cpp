@@ -3,6 +3,7 @@
 // (a symmetric eigen-decomposition, not the program's analysis code).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -210,6 +211,34 @@ TEST(StepTensions, WithoutTheFloorDipBelowFminWithTheSameMotion) {
     EXPECT_LT(motion, 0.1 * kDeg) << static_cast<int>(law);
     RecordProperty(law == Law::joint_space ? "joint_space_motion_deg" : "tendon_space_motion_deg",
                    std::to_string(motion / kDeg));
+  }
+}
+
+// The fast plant (tendon::sim::PlantIntegrator::fast, the default every
+// other test runs on) against the reference integrator, Runge-Kutta
+// sub-steps of 25 us throughout: the R2 step out and back with ideal
+// sensors, tick by tick, under either law.
+TEST(FastPlant, MatchesTheReferenceOnTheR2StepOutAndBack) {
+  for (Law law : {Law::joint_space, Law::tendon_space}) {
+    tendon_cli::StepSettings s;
+    s.law = law;
+    s.ideal_sensors = true;
+    s.plant = tendon::sim::PlantIntegrator::reference;
+    const tendon_cli::StepRun ref = tendon_cli::run_step(s);
+    const tendon_cli::StepRun& fast = law == Law::joint_space ? joint_run() : tendon_run();
+    ASSERT_EQ(fast.report.plant, tendon::sim::PlantIntegrator::fast);
+    ASSERT_EQ(ref.report.plant, tendon::sim::PlantIntegrator::reference);
+    ASSERT_EQ(ref.rows.size(), fast.rows.size());
+    double dq = 0.0, df = 0.0;
+    for (std::size_t k = 0; k < ref.rows.size(); ++k) {
+      dq = std::max(dq, (ref.rows[k].q - fast.rows[k].q).cwiseAbs().maxCoeff());
+      df = std::max(df, (ref.rows[k].f - fast.rows[k].f).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(dq, 1e-3 * kDeg) << static_cast<int>(law);
+    EXPECT_LT(df, 0.01) << static_cast<int>(law);
+    char figures[96];
+    std::snprintf(figures, sizeof figures, "%.3g deg, %.3g N", dq / kDeg, df);
+    RecordProperty(law == Law::joint_space ? "joint_space" : "tendon_space", figures);
   }
 }
 

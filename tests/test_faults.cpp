@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
@@ -188,6 +189,33 @@ TEST(ImpactSlack, TheSlackGuardOrTheFloorRidesOutTheLightImpact) {
   const FaultRun run = tendon_cli::run_fault_scenario("impact_light", plain);
   EXPECT_GT(run.result.slack_ms, 0) << "the law alone now rides it out; docs/faults.md says otherwise";
   EXPECT_GT(oracle_min_tension(0.05, slackest_tendon(run), 1), st.f_min / 2);
+}
+
+// The fast plant against the reference integrator where tendons go slack:
+// the heavy impact, the light one under the law as written, the table, on
+// R2 and on the two-joint finger. The slack intervals must be equal to the
+// millisecond (the reports count 1 kHz samples).
+TEST(FastPlant, GivesTheReferencesSlackIntervals) {
+  for (const char* finger : {"", "two-joint"}) {
+    FaultSettings st = *finger ? tendon_cli::fault_settings(tendon_cli::load_finger(
+                                     std::string(TENDON_SOURCE_DIR "/fingers/examples/") + finger + ".json"))
+                               : FaultSettings{};
+    st.baseline = false;
+    st.floor = false;
+    st.slack_guard = 0;
+    FaultSettings ref = st;
+    ref.plant = tendon::sim::PlantIntegrator::reference;
+    const std::vector<std::string> names = {"impact", "impact_light", "hard_surface"};
+    const auto a = tendon_cli::run_fault_runs(names, st, false);
+    const auto b = tendon_cli::run_fault_runs(names, ref, false);
+    ASSERT_EQ(a.size(), b.size());
+    double total = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].result.slack_ms, b[i].result.slack_ms) << finger << " " << names[i];
+      total += b[i].result.slack_ms;
+    }
+    EXPECT_GT(total, 0) << finger << ": nothing went slack, nothing was compared";
+  }
 }
 
 // With two load cells lost the tension loop cannot run; releasing the

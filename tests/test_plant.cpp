@@ -2,7 +2,8 @@
 // independently of the plant's code: statics of (11) and (12) in closed
 // form, the actuators' analytic second-order step response, the energy
 // balance, the quasi-static limit of a vanishing finger inertia, slack
-// tendons, bit-for-bit determinism, and no heap allocation in a step.
+// tendons, bit-for-bit determinism, no heap allocation in a step, and the
+// fast integrator against Eigen's matrix exponential and the reference.
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -14,6 +15,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
+#include <unsupported/Eigen/MatrixFunctions>
 #include <gtest/gtest.h>
 #include <tendon/sim.hpp>
 
@@ -534,6 +536,158 @@ TEST(PlantIntegration, SubstepLiesInsideRk4StabilityRegion) {
   check_substep(c);  // a stiff finger
   c.surface.stiffness = 1e6;
   check_substep(c);
+}
+
+// ------------------------------------------------------ the fast integrator
+
+using tendon::sim::PlantIntegrator;
+
+// Every state field of the plant, in the order of linearised().
+Eigen::VectorXd state_vector(const Plant3::State& s) {
+  Eigen::VectorXd y(18);
+  y << s.current, s.x, s.xdot, s.q, s.qdot;
+  return y;
+}
+
+// One 1 ms tick from a taut, moving state with moderate voltages is the
+// exact solution of the linear equations: exp([A B; 0 0] h) computed here
+// by Eigen's matrix exponential (Pade, not the plant's Taylor series), A
+// from linearised() with no limit or surface engaged, B the voltages into
+// the windings and the external torques into the joints.
+TEST(PlantFast, OneTickIsTheExactSolutionOfTheLinearEquations) {
+  Config3 c = ideal_r2();
+  Config3 free = c;
+  free.limit_stiffness.setZero();
+  free.limit_damping.setZero();
+  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(25, 25);
+  aug.topLeftCorner(18, 18) = linearised(free);
+  for (int k = 0; k < 4; ++k) aug(k, 18 + k) = 1.0 / c.motors[static_cast<std::size_t>(k)].inductance;
+  for (int j = 0; j < 3; ++j) aug(15 + j, 22 + j) = 1.0 / c.joint_inertia(j);
+  const double h = 1e-3;
+  const Eigen::MatrixXd e = (aug * h).exp();
+
+  Plant3 plant(c);
+  Plant3::State s;
+  s.x = V4(6e-4, 4e-4, 5e-4, 5.5e-4);  // 28 to 42 N
+  s.xdot = V4(2e-3, -1e-3, 5e-4, -1.5e-3);
+  s.current = V4(0.1, -0.05, 0.08, 0.02);
+  s.q = V3(0.02, 0.3, 0.4);
+  s.qdot = V3(0.1, -0.2, 0.3);
+  s.x += c.R.transpose() * s.q;  // the same stretch at this posture
+  plant.set_state(s);
+  const V3 tau_e(0.01, -0.02, 0.005);
+  plant.set_external_torque(tau_e);
+  const V4 u(0.4, -0.3, 0.5, -0.2);
+  Eigen::VectorXd z(25);
+  z << state_vector(plant.state()), u, tau_e;
+  plant.step(u, h);
+  ASSERT_EQ(plant.state().exact_segments, 2u) << "two 500 us segments, both linear";
+  ASSERT_EQ(plant.state().rk4_segments, 0u);
+  const Eigen::VectorXd want = (e * z).head(18);
+  const Eigen::VectorXd got = state_vector(plant.state());
+  // Per block, relative to the block's size: 1e-9 is above the rounding of
+  // either exponential (this one and Eigen's differ by 3e-10 in the joint
+  // velocities, the plant and Runge-Kutta sub-steps of 1 us by 5e-11: the
+  // state's units span nine orders of magnitude) and far below what any
+  // wrong coefficient leaves.
+  for (int b = 0; b < 5; ++b) {
+    const int at = b < 3 ? 4 * b : 12 + 3 * (b - 3);
+    const int n = b < 3 ? 4 : 3;
+    const double scale = want.segment(at, n).cwiseAbs().maxCoeff();
+    EXPECT_LT((got - want).segment(at, n).cwiseAbs().maxCoeff(), 1e-9 * scale) << "block " << b;
+  }
+}
+
+// Two plants, fast and reference, under the same voltages, torques and
+// brakes: random piecewise-constant voltages up to the rated 24 V (current
+// limit), releases that let tendons go slack, the surface and the joint
+// limits, a brake, torque impacts. Both must agree to within the
+// tolerances the closed-loop test asks for, and every kind of switch must
+// have happened (so that the fallback was exercised, not only the exact
+// path).
+TEST(PlantFast, MatchesTheReferenceThroughEverySwitch) {
+  Config3 c = ideal_r2();
+  c.surface.enabled = true;
+  c.surface.offset = 0.02;  // clear of the straight finger, not of a flexed one
+  Config3 cr = c;
+  cr.integrator = PlantIntegrator::reference;
+  Plant3 fast(c), ref(cr);
+  const V4 x0(6e-4, 5e-4, 6e-4, 5e-4);
+  fast.set_actuator_position(x0);
+  ref.set_actuator_position(x0);
+  auto rng = tendon_test::make_rng(91);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  double dq = 0.0, df = 0.0;
+  bool limited = false, slack = false, contact = false;
+  V4 u = V4::Zero();
+  for (int n = 0; n < 3000; ++n) {
+    if (n % 50 == 0) {
+      // Quiet (every motor pulling, about 50 N at stall), then violent.
+      for (int k = 0; k < 4; ++k) u(k) = n % 400 < 200 ? 0.3 + 0.05 * uni(rng) : 24.0 * uni(rng);
+      if (n % 600 == 300) u = -V4::Constant(3.0);  // release every tendon
+    }
+    if (n == 1000 || n == 2000) {
+      fast.set_external_torque(V3(0.0, 0.3 * uni(rng), 0.2));
+      ref.set_external_torque(fast.state().external_torque);
+    }
+    if (n == 1500) {
+      fast.set_hold(true);
+      ref.set_hold(true);
+    }
+    if (n == 1600) {
+      fast.set_hold(false);
+      ref.set_hold(false);
+    }
+    fast.step(u, 1e-3);
+    ref.step(u, 1e-3);
+    dq = std::max(dq, (fast.state().q - ref.state().q).cwiseAbs().maxCoeff());
+    df = std::max(df, (fast.state().tension - ref.state().tension).cwiseAbs().maxCoeff());
+    for (bool b : ref.state().current_limited) limited = limited || b;
+    slack = slack || ref.state().stretch.minCoeff() < 0.0;
+    contact = contact || ref.state().contact_torque.cwiseAbs().maxCoeff() > 0.0;
+  }
+  EXPECT_TRUE(limited && slack && contact) << limited << slack << contact;
+  EXPECT_GT(fast.state().exact_segments, 300u);
+  EXPECT_GT(fast.state().rk4_segments, 100u);
+  EXPECT_LT(dq, 1e-3 * M_PI / 180.0);
+  EXPECT_LT(df, 0.01);
+}
+
+// Intervals that are not a multiple of the segment: the fast plant splits
+// them (segments, halvings, a Runge-Kutta remainder) and ends where the
+// reference does, on the same clock.
+TEST(PlantFast, AnyIntervalEndsWhereTheReferenceDoes) {
+  Config3 c = ideal_r2();
+  Config3 cr = c;
+  cr.integrator = PlantIntegrator::reference;
+  for (double dt : {1.37e-3, 3.0e-4, 7.0e-6, 2.0e-2, 0.1}) {
+    Plant3 fast(c), ref(cr);
+    const V4 x0(6e-4, 5e-4, 6e-4, 5e-4);
+    fast.set_actuator_position(x0);
+    ref.set_actuator_position(x0);
+    const V4 u(0.3, -0.2, 0.25, -0.1);
+    for (int n = 0; n < 20; ++n) {
+      fast.step(u, dt);
+      ref.step(u, dt);
+    }
+    SCOPED_TRACE(dt);
+    EXPECT_EQ(fast.state().time, ref.state().time);
+    EXPECT_LT((fast.state().q - ref.state().q).cwiseAbs().maxCoeff(), 1e-8);
+    EXPECT_LT((fast.state().tension - ref.state().tension).cwiseAbs().maxCoeff(), 1e-5);
+    if (dt > 15.625e-6) {
+      EXPECT_GT(fast.state().exact_segments, 0u);
+    } else {
+      EXPECT_EQ(fast.state().exact_segments, 0u) << "shorter than the shortest segment: Runge-Kutta";
+    }
+  }
+}
+
+TEST(PlantFast, AFastSegmentIsAllocationFree) {
+  Plant3 plant(ideal_r2());
+  plant.set_actuator_position(V4(6e-4, 5e-4, 6e-4, 5e-4));
+  TENDON_EXPECT_NO_ALLOCATION(plant.step(V4(0.2, -0.1, 0.1, 0.0), 1e-3));
+  TENDON_EXPECT_NO_ALLOCATION(plant.step(V4(0.2, -0.1, 0.1, 0.0), 1.37e-3));
+  EXPECT_GE(plant.state().exact_segments, 4u);
 }
 
 }  // namespace

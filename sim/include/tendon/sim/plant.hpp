@@ -15,7 +15,31 @@
 ///    torques (the joint inertias diagonal and constant); as J_q -> 0 this
 ///    tends to the quasi-static balance tau + tau_e = 0 of (12).
 ///
-/// Integration: classical fourth-order Runge-Kutta with a fixed sub-step h,
+/// Integration, the fast (default) integrator (PlantIntegrator::fast):
+/// wherever nothing switches, the equations above are linear,
+/// y' = A y + B [u; tau_e] (every tendon taut, so f = k s + c ds/dt; the
+/// current inside its limit; no joint limit, surface or brake engaged), and
+/// their exact solution over a segment of length h is
+/// y(h) = Phi y(0) + Gamma [u; tau_e], with [Phi Gamma; 0 I] the exponential
+/// of [A B; 0 0] h. The plant computes it once, at construction, for
+/// h = fast_segment and its halvings down to the Runge-Kutta sub-step below,
+/// and splits each step(u, dt) into such segments (the longest first; a
+/// remainder below the smallest goes to one Runge-Kutta sub-step). A
+/// segment is solved exactly when its start and its end are both linear
+/// with margins: every tension at least kLinearTensionMargin, every current
+/// within kLinearCurrentMargin of the limit (also the current the voltage
+/// drives, (u - Ke omega) / R, which the winding reaches within a few
+/// L / R), every joint farther from its limits and the surface than its
+/// speed covers in the segment. Otherwise, or with any brake on, the
+/// segment runs the reference's Runge-Kutta sub-steps from its start. A
+/// 1 ms tick of the R2 step costs four 18 x 18 matrix-vector products
+/// instead of 40 Runge-Kutta sub-steps. What the margins miss is an
+/// excursion shorter than a segment (250 us by default) that both ends
+/// show no trace of: a slack tendon's tension cannot dip 0.5 N within
+/// 125 us while the fastest linear mode is at 400 rad/s.
+///
+/// Integration, the reference (PlantIntegrator::reference): classical
+/// fourth-order Runge-Kutta with a fixed sub-step h,
 /// the voltage held constant over each call of step(u, dt) (dt is split
 /// into ceil(dt / h) equal sub-steps). h is the smaller of
 /// PlantConfig::max_substep and 1 / lambda_bound, where lambda_bound is an
@@ -39,6 +63,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -79,6 +104,8 @@ struct PlantState {
   std::uint64_t steps = 0;                                              ///< accepted step calls
   std::uint64_t rejected_steps = 0;                                     ///< step calls with dt not positive and finite
   std::uint64_t nonfinite_inputs = 0;  ///< non-finite voltages (or torques) replaced by 0
+  std::uint64_t exact_segments = 0;    ///< fast integrator: segments solved exactly
+  std::uint64_t rk4_segments = 0;      ///< segments (or remainders) run as Runge-Kutta sub-steps
 };
 
 /// Sensor groups, for fault injection.
@@ -157,6 +184,7 @@ class Plant {
     const double lambda = eigenvalue_bound();
     stable_substep_ = lambda > 0.0 ? 1.0 / lambda : std::numeric_limits<double>::infinity();
     substep_ = std::min(cfg_.max_substep, stable_substep_);
+    if (cfg_.integrator == PlantIntegrator::fast) build_segments();
     reset();
   }
 
@@ -246,12 +274,13 @@ class Plant {
       const double vmax = motor_[k].vmax;
       voltage_[k] = v > vmax ? vmax : (v < -vmax ? -vmax : v);
     }
-    double count = std::ceil(dt / substep_ * (1.0 - 1e-12));
-    if (count < 1.0) count = 1.0;
-    if (count > kMaxSubsteps) count = kMaxSubsteps;
-    const auto n = static_cast<std::int64_t>(count);
-    const double h = dt / static_cast<double>(n);
-    for (std::int64_t s = 0; s < n; ++s) rk4(h);
+    bool any_held = false;
+    for (bool b : held_) any_held = any_held || b;
+    if (levels_ == 0 || any_held) {
+      rk4_span(dt);
+    } else {
+      step_fast(dt);
+    }
     state_.time += dt;
     ++state_.steps;
     update_derived();
@@ -354,6 +383,21 @@ class Plant {
   static constexpr std::size_t kNz = static_cast<std::size_t>(N);
   static constexpr std::size_t kSizez = static_cast<std::size_t>(kSize);
 
+  static constexpr int kIn = kM + N;  // inputs of the linear model: voltages, external torques
+  static constexpr std::size_t kInz = static_cast<std::size_t>(kIn);
+  static constexpr int kAug = kSize + kIn;
+  static constexpr std::size_t kAugz = static_cast<std::size_t>(kAug);
+  static constexpr int kMaxLevels = 8;  // fast_segment and up to seven halvings
+
+ public:
+  /// The fast integrator's margins (see the file comment): a segment is
+  /// solved exactly only if every tension at its ends is at least this [N]...
+  static constexpr double kLinearTensionMargin = 0.5;
+  /// ... and every current, and the current the voltage drives, within
+  /// this fraction of the current limit.
+  static constexpr double kLinearCurrentMargin = 0.95;
+
+ private:
   struct Motor {
     double rho, inertia, resistance, inductance, kt, ke, friction, vmax, imax, stiffness, damping;
   };
@@ -457,6 +501,219 @@ class Plant {
       if (y_[kI + k] > imax) y_[kI + k] = imax;
       if (y_[kI + k] < -imax) y_[kI + k] = -imax;
     }
+  }
+
+  // dt as Runge-Kutta sub-steps of at most substep_ (the reference).
+  void rk4_span(double dt) noexcept {
+    double count = std::ceil(dt / substep_ * (1.0 - 1e-12));
+    if (count < 1.0) count = 1.0;
+    if (count > kMaxSubsteps) count = kMaxSubsteps;
+    const auto n = static_cast<std::int64_t>(count);
+    const double h = dt / static_cast<double>(n);
+    for (std::int64_t s = 0; s < n; ++s) rk4(h);
+    ++state_.rk4_segments;
+  }
+
+  // dt as exact segments, the longest first, and a Runge-Kutta remainder.
+  void step_fast(double dt) noexcept {
+    double in[kInz];
+    for (int k = 0; k < kM; ++k) in[k] = voltage_[k];
+    for (int j = 0; j < N; ++j) in[kM + j] = tau_e_[j];
+    const double top = seg_h_[0];
+    double count = std::floor(dt / top * (1.0 + 1e-12));
+    if (count > kMaxSubsteps) count = kMaxSubsteps;
+    const auto n = static_cast<std::int64_t>(count);
+    bool known = false;  // the state is the end of an exact segment, checked
+    for (std::int64_t s = 0; s < n; ++s) known = segment(0, in, known);
+    double rest = dt - count * top;
+    for (int l = 1; l < levels_; ++l) {
+      if (rest >= seg_h_[l] * (1.0 - 1e-12)) {
+        known = segment(l, in, known);
+        rest -= seg_h_[l];
+      }
+    }
+    if (rest > 1e-12 * dt) rk4_span(rest);
+  }
+
+  // One segment of level l: exact if both ends are linear, else RK4.
+  // start_checked: the start is known linear (the end of an exact segment
+  // of this step, with this voltage), longer segments first. True if exact.
+  bool segment(int l, const double* in, bool start_checked) noexcept {
+    const double h = seg_h_[l];
+    if (start_checked || linear(y_, h)) {
+      const auto lz = static_cast<std::size_t>(l);
+      double z[kAugz];
+      for (int i = 0; i < kSize; ++i) z[i] = y_[i];
+      for (int i = 0; i < kIn; ++i) z[kSize + i] = in[i];
+      double next[kSizez];
+      // [Phi Gamma] [y; u, tau_e], stored column-major for Eigen's
+      // fixed-size product (vectorised, its accumulators in registers).
+      Eigen::Map<Eigen::Matrix<double, kSize, 1>>(next).noalias() =
+          Eigen::Map<const Eigen::Matrix<double, kSize, kAug>>(&step_[lz][0][0]) *
+          Eigen::Map<const Eigen::Matrix<double, kAug, 1>>(z);
+      if (linear(next, h)) {
+        for (int i = 0; i < kSize; ++i) y_[i] = next[i];
+        ++state_.exact_segments;
+        return true;
+      }
+    }
+    rk4_span(h);
+    return false;
+  }
+
+  // Whether the equations are linear at state y, with the margins of the
+  // file comment, for a segment of length h.
+  bool linear(const double* y, double h) const noexcept {
+    for (int k = 0; k < kM; ++k) {
+      const Motor& a = motor_[k];
+      const double s = stretch(y, k);
+      if (!(s > 0.0)) return false;
+      if (!(a.stiffness * s + a.damping * stretch_rate(y, k) >= kLinearTensionMargin)) return false;
+      const double i = y[kI + k];
+      const double driven = (voltage_[k] - a.ke * y[kV + k] / a.rho) / a.resistance;
+      const double room = kLinearCurrentMargin * a.imax;
+      if (!(std::abs(i) < room) || !(std::abs(driven) < room)) return false;
+    }
+    double p = -cfg_.surface.offset;
+    double pd = 0.0;
+    for (int j = 0; j < N; ++j) {
+      const Joint& b = joint_[j];
+      const double q = y[kQ + j];
+      const double reach = std::abs(y[kQd + j]) * h;
+      if (!(q - reach > b.q_min) || !(q + reach < b.q_max)) return false;
+      p += b.normal * q;
+      pd += b.normal * y[kQd + j];
+    }
+    if (cfg_.surface.enabled && !(p + std::abs(pd) * h < 0.0)) return false;
+    return true;
+  }
+
+  // The linear model y' = A y + B [u; tau_e] (row-major, size kSize and
+  // kSize x kIn), every tendon taut and nothing engaged.
+  void linear_model(std::vector<double>& a, std::vector<double>& b) const {
+    a.assign(kSizez * kSizez, 0.0);
+    b.assign(kSizez * kInz, 0.0);
+    auto A = [&](int r, int c) -> double& { return a[static_cast<std::size_t>(r * kSize + c)]; };
+    auto B = [&](int r, int c) -> double& { return b[static_cast<std::size_t>(r * kIn + c)]; };
+    for (int k = 0; k < kM; ++k) {
+      const Motor& m = motor_[k];
+      // L di/dt = u - R i - Ke v / rho
+      A(kI + k, kI + k) = -m.resistance / m.inductance;
+      A(kI + k, kV + k) = -m.ke / (m.rho * m.inductance);
+      B(kI + k, k) = 1.0 / m.inductance;
+      A(kX + k, kV + k) = 1.0;
+      // J dv/dt = rho (Kt i - b v / rho - rho f), f = k s + c ds/dt
+      const double g = m.rho * m.rho / m.inertia;
+      A(kV + k, kI + k) = m.rho * m.kt / m.inertia;
+      A(kV + k, kV + k) = -m.friction / m.inertia - g * m.damping;
+      A(kV + k, kX + k) = -g * m.stiffness;
+      for (int j = 0; j < N; ++j) {
+        A(kV + k, kQ + j) = g * m.stiffness * r_[k][j];
+        A(kV + k, kQd + j) = g * m.damping * r_[k][j];
+      }
+    }
+    for (int j = 0; j < N; ++j) {
+      const Joint& jt = joint_[j];
+      A(kQ + j, kQd + j) = 1.0;
+      A(kQd + j, kQd + j) = -jt.damping / jt.inertia;
+      B(kQd + j, kM + j) = 1.0 / jt.inertia;
+      for (int k = 0; k < kM; ++k) {
+        const double kr = r_[k][j] / jt.inertia;
+        A(kQd + j, kX + k) += kr * motor_[k].stiffness;
+        A(kQd + j, kV + k) += kr * motor_[k].damping;
+        for (int l = 0; l < N; ++l) {
+          A(kQd + j, kQ + l) -= kr * motor_[k].stiffness * r_[k][l];
+          A(kQd + j, kQd + l) -= kr * motor_[k].damping * r_[k][l];
+        }
+      }
+    }
+  }
+
+  // Phi and Gamma for fast_segment and its halvings down to substep_ (at
+  // most kMaxLevels): the exponential of the augmented matrix for the
+  // shortest, then squared upwards (exp(2 X) = exp(X)^2).
+  void build_segments() {
+    int levels = 1;
+    double h_low = cfg_.fast_segment;
+    while (levels < kMaxLevels && h_low > substep_) {
+      h_low *= 0.5;
+      ++levels;
+    }
+    std::vector<double> a, b;
+    linear_model(a, b);
+    constexpr int kS = kAug;
+    constexpr auto kSz = static_cast<std::size_t>(kS);
+    std::vector<double> x(kSz * kSz, 0.0);
+    for (int r = 0; r < kSize; ++r) {
+      for (int c = 0; c < kSize; ++c)
+        x[static_cast<std::size_t>(r * kS + c)] = a[static_cast<std::size_t>(r * kSize + c)] * h_low;
+      for (int c = 0; c < kIn; ++c)
+        x[static_cast<std::size_t>(r * kS + kSize + c)] = b[static_cast<std::size_t>(r * kIn + c)] * h_low;
+    }
+    std::vector<double> e = matrix_exponential(x, kS);
+    for (double& v : seg_h_) v = 0.0;
+    levels_ = levels;
+    double h = h_low;
+    for (int l = levels - 1; l >= 0; --l) {
+      const auto lz = static_cast<std::size_t>(l);
+      seg_h_[l] = h;
+      for (int r = 0; r < kSize; ++r) {
+        for (int c = 0; c < kAug; ++c)
+          step_[lz][static_cast<std::size_t>(c)][static_cast<std::size_t>(r)] = e[static_cast<std::size_t>(r * kS + c)];
+      }
+      if (l > 0) {
+        e = multiply(e, e, kS);
+        h *= 2.0;
+      }
+    }
+    seg_h_[0] = cfg_.fast_segment;
+  }
+
+  static std::vector<double> multiply(const std::vector<double>& p, const std::vector<double>& q, int n) {
+    const auto nz = static_cast<std::size_t>(n);
+    std::vector<double> out(nz * nz, 0.0);
+    for (std::size_t r = 0; r < nz; ++r)
+      for (std::size_t k = 0; k < nz; ++k) {
+        const double prk = p[r * nz + k];
+        if (prk == 0.0) continue;
+        for (std::size_t c = 0; c < nz; ++c) out[r * nz + c] += prk * q[k * nz + c];
+      }
+    return out;
+  }
+
+  // exp(X) of an n x n row-major matrix: scaling and squaring with the
+  // Taylor series, the scaled matrix of 1-norm at most 1/4 (terms to 1e-18
+  // of the sum; the truncation is below double rounding).
+  static std::vector<double> matrix_exponential(const std::vector<double>& x, int n) {
+    const auto nz = static_cast<std::size_t>(n);
+    double norm = 0.0;
+    for (std::size_t c = 0; c < nz; ++c) {
+      double col = 0.0;
+      for (std::size_t r = 0; r < nz; ++r) col += std::abs(x[r * nz + c]);
+      norm = std::max(norm, col);
+    }
+    int squarings = 0;
+    double scale = 1.0;
+    while (norm * scale > 0.25 && squarings < 200) {
+      scale *= 0.5;
+      ++squarings;
+    }
+    std::vector<double> xs(x);
+    for (double& v : xs) v *= scale;
+    std::vector<double> sum(nz * nz, 0.0), term(nz * nz, 0.0);
+    for (std::size_t i = 0; i < nz; ++i) sum[i * nz + i] = term[i * nz + i] = 1.0;
+    for (int k = 1; k <= 30; ++k) {
+      term = multiply(term, xs, n);
+      double biggest = 0.0;
+      for (std::size_t i = 0; i < nz * nz; ++i) {
+        term[i] /= static_cast<double>(k);
+        sum[i] += term[i];
+        biggest = std::max(biggest, std::abs(term[i]));
+      }
+      if (biggest < 1e-18) break;
+    }
+    for (int s = 0; s < squarings; ++s) sum = multiply(sum, sum, n);
+    return sum;
   }
 
   void update_derived() noexcept {
@@ -601,6 +858,12 @@ class Plant {
   double substep_ = 0.0;
   double stable_substep_ = 0.0;
   double y_[kSizez] = {};
+  // The fast integrator's segments: lengths, Phi and Gamma transposed
+  // column-major, step_[l][c][r] = [Phi_l Gamma_l](r, c); levels_ = 0 for
+  // the reference.
+  int levels_ = 0;
+  double seg_h_[kMaxLevels] = {};
+  double step_[kMaxLevels][kAugz][kSizez] = {};
   double k1_[kSizez] = {}, k2_[kSizez] = {}, k3_[kSizez] = {}, k4_[kSizez] = {}, tmp_[kSizez] = {};
   double voltage_[kMz] = {};
   double tau_e_[kNz] = {};

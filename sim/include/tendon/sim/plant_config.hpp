@@ -18,6 +18,24 @@
 
 namespace tendon::sim {
 
+/// How the plant integrates its equations (see plant.hpp's file comment).
+enum class PlantIntegrator {
+  /// The default: wherever the equations are linear over a segment (every
+  /// tendon taut, no current limit, no contact, no brake), their exact
+  /// solution over it, precomputed as a matrix exponential; elsewhere the
+  /// reference's Runge-Kutta sub-steps. The same physics, about 30 times
+  /// faster on the R2 step.
+  fast,
+  /// Classical fourth-order Runge-Kutta sub-steps of at most max_substep
+  /// everywhere: the plant as it was first written, kept to check the fast
+  /// one against (`--plant reference`).
+  reference
+};
+
+/// Name of an integrator ("native" for the fast one, as the program's
+/// --plant option spells it, "reference" for the other).
+inline const char* to_string(PlantIntegrator i) noexcept { return i == PlantIntegrator::fast ? "native" : "reference"; }
+
 /// Imperfections of one group of sensors (one entry per channel). A
 /// reading is quantize(true + bias + noise), with noise Gaussian of the
 /// given standard deviation and quantize rounding to the nearest multiple
@@ -117,6 +135,12 @@ struct PlantConfig {
   /// of this and its stability bound (see Plant::substep()); 25 us is a
   /// third of the default actuators' 75 us electrical time constant.
   double max_substep = 25.0e-6;
+  /// Integration scheme (PlantIntegrator).
+  PlantIntegrator integrator = PlantIntegrator::fast;
+  /// Longest segment the fast integrator solves exactly [s]; the linearity
+  /// of the equations is checked at both ends of each segment, with
+  /// margins (plant.hpp). A 1 ms tick is two segments.
+  double fast_segment = 500.0e-6;
 };
 
 /// Why a configuration is unusable, in words; empty when it is fine.
@@ -168,6 +192,7 @@ std::string validate(const PlantConfig<N>& c) {
     why << "surface: normal and offset must be finite, stiffness and damping >= 0; ";
   if (!c.external_torque.allFinite()) why << "external torque must be finite; ";
   if (!positive(c.max_substep)) why << "max_substep must be > 0; ";
+  if (!positive(c.fast_segment)) why << "fast_segment must be > 0; ";
   if (!(c.sensors.tension_full_scale > 0.0)) why << "tension_full_scale must be > 0; ";
   std::string s = why.str();
   if (s.size() >= 2) s.resize(s.size() - 2);
