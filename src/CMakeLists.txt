@@ -12,6 +12,7 @@ add_library(tendon_experiments STATIC
   experiments.cpp
   faults.cpp
   finger_file.cpp
+  latency.cpp
   shapes.cpp)
 # The fixed-size work, one source per N = 1..6 (kMaxJoints), generated:
 # shapes_<N>.cpp (map, tda, tda-grid, gain design) and experiments_<N>.cpp
@@ -42,6 +43,10 @@ configure_file(experiment_joints.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/experiment_j
 file(READ ${PROJECT_SOURCE_DIR}/fingers/r2-index.json TENDON_R2_FINGER_JSON)
 configure_file(finger_r2_index.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/finger_r2_index.hpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fingers/r2-index.json)
+# The late-tick scenarios' built-in latency: cyclictest on the development machine.
+file(READ ${PROJECT_SOURCE_DIR}/data/latency/cyclictest-1khz.hist TENDON_LATENCY_HIST)
+configure_file(latency_cyclictest.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/latency_cyclictest.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/latency/cyclictest-1khz.hist)
 target_include_directories(tendon_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(tendon_experiments PUBLIC tendon::sim PRIVATE nlohmann_json::nlohmann_json tendon_warnings)
 

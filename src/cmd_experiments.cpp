@@ -187,7 +187,16 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
                         sg == 0 ? "out " : "back", run.report.joints[j].c_str(), fmt(m.settling_time).c_str(),
                         fmt(m.analytic_settling_time).c_str(), m.wrong_way_deg, m.overshoot_deg);
           }
-        if (a->s.realtime) std::cout << "  timing: " << to_json(run.report)["timing"].dump() << "\n";
+        if (a->s.realtime) {
+          const tendon::sim::LatenessStats& ls = run.report.timing;
+          std::printf(
+              "  wall clock: %lld ticks; wake-up lateness p50 %.0f us, p99 %.0f us, p99.9 %.0f us, max %.0f us; "
+              "%lld overruns, %lld periods skipped; the tick itself p50 %.1f us, max %.0f us; SCHED_FIFO %s, "
+              "mlockall %s\n",
+              static_cast<long long>(ls.ticks), ls.p50 * 1e6, ls.p99 * 1e6, ls.p999 * 1e6, ls.max * 1e6,
+              static_cast<long long>(ls.overruns), static_cast<long long>(ls.skipped), ls.tick_p50 * 1e6,
+              ls.tick_max * 1e6, ls.fifo ? "granted" : "refused", ls.locked ? "granted" : "refused");
+        }
       }
       exit_code = 0;
     });

@@ -17,6 +17,7 @@ void add_faults_command(CLI::App& app, int& exit_code) {
     std::vector<std::string> only;
     std::string finger = "r2-index";
     std::string csv_dir;
+    std::string latency_file;
     bool json = false;
     FaultSettings st;
   };
@@ -38,6 +39,19 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--step-back", a->st.step_back, "When the reference returns to zero [s]")->capture_default_str();
   cmd->add_option("--duration", a->st.duration, "Run length [s]")->capture_default_str();
+  cmd->add_option("--stall-at", a->st.stall_at,
+                  "When the tick that stalls is due, for stall_5ms, stall_20ms and stall_100ms [s] (default: the "
+                  "tick after the reference steps back, when the command changes most)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--watchdog", a->st.watchdog,
+                  "The drive's watchdog: a drive with no new command for this long holds its actuator until the "
+                  "next one [s] (0: off, the plant runs on with the last command however late the loop is)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--latency", a->latency_file,
+                  "The jitter scenario's wake-up latency: a histogram as cyclictest --histfile writes it "
+                  "('latency_us count' per line; default: the one measured on the development machine, "
+                  "data/latency/cyclictest-1khz.hist)");
   cmd->add_option("--gain-rule", a->st.rule,
                   "How the gains follow from --pole (as for step): fastest-pole, tension-gain or every-joint-pole")
       ->transform(CLI::CheckedTransformer(gain_rules()))
@@ -71,6 +85,9 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       f.lock_pole = a->st.lock_pole;
       f.floor = a->st.floor;
       f.plant = a->st.plant;
+      f.stall_at = a->st.stall_at;
+      f.watchdog = a->st.watchdog;
+      if (!a->latency_file.empty()) f.latency = load_latency_histogram(a->latency_file);
       a->st = f;
     }
     const FaultSettings& st = a->st;

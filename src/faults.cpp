@@ -19,7 +19,8 @@ FaultSettings fault_settings(const FingerSpec& finger) {
 std::vector<std::string> fault_scenario_names() {
   return {"baseline",      "tension_noise",       "tension_bias",       "tension_dropout", "tension_stuck",
           "angle_dropout", "tension_dropout_two", "voltage_saturation", "impact_light",    "impact",
-          "stiff_tendon",  "weak_actuator",       "hard_surface"};
+          "stiff_tendon",  "weak_actuator",       "hard_surface",       "jitter",          "stall_5ms",
+          "stall_20ms",    "stall_100ms",         "stall_1000ms"};
 }
 
 std::vector<FaultRun> run_fault_runs(const std::vector<std::string>& names, const FaultSettings& s, bool keep_rows) {

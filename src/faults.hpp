@@ -15,6 +15,7 @@
 
 #include "analysis.hpp"
 #include "finger_file.hpp"
+#include "latency.hpp"
 
 namespace tendon_cli {
 
@@ -37,7 +38,11 @@ struct FaultSettings {
   double lock_pole = 100.0;  // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
   bool floor = true;         // the tension floor's margin (tendon::FloorSettings); false: the law as written
   tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // --plant native | reference
-  bool baseline = true;  // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
+  bool baseline = true;           // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
+  LatencyHistogram latency;       // the jitter scenario's wake-up latency; empty: builtin_latency()
+  std::uint64_t timing_seed = 1;  // the jitter scenario's draws
+  double stall_at = -1;           // when the stalls begin [s]; negative: the tick after step_back
+  double watchdog = 0.05;         // the drive's watchdog: no command for this long holds the actuators [s]; 0: off
 };
 
 /// The defaults of FaultSettings for `finger`: its step target and limits.
@@ -80,10 +85,13 @@ struct FaultResult {
   std::int64_t plant_saturated_ticks = 0;  // ticks with a command beyond the plant's rated voltage
   bool recovered = false;
   double recovery_s = -1;
-  double max_deviation_deg = 0;     // largest |q - q_baseline| of any joint: the fault's effect on the motion [deg]
-  double final_error_deg = 0;       // largest |q - q_d| at the end [deg]
-  double slack_after_fault_ms = 0;  // the part of slack_ms after the fault window ended
-  double surface_force_max = 0;     // largest surface reaction [N]
+  double max_deviation_deg = 0;  // largest |q - q_baseline| of any joint: the fault's effect on the motion [deg]
+  double final_error_deg = 0;    // largest |q - q_d| at the end [deg]
+  double slack_after_fault_ms = 0;
+  std::int64_t watchdog_trips = 0;  // times the drive's watchdog held the actuators (late ticks)
+  double max_interval_ms =
+      0;  // longest time between two controller ticks [ms]  // the part of slack_ms after the fault window ended
+  double surface_force_max = 0;  // largest surface reaction [N]
 };
 
 struct FaultRun {

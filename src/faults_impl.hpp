@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <sstream>
 
@@ -25,6 +26,7 @@ enum class Window {
   whole_run,  // a permanent fault, set up before the run
   transient,  // set at fault_start, cleared at fault_end
   impact,     // set at fault_start, cleared kImpactDuration later
+  stall,      // the tick after the reference steps back wakes Scenario::stall late
 };
 
 constexpr double kImpactDuration = 0.02;  // [s]
@@ -51,6 +53,9 @@ struct Scenario {
   std::function<void(SetupT<N>&)> configure;          // changes the plant before the run (permanent faults)
   std::function<void(tendon::sim::Plant<N>&)> set;    // sets the fault at fault_start (transient faults)
   std::function<void(tendon::sim::Plant<N>&)> clear;  // clears it at fault_end
+  std::function<std::int64_t(std::int64_t)> lateness =
+      {};            // [ns] of the tick due at deadline d (tendon::sim::LateTicks)
+  double stall = 0;  // Window::stall's length [s]
 };
 
 inline std::string num(double v) {
@@ -93,7 +98,8 @@ Plan plan_of(const FaultSettings& st, const SetupT<N>& s) {
 }
 
 template <int N>
-std::vector<Scenario<N>> scenarios(const Plan& p, const FingerSpec& f, const SetupT<N>& s) {
+std::vector<Scenario<N>> scenarios(const Plan& p, const FaultSettings& st, const SetupT<N>& s) {
+  const FingerSpec& f = st.finger;
   using Plant = tendon::sim::Plant<N>;
   using tendon::sim::SensorChannel;
   using tendon::sim::SensorFault;
@@ -184,6 +190,30 @@ std::vector<Scenario<N>> scenarios(const Plan& p, const FingerSpec& f, const Set
                  c.plant.surface.offset = o;
                },
                nothing, nothing});
+  // Late ticks: the plant runs on with the last command while the loop is
+  // late, and the controller is told the measured interval.
+  const LatencyHistogram* hist = st.latency.total() > 0 ? &st.latency : &builtin_latency();
+  char jitter[200];
+  std::snprintf(jitter, sizeof jitter,
+                "every tick wakes late by a draw from %s (p50 %.0f us, p99 %.0f us, max %.1f ms)", hist->source.c_str(),
+                1e-3 * static_cast<double>(hist->quantile(0.5)), 1e-3 * static_cast<double>(hist->quantile(0.99)),
+                1e-6 * static_cast<double>(hist->quantile(1.0)));
+  v.push_back(
+      {"jitter", jitter, Window::whole_run, none, nothing, nothing, [hist, seed = st.timing_seed](std::int64_t d) {
+         return hist->draw(uniform_of(seed, static_cast<std::uint64_t>(d)));
+       }});
+  const double stall_at = st.stall_at >= 0.0 ? st.stall_at : st.step_back + 1e-3;
+  const auto due = static_cast<std::int64_t>(stall_at / 1e-3 + 0.5);
+  for (int ms : {5, 20, 100, 1000}) {
+    v.push_back({"stall_" + std::to_string(ms) + "ms",
+                 st.stall_at >= 0.0 ? "the tick due at " + num(stall_at) + " s wakes " + std::to_string(ms) +
+                                          " ms late: the plant runs on the last command"
+                                    : "the tick after the reference steps back wakes " + std::to_string(ms) +
+                                          " ms late: the plant runs on the step's first command",
+                 Window::stall, none, nothing, nothing,
+                 [due, ns = std::int64_t{ms} * 1000000](std::int64_t d) { return d == due ? ns : std::int64_t{0}; },
+                 1e-3 * ms});
+  }
   return v;
 }
 
@@ -201,7 +231,7 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
   const double dt = 1e-3;
   const auto ticks = static_cast<std::int64_t>(st.duration / dt + 0.5);
   const auto k_on = static_cast<std::int64_t>(st.fault_start / dt + 0.5);
-  const bool transient = sc.window != Window::whole_run;
+  const bool transient = sc.window != Window::whole_run && sc.window != Window::stall;
   const double window = sc.window == Window::impact ? kImpactDuration : st.fault_end - st.fault_start;
   const auto k_off = k_on + static_cast<std::int64_t>(window / dt + 0.5);
   const auto k_back = static_cast<std::int64_t>(st.step_back / dt + 0.5);
@@ -212,6 +242,16 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
   r.description = sc.description;
   r.fault_start = transient ? st.fault_start : 0.0;
   r.fault_end = transient ? static_cast<double>(k_off) * dt : st.duration;
+  if (sc.window == Window::stall) {
+    r.fault_start = st.stall_at >= 0.0 ? static_cast<double>(static_cast<std::int64_t>(st.stall_at / dt + 0.5)) * dt
+                                       : static_cast<double>(k_back + 1) * dt;
+    r.fault_end = r.fault_start + sc.stall;
+  }
+  const auto k_stall_on = static_cast<std::int64_t>(r.fault_start / dt + 0.5);
+  const auto k_stall_off = static_cast<std::int64_t>(r.fault_end / dt + 0.5);
+  tendon::sim::LateTicks<tendon::sim::Plant<N>, Controller> clock(1.0 / dt, sc.lateness);
+  clock.set_watchdog(static_cast<std::int64_t>(std::llround(st.watchdog * 1e9)));
+  tendon::ControlStatus status = tendon::ControlStatus::ok;
   out.rows.reserve(static_cast<std::size_t>(ticks));
 
   typename Controller::Input in;
@@ -228,7 +268,7 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     if (transient && k == k_on) sc.set(plant);
     if (transient && k == k_off) sc.clear(plant);
     ref.q_d = k < k_back ? target : JointVector::Zero();
-    const tendon::ControlStatus status = tendon::sim::tick(plant, controller, in, ref, o, dt);
+    clock.advance(plant, controller, in, ref, o, (k + 1) * clock.period_ns(), status);
     FaultRow row;
     row.t = static_cast<double>(k + 1) * dt;
     row.q = plant.state().q;
@@ -239,7 +279,9 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     row.u = o.u;
     row.surface_force = plant.state().surface_force;
     row.status = status;
-    row.fault_active = transient ? (k >= k_on && k < k_off) : true;
+    row.fault_active = sc.window == Window::stall ? (k >= k_stall_on && k < k_stall_off)
+                       : transient                ? (k >= k_on && k < k_off)
+                                                  : true;
 
     r.tension_min = std::min(r.tension_min, row.f.minCoeff());
     r.tension_max = std::max(r.tension_max, row.f.maxCoeff());
@@ -258,10 +300,12 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     out.rows.push_back(std::move(row));
   }
   r.slack_ms = static_cast<double>(slack_ticks) * dt * 1e3;
+  r.watchdog_trips = clock.watchdog_trips();
+  r.max_interval_ms = static_cast<double>(clock.max_interval_ns()) * 1e-6;
 
   // Recovery: the last tick outside the band, judged from fault_end.
   const double band = st.band * st.target.cwiseAbs().maxCoeff();
-  const double judge_from = st.fault_end;
+  const double judge_from = sc.window == Window::stall ? std::max(st.fault_end, r.fault_end) : st.fault_end;
   double last_outside = judge_from;
   for (std::size_t k = 0; k < out.rows.size(); ++k) {
     const FaultRow& row = out.rows[k];
@@ -287,7 +331,7 @@ std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, co
   setup.joint_config.safety.slack_guard_gain = st.slack_guard;
   setup.joint_config.safety.lock_gain = setup.joint_config.gains.kd * st.lock_pole;
   const Plan plan = plan_of<N>(st, setup);
-  const std::vector<Scenario<N>> all = scenarios<N>(plan, st.finger, setup);
+  const std::vector<Scenario<N>> all = scenarios<N>(plan, st, setup);
   std::vector<const Scenario<N>*> picked;
   for (const std::string& name : names) {
     const auto it = std::find_if(all.begin(), all.end(), [&](const Scenario<N>& s) { return s.name == name; });

@@ -49,6 +49,7 @@ nlohmann::json timing_json(const StepReport& r) {
           {"skipped", ls.skipped},
           {"lateness_p50_us", ls.p50 * 1e6},
           {"lateness_p99_us", ls.p99 * 1e6},
+          {"lateness_p999_us", ls.p999 * 1e6},
           {"lateness_max_us", ls.max * 1e6},
           {"tick_p50_us", ls.tick_p50 * 1e6},
           {"tick_max_us", ls.tick_max * 1e6},
@@ -147,6 +148,8 @@ nlohmann::json to_json(const FaultResult& r) {
           {"max_deviation_deg", r.max_deviation_deg},
           {"final_error_deg", r.final_error_deg},
           {"slack_after_fault_ms", r.slack_after_fault_ms},
+          {"watchdog_trips", r.watchdog_trips},
+          {"max_interval_ms", r.max_interval_ms},
           {"surface_force_max", r.surface_force_max}};
 }
 
@@ -167,6 +170,9 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"lock_pole", s.lock_pole},
           {"tension_floor", s.floor},
           {"plant", tendon::sim::to_string(s.plant)},
+          {"watchdog", s.watchdog},
+          {"latency", s.latency.total() > 0 ? s.latency.source : builtin_latency().source},
+          {"timing_seed", s.timing_seed},
           {"slack_threshold", s.f_min / 2},
           {"recovery_band_deg", s.band * s.target.cwiseAbs().maxCoeff() / kDeg},
           {"settle_hold", s.settle_hold},

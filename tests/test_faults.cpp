@@ -218,6 +218,142 @@ TEST(FastPlant, GivesTheReferencesSlackIntervals) {
   }
 }
 
+// ------------------------------------------------------------- late ticks
+
+// A recording wrapper around the joint-space controller: every tick's
+// measured interval, as LateTicks passed it.
+struct Recording {
+  using Inner = tendon::JointSpaceController<3, double>;
+  using Input = Inner::Input;
+  using Output = Inner::Output;
+  using Reference = Inner::Reference;
+  using Scalar = double;
+  Inner inner;
+  std::vector<double> intervals;
+  tendon::ControlStatus update(const Input& in, const Reference& ref, Output& out) {
+    intervals.push_back(in.interval);
+    return inner.update(in, ref, out);
+  }
+};
+
+struct LoopRig {
+  tendon_cli::Setup setup = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  tendon::sim::Plant<3> plant{setup.plant};
+  Recording ctl{*Recording::Inner::create(setup.tda, setup.joint_config), {}};
+  Recording::Input in;
+  Recording::Output out;
+  Recording::Reference ref;
+  LoopRig() {
+    tendon_cli::preload(plant, setup);
+    ref.q_d << 0.0, 0.785, 1.571;
+  }
+};
+
+// With no lateness, LateTicks is run_simulated: the same ticks, the plant
+// stepped by exactly one period, bit for bit.
+TEST(LateTicks, OnTimeTheyRepeatTheSimulatedLoopBitForBit) {
+  LoopRig a, b;
+  tendon::sim::LoopConfig lc;
+  lc.duration = 0.5;
+  tendon::sim::run_simulated(
+      a.plant, a.ctl, lc, [&](std::int64_t, double) { return a.ref; },
+      [](std::int64_t, double, const auto&, const auto&, const auto&, tendon::ControlStatus) {});
+  tendon::sim::LateTicks<tendon::sim::Plant<3>, Recording> clock(1000.0, nullptr);
+  tendon::ControlStatus status{};
+  for (std::int64_t k = 0; k < 500; ++k) clock.advance(b.plant, b.ctl, b.in, b.ref, b.out, (k + 1) * 1000000, status);
+  EXPECT_EQ(clock.ticks(), 500);
+  EXPECT_EQ(clock.skipped(), 0);
+  EXPECT_EQ(a.plant.state().q, b.plant.state().q);
+  EXPECT_EQ(a.plant.state().tension, b.plant.state().tension);
+  EXPECT_EQ(a.plant.state().time, b.plant.state().time);
+  for (std::size_t k = 1; k < b.ctl.intervals.size(); ++k) ASSERT_EQ(b.ctl.intervals[k], 1e-3) << k;
+}
+
+// Late ticks: the controller is told the time since the previous tick; a
+// tick that wakes past the next deadline skips it; the plant's clock is
+// the loop's.
+TEST(LateTicks, TheControllerIsToldTheMeasuredIntervalAndMissedDeadlinesAreSkipped) {
+  LoopRig rig;
+  // Deadline 3: 300 us late; deadline 10: 2.5 ms late (past deadlines 11
+  // and 12, so the next tick is due at 13).
+  auto lateness = [](std::int64_t d) -> std::int64_t { return d == 3 ? 300000 : d == 10 ? 2500000 : 0; };
+  tendon::sim::LateTicks<tendon::sim::Plant<3>, Recording> clock(1000.0, lateness);
+  tendon::ControlStatus status{};
+  for (std::int64_t k = 0; k < 20; ++k)
+    clock.advance(rig.plant, rig.ctl, rig.in, rig.ref, rig.out, (k + 1) * 1000000, status);
+  const std::vector<double> want = {0,    1e-3,   1e-3,   1.3e-3, 0.7e-3, 1e-3, 1e-3, 1e-3, 1e-3,
+                                    1e-3, 3.5e-3, 0.5e-3, 1e-3,   1e-3,   1e-3, 1e-3, 1e-3, 1e-3};
+  ASSERT_EQ(rig.ctl.intervals.size(), want.size());
+  for (std::size_t k = 0; k < want.size(); ++k) EXPECT_NEAR(rig.ctl.intervals[k], want[k], 1e-12) << "tick " << k;
+  EXPECT_EQ(clock.skipped(), 2);
+  EXPECT_EQ(clock.max_lateness_ns(), 2500000);
+  EXPECT_EQ(clock.max_interval_ns(), 3500000);
+  EXPECT_NEAR(rig.plant.state().time, 0.020, 1e-12);
+}
+
+// The drive's watchdog: a stall longer than the timeout holds every
+// actuator from last tick + timeout until the next tick, which lets go.
+TEST(LateTicks, TheWatchdogHoldsTheActuatorsThroughAStallAndLetsGoOnTheNextCommand) {
+  LoopRig rig;
+  auto lateness = [](std::int64_t d) -> std::int64_t { return d == 100 ? 100000000 : 0; };  // 100 ms
+  tendon::sim::LateTicks<tendon::sim::Plant<3>, Recording> clock(1000.0, lateness);
+  clock.set_watchdog(50000000);  // 50 ms
+  tendon::ControlStatus status{};
+  Eigen::Vector4d x_trip = Eigen::Vector4d::Zero();
+  for (std::int64_t k = 0; k < 300; ++k) {
+    clock.advance(rig.plant, rig.ctl, rig.in, rig.ref, rig.out, (k + 1) * 1000000, status);
+    // Ticks at 99 ms and then at 200 ms (the one due at 100 ms, 100 ms
+    // late); held from 99 + 50 ms until that tick.
+    const bool stalled = k >= 100 && k < 200;
+    const bool held = k >= 149 && k < 200;
+    SCOPED_TRACE(k);
+    ASSERT_EQ(clock.watchdog_holding(), held);
+    for (bool h : rig.plant.hold()) ASSERT_EQ(h, held);
+    if (k == 149) x_trip = rig.plant.state().x;
+    if (held) {
+      ASSERT_EQ(rig.plant.state().x, x_trip) << "held actuators do not move";
+    }
+    if (!stalled) {
+      ASSERT_EQ(rig.ctl.intervals.size(), static_cast<std::size_t>(k < 100 ? k + 1 : k - 99));
+    }
+  }
+  EXPECT_EQ(clock.watchdog_trips(), 1);
+  EXPECT_EQ(clock.max_interval_ns(), 101000000);
+  EXPECT_EQ(clock.skipped(), 100);
+}
+
+// What the late-tick scenarios promise beyond FaultScenario.KeepsItsPromises
+// (which holds every scenario, jitter and the stalls among them, to no slack
+// and no request outside the limits): under jitter the controller saw the
+// intervals the histogram gives; a stall shorter than the watchdog's 50 ms
+// runs on the last command; a longer one trips it once. Where a held
+// command would overload the tendons (a 1 s stall 50 ms into the step),
+// the watchdog keeps them within [f_min, f_max]; without it they go slack
+// and pass f_max.
+TEST(LateTicks, StallsRunOnTheLastCommandUntilTheWatchdogHolds) {
+  FaultSettings st;
+  st.baseline = false;
+  const auto runs = tendon_cli::run_fault_runs({"jitter", "stall_20ms", "stall_100ms"}, st, false);
+  EXPECT_GT(runs[0].result.max_interval_ms, 2.0) << "the built-in histogram reaches 13.6 ms";
+  EXPECT_EQ(runs[0].result.watchdog_trips, 0);
+  EXPECT_NEAR(runs[1].result.max_interval_ms, 21.0, 1e-9);
+  EXPECT_EQ(runs[1].result.watchdog_trips, 0);
+  EXPECT_NEAR(runs[2].result.max_interval_ms, 101.0, 1e-9);
+  EXPECT_EQ(runs[2].result.watchdog_trips, 1);
+
+  st.stall_at = 0.05;
+  const FaultRun held = tendon_cli::run_fault_scenario("stall_1000ms", st);
+  EXPECT_EQ(held.result.watchdog_trips, 1);
+  EXPECT_EQ(held.result.slack_ms, 0);
+  EXPECT_LE(held.result.tension_max, st.f_max);
+  EXPECT_GE(held.result.tension_min, st.f_min);
+  st.watchdog = 0;
+  const FaultRun ran_on = tendon_cli::run_fault_scenario("stall_1000ms", st);
+  EXPECT_EQ(ran_on.result.watchdog_trips, 0);
+  EXPECT_GT(ran_on.result.slack_ms, 100);
+  EXPECT_GT(ran_on.result.tension_max, st.f_max);
+}
+
 // With two load cells lost the tension loop cannot run; releasing the
 // actuators lets the preload back-drive them and the tendons go slack,
 // locking them keeps the tensions.

@@ -12,7 +12,10 @@
 #include <sys/prctl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <functional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -67,6 +70,106 @@ std::int64_t run_simulated(Plant& plant, Controller& controller, const LoopConfi
   return ticks;
 }
 
+/// Ticks in simulated time that wake late, as a loop on a desktop kernel
+/// does. Each period has a deadline d * period; the tick due there wakes
+/// lateness(d) after it (0: on time). Between ticks the plant runs on with
+/// the last command; a tick tells the controller the measured time since
+/// the one before (ControllerInput::interval). A tick that wakes past later
+/// deadlines skips them, as run_wall_clock() does: the next tick is due at
+/// the first deadline after it woke. Time counts in whole nanoseconds, so
+/// on-time ticks step the plant by exactly one period and a run with no
+/// lateness repeats run_simulated() bit for bit.
+///
+/// The drive's watchdog (set_watchdog): a drive that has had no new
+/// command for `timeout` holds every actuator where it is (Plant::set_hold,
+/// as a brake or the drive's own position hold would) until the next
+/// command comes, which releases them. Off (0) unless set.
+template <class Plant, class Controller>
+class LateTicks {
+ public:
+  using Input = typename Controller::Input;
+  using Output = typename Controller::Output;
+  using Reference = typename Controller::Reference;
+  using Command = Eigen::Matrix<double, Plant::kTendons, 1>;
+  /// lateness(d) [ns] of the tick due at deadline d (negative counts as 0).
+  using Lateness = std::function<std::int64_t(std::int64_t)>;
+
+  LateTicks(double rate_hz, Lateness lateness)
+      : period_(static_cast<std::int64_t>(std::llround(1e9 / rate_hz))), lateness_(std::move(lateness)) {}
+
+  /// Runs every tick due before `until` [ns since the start] with reference
+  /// `ref` and steps the plant to `until`. Returns the number of ticks run;
+  /// `status` is the last tick's. Allocation-free if the plant step, the
+  /// controller and lateness() are.
+  int advance(Plant& plant, Controller& controller, Input& in, const Reference& ref, Output& out, std::int64_t until,
+              ControlStatus& status) {
+    int ran = 0;
+    while (next_ < until) {
+      if (next_ > now_) run_plant(plant, next_);
+      if (holding_) {  // a command again: the drive lets go
+        plant.set_hold(saved_hold_);
+        holding_ = false;
+      }
+      read_sensors(plant.sensors(), in);
+      using Scalar = typename Controller::Scalar;
+      in.interval = ticks_ == 0 ? Scalar(0) : static_cast<Scalar>(static_cast<double>(now_ - last_) / 1e9);
+      status = controller.update(in, ref, out);
+      command_ = out.u.template cast<double>();
+      const std::int64_t late = now_ - deadline_ * period_;
+      if (late > max_lateness_) max_lateness_ = late;
+      if (ticks_ > 0 && now_ - last_ > max_interval_) max_interval_ = now_ - last_;
+      last_ = now_;
+      ++ticks_;
+      ++ran;
+      const std::int64_t d = now_ / period_ + 1;  // the first deadline after now
+      skipped_ += d - deadline_ - 1;
+      deadline_ = d;
+      const std::int64_t l = lateness_ ? lateness_(d) : 0;
+      next_ = d * period_ + (l > 0 ? l : 0);
+    }
+    if (until > now_) run_plant(plant, until);
+    return ran;
+  }
+
+  /// The drive's watchdog timeout [ns]; 0 turns it off.
+  void set_watchdog(std::int64_t timeout_ns) noexcept { watchdog_ = timeout_ns > 0 ? timeout_ns : 0; }
+
+  std::int64_t period_ns() const noexcept { return period_; }
+  std::int64_t watchdog_trips() const noexcept { return trips_; }  ///< times the watchdog held the actuators
+  bool watchdog_holding() const noexcept { return holding_; }
+  std::int64_t now_ns() const noexcept { return now_; }
+  std::int64_t ticks() const noexcept { return ticks_; }                   ///< ticks run
+  std::int64_t skipped() const noexcept { return skipped_; }               ///< deadlines passed without a tick
+  std::int64_t max_lateness_ns() const noexcept { return max_lateness_; }  ///< after the deadline
+  std::int64_t max_interval_ns() const noexcept { return max_interval_; }  ///< between two ticks
+
+ private:
+  void run_plant(Plant& plant, std::int64_t to) {
+    if (watchdog_ > 0 && ticks_ > 0 && !holding_ && to > last_ + watchdog_) {
+      const std::int64_t trip = last_ + watchdog_;
+      if (trip > now_) {
+        plant.step(command_, static_cast<double>(trip - now_) / 1e9);
+        now_ = trip;
+      }
+      saved_hold_ = plant.hold();
+      plant.set_hold(true);
+      holding_ = true;
+      ++trips_;
+    }
+    if (to > now_) plant.step(command_, static_cast<double>(to - now_) / 1e9);
+    now_ = to;
+  }
+
+  std::int64_t period_;
+  Lateness lateness_;
+  Command command_ = Command::Zero();
+  std::int64_t now_ = 0, next_ = 0, last_ = 0, deadline_ = 0;
+  std::int64_t ticks_ = 0, skipped_ = 0, max_lateness_ = 0, max_interval_ = 0;
+  std::int64_t watchdog_ = 0, trips_ = 0;
+  bool holding_ = false;
+  typename Plant::HoldMask saved_hold_{};
+};
+
 /// Period lateness statistics of a wall-clock run.
 struct LatenessStats {
   std::int64_t ticks = 0;     ///< ticks run
@@ -74,6 +177,7 @@ struct LatenessStats {
   std::int64_t skipped = 0;   ///< periods dropped to catch up
   double p50 = 0.0;           ///< median wake-up lateness [s]
   double p99 = 0.0;           ///< 99th percentile lateness [s]
+  double p999 = 0.0;          ///< 99.9th percentile lateness [s]
   double max = 0.0;           ///< largest lateness [s]
   double tick_p50 = 0.0;      ///< median duration of the tick itself [s]
   double tick_max = 0.0;      ///< longest tick [s]
@@ -101,7 +205,13 @@ inline double quantile(std::vector<double>& v, double q) {
 
 /// Runs ticks on the wall clock at cfg.rate_hz, sleeping to absolute
 /// deadlines (next += period). A tick that ends past the next deadline is
-/// an overrun; the periods it missed are skipped, not run in a burst.
+/// an overrun; the periods it missed are skipped, not run in a burst. The
+/// plant runs on with each command for the time until the next tick really
+/// woke (one period when on time, longer when late), and the controller is
+/// told that interval (ControllerInput::interval). The plant is stepped
+/// when the next tick wakes, so log(k, t, ...) sees it at time t + period,
+/// as the tick after k found it, and reference(k, t) gets the tick's wake
+/// time t on the plant's clock.
 /// log(k, t, plant, in, out, status) is called as by run_simulated, outside
 /// the timed part of the tick. Tries SCHED_FIFO and mlockall when
 /// try_realtime is set and carries on without them if refused. Timer slack
