@@ -64,7 +64,8 @@ LatencyHistogram load_latency_histogram(const std::string& path) {
 }
 
 const LatencyHistogram& builtin_latency() {
-  static const LatencyHistogram h = parse_latency_histogram(kBuiltinLatencyHistogram, "built-in (data/latency/cyclictest-1khz.hist)");
+  static const LatencyHistogram h =
+      parse_latency_histogram(kBuiltinLatencyHistogram, "built-in (data/latency/cyclictest-1khz.hist)");
   return h;
 }
 

@@ -13,8 +13,8 @@
 namespace tendon_cli {
 
 struct LatencyHistogram {
-  std::string source;                   // where it came from (a file name, or "built-in")
-  std::vector<std::int64_t> latency_ns;  // the bins' latencies, increasing [ns]
+  std::string source;                     // where it came from (a file name, or "built-in")
+  std::vector<std::int64_t> latency_ns;   // the bins' latencies, increasing [ns]
   std::vector<std::uint64_t> cumulative;  // samples at or below each bin
   std::uint64_t total() const { return cumulative.empty() ? 0 : cumulative.back(); }
   /// The latency at quantile p in [0, 1] [ns].
