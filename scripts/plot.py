@@ -2,6 +2,7 @@
 # script to /usr/bin/python3 on stdin; it can also be run by hand:
 #   /usr/bin/python3 scripts/plot.py compare out/step_joint.csv out/step_tendon.csv out [JOINT,NAMES FINGER]
 #   /usr/bin/python3 scripts/plot.py torque-ramp out/torque_ramp.csv out 4.4 36 [JOINT FINGER NAME...]
+#   /usr/bin/python3 scripts/plot.py campaign out/campaign/runs.csv out/campaign 8.9 TITLE
 import csv
 import math
 import sys
@@ -84,6 +85,31 @@ def torque_ramp(path, outdir, f_min, f_max, joint=1, finger="r2-index", joints=N
     fig.savefig(outdir + "/torque_ramp.png", dpi=120)
 
 
+def campaign(path, outdir, f_min, title):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    d = {k: [float(r[k]) for r in rows] for k in ("lowest_tension", "tracking_rms_deg")}
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    low = d["lowest_tension"]
+    a1.hist(low, bins=60, color="tab:blue")
+    if f_min > 0:
+        a1.axvline(f_min, color="k", linestyle=":", label="f_min")
+        a1.axvline(f_min / 2, color="tab:red", linestyle="--", label="slack (f_min / 2)")
+        a1.legend(fontsize=8)
+    a1.set_xlabel("lowest true tension of the run [N]")
+    a1.set_ylabel("runs")
+    a1.set_yscale("log")
+    a1.grid(True, alpha=0.3)
+    a2.hist(d["tracking_rms_deg"], bins=60, color="tab:green")
+    a2.set_xlabel("rms tracking error of the run [deg]")
+    a2.set_ylabel("runs")
+    a2.set_yscale("log")
+    a2.grid(True, alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(outdir + "/campaign.png", dpi=120)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "compare":
         compare(sys.argv[2], sys.argv[3], sys.argv[4], *sys.argv[5:7])
@@ -91,5 +117,7 @@ if __name__ == "__main__":
         extra = sys.argv[6:]
         torque_ramp(sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5]),
                     int(extra[0]) if extra else 1, extra[1] if len(extra) > 1 else "r2-index", extra[2:] or None)
+    elif sys.argv[1] == "campaign":
+        campaign(sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5])
     else:
         sys.exit("unknown plot " + sys.argv[1])

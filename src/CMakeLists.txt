@@ -6,6 +6,7 @@
 # nlohmann_json (finger files are JSON), not CLI11.
 find_package(nlohmann_json 3 REQUIRED)
 add_library(tendon_experiments STATIC
+  campaign.cpp
   common.cpp
   csv.cpp
   analysis.cpp
@@ -48,7 +49,8 @@ file(READ ${PROJECT_SOURCE_DIR}/data/latency/cyclictest-1khz.hist TENDON_LATENCY
 configure_file(latency_cyclictest.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/latency_cyclictest.hpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/latency/cyclictest-1khz.hist)
 target_include_directories(tendon_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(tendon_experiments PUBLIC tendon::sim PRIVATE nlohmann_json::nlohmann_json tendon_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(tendon_experiments PUBLIC tendon::sim Threads::Threads PRIVATE nlohmann_json::nlohmann_json tendon_warnings)
 
 if(NOT TENDON_BUILD_TOOLS)
   return()
@@ -67,6 +69,7 @@ add_executable(tendon-sim
   cmd_tda.cpp
   cmd_tda_grid.cpp
   cmd_faults.cpp
+  cmd_campaign.cpp
   cmd_finger.cpp)
 
 # The plotting script travels inside the program (it is fed to python3 on

@@ -46,5 +46,6 @@ void add_plant_command(CLI::App& app, int& exit_code);
 void add_tda_command(CLI::App& app, int& exit_code);
 void add_tda_grid_command(CLI::App& app, int& exit_code);
 void add_faults_command(CLI::App& app, int& exit_code);
+void add_campaign_command(CLI::App& app, int& exit_code);
 void add_finger_commands(CLI::App& app, int& exit_code);
 }  // namespace tendon_cli

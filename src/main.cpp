@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   tendon_cli::add_tda_command(app, exit_code);
   tendon_cli::add_tda_grid_command(app, exit_code);
   tendon_cli::add_faults_command(app, exit_code);
+  tendon_cli::add_campaign_command(app, exit_code);
   tendon_cli::add_finger_commands(app, exit_code);
   try {
     app.parse(argc, argv);

@@ -759,7 +759,7 @@ class Plant {
 
   template <int Size>
   double imperfect(double truth, const SensorChannelConfig<Size>& c, int i) noexcept {
-    double v = truth + c.bias(i);
+    double v = c.gain(i) * truth + c.bias(i);
     if (c.noise_stddev(i) > 0.0) v += c.noise_stddev(i) * normal();
     return v;
   }

@@ -37,15 +37,16 @@ enum class PlantIntegrator {
 inline const char* to_string(PlantIntegrator i) noexcept { return i == PlantIntegrator::fast ? "native" : "reference"; }
 
 /// Imperfections of one group of sensors (one entry per channel). A
-/// reading is quantize(true + bias + noise), with noise Gaussian of the
-/// given standard deviation and quantize rounding to the nearest multiple
-/// of resolution (0: no rounding).
+/// reading is quantize(gain * true + bias + noise), with noise Gaussian of
+/// the given standard deviation and quantize rounding to the nearest
+/// multiple of resolution (0: no rounding).
 template <int Size>
 struct SensorChannelConfig {
   using Vector = Eigen::Matrix<double, Size, 1>;
   Vector noise_stddev = Vector::Zero();  ///< [unit of the channel]
   Vector bias = Vector::Zero();          ///< [unit of the channel]
   Vector resolution = Vector::Zero();    ///< quantisation step [unit]; 0 for none
+  Vector gain = Vector::Ones();          ///< scale error of the sensor (1: none)
 };
 
 /// The plant's sensors: tendon load cells, actuator encoders and joint

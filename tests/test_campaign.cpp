@@ -1,0 +1,145 @@
+// Monte-Carlo campaigns (campaign.hpp): slices merge into the summary of
+// the whole, a run replays bit for bit from its seed alone, the draws stay
+// inside their stated ranges, the CSV round-trips every field exactly, and
+// every run that slackens a tendon is classified by the oracle.
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "campaign.hpp"
+
+namespace {
+
+using tendon_cli::CampaignRow;
+using tendon_cli::CampaignSettings;
+
+CampaignSettings small() {
+  CampaignSettings s;
+  s.runs = 24;
+  s.seed = 11;
+  s.duration = 1.5;
+  s.jobs = 2;
+  return s;
+}
+
+// Every field but the wall-clock time.
+void expect_same(const CampaignRow& a, const CampaignRow& b) {
+  EXPECT_EQ(a.run, b.run);
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_EQ(a.fault, b.fault);
+  EXPECT_EQ(a.fault_at, b.fault_at);
+  EXPECT_EQ(a.stall_ms, b.stall_ms);
+  EXPECT_EQ(a.stiffness_error, b.stiffness_error);
+  EXPECT_EQ(a.radius_error, b.radius_error);
+  EXPECT_EQ(a.lowest_tension, b.lowest_tension);
+  EXPECT_EQ(a.highest_tension, b.highest_tension);
+  EXPECT_EQ(a.slack_ms, b.slack_ms);
+  EXPECT_EQ(a.slack_class, b.slack_class);
+  EXPECT_EQ(a.tracking_rms_deg, b.tracking_rms_deg);
+  EXPECT_EQ(a.final_error_deg, b.final_error_deg);
+  EXPECT_EQ(a.recovered, b.recovered);
+  EXPECT_EQ(a.requests_outside, b.requests_outside);
+  EXPECT_EQ(a.nonfinite_commands, b.nonfinite_commands);
+}
+
+const std::vector<CampaignRow>& whole() {
+  static const std::vector<CampaignRow> rows = tendon_cli::run_campaign(small());
+  return rows;
+}
+
+TEST(Campaign, SlicesMergeIntoTheSummaryOfTheWhole) {
+  std::vector<CampaignRow> merged;
+  for (int k = 1; k <= 3; ++k) {
+    CampaignSettings s = small();
+    s.shard = k;
+    s.shards = 3;
+    s.jobs = 1;
+    const auto part = tendon_cli::run_campaign(s);
+    for (const CampaignRow& r : part) EXPECT_EQ(r.run % 3, k - 1) << "slice " << k;
+    merged.insert(merged.end(), part.begin(), part.end());
+  }
+  ASSERT_EQ(merged.size(), whole().size());
+  std::sort(merged.begin(), merged.end(), [](const auto& a, const auto& b) { return a.run < b.run; });
+  for (std::size_t i = 0; i < merged.size(); ++i) expect_same(merged[i], whole()[i]);
+  const auto a = tendon_cli::summarize(merged), b = tendon_cli::summarize(whole());
+  EXPECT_EQ(a.runs, b.runs);
+  EXPECT_EQ(a.slack_runs, b.slack_runs);
+  EXPECT_EQ(a.lowest_tension, b.lowest_tension);
+  EXPECT_EQ(a.tracking_rms_p99, b.tracking_rms_p99);
+  EXPECT_EQ(a.recovered_fraction, b.recovered_fraction);
+  ASSERT_EQ(a.worst.size(), b.worst.size());
+  for (std::size_t i = 0; i < a.worst.size(); ++i) EXPECT_EQ(a.worst[i].seed, b.worst[i].seed);
+}
+
+TEST(Campaign, ARunReplaysFromItsSeedAlone) {
+  const CampaignRow& r = whole()[5];
+  const CampaignRow again = tendon_cli::run_campaign_seed(small(), r.run, r.seed);
+  expect_same(again, r);
+  EXPECT_EQ(r.seed, tendon_cli::campaign_run_seed(small().seed, 5));
+  EXPECT_NE(tendon_cli::campaign_run_seed(11, 5), tendon_cli::campaign_run_seed(12, 5));
+  EXPECT_NE(tendon_cli::campaign_run_seed(11, 5), tendon_cli::campaign_run_seed(11, 6));
+}
+
+TEST(Campaign, TheCsvRoundTripsEveryField) {
+  const std::string path = ::testing::TempDir() + "campaign_rows.csv";
+  tendon_cli::write_campaign_csv(whole(), path);
+  const auto back = tendon_cli::read_campaign_csv(path);
+  ASSERT_EQ(back.size(), whole().size());
+  for (std::size_t i = 0; i < back.size(); ++i) {
+    expect_same(back[i], whole()[i]);
+    EXPECT_EQ(back[i].wall_ms, whole()[i].wall_ms);
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Campaign, TheDrawsStayInsideTheirRanges) {
+  int faults = 0, stalls = 0;
+  for (const CampaignRow& r : whole()) {
+    EXPECT_LE(r.stiffness_error, 0.2);
+    EXPECT_LE(r.dc_gain_error, 0.26);  // G(0) scales by about, not exactly, the drawn factor
+    EXPECT_LE(r.radius_error, 0.05);
+    EXPECT_LE(r.load_cell_gain_error, 0.03);
+    EXPECT_LE(r.load_cell_offset, 0.3);
+    if (r.stall_ms > 0) {
+      ++stalls;
+      EXPECT_GE(r.stall_ms, 5.0);
+      EXPECT_LE(r.stall_ms, 200.0);
+    }
+    if (r.fault != "none") ++faults;
+    EXPECT_GE(r.moves, 1);
+    EXPECT_LE(r.moves, 3);
+  }
+  EXPECT_GT(faults, 0);
+  EXPECT_GT(stalls, 0);
+}
+
+// Whatever happens, the controller never sends a non-finite command nor
+// asks for a tension outside the limits, and every slack run is
+// classified; a heavy impact's slack is unavoidable (the oracle's full
+// voltage cannot prevent it, as ImpactSlack.TheHeavyImpactIsBeyondAnyCommand
+// shows for the fault scenario).
+TEST(Campaign, EverySlackRunIsClassified) {
+  CampaignSettings s = small();
+  s.runs = 60;
+  const auto rows = tendon_cli::run_campaign(s);
+  int impacts = 0;
+  for (const CampaignRow& r : rows) {
+    EXPECT_EQ(r.nonfinite_commands, 0) << r.seed;
+    EXPECT_EQ(r.requests_outside, 0) << r.seed;
+    if (r.slack_ms > 0) {
+      EXPECT_TRUE(r.slack_class == "unavoidable" || r.slack_class == "shortfall") << r.seed;
+      if (r.fault == "impact") {
+        ++impacts;
+        EXPECT_EQ(r.slack_class, "unavoidable") << r.seed;
+      }
+    } else {
+      EXPECT_EQ(r.slack_class, "") << r.seed;
+    }
+  }
+  EXPECT_GT(impacts, 0) << "no heavy impact slackened a tendon in this sample: choose another seed";
+}
+
+}  // namespace
