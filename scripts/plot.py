@@ -85,6 +85,30 @@ def torque_ramp(path, outdir, f_min, f_max, joint=1, finger="r2-index", joints=N
     fig.savefig(outdir + "/torque_ramp.png", dpi=120)
 
 
+def ramp_friction(path, outdir, wrap, finger):
+    d = read(path)
+    n = len([k for k in d if k.startswith("fd")])
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for i in range(n):
+        fd = d["fd%d" % i]
+        a1.plot(fd, [f - x for x, f in zip(fd, d["f%d" % i])], ".", markersize=1.5, label="tendon %d" % i)
+        a2.plot(fd, [f - x for x, f in zip(fd, d["ffinger%d" % i])], ".", markersize=1.5, label="tendon %d" % i)
+    top = max(max(d["fd%d" % i]) for i in range(n))
+    for ax, title in ((a1, "as the load cells read it (actuator side)"), (a2, "where it reaches the finger")):
+        ax.plot([0, top], [0, top * (math.exp(-wrap) - 1)], "k:", linewidth=0.8, label="f_d (e^-mu theta - 1)")
+        ax.plot([0, top], [0, top * (math.exp(wrap) - 1)], "k--", linewidth=0.8, label="f_d (e^mu theta - 1)")
+        ax.axhline(0, color="k", linewidth=0.5)
+        ax.set_xlabel("requested tension f_d [N]")
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+    a1.set_ylabel("tension - f_d [N]")
+    a2.legend(fontsize=8, markerscale=6)
+    fig.suptitle("%s: torque ramp (section 8.3) with sheath friction mu theta = %g: tension errors grow with tension"
+                 % (finger, wrap))
+    fig.tight_layout()
+    fig.savefig(outdir + "/torque_ramp_friction.png", dpi=120)
+
+
 def campaign(path, outdir, f_min, title):
     with open(path) as f:
         rows = list(csv.DictReader(f))
@@ -117,6 +141,8 @@ if __name__ == "__main__":
         extra = sys.argv[6:]
         torque_ramp(sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5]),
                     int(extra[0]) if extra else 1, extra[1] if len(extra) > 1 else "r2-index", extra[2:] or None)
+    elif sys.argv[1] == "ramp-friction":
+        ramp_friction(sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5])
     elif sys.argv[1] == "campaign":
         campaign(sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5])
     else:

@@ -123,7 +123,8 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
 namespace {
 const char* const kHeader =
     "run,seed,moves,largest_move_deg,stiffness_error,dc_gain_error,radius_error,load_cell_gain_error,"
-    "load_cell_offset,stall_ms,stall_at,fault,fault_at,nonfinite_commands,requests_outside,lowest_tension,"
+    "load_cell_offset,sheath_friction,stall_ms,stall_at,fault,fault_at,nonfinite_commands,requests_outside,lowest_"
+    "tension,"
     "highest_tension,slack_ms,slack_at,slack_tendon,slack_class,tracking_rms_deg,final_error_deg,recovered,"
     "watchdog_trips,max_interval_ms,wall_ms";
 }  // namespace
@@ -135,13 +136,13 @@ void write_campaign_csv(const std::vector<CampaignRow>& rows, const std::string&
   char b[1024];
   for (const CampaignRow& r : rows) {
     std::snprintf(b, sizeof b,
-                  "%" PRId64 ",%" PRIu64 ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s,%.17g,%" PRId64
+                  "%" PRId64 ",%" PRIu64 ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s,%.17g,%" PRId64
                   ",%" PRId64 ",%.17g,%.17g,%.17g,%.17g,%d,%s,%.17g,%.17g,%d,%" PRId64 ",%.17g,%.17g\n",
                   r.run, r.seed, r.moves, r.largest_move_deg, r.stiffness_error, r.dc_gain_error, r.radius_error,
-                  r.load_cell_gain_error, r.load_cell_offset, r.stall_ms, r.stall_at, r.fault.c_str(), r.fault_at,
-                  r.nonfinite_commands, r.requests_outside, r.lowest_tension, r.highest_tension, r.slack_ms, r.slack_at,
-                  r.slack_tendon, r.slack_class.c_str(), r.tracking_rms_deg, r.final_error_deg, r.recovered ? 1 : 0,
-                  r.watchdog_trips, r.max_interval_ms, r.wall_ms);
+                  r.load_cell_gain_error, r.load_cell_offset, r.sheath_friction, r.stall_ms, r.stall_at,
+                  r.fault.c_str(), r.fault_at, r.nonfinite_commands, r.requests_outside, r.lowest_tension,
+                  r.highest_tension, r.slack_ms, r.slack_at, r.slack_tendon, r.slack_class.c_str(), r.tracking_rms_deg,
+                  r.final_error_deg, r.recovered ? 1 : 0, r.watchdog_trips, r.max_interval_ms, r.wall_ms);
     f << b;
   }
   if (!f) throw UsageError(path + ": cannot write the CSV file");
@@ -163,7 +164,7 @@ std::vector<CampaignRow> read_campaign_csv(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(cell);
     if (!line.empty() && line.back() == ',') v.emplace_back();
-    if (v.size() != 27) throw UsageError(path + ":" + std::to_string(number) + ": expected 27 fields");
+    if (v.size() != 28) throw UsageError(path + ":" + std::to_string(number) + ": expected 28 fields");
     try {
       CampaignRow r;
       std::size_t i = 0;
@@ -178,6 +179,7 @@ std::vector<CampaignRow> read_campaign_csv(const std::string& path) {
       r.radius_error = d();
       r.load_cell_gain_error = d();
       r.load_cell_offset = d();
+      r.sheath_friction = d();
       r.stall_ms = d();
       r.stall_at = d();
       r.fault = v[i++];

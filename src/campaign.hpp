@@ -43,6 +43,7 @@ struct CampaignRow {
   double radius_error = 0;          // largest |r / nominal - 1| over the radii
   double load_cell_gain_error = 0;  // largest |gain - 1| over the load cells
   double load_cell_offset = 0;      // largest |offset| over the load cells [N]
+  double sheath_friction = 0;       // largest mu theta over the tendons (0: no friction)
   double stall_ms = 0;              // one stall of this length (0: none) [ms]
   double stall_at = 0;              // when the stalled tick was due [s]
   std::string fault = "none";       // the fault scenario drawn (faults.hpp)

@@ -122,6 +122,14 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
     row.load_cell_gain_error = std::max(row.load_cell_gain_error, std::abs(lg - 1.0));
     row.load_cell_offset = std::max(row.load_cell_offset, std::abs(lo));
   }
+  // Sheath friction in one run of ten, mu theta up to 0.3 per tendon (the
+  // plant then runs on Runge-Kutta sub-steps, 15 times slower).
+  if (uni(g) < 0.1) {
+    for (int k = 0; k < N + 1; ++k) {
+      d.plant.sheath_friction(k) = uni(g, 0.05, 0.3);
+      row.sheath_friction = std::max(row.sheath_friction, d.plant.sheath_friction(k));
+    }
+  }
   d.plant.seed = seed;  // the run's own sensor noise
   // Timing: jitter on every tick (run_one), and a stall in three runs of ten.
   if (uni(g) < 0.3) {

@@ -48,7 +48,8 @@ nlohmann::json row_json(const CampaignRow& r) {
             {"dc_gain", r.dc_gain_error},
             {"radius", r.radius_error},
             {"load_cell_gain", r.load_cell_gain_error},
-            {"load_cell_offset_N", r.load_cell_offset}}}};
+            {"load_cell_offset_N", r.load_cell_offset},
+            {"sheath_friction", r.sheath_friction}}}};
 }
 
 nlohmann::json summary_json(const CampaignSummary& s) {
@@ -167,7 +168,8 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand(
       "campaign",
       "Monte-Carlo campaign: many runs of the joint-space law on a finger whose model is wrong (tendon stiffness and "
-      "G(0) +-20%, radii +-5%, load-cell gain and offset), whose loop runs late (cyclictest jitter on every tick, a "
+      "G(0) +-20%, radii +-5%, load-cell gain and offset, sheath friction in one run of ten), whose loop runs late "
+      "(cyclictest jitter on every tick, a "
       "stall in three runs of ten) and which meets a fault scenario at a random time in four runs of ten, with "
       "steps and ramps of the reference; a summary, one CSV row per run, a plot");
   cmd->add_option("--runs", a->s.runs, "Number of runs")->check(CLI::PositiveNumber)->capture_default_str();
@@ -251,12 +253,13 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
       } else {
         std::printf("seed %" PRIu64
                     ": %d moves (largest %.1f deg), fault %s at %.3f s, stall %.0f ms at %.3f s\n"
-                    "  model error: stiffness %.1f%%, G(0) %.1f%%, radii %.1f%%, load-cell gain %.1f%%, offset %.2f N\n"
+                    "  model error: stiffness %.1f%%, G(0) %.1f%%, radii %.1f%%, load-cell gain %.1f%%, offset %.2f N, "
+                    "sheath friction mu theta %.2f\n"
                     "  lowest tension %.2f N, slack %.0f ms%s%s, rms tracking %.2f deg, final error %.2f deg, %s\n",
                     r.seed, r.moves, r.largest_move_deg, r.fault.c_str(), r.fault_at, r.stall_ms, r.stall_at,
                     100 * r.stiffness_error, 100 * r.dc_gain_error, 100 * r.radius_error, 100 * r.load_cell_gain_error,
-                    r.load_cell_offset, r.lowest_tension, r.slack_ms, r.slack_class.empty() ? "" : ", ",
-                    r.slack_class.c_str(), r.tracking_rms_deg, r.final_error_deg,
+                    r.load_cell_offset, r.sheath_friction, r.lowest_tension, r.slack_ms,
+                    r.slack_class.empty() ? "" : ", ", r.slack_class.c_str(), r.tracking_rms_deg, r.final_error_deg,
                     r.recovered ? "recovered" : "NOT recovered");
       }
       std::cerr << "tendon-sim: wrote " << path << "\n";

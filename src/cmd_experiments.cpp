@@ -92,6 +92,12 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::
       "--no-floor", [&s] { s.floor = false; },
       "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
   add_plant_option(cmd, s.plant);
+  cmd.add_option("--friction", s.friction,
+                 "Sheath friction mu theta on every tendon (0: none): the tension reaching the finger is "
+                 "f exp(-mu theta) while the tendon slides toward its actuator, f exp(mu theta) while it slides "
+                 "away (tendon::sim::PlantConfig::sheath_friction)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
 }
 
 // A settling time of -1 means not settled within the segment.
@@ -296,6 +302,11 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         "--no-floor", [a] { a->s.floor = false; },
         "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
     add_plant_option(*cmd, a->s.plant);
+    cmd->add_option("--friction", a->s.friction,
+                    "Sheath friction mu theta on every tendon (0: none; see step --help); with it the ramp also "
+                    "plots the tension that reaches the finger against the one requested, torque_ramp_friction.png")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
     cmd->callback([a, &exit_code] {
@@ -341,6 +352,10 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         args.push_back(r.finger);
         args.insert(args.end(), r.joints.begin(), r.joints.end());
         plotted = plot(args);
+        if (plotted && a->s.friction > 0.0) {
+          plotted = plot({"ramp-friction", csv, a->out, std::to_string(a->s.friction), r.finger});
+          if (plotted) std::cerr << "tendon-sim: wrote " << a->out << "/torque_ramp_friction.png\n";
+        }
       }
       std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a->out + "/torque_ramp.png" : std::string())
                 << "\n";

@@ -126,7 +126,9 @@ int run_plant(const PlantArgs& args) {
     j["substep"] = plant.substep();
     j["stable_substep"] = plant.stable_substep();
     j["substeps_per_ms"] = substeps_per_ms;
-    j["integrator"] = "rk4";
+    j["integrator"] = tendon::sim::to_string(c.integrator);
+    j["fast_segment"] = c.fast_segment;
+    j["fallback"] = "rk4";
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -213,7 +215,9 @@ int run_plant(const PlantArgs& args) {
             << (c.sensors.velocity_from_position ? "by position difference" : "true") << "; joint angles noise "
             << c.sensors.joint_angle.noise_stddev(0) << " rad, resolution " << c.sensors.joint_angle.resolution(0)
             << " rad; seed " << c.seed << "\n\n";
-  std::cout << "integration: RK4, sub-step " << line("%.3g", plant.substep()) << " s (max_substep "
+  std::cout << "integration (native): the linear equations solved exactly over segments of "
+            << line("%.3g", c.fast_segment) << " s wherever nothing switches; elsewhere, and throughout with --plant "
+            << "reference, RK4 with a sub-step of " << line("%.3g", plant.substep()) << " s (max_substep "
             << line("%.3g", c.max_substep) << " s, stability bound " << line("%.3g", plant.stable_substep()) << " s), "
             << line("%.0f", substeps_per_ms) << " sub-steps per 1 ms tick\n";
   return 0;

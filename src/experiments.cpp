@@ -82,8 +82,9 @@ RampRun run_torque_ramp(const RampSettings& settings) {
 void write_ramp_csv(const RampRun& run, const std::string& path) {
   const int n = run.settings.finger.n();
   CsvWriter csv(path, 9);
-  csv.row("t", indexed("tauref", n), indexed("tau", n), indexed("f", n + 1), "alpha");
-  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha);
+  csv.row("t", indexed("tauref", n), indexed("tau", n), indexed("f", n + 1), "alpha", indexed("fd", n + 1),
+          indexed("ffinger", n + 1));
+  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha, r.f_d, r.f_finger);
 }
 
 }  // namespace tendon_cli

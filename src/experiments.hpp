@@ -96,6 +96,7 @@ struct StepSettings {
   bool ideal_sensors = false;  // no noise or quantisation
   bool floor = true;           // the tension floor's margin (tendon::FloorSettings); false: the law as written
   tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // --plant native | reference
+  double friction = 0;  // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
 };
 
 /// One controller tick of a logged run.
@@ -184,6 +185,7 @@ struct RampSettings {
   bool ideal_sensors = false;
   bool floor = true;                                                        // as for the step
   tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // as for the step
+  double friction = 0;                                                      // as for the step
   double settle = 2.0;  // [s] on the surface at the preload before the ramp, not recorded
 };
 
@@ -191,6 +193,8 @@ struct RampRow {
   double t;
   Eigen::VectorXd tau_ref, tau;  // [N·m], one per joint
   Eigen::VectorXd f;             // [N], one per tendon, measured
+  Eigen::VectorXd f_d;           // [N], one per tendon, requested
+  Eigen::VectorXd f_finger;      // [N], one per tendon, true, where it reaches the finger (after the sheath)
   double f_true_min = 0;         // the least true tension [N]
   double alpha;
   double margin = 0;  // the tension floor's margin along w [N]

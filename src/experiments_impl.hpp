@@ -273,6 +273,7 @@ StepRun run_step_n(const StepSettings& st) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
   s.plant.integrator = st.plant;
+  s.plant.sheath_friction.setConstant(st.friction);
   switch (st.law) {
     case Law::joint_space: {
       auto c = experiments_detail::controller_or_throw<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config);
@@ -297,6 +298,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
   s.plant.integrator = st.plant;
+  s.plant.sheath_friction.setConstant(st.friction);
   const int jr = st.joint;
   // Where (15) and the limits say saturation must begin on the ramped
   // joint, from the TDA alone: the first torque of a fine scan up to `top`
@@ -348,7 +350,9 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     r.f_true_min = p.state().tension.minCoeff();
     r.t = t;
     r.tau_ref = ref_torque(t);
-    r.f = in.tension;                                // measured, as the controller saw it
+    r.f = in.tension;  // measured, as the controller saw it
+    r.f_d = out.f_d;
+    r.f_finger = p.state().finger_tension;
     r.tau = s.map.joint_torques(in.tension).eval();  // (4), from measured tensions
     r.alpha = out.tda.alpha;
     r.margin = out.margin;

@@ -242,6 +242,39 @@ TEST(FastPlant, MatchesTheReferenceOnTheR2StepOutAndBack) {
   }
 }
 
+// Section 8.3's torque ramp with sheath friction (mu theta = 0.3 on every
+// tendon): the paper's hardware showed tension errors that grow with
+// tension, and so does the plant. The tension that reaches the finger falls
+// short of the request by more at high tension than at low, within the
+// capstan's band f_d (e^(+-mu theta) - 1) plus the loop's own error; without
+// friction the error does not grow.
+TEST(TorqueRamp, WithSheathFrictionTheTensionErrorGrowsWithTension) {
+  auto error_at = [](const tendon_cli::RampRun& run, double lo, double hi) {
+    double sum = 0.0;
+    int n = 0;
+    for (const auto& r : run.rows)
+      for (Eigen::Index k = 0; k < r.f_d.size(); ++k)
+        if (r.f_d(k) >= lo && r.f_d(k) <= hi) {
+          sum += std::abs(r.f_finger(k) - r.f_d(k));
+          ++n;
+        }
+    return n > 0 ? sum / n : -1.0;
+  };
+  tendon_cli::RampSettings st;
+  st.ideal_sensors = true;
+  st.friction = 0.3;
+  const tendon_cli::RampRun with = tendon_cli::run_torque_ramp(st);
+  st.friction = 0.0;
+  const tendon_cli::RampRun without = tendon_cli::run_torque_ramp(st);
+  const double low = error_at(with, 5.0, 10.0), high = error_at(with, 30.0, 36.0);
+  ASSERT_GT(low, 0.0);
+  ASSERT_GT(high, 0.0);
+  EXPECT_GT(high, 3.0 * low);
+  EXPECT_LT(high, 36.0 * (1.0 - std::exp(-0.3)) + 1.0);
+  EXPECT_LT(error_at(without, 30.0, 36.0), 0.5 * high);
+  RecordProperty("finger_tension_error_N", std::to_string(low) + " at 5-10 N, " + std::to_string(high) + " at 30-36 N");
+}
+
 TEST(TendonSpaceStep, TheProximalJointFirstMovesTheWrongWayAsIn27) {
   const auto& r = tendon_run();
   const Analytic an(r.report);

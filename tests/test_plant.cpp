@@ -682,6 +682,64 @@ TEST(PlantFast, AnyIntervalEndsWhereTheReferenceDoes) {
   }
 }
 
+// ----------------------------------------------------------- sheath friction
+
+// The capstan of PlantConfig::sheath_friction, from a state set by hand:
+// the actuator's side reads the tendon's tension times e^(mu theta) while
+// reeling in faster than the stick band, e^(-mu theta) while paying out,
+// the exponent linear in the speed within the band; the finger gets the
+// tendon's tension, (11), whatever the friction.
+TEST(PlantFriction, TheActuatorSideIsTheCapstanOfTheTendonsTension) {
+  Config3 c = ideal_r2();
+  c.sheath_friction << 0.3, 0.2, 0.1, 0.0;
+  Plant3 plant(c);
+  Plant3::State s;
+  s.x = V4(6e-4, 5e-4, 6e-4, 5e-4);
+  const double v = c.stick_velocity;
+  for (double speed : {3.0 * v, -2.0 * v, 0.5 * v, -0.25 * v}) {
+    s.xdot = V4::Constant(speed);
+    plant.set_state(s);
+    const auto& st = plant.state();
+    for (int k = 0; k < 4; ++k) {
+      const double stretch = s.x(k);  // q = 0
+      const double f_tendon = c.tendon_stiffness(k) * stretch + c.tendon_damping(k) * speed;
+      const double sigma = std::max(-1.0, std::min(1.0, speed / v));
+      SCOPED_TRACE(speed);
+      EXPECT_NEAR(st.finger_tension(k), f_tendon, 1e-12 * f_tendon) << k;
+      EXPECT_NEAR(st.tension(k), f_tendon * std::exp(c.sheath_friction(k) * sigma), 1e-12 * f_tendon) << k;
+    }
+    EXPECT_NEAR(st.tendon_torque.norm(), (c.R * st.finger_tension).norm(), 1e-12);
+  }
+}
+
+// Friction only takes energy: with u = 0 the stored energy never rises.
+// (It need not fall faster than without: sticking, the sheath holds the
+// actuators, and the tendons keep the energy the back-EMF would have
+// taken.)
+TEST(PlantFriction, TakesEnergyAndNeverGivesIt) {
+  Config3 c = ideal_r2();
+  Config3 cf = c;
+  cf.sheath_friction.setConstant(0.3);
+  Plant3 with(cf), without(c);
+  Plant3::State s;
+  s.x = V4(9e-4, 2e-4, 8e-4, 3e-4);  // unbalanced: the finger swings
+  s.xdot = V4(0.01, -0.01, 0.005, -0.005);
+  with.set_state(s);
+  without.set_state(s);
+  double e = with.energy(), worst = 0.0;
+  const double e0 = e;
+  for (int i = 0; i < 500; ++i) {
+    with.step(V4::Zero(), 1e-3);
+    without.step(V4::Zero(), 1e-3);
+    worst = std::max(worst, (with.energy() - e) / e0);
+    e = with.energy();
+  }
+  EXPECT_LE(worst, 1e-12);
+  EXPECT_LT(with.energy(), 0.9 * e0) << "the dissipation must show";
+  EXPECT_NE(with.energy(), without.energy()) << "the friction must act";
+  EXPECT_EQ(with.state().exact_segments, 0u) << "friction runs on Runge-Kutta sub-steps";
+}
+
 TEST(PlantFast, AFastSegmentIsAllocationFree) {
   Plant3 plant(ideal_r2());
   plant.set_actuator_position(V4(6e-4, 5e-4, 6e-4, 5e-4));

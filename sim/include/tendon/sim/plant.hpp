@@ -87,16 +87,18 @@ template <int N>
 struct PlantState {
   using JointVector = Eigen::Matrix<double, N, 1>;
   using TendonVector = Eigen::Matrix<double, N + 1, 1>;
-  double time = 0.0;                                                    ///< simulated time [s]
-  TendonVector x = TendonVector::Zero();                                ///< actuator (tendon-side) position [m]
-  TendonVector xdot = TendonVector::Zero();                             ///< actuator velocity [m/s]
-  TendonVector current = TendonVector::Zero();                          ///< motor current [A]
-  TendonVector voltage = TendonVector::Zero();                          ///< command after saturation [V]
-  TendonVector tension = TendonVector::Zero();                          ///< true tension f [N]
-  TendonVector stretch = TendonVector::Zero();                          ///< x - R^T q [m]; negative when slack
-  JointVector q = JointVector::Zero();                                  ///< joint angles [rad]
-  JointVector qdot = JointVector::Zero();                               ///< joint velocities [rad/s]
-  JointVector tendon_torque = JointVector::Zero();                      ///< tau = R f (1) [N*m]
+  double time = 0.0;                                ///< simulated time [s]
+  TendonVector x = TendonVector::Zero();            ///< actuator (tendon-side) position [m]
+  TendonVector xdot = TendonVector::Zero();         ///< actuator velocity [m/s]
+  TendonVector current = TendonVector::Zero();      ///< motor current [A]
+  TendonVector voltage = TendonVector::Zero();      ///< command after saturation [V]
+  TendonVector tension = TendonVector::Zero();      ///< true tension f at the actuator (the load cell's) [N]
+  TendonVector stretch = TendonVector::Zero();      ///< x - R^T q [m]; negative when slack
+  JointVector q = JointVector::Zero();              ///< joint angles [rad]
+  JointVector qdot = JointVector::Zero();           ///< joint velocities [rad/s]
+  JointVector tendon_torque = JointVector::Zero();  ///< tau = R f' (1), f' the finger-side tensions [N*m]
+  TendonVector finger_tension =
+      TendonVector::Zero();  ///< f' of (11), what reaches the finger (f without sheath friction) [N]
   JointVector external_torque = JointVector::Zero();                    ///< tau_e [N*m]
   JointVector contact_torque = JointVector::Zero();                     ///< joint limits + surface [N*m]
   double surface_force = 0.0;                                           ///< surface reaction lambda [N]
@@ -169,6 +171,8 @@ class Plant {
       a.imax = m.current_limit;
       a.stiffness = cfg_.tendon_stiffness(k);
       a.damping = cfg_.tendon_damping(k);
+      a.friction_wrap = cfg_.sheath_friction(k);
+      if (a.friction_wrap > 0.0) friction_ = true;
       for (int j = 0; j < N; ++j) r_[k][j] = cfg_.R(j, k);
     }
     for (int j = 0; j < N; ++j) {
@@ -184,7 +188,9 @@ class Plant {
     const double lambda = eigenvalue_bound();
     stable_substep_ = lambda > 0.0 ? 1.0 / lambda : std::numeric_limits<double>::infinity();
     substep_ = std::min(cfg_.max_substep, stable_substep_);
-    if (cfg_.integrator == PlantIntegrator::fast) build_segments();
+    // Sheath friction switches with every reversal of a tendon's sliding:
+    // the fast integrator's linear model does not hold, Runge-Kutta runs.
+    if (cfg_.integrator == PlantIntegrator::fast && !friction_) build_segments();
     reset();
   }
 
@@ -399,7 +405,7 @@ class Plant {
 
  private:
   struct Motor {
-    double rho, inertia, resistance, inductance, kt, ke, friction, vmax, imax, stiffness, damping;
+    double rho, inertia, resistance, inductance, kt, ke, friction, vmax, imax, stiffness, damping, friction_wrap;
   };
   struct Joint {
     double inertia, damping, q_min, q_max, limit_stiffness, limit_damping, normal;
@@ -417,6 +423,16 @@ class Plant {
     double rqd = 0.0;
     for (int j = 0; j < N; ++j) rqd += r_[k][j] * y[kQd + j];
     return y[kV + k] - rqd;
+  }
+
+  // The sheath's factor: the actuator side's tension over the tendon's, for
+  // tendon k at state y (1 without friction).
+  double sheath_factor(const double* y, int k) const noexcept {
+    const double wrap = motor_[k].friction_wrap;
+    if (!(wrap > 0.0)) return 1.0;
+    double sigma = y[kV + k] / cfg_.stick_velocity;
+    sigma = sigma > 1.0 ? 1.0 : (sigma < -1.0 ? -1.0 : sigma);
+    return std::exp(wrap * sigma);
   }
 
   // Tension of (11) with damping while taut, never compressive.
@@ -457,8 +473,9 @@ class Plant {
     for (int j = 0; j < N; ++j) tau[j] = tau_e_[j] - joint_[j].damping * y[kQd + j];
     for (int k = 0; k < kM; ++k) {
       const Motor& a = motor_[k];
-      const double f = tension(k, stretch(y, k), stretch_rate(y, k));
-      for (int j = 0; j < N; ++j) tau[j] += r_[k][j] * f;
+      const double f_tendon = tension(k, stretch(y, k), stretch_rate(y, k));
+      for (int j = 0; j < N; ++j) tau[j] += r_[k][j] * f_tendon;
+      const double f = friction_ ? f_tendon * sheath_factor(y, k) : f_tendon;  // on the actuator
       const double i = y[kI + k];
       const double v = y[kV + k];
       const double omega = v / a.rho;
@@ -731,8 +748,9 @@ class Plant {
       state_.current(k) = y_[kI + k];
       state_.voltage(k) = voltage_[k];
       state_.stretch(k) = stretch(y_, k);
-      state_.tension(k) = tension(k, state_.stretch(k), stretch_rate(y_, k));
-      for (int j = 0; j < N; ++j) state_.tendon_torque(j) += r_[k][j] * state_.tension(k);
+      state_.finger_tension(k) = tension(k, state_.stretch(k), stretch_rate(y_, k));
+      state_.tension(k) = friction_ ? state_.finger_tension(k) * sheath_factor(y_, k) : state_.finger_tension(k);
+      for (int j = 0; j < N; ++j) state_.tendon_torque(j) += r_[k][j] * state_.finger_tension(k);
       state_.current_limited[static_cast<std::size_t>(k)] = std::abs(y_[kI + k]) >= motor_[k].imax;
     }
     state_.surface_force = add_contact(y_, tau);
@@ -827,7 +845,13 @@ class Plant {
       m.viscous_friction += a.damping * a.rho * a.rho;
       const auto poles = actuator_poles(m);
       const double spring = std::sqrt(a.stiffness * a.rho * a.rho / a.inertia);
-      lambda = std::max(lambda, std::max(std::abs(poles[0]), std::abs(poles[1])) + spring);
+      // Sheath friction across its stick band acts on the actuator as a
+      // damper of up to f mu theta e^(mu theta) / stick_velocity, f at most
+      // the actuator's largest tension.
+      const double sheath = a.friction_wrap > 0.0 ? max_tension(m) * a.friction_wrap * std::exp(a.friction_wrap) /
+                                                        cfg_.stick_velocity * a.rho * a.rho / a.inertia
+                                                  : 0.0;
+      lambda = std::max(lambda, std::max(std::abs(poles[0]), std::abs(poles[1])) + spring + sheath);
     }
     using JointMatrix = Eigen::Matrix<double, N, N>;
     JointMatrix kq = cfg_.R * cfg_.tendon_stiffness.asDiagonal() * cfg_.R.transpose();
@@ -868,6 +892,7 @@ class Plant {
   double voltage_[kMz] = {};
   double tau_e_[kNz] = {};
   HoldMask held_{};
+  bool friction_ = false;  // any sheath friction
   std::array<std::array<SensorFault, static_cast<std::size_t>(N) + 1>, 4> faults_{};
   std::array<std::array<double, static_cast<std::size_t>(N) + 1>, 4> stuck_{};
   std::mt19937_64 rng_;

@@ -123,6 +123,19 @@ struct PlantConfig {
   /// [N*m*s/rad], pushing only while the limit is passed.
   JointVector limit_stiffness = JointVector::Constant(300.0);
   JointVector limit_damping = JointVector::Constant(0.05);
+  /// Sheath friction per tendon, mu theta (the friction coefficient times
+  /// the angle the sheath wraps; 0: none). A capstan between the actuator
+  /// (and its load cell) and the elastic tendon of (11): the tendon slides
+  /// through the sheath at the actuator's speed xdot, and the tension on the
+  /// actuator's side is the tendon's f' times exp(mu theta sigma), sigma =
+  /// xdot / stick_velocity clamped to [-1, 1]. Reeling in, the load cell
+  /// reads and the motor pulls up to e^(mu theta) times what reaches the
+  /// finger; paying out, down to e^(-mu theta) times.
+  TendonVector sheath_friction = TendonVector::Zero();
+  /// Half-width of the stick band [m/s]: within it the friction factor
+  /// moves smoothly between its two sliding values. 20 um/s: the tendons
+  /// of the torque ramp of section 8.3 slide at about 0.1 mm/s.
+  double stick_velocity = 2.0e-5;
   /// An optional hard surface (disabled by default).
   SurfaceConfig<N> surface{};
   /// External joint torque tau_e of (12) applied from the start [N*m]
@@ -179,6 +192,7 @@ std::string validate(const PlantConfig<N>& c) {
     if (bad) why << "motor " << i << ": " << bad << " must be positive and finite; ";
     if (!nonnegative(c.tendon_stiffness(i))) why << "tendon " << i << ": stiffness must be >= 0; ";
     if (!nonnegative(c.tendon_damping(i))) why << "tendon " << i << ": damping must be >= 0; ";
+    if (!nonnegative(c.sheath_friction(i))) why << "tendon " << i << ": sheath_friction must be >= 0; ";
   }
   for (int j = 0; j < N; ++j) {
     if (!positive(c.joint_inertia(j))) why << "joint " << j << ": inertia must be > 0; ";
@@ -194,6 +208,7 @@ std::string validate(const PlantConfig<N>& c) {
   if (!c.external_torque.allFinite()) why << "external torque must be finite; ";
   if (!positive(c.max_substep)) why << "max_substep must be > 0; ";
   if (!positive(c.fast_segment)) why << "fast_segment must be > 0; ";
+  if (!positive(c.stick_velocity)) why << "stick_velocity must be > 0; ";
   if (!(c.sensors.tension_full_scale > 0.0)) why << "tension_full_scale must be > 0; ";
   std::string s = why.str();
   if (s.size() >= 2) s.resize(s.size() - 2);
