@@ -94,7 +94,7 @@ struct CampaignSummary {
   double recovered_fraction = 0;
   double wall_s = 0;               // the sum of the runs' wall-clock times
   double elapsed_s = -1;           // the campaign's own wall-clock time (-1: merged)
-  std::vector<CampaignRow> worst;  // the worst runs, worst first (slack, then lowest tension, then tracking)
+  std::vector<CampaignRow> worst;  // the worst runs: shortfalls, unrecovered, slack, then by slack and lowest tension
 };
 CampaignSummary summarize(const std::vector<CampaignRow>& rows, std::size_t worst = 10);
 

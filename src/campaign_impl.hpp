@@ -123,7 +123,7 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
     row.load_cell_offset = std::max(row.load_cell_offset, std::abs(lo));
   }
   // Sheath friction in one run of ten, mu theta up to 0.3 per tendon (the
-  // plant then runs on Runge-Kutta sub-steps, 15 times slower).
+  // plant then runs on Runge-Kutta sub-steps, 6 times the CPU).
   if (uni(g) < 0.1) {
     for (int k = 0; k < N + 1; ++k) {
       d.plant.sheath_friction(k) = uni(g, 0.05, 0.3);
@@ -195,10 +195,17 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
   preload(plant, nominal, ctl.inner);
   const LatencyHistogram* hist = s.latency.total() > 0 ? &s.latency : &builtin_latency();
   const std::uint64_t timing_seed = seed ^ 0x5bd1e995u;
+  // The stall falls on the first tick due at or after its deadline (jitter
+  // may make a tick skip the deadline itself).
+  bool stalled = false;
   tendon::sim::LateTicks<tendon::sim::Plant<N>, Controller> clock(
       1.0 / kDt, [&](std::int64_t deadline) -> std::int64_t {
         const std::int64_t l = hist->draw(uniform_of(timing_seed, static_cast<std::uint64_t>(deadline)));
-        return deadline == d.stall_deadline ? l + d.stall_ns : l;
+        if (!stalled && d.stall_deadline >= 0 && deadline >= d.stall_deadline) {
+          stalled = true;
+          return l + d.stall_ns;
+        }
+        return l;
       });
   clock.set_watchdog(static_cast<std::int64_t>(std::llround(s.watchdog * 1e9)));
 
@@ -243,10 +250,12 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
       if (!out.u.allFinite()) ++nonfinite;
       if (!(out.f_d.minCoeff() >= fs.f_min - tol) || !(out.f_d.maxCoeff() <= fs.f_max + tol)) ++outside;
     }
+    // The tendons' own tensions (with sheath friction the load cells read
+    // the actuator's side).
     Eigen::Index i = 0;
-    const double fmin = st.tension.minCoeff(&i);
+    const double fmin = st.finger_tension.minCoeff(&i);
     lowest = std::min(lowest, fmin);
-    highest = std::max(highest, st.tension.maxCoeff());
+    highest = std::max(highest, st.finger_tension.maxCoeff());
     if (fmin < fs.f_min / 2) {
       if (oc.slack_at < 0) {
         oc.slack_at = t + kDt;
@@ -254,12 +263,13 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
       }
       ++slack;
     }
-    if (oracle.tendon >= 0 && t + kDt >= oracle.from && t + kDt <= oracle.to)
-      oc.oracle_min = std::min(oc.oracle_min, st.tension(oracle.tendon));
+    // The oracle's tendon, from the first sample its pull can have reached.
+    if (oracle.tendon >= 0 && t + kDt > oracle.from + kDt && t + kDt <= oracle.to)
+      oc.oracle_min = std::min(oc.oracle_min, st.finger_tension(oracle.tendon));
     const double e = (st.q - q_ref).cwiseAbs().maxCoeff();
     sum_e2 += e * e;
     if (t + kDt > s.duration - 0.5) worst_late = std::max(worst_late, e);
-    if (trace != nullptr) trace->push_back({t + kDt, st.q, q_ref, st.tension});
+    if (trace != nullptr) trace->push_back({t + kDt, st.q, q_ref, st.finger_tension});
   }
   if (row != nullptr) {
     row->nonfinite_commands = nonfinite;
@@ -317,7 +327,8 @@ CampaignRow one(const CampaignSettings& s, const SetupT<N>& nominal, const Fault
       event = std::max(event, static_cast<double>(d.stall_deadline) * kDt);
     Oracle o;
     o.tendon = oc.slack_tendon;
-    o.from = std::max(event, oc.slack_at - 0.05);
+    // At least 2 ms before the slack, so that the pull has a tick to act.
+    o.from = std::min(std::max(event, oc.slack_at - 0.05), oc.slack_at - 2.0 * kDt);
     o.to = oc.slack_at + 0.1;
     const Outcome again = simulate<N>(s, nominal, fs, d, seed, o, nullptr, nullptr);
     row.slack_class = again.oracle_min < fs.f_min / 2 ? "unavoidable" : "shortfall";

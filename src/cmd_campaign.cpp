@@ -1,6 +1,7 @@
 // tendon-sim campaign [merge]: Monte-Carlo campaigns (campaign.hpp).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
 #include <cstdio>
@@ -23,10 +24,30 @@ namespace tendon_cli {
 
 namespace {
 
-nlohmann::json row_json(const CampaignRow& r) {
+// The options a replay needs beside --replay SEED: those of the campaign
+// that differ from the defaults.
+std::string replay_options(const nlohmann::json& settings) {
+  std::string o;
+  const std::string finger = settings.value("finger_arg", std::string("r2-index"));
+  if (finger != "r2-index") o += " --finger " + finger;
+  char b[64];
+  if (settings.value("duration", 4.0) != 4.0) {
+    std::snprintf(b, sizeof b, " --duration %g", settings.value("duration", 4.0));
+    o += b;
+  }
+  if (settings.value("watchdog", 0.05) != 0.05) {
+    std::snprintf(b, sizeof b, " --watchdog %g", settings.value("watchdog", 0.05));
+    o += b;
+  }
+  const std::string latency = settings.value("latency_arg", std::string());
+  if (!latency.empty()) o += " --latency " + latency;
+  return o;
+}
+
+nlohmann::json row_json(const CampaignRow& r, const std::string& options) {
   return {{"run", r.run},
           {"seed", r.seed},
-          {"replay", "tendon-sim campaign --replay " + std::to_string(r.seed)},
+          {"replay", "tendon-sim campaign --replay " + std::to_string(r.seed) + options},
           {"fault", r.fault},
           {"fault_at", r.fault_at},
           {"stall_ms", r.stall_ms},
@@ -52,7 +73,7 @@ nlohmann::json row_json(const CampaignRow& r) {
             {"sheath_friction", r.sheath_friction}}}};
 }
 
-nlohmann::json summary_json(const CampaignSummary& s) {
+nlohmann::json summary_json(const CampaignSummary& s, const std::string& options) {
   nlohmann::json j = {
       {"runs", s.runs},
       {"nonfinite_commands", s.nonfinite_commands},
@@ -66,11 +87,11 @@ nlohmann::json summary_json(const CampaignSummary& s) {
       {"wall_s", s.elapsed_s >= 0 ? s.elapsed_s : s.wall_s},
       {"cpu_s_of_runs", s.wall_s}};
   j["worst"] = nlohmann::json::array();
-  for (const CampaignRow& r : s.worst) j["worst"].push_back(row_json(r));
+  for (const CampaignRow& r : s.worst) j["worst"].push_back(row_json(r, options));
   return j;
 }
 
-void print_summary(const CampaignSummary& s, std::ostream& os) {
+void print_summary(const CampaignSummary& s, const std::string& options, std::ostream& os) {
   char b[512];
   std::snprintf(b, sizeof b,
                 "%" PRId64 " runs: %" PRId64 " with a non-finite command, %" PRId64
@@ -90,7 +111,7 @@ void print_summary(const CampaignSummary& s, std::ostream& os) {
   }
   os << b;
   if (!s.worst.empty()) {
-    os << "worst runs (replay one with tendon-sim campaign --replay SEED):\n";
+    os << "worst runs (replay one with tendon-sim campaign --replay SEED" << options << "):\n";
     for (const CampaignRow& r : s.worst) {
       std::snprintf(b, sizeof b,
                     "  seed %-20" PRIu64 " slack %4.0f ms%s%s  lowest %6.2f N  rms %5.2f deg  %s  fault %s%s\n", r.seed,
@@ -201,45 +222,108 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   merge->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
 
   merge->callback([a, &exit_code] {
+    // Each folder holds slices (runs-K-of-M.csv with summary-K-of-M.json),
+    // or a whole campaign (runs.csv with summary.json). They must be slices
+    // of one campaign, and together hold every run of it.
     std::vector<CampaignRow> rows;
     std::set<std::int64_t> seen;
+    nlohmann::json settings;
+    std::string first;
+    auto same_campaign = [&](const nlohmann::json& st, const std::string& from) {
+      nlohmann::json key = st;
+      key.erase("shard");
+      if (settings.is_null()) {
+        settings = key;
+        first = from;
+      } else if (key != settings) {
+        throw UsageError(from + ": a slice of another campaign than " + first + " (settings differ: " + key.dump() +
+                         " against " + settings.dump() + ")");
+      }
+    };
     for (const std::string& dir : a->dirs) {
       if (!std::filesystem::is_directory(dir)) throw UsageError(dir + ": not a folder");
-      int files = 0;
+      std::vector<std::filesystem::path> slices;
       for (const auto& e : std::filesystem::directory_iterator(dir)) {
         const std::string name = e.path().filename().string();
-        if (name.rfind("runs", 0) != 0 || e.path().extension() != ".csv") continue;
-        ++files;
-        for (CampaignRow& r : read_campaign_csv(e.path().string())) {
+        if (name.rfind("runs-", 0) == 0 && name.find("-of-") != std::string::npos && e.path().extension() == ".csv")
+          slices.push_back(e.path());
+      }
+      if (slices.empty() && std::filesystem::exists(std::filesystem::path(dir) / "runs.csv"))
+        slices.push_back(std::filesystem::path(dir) / "runs.csv");
+      if (slices.empty()) throw UsageError(dir + ": no runs-K-of-M.csv (nor runs.csv) in it");
+      std::sort(slices.begin(), slices.end());
+      for (const auto& csv : slices) {
+        std::string summary = csv.filename().string();
+        summary.replace(0, 4, "summary");
+        summary.replace(summary.size() - 4, 4, ".json");
+        const auto json_path = csv.parent_path() / summary;
+        std::ifstream js(json_path);
+        if (!js) throw UsageError(json_path.string() + ": missing (each slice's settings are needed to check them)");
+        nlohmann::json sj;
+        try {
+          js >> sj;
+        } catch (const std::exception&) {
+          throw UsageError(json_path.string() + ": not JSON");
+        }
+        if (!sj.contains("settings")) throw UsageError(json_path.string() + ": no settings");
+        same_campaign(sj["settings"], json_path.string());
+        for (CampaignRow& r : read_campaign_csv(csv.string())) {
           if (!seen.insert(r.run).second)
-            throw UsageError(e.path().string() + ": run " + std::to_string(r.run) +
+            throw UsageError(csv.string() + ": run " + std::to_string(r.run) +
                              " appears twice among the slices (the same slice merged twice?)");
           rows.push_back(r);
         }
       }
-      if (files == 0) throw UsageError(dir + ": no runs*.csv in it");
     }
+    const auto runs = settings.value("runs", std::int64_t{0});
+    if (static_cast<std::int64_t>(rows.size()) != runs)
+      throw UsageError("merge: " + std::to_string(rows.size()) + " of the campaign's " + std::to_string(runs) +
+                       " runs are here; a slice is missing");
+    std::sort(rows.begin(), rows.end(), [](const CampaignRow& x, const CampaignRow& y) { return x.run < y.run; });
+    const std::string options = replay_options(settings);
     const CampaignSummary sum = summarize(rows);
     std::filesystem::create_directories(a->out);
     write_campaign_csv(rows, a->out + "/runs.csv");
-    std::ofstream(a->out + "/summary.json") << summary_json(sum).dump(2) << "\n";
+    nlohmann::json j = summary_json(sum, options);
+    settings["shard"] = 1;
+    settings["merged_from"] = settings.value("shards", 1);
+    settings["shards"] = 1;
+    j["settings"] = settings;
+    std::ofstream(a->out + "/summary.json") << j.dump(2) << "\n";
     if (a->json) {
-      std::cout << summary_json(sum).dump(2) << "\n";
+      std::cout << j.dump(2) << "\n";
     } else {
-      print_summary(sum, std::cout);
+      print_summary(sum, options, std::cout);
     }
     std::cerr << "tendon-sim: wrote " << a->out << "/runs.csv, summary.json\n";
-    if (!a->no_plots) plot_campaign(a->out + "/runs.csv", a->out, 0.0, "merged campaign");
+    if (!a->no_plots)
+      plot_campaign(a->out + "/runs.csv", a->out, settings.value("f_min", 0.0),
+                    settings.value("finger", std::string("campaign")) + ": " + std::to_string(runs) +
+                        " runs, merged from " + std::to_string(settings.value("merged_from", 1)) + " slices");
     exit_code = 0;
   });
 
   cmd->callback([a, cmd, &exit_code] {
     if (cmd->got_subcommand("merge")) return;
-    a->s.finger = finger_of(a->finger);
     if (!a->shard.empty()) parse_shard(a->shard, a->s);
+    a->s.finger = finger_of(a->finger);
     if (!a->latency.empty()) a->s.latency = load_latency_histogram(a->latency);
     const FaultSettings fs = fault_settings(a->s.finger);
     std::filesystem::create_directories(a->out);
+    const nlohmann::json settings = {
+        {"finger", a->s.finger.name},
+        {"finger_arg", a->finger},
+        {"runs", a->s.runs},
+        {"seed", a->s.seed},
+        {"duration", a->s.duration},
+        {"shard", a->s.shard},
+        {"shards", a->s.shards},
+        {"watchdog", a->s.watchdog},
+        {"f_min", fs.f_min},
+        {"f_max", fs.f_max},
+        {"latency", a->s.latency.total() > 0 ? a->s.latency.source : builtin_latency().source},
+        {"latency_arg", a->latency}};
+    const std::string options = replay_options(settings);
     if (a->replaying) {
       std::vector<CampaignSample> trace;
       const CampaignRow r = run_campaign_seed(a->s, -1, a->replay, &trace);
@@ -249,7 +333,7 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
       csv.row("t", indexed("q", n), indexed("qref", n), indexed("f", n + 1));
       for (const CampaignSample& x : trace) csv.row(x.t, x.q, x.q_ref, x.f);
       if (a->json) {
-        std::cout << row_json(r).dump(2) << "\n";
+        std::cout << row_json(r, options).dump(2) << "\n";
       } else {
         std::printf("seed %" PRIu64
                     ": %d moves (largest %.1f deg), fault %s at %.3f s, stall %.0f ms at %.3f s\n"
@@ -275,28 +359,21 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
     const std::string tag = sliced ? "-" + std::to_string(a->s.shard) + "-of-" + std::to_string(a->s.shards) : "";
     const std::string csv = a->out + "/runs" + tag + ".csv";
     write_campaign_csv(rows, csv);
-    nlohmann::json j = summary_json(sum);
-    j["settings"] = {{"finger", a->s.finger.name},
-                     {"runs", a->s.runs},
-                     {"seed", a->s.seed},
-                     {"duration", a->s.duration},
-                     {"shard", a->s.shard},
-                     {"shards", a->s.shards},
-                     {"watchdog", a->s.watchdog},
-                     {"f_min", fs.f_min},
-                     {"f_max", fs.f_max},
-                     {"latency", a->s.latency.total() > 0 ? a->s.latency.source : builtin_latency().source}};
+    nlohmann::json j = summary_json(sum, options);
+    j["settings"] = settings;
     std::ofstream(a->out + "/summary" + tag + ".json") << j.dump(2) << "\n";
     if (a->json) {
       std::cout << j.dump(2) << "\n";
     } else {
-      print_summary(sum, std::cout);
+      print_summary(sum, options, std::cout);
     }
     std::cerr << "tendon-sim: wrote " << csv << ", summary" << tag << ".json\n";
-    if (!a->no_plots && !sliced)
-      plot_campaign(csv, a->out, fs.f_min,
-                    a->s.finger.name + ": " + std::to_string(a->s.runs) + " runs of " +
-                        std::to_string(a->s.duration).substr(0, 3) + " s, seed " + std::to_string(a->s.seed));
+    if (!a->no_plots && !sliced) {
+      char title[160];
+      std::snprintf(title, sizeof title, "%s: %lld runs of %g s, seed %llu", a->s.finger.name.c_str(),
+                    static_cast<long long>(a->s.runs), a->s.duration, static_cast<unsigned long long>(a->s.seed));
+      plot_campaign(csv, a->out, fs.f_min, title);
+    }
     exit_code = 0;
   });
 }

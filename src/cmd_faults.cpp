@@ -39,9 +39,10 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--step-back", a->st.step_back, "When the reference returns to zero [s]")->capture_default_str();
   cmd->add_option("--duration", a->st.duration, "Run length [s]")->capture_default_str();
-  cmd->add_option("--stall-at", a->st.stall_at,
-                  "When the tick that stalls is due, for stall_5ms, stall_20ms and stall_100ms [s] (default: the "
-                  "tick after the reference steps back, when the command changes most)")
+  cmd->add_option(
+         "--stall-at", a->st.stall_at,
+         "When the tick that stalls is due, for stall_5ms, stall_20ms, stall_100ms and stall_1000ms [s] (default: the "
+         "tick after the reference steps back, when the command changes most)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--watchdog", a->st.watchdog,
                   "The drive's watchdog: a drive with no new command for this long holds its actuator until the "

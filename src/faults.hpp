@@ -85,13 +85,12 @@ struct FaultResult {
   std::int64_t plant_saturated_ticks = 0;  // ticks with a command beyond the plant's rated voltage
   bool recovered = false;
   double recovery_s = -1;
-  double max_deviation_deg = 0;  // largest |q - q_baseline| of any joint: the fault's effect on the motion [deg]
-  double final_error_deg = 0;    // largest |q - q_d| at the end [deg]
-  double slack_after_fault_ms = 0;
+  double max_deviation_deg = 0;     // largest |q - q_baseline| of any joint: the fault's effect on the motion [deg]
+  double final_error_deg = 0;       // largest |q - q_d| at the end [deg]
+  double slack_after_fault_ms = 0;  // the part of slack_ms after the fault window ended
   std::int64_t watchdog_trips = 0;  // times the drive's watchdog held the actuators (late ticks)
-  double max_interval_ms =
-      0;  // longest time between two controller ticks [ms]  // the part of slack_ms after the fault window ended
-  double surface_force_max = 0;  // largest surface reaction [N]
+  double max_interval_ms = 0;       // longest time between two controller ticks [ms]
+  double surface_force_max = 0;     // largest surface reaction [N]
 };
 
 struct FaultRun {

@@ -268,7 +268,7 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     if (transient && k == k_on) sc.set(plant);
     if (transient && k == k_off) sc.clear(plant);
     ref.q_d = k < k_back ? target : JointVector::Zero();
-    clock.advance(plant, controller, in, ref, o, (k + 1) * clock.period_ns(), status);
+    const int ran = clock.advance(plant, controller, in, ref, o, (k + 1) * clock.period_ns(), status);
     FaultRow row;
     row.t = static_cast<double>(k + 1) * dt;
     row.q = plant.state().q;
@@ -289,14 +289,17 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     r.commanded_max = std::max(r.commanded_max, row.f_d.maxCoeff());
     if (row.f.minCoeff() < st.f_min / 2) {
       ++slack_ticks;
-      if (k >= k_off) r.slack_after_fault_ms += dt * 1e3;
+      if (k >= (sc.window == Window::stall ? k_stall_off : k_off)) r.slack_after_fault_ms += dt * 1e3;
     }
     r.surface_force_max = std::max(r.surface_force_max, row.surface_force);
-    if (!o.u.allFinite()) ++r.nonfinite_commands;
-    if (status == tendon::ControlStatus::sensor_fault || status == tendon::ControlStatus::reference_fault)
-      ++r.fault_ticks;
-    if (o.saturated > 0) ++r.saturated_ticks;
-    if ((o.u.cwiseAbs().array() > u_plant).any()) ++r.plant_saturated_ticks;
+    // The per-tick counts count ticks that ran (none during a stall).
+    if (ran > 0) {
+      if (!o.u.allFinite()) ++r.nonfinite_commands;
+      if (status == tendon::ControlStatus::sensor_fault || status == tendon::ControlStatus::reference_fault)
+        ++r.fault_ticks;
+      if (o.saturated > 0) ++r.saturated_ticks;
+      if ((o.u.cwiseAbs().array() > u_plant).any()) ++r.plant_saturated_ticks;
+    }
     out.rows.push_back(std::move(row));
   }
   r.slack_ms = static_cast<double>(slack_ticks) * dt * 1e3;

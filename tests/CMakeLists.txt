@@ -167,4 +167,9 @@ if(TARGET tendon-sim)
     COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-tda
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/tda.cmake)
   set_tests_properties(cli.tda PROPERTIES TIMEOUT 120)
+  # campaign --shard K/M, campaign merge, --replay, as a scheduler runs them.
+  add_test(NAME cli.campaign
+    COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-campaign
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/campaign.cmake)
+  set_tests_properties(cli.campaign PROPERTIES TIMEOUT 300)
 endif()  # without the program, the message above says that every cli test is skipped

@@ -89,8 +89,20 @@ TEST(Campaign, TheCsvRoundTripsEveryField) {
   const auto back = tendon_cli::read_campaign_csv(path);
   ASSERT_EQ(back.size(), whole().size());
   for (std::size_t i = 0; i < back.size(); ++i) {
-    expect_same(back[i], whole()[i]);
-    EXPECT_EQ(back[i].wall_ms, whole()[i].wall_ms);
+    const CampaignRow &a = back[i], &b = whole()[i];
+    expect_same(a, b);
+    EXPECT_EQ(a.moves, b.moves);
+    EXPECT_EQ(a.largest_move_deg, b.largest_move_deg);
+    EXPECT_EQ(a.dc_gain_error, b.dc_gain_error);
+    EXPECT_EQ(a.load_cell_gain_error, b.load_cell_gain_error);
+    EXPECT_EQ(a.load_cell_offset, b.load_cell_offset);
+    EXPECT_EQ(a.sheath_friction, b.sheath_friction);
+    EXPECT_EQ(a.stall_at, b.stall_at);
+    EXPECT_EQ(a.slack_at, b.slack_at);
+    EXPECT_EQ(a.slack_tendon, b.slack_tendon);
+    EXPECT_EQ(a.watchdog_trips, b.watchdog_trips);
+    EXPECT_EQ(a.max_interval_ms, b.max_interval_ms);
+    EXPECT_EQ(a.wall_ms, b.wall_ms);
   }
   std::remove(path.c_str());
 }

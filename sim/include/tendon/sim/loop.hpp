@@ -76,14 +76,17 @@ std::int64_t run_simulated(Plant& plant, Controller& controller, const LoopConfi
 /// the last command; a tick tells the controller the measured time since
 /// the one before (ControllerInput::interval). A tick that wakes past later
 /// deadlines skips them, as run_wall_clock() does: the next tick is due at
-/// the first deadline after it woke. Time counts in whole nanoseconds, so
-/// on-time ticks step the plant by exactly one period and a run with no
-/// lateness repeats run_simulated() bit for bit.
+/// the first deadline after it woke. The first tick (deadline 0) is on
+/// time. Time counts in whole nanoseconds, so where the period is a whole
+/// number of nanoseconds (1 kHz: 1,000,000) on-time ticks step the plant by
+/// exactly one period and a run with no lateness repeats run_simulated()
+/// bit for bit.
 ///
 /// The drive's watchdog (set_watchdog): a drive that has had no new
 /// command for `timeout` holds every actuator where it is (Plant::set_hold,
 /// as a brake or the drive's own position hold would) until the next
-/// command comes, which releases them. Off (0) unless set.
+/// command comes, which restores the holds the plant had before (unless
+/// someone changed them meanwhile). Off (0) unless set.
 template <class Plant, class Controller>
 class LateTicks {
  public:
@@ -107,7 +110,9 @@ class LateTicks {
     while (next_ < until) {
       if (next_ > now_) run_plant(plant, next_);
       if (holding_) {  // a command again: the drive lets go
-        plant.set_hold(saved_hold_);
+        bool all = true;
+        for (bool h : plant.hold()) all = all && h;
+        if (all) plant.set_hold(saved_hold_);  // else someone changed the holds meanwhile: theirs stand
         holding_ = false;
       }
       read_sensors(plant.sensors(), in);
@@ -209,9 +214,11 @@ inline double quantile(std::vector<double>& v, double q) {
 /// plant runs on with each command for the time until the next tick really
 /// woke (one period when on time, longer when late), and the controller is
 /// told that interval (ControllerInput::interval). The plant is stepped
-/// when the next tick wakes, so log(k, t, ...) sees it at time t + period,
-/// as the tick after k found it, and reference(k, t) gets the tick's wake
-/// time t on the plant's clock.
+/// when the next tick wakes: reference(k, t) gets tick k's wake time t on
+/// the plant's clock, and log(k, t - period, ...) sees the plant as tick k
+/// found it, at t (so that t + period, as in run_simulated(), is the time
+/// of the state it sees). After the last tick the plant runs one more
+/// period on its command.
 /// log(k, t, plant, in, out, status) is called as by run_simulated, outside
 /// the timed part of the tick. Tries SCHED_FIFO and mlockall when
 /// try_realtime is set and carries on without them if refused. Timer slack

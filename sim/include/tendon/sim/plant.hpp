@@ -32,11 +32,17 @@
 /// L / R), every joint farther from its limits and the surface than its
 /// speed covers in the segment. Otherwise, or with any brake on, the
 /// segment runs the reference's Runge-Kutta sub-steps from its start. A
-/// 1 ms tick of the R2 step costs four 18 x 18 matrix-vector products
+/// 1 ms tick of the R2 step costs two 18 x 25 matrix-vector products
 /// instead of 40 Runge-Kutta sub-steps. What the margins miss is an
-/// excursion shorter than a segment (250 us by default) that both ends
-/// show no trace of: a slack tendon's tension cannot dip 0.5 N within
-/// 125 us while the fastest linear mode is at 400 rad/s.
+/// excursion shorter than a segment that both ends show no trace of. The
+/// segment is fast_segment halved until it is at most 0.3 / omega_f, with
+/// omega_f the bound on the finger's mechanical modes (as in
+/// eigenvalue_bound(), tendons taut, no contact; 585 rad/s for R2, whose
+/// fastest such mode is at 400 rad/s): over half a segment a mode can bend
+/// away from the straight line between the ends by at most
+/// (omega_f h / 2)^2 / 2 = 1.1% of its amplitude, far below the 0.5 N
+/// margin for any oscillation that leaves the tensions positive. The
+/// electrical pole (-13,000 rad/s) costs the exact solution nothing.
 ///
 /// Integration, the reference (PlantIntegrator::reference): classical
 /// fourth-order Runge-Kutta with a fixed sub-step h,
@@ -650,8 +656,11 @@ class Plant {
   // most kMaxLevels): the exponential of the augmented matrix for the
   // shortest, then squared upwards (exp(2 X) = exp(X)^2).
   void build_segments() {
+    double top = cfg_.fast_segment;
+    const double omega = finger_mode_bound();
+    while (omega > 0.0 && top * omega > 0.3) top *= 0.5;
     int levels = 1;
-    double h_low = cfg_.fast_segment;
+    double h_low = top;
     while (levels < kMaxLevels && h_low > substep_) {
       h_low *= 0.5;
       ++levels;
@@ -683,7 +692,7 @@ class Plant {
         h *= 2.0;
       }
     }
-    seg_h_[0] = cfg_.fast_segment;
+    seg_h_[0] = top;
   }
 
   static std::vector<double> multiply(const std::vector<double>& p, const std::vector<double>& q, int n) {
@@ -699,8 +708,9 @@ class Plant {
   }
 
   // exp(X) of an n x n row-major matrix: scaling and squaring with the
-  // Taylor series, the scaled matrix of 1-norm at most 1/4 (terms to 1e-18
-  // of the sum; the truncation is below double rounding).
+  // Taylor series, the scaled matrix of 1-norm at most 1/4, whose exponential
+  // has entries of order 1: the series stops when a term's largest entry is
+  // below 1e-18, far below the sum's rounding.
   static std::vector<double> matrix_exponential(const std::vector<double>& x, int n) {
     const auto nz = static_cast<std::size_t>(n);
     double norm = 0.0;
@@ -830,6 +840,19 @@ class Plant {
     readings_.time = state_.time;
   }
 
+  // Bound on the finger's mechanical modes with the tendons taut and no
+  // contact: ||M^-1/2 D M^-1/2||_inf + sqrt(||M^-1/2 K M^-1/2||_inf).
+  double finger_mode_bound() const {
+    using JointMatrix = Eigen::Matrix<double, N, N>;
+    JointMatrix kq = cfg_.R * cfg_.tendon_stiffness.asDiagonal() * cfg_.R.transpose();
+    JointMatrix dq = cfg_.R * cfg_.tendon_damping.asDiagonal() * cfg_.R.transpose();
+    dq.diagonal() += cfg_.joint_damping;
+    const JointVector scale = cfg_.joint_inertia.cwiseSqrt().cwiseInverse();
+    const double kn = (scale.asDiagonal() * kq * scale.asDiagonal()).cwiseAbs().rowwise().sum().maxCoeff();
+    const double dn = (scale.asDiagonal() * dq * scale.asDiagonal()).cwiseAbs().rowwise().sum().maxCoeff();
+    return dn + std::sqrt(kn);
+  }
+
   // Upper bound on |eigenvalue| of the linearised plant, every tendon taut
   // and every contact engaged: per actuator, the exact poles of the motor
   // (with the tendon damping reflected into b) plus the tendon spring's
@@ -844,7 +867,9 @@ class Plant {
       MotorParams m = cfg_.motors[static_cast<std::size_t>(k)];
       m.viscous_friction += a.damping * a.rho * a.rho;
       const auto poles = actuator_poles(m);
-      const double spring = std::sqrt(a.stiffness * a.rho * a.rho / a.inertia);
+      // Sheath friction loads the actuator with up to e^(mu theta) the
+      // tendon's stiffness.
+      const double spring = std::sqrt(a.stiffness * std::exp(a.friction_wrap) * a.rho * a.rho / a.inertia);
       // Sheath friction across its stick band acts on the actuator as a
       // damper of up to f mu theta e^(mu theta) / stick_velocity, f at most
       // the actuator's largest tension.

@@ -151,9 +151,10 @@ struct PlantConfig {
   double max_substep = 25.0e-6;
   /// Integration scheme (PlantIntegrator).
   PlantIntegrator integrator = PlantIntegrator::fast;
-  /// Longest segment the fast integrator solves exactly [s]; the linearity
-  /// of the equations is checked at both ends of each segment, with
-  /// margins (plant.hpp). A 1 ms tick is two segments.
+  /// Longest segment the fast integrator solves exactly [s], halved until it
+  /// is at most 0.3 over the bound on the finger's mechanical modes; the
+  /// linearity of the equations is checked at both ends of each segment,
+  /// with margins (plant.hpp). For R2 a 1 ms tick is two segments.
   double fast_segment = 500.0e-6;
 };
 
@@ -210,6 +211,9 @@ std::string validate(const PlantConfig<N>& c) {
   if (!positive(c.fast_segment)) why << "fast_segment must be > 0; ";
   if (!positive(c.stick_velocity)) why << "stick_velocity must be > 0; ";
   if (!(c.sensors.tension_full_scale > 0.0)) why << "tension_full_scale must be > 0; ";
+  if (!c.sensors.tension.gain.allFinite() || !c.sensors.actuator_position.gain.allFinite() ||
+      !c.sensors.actuator_velocity.gain.allFinite() || !c.sensors.joint_angle.gain.allFinite())
+    why << "sensor gains must be finite; ";
   std::string s = why.str();
   if (s.size() >= 2) s.resize(s.size() - 2);
   return s;

@@ -67,6 +67,7 @@ LatenessStats run_wall_clock(Plant& plant, Controller& controller, const LoopCon
       next += missed * period;
     }
   }
+  if (ticks > 0) plant.step(held, dt);  // the last command, for one period
   stats.ticks = ticks;
   std::vector<double> sorted = lateness;
   stats.p50 = detail::quantile(sorted, 0.5);
