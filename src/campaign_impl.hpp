@@ -289,19 +289,10 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
   return oc;
 }
 
-template <int N>
-FaultSettings fault_settings_of(const CampaignSettings& s) {
+inline FaultSettings fault_settings_of(const CampaignSettings& s) {
   FaultSettings fs = fault_settings(s.finger);
   fs.baseline = false;
   return fs;
-}
-
-template <int N>
-SetupT<N> nominal_setup(const FaultSettings& fs) {
-  SetupT<N> setup = make_setup<N>(fs.finger, fs.f_min, fs.f_max, fs.rule, fs.rule_value, false);
-  setup.joint_config.safety.slack_guard_gain = fs.slack_guard;
-  setup.joint_config.safety.lock_gain = setup.joint_config.gains.kd * fs.lock_pole;
-  return setup;
 }
 
 // One run: the draws, the run, and for a run that slackened the oracle:
@@ -342,16 +333,16 @@ CampaignRow one(const CampaignSettings& s, const SetupT<N>& nominal, const Fault
 template <int N>
 CampaignRow run_campaign_seed_n(const CampaignSettings& s, std::int64_t run, std::uint64_t seed,
                                 std::vector<CampaignSample>* trace) {
-  const FaultSettings fs = campaign_detail::fault_settings_of<N>(s);
-  const SetupT<N> nominal = campaign_detail::nominal_setup<N>(fs);
+  const FaultSettings fs = campaign_detail::fault_settings_of(s);
+  const SetupT<N> nominal = faults_detail::setup_of<N>(fs);
   return campaign_detail::one<N>(s, nominal, fs, run, seed, trace);
 }
 
 template <int N>
 std::vector<CampaignRow> run_campaign_n(const CampaignSettings& s,
                                         const std::function<void(std::int64_t, std::int64_t)>& progress) {
-  const FaultSettings fs = campaign_detail::fault_settings_of<N>(s);
-  const SetupT<N> nominal = campaign_detail::nominal_setup<N>(fs);
+  const FaultSettings fs = campaign_detail::fault_settings_of(s);
+  const SetupT<N> nominal = faults_detail::setup_of<N>(fs);
   std::vector<std::int64_t> mine;
   for (std::int64_t i = s.shard - 1; i < s.runs; i += s.shards) mine.push_back(i);
   std::vector<CampaignRow> rows(mine.size());

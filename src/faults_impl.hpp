@@ -325,14 +325,27 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
 
 }  // namespace faults_detail
 
+namespace faults_detail {
+
+// The finger, its plant and the joint-space law as the fault runs (and the
+// campaigns) configure them: the step's setup with the settings' floor,
+// integrator, slack guard and actuator lock.
 template <int N>
-std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, const FaultSettings& st, bool keep_rows) {
-  using namespace faults_detail;
+SetupT<N> setup_of(const FaultSettings& st) {
   SetupT<N> setup = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, false);
   if (!st.floor) without_floor(setup);
   setup.plant.integrator = st.plant;
   setup.joint_config.safety.slack_guard_gain = st.slack_guard;
   setup.joint_config.safety.lock_gain = setup.joint_config.gains.kd * st.lock_pole;
+  return setup;
+}
+
+}  // namespace faults_detail
+
+template <int N>
+std::vector<FaultRun> run_fault_runs_n(const std::vector<std::string>& names, const FaultSettings& st, bool keep_rows) {
+  using namespace faults_detail;
+  const SetupT<N> setup = setup_of<N>(st);
   const Plan plan = plan_of<N>(st, setup);
   const std::vector<Scenario<N>> all = scenarios<N>(plan, st, setup);
   std::vector<const Scenario<N>*> picked;
