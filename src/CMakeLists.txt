@@ -14,6 +14,7 @@ add_library(tendon_experiments STATIC
   faults.cpp
   finger_file.cpp
   latency.cpp
+  pil.cpp
   shapes.cpp)
 # The fixed-size work, one source per N = 1..6 (kMaxJoints), generated:
 # shapes_<N>.cpp (map, tda, tda-grid, gain design) and experiments_<N>.cpp

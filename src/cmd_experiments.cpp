@@ -10,6 +10,7 @@
 #include "experiments.hpp"
 #include "finger_file.hpp"
 #include "json.hpp"
+#include "pil.hpp"
 #include "plot.hpp"
 
 namespace tendon_cli {
@@ -359,6 +360,102 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       }
       std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a->out + "/torque_ramp.png" : std::string())
                 << "\n";
+      exit_code = 0;
+    });
+  }
+  // ---- pil
+  {
+    struct Args {
+      PilSettings p;
+      std::string target;
+      std::string finger = "r2-index";
+      std::string controller = law_name(Law::joint_space);
+      std::string csv, host_csv, ticks_csv, out;
+      bool json = false;
+    };
+    auto a = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand(
+        "pil",
+        "Processor in the loop: the step with its controller on the fw_pil image under QEMU (mps2-an386, "
+        "Cortex-M4F, float), the finger simulated here, one frame pair per 1 ms tick in lockstep; compared with the "
+        "same controller run on the host in float (docs/firmware.md)");
+    cmd->add_option("--image", a->p.image,
+                    "The fw_pil ELF (firmware-m4 build: build/firmware-m4/examples/firmware/fw_pil.elf)")
+        ->required();
+    cmd->add_option("--qemu", a->p.qemu, "The QEMU to run")->capture_default_str();
+    cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
+        ->check(CLI::IsMember(names_of(laws())))
+        ->capture_default_str();
+    add_step_options(*cmd, a->p.step, a->target, a->finger);
+    auto* drop =
+        cmd->add_option("--drop-frames", a->p.drop_frames, "Lose this many data frames in a row, once, from --fault-at")
+            ->check(CLI::NonNegativeNumber);
+    auto* corrupt = cmd->add_option("--corrupt-frames", a->p.corrupt_frames,
+                                    "Flip one byte in this many data frames in a row, once, from --fault-at")
+                        ->check(CLI::NonNegativeNumber);
+    auto* stall = cmd->add_option("--stall-ms", a->p.stall_ms,
+                                  "Stall the link once, from --fault-at, for this many ms of simulated time: the "
+                                  "frames due meanwhile arrive together when it ends, late")
+                      ->check(CLI::NonNegativeNumber);
+    drop->excludes(corrupt, stall);
+    corrupt->excludes(stall);
+    cmd->add_option("--fault-at", a->p.fault_at, "When the link fault starts [s of simulated time]")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cmd->add_option("--timeout", a->p.timeout, "Wall-clock seconds to wait for any one answer of the image")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_option("--csv", a->csv, "Write the PIL run, one row per tick, with the columns of step --csv, to FILE");
+    cmd->add_option("--host-csv", a->host_csv, "Write the host's float run, the same columns, to FILE");
+    cmd->add_option("--ticks-csv", a->ticks_csv,
+                    "Write how each tick ran on the target (link, lost, status, instructions) to FILE");
+    cmd->add_option("--out", a->out,
+                    "Write pil.csv, pil_host.csv, pil_ticks.csv, pil.json and the plots pil_trace.png and "
+                    "pil_instructions.png into this folder");
+    cmd->add_flag("--json", a->json, "Print the report as JSON");
+    cmd->callback([a, &exit_code] {
+      a->p.step.finger = finger_of(a->finger);
+      a->p.step.target = parse_target(a->target, a->p.step.finger);
+      a->p.step.law = laws().at(a->controller);
+      PilResult r;
+      try {
+        r = run_pil(a->p);
+      } catch (const PilError& e) {
+        std::cerr << "tendon-sim: " << e.what() << "\n";
+        exit_code = 1;
+        return;
+      }
+      const nlohmann::json j = to_json(r);
+      if (!a->out.empty()) {
+        std::filesystem::create_directories(a->out);
+        write_step_csv(r.pil, a->out + "/pil.csv");
+        write_step_csv(r.host, a->out + "/pil_host.csv");
+        write_pil_ticks_csv(r, a->out + "/pil_ticks.csv");
+        std::ofstream(a->out + "/pil.json") << j.dump(2) << "\n";
+        std::string names;
+        for (const std::string& n : r.pil.report.joints) names += (names.empty() ? "" : ",") + n;
+        const bool plotted = plot({"pil", a->out + "/pil.csv", a->out + "/pil_host.csv", a->out + "/pil_ticks.csv",
+                                   a->out, names, r.pil.report.finger});
+        std::cerr << "tendon-sim: wrote " << a->out << "/pil.csv, pil_host.csv, pil_ticks.csv, pil.json"
+                  << (plotted ? ", pil_trace.png, pil_instructions.png" : "") << "\n";
+      }
+      if (!a->csv.empty()) write_step_csv(r.pil, a->csv);
+      if (!a->host_csv.empty()) write_step_csv(r.host, a->host_csv);
+      if (!a->ticks_csv.empty()) write_pil_ticks_csv(r, a->ticks_csv);
+      if (a->json) {
+        std::cout << j.dump(2) << "\n";
+      } else {
+        std::printf(
+            "pil: finger '%s', %s-space law, %zu ticks on the target in %.1f s\n"
+            "  against the host in float: angles within %.2g deg, tensions within %.2g N, commands within %.2g V\n"
+            "  controller tick: %u instructions at most, p99 %u, median %u; stack %u bytes\n"
+            "  link: %d frames lost by injection, %u ticks lost on the target, %d holds, %s; %d commands outside "
+            "+-%g V, %d non-finite\n",
+            r.pil.report.finger.c_str(), law_name(r.pil.report.law), r.ticks.size(), r.wall_s, r.max_angle_diff_deg,
+            r.max_tension_diff_N, r.max_command_diff_V, r.instructions_max, r.instructions_p99, r.instructions_p50,
+            r.end.stack_bytes, r.frames_lost_injected, r.end.lost, r.holds, r.recovered ? "recovered" : "NOT recovered",
+            r.commands_outside_limits, r.u_max, r.nonfinite_commands);
+      }
       exit_code = 0;
     });
   }

@@ -50,15 +50,16 @@ template <int N, class Controller>
 void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s, Controller controller) {
   preload(plant, s);
   typename Controller::Input in;
-  in.tension = plant.state().tension;
-  in.joint_angle = plant.state().q;
+  using Scalar = typename decltype(in.tension)::Scalar;
+  in.tension = plant.state().tension.template cast<Scalar>();
+  in.joint_angle = plant.state().q.template cast<Scalar>();
   typename Controller::Reference ref;
   ref.mode = tendon::ControlMode::stiffness;
   ref.q_d.setZero();
   typename Controller::Output out;
   (void)controller.update(in, ref, out);
   Eigen::Matrix<double, N + 1, 1> x;
-  for (int i = 0; i < N + 1; ++i) x(i) = out.f_d(i) / s.plant.tendon_stiffness(i);
+  for (int i = 0; i < N + 1; ++i) x(i) = static_cast<double>(out.f_d(i)) / s.plant.tendon_stiffness(i);
   plant.set_actuator_position(x);
 }
 /// Turns the tension floor off in both laws' configurations.

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include <tendon/sim/loop.hpp>
 #include <tendon/sim/plant.hpp>
@@ -141,12 +142,28 @@ void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s) {
 
 namespace experiments_detail {
 
+// What step_with() asks of its controller beyond update() and tda(), as
+// functions that other controller types (the processor-in-the-loop's
+// remote controller, pil.hpp) overload where they are declared.
+/// The controller that preload() runs a copy of: the controller itself.
+template <class Controller>
+const Controller& preload_twin(const Controller& c) {
+  return c;
+}
+/// Its tension floor, in double.
+template <class Controller>
+tendon::FloorSettings<> floor_of(const Controller& c) {
+  const auto& f = c.config().floor;
+  return {static_cast<double>(f.motor_dc_gain), static_cast<double>(f.stall_voltage), static_cast<double>(f.offset)};
+}
+
 template <int N, class Controller>
 StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller controller, const LawGain& gain,
                   double kp_internal, const LoopModel& model) {
   using JointVector = Eigen::Matrix<double, N, 1>;
+  using Scalar = typename decltype(std::declval<typename Controller::Output>().u)::Scalar;
   tendon::sim::Plant<N> plant(s.plant);
-  preload(plant, s, controller);
+  preload(plant, s, preload_twin(controller));
   StepRun run;
   run.settings = st;
   const JointVector target = st.target;
@@ -157,7 +174,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
   auto reference = [&](std::int64_t, double t) {
     typename Controller::Reference ref;
     ref.mode = tendon::ControlMode::stiffness;
-    ref.q_d = t < half ? target : zero;
+    ref.q_d = (t < half ? target : zero).template cast<Scalar>();
     return ref;
   };
   auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input&,
@@ -167,7 +184,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
     r.q = p.state().q;
     r.q_ref = t < half ? target : zero;
     r.f = p.state().tension;
-    r.u = out.u;
+    r.u = out.u.template cast<double>();
     r.alpha = out.tda.alpha;
     r.margin = out.margin;
     run.rows.push_back(r);
@@ -194,7 +211,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
   rep.duration = st.duration;
   rep.f_min = st.f_min;
   rep.f_max = st.f_max;
-  rep.floor = controller.config().floor;
+  rep.floor = floor_of(controller);
   rep.plant = s.plant.integrator;
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.model = model;

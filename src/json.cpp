@@ -179,4 +179,47 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"units", {{"time", "s"}, {"tension", "N"}, {"slack_ms", "ms"}, {"angles", "deg"}}}};
 }
 
+nlohmann::json to_json(const PilResult& r) {
+  const PilSettings& s = r.settings;
+  return {
+      {"image", s.image},
+      {"finger", r.pil.report.finger},
+      {"law", law_name(r.pil.report.law)},
+      {"plant", r.pil.report.plant == tendon::sim::PlantIntegrator::fast ? "native" : "reference"},
+      {"duration_s", r.pil.settings.duration},
+      {"ticks", r.ticks.size()},
+      {"max_angle_diff_deg", r.max_angle_diff_deg},
+      {"max_tension_diff_N", r.max_tension_diff_N},
+      {"max_command_diff_V", r.max_command_diff_V},
+      {"instructions_max", r.instructions_max},
+      {"instructions_p99", r.instructions_p99},
+      {"instructions_p50", r.instructions_p50},
+      {"stack_bytes", r.end.stack_bytes},
+      {"faults",
+       {{"drop_frames", s.drop_frames},
+        {"corrupt_frames", s.corrupt_frames},
+        {"stall_ms", s.stall_ms},
+        {"fault_at_s", s.fault_at}}},
+      {"frames_lost_injected", r.frames_lost_injected},
+      {"holds", r.holds},
+      {"recovered", r.recovered},
+      {"target",
+       {{"ticks", r.end.ticks},
+        {"fresh", r.end.fresh},
+        {"lost", r.end.lost},
+        {"holds", r.end.holds},
+        {"missing", r.end.missing},
+        {"corrupt_frames", r.end.corrupt_frames},
+        {"late_frames", r.end.late_frames},
+        {"out_of_sequence", r.end.out_of_sequence},
+        {"lost_ticks_before_hold", tendon::pil::kLostTicksBeforeHold}}},
+      {"u_max_V", r.u_max},
+      {"commands_outside_limits", r.commands_outside_limits},
+      {"nonfinite_commands", r.nonfinite_commands},
+      {"wall_s", r.wall_s},
+      {"step", to_json(r.pil.report)},
+      {"host_step", to_json(r.host.report)},
+  };
+}
+
 }  // namespace tendon_cli

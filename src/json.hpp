@@ -7,6 +7,7 @@
 
 #include "experiments.hpp"
 #include "faults.hpp"
+#include "pil.hpp"
 
 namespace tendon_cli {
 
@@ -30,5 +31,6 @@ nlohmann::json to_json(const StepReport& r);
 nlohmann::json to_json(const RampReport& r);
 nlohmann::json to_json(const FaultResult& r);
 nlohmann::json to_json(const FaultSettings& s);
+nlohmann::json to_json(const PilResult& r);
 
 }  // namespace tendon_cli

@@ -42,3 +42,9 @@ tendon_fw_image(fw_control OPT -O2 SOURCES fw_control.cpp)
 tendon_fw_image(fw_control_os OPT -Os SOURCES fw_control.cpp)
 # fw_finger: finger_loop.hpp on fingers/two_joint.hpp, as tune emitted it.
 tendon_fw_image(fw_finger OPT -O2 SOURCES fw_finger.cpp)
+# fw_pil: the controller of a processor-in-the-loop run (tendon-sim pil),
+# its configuration from the host, its ticks driven over UART 0. Building
+# a controller for the configuration the host sends takes about 6 KiB of
+# stack once (the tick about 1 KiB): 16 KiB reserved.
+tendon_fw_image(fw_pil OPT -O2 SOURCES fw_pil.cpp icount.cpp)
+target_link_options(fw_pil PRIVATE -Wl,--defsym=__stack_size=16384)

@@ -38,6 +38,50 @@ inline constexpr std::uintptr_t kTimer0Ctrl = 0x40000000u;
 inline constexpr std::uintptr_t kTimer0Value = 0x40000004u;
 inline constexpr std::uintptr_t kTimer0Reload = 0x40000008u;
 
+// CMSDK APB UART 0 of the MPS2 boards (QEMU's first -serial): one byte of
+// receive and one of transmit buffer, polled.
+inline constexpr std::uintptr_t kUart0Data = 0x40004000u;
+inline constexpr std::uintptr_t kUart0State = 0x40004004u;
+inline constexpr std::uintptr_t kUart0Ctrl = 0x40004008u;
+inline constexpr std::uintptr_t kUart0IntStatus = 0x4000400Cu;
+inline constexpr std::uintptr_t kUart0BaudDiv = 0x40004010u;
+inline constexpr std::uint32_t kUartRxInterrupt = 1u << 3;  // CTRL: RX interrupt enable; INTSTATUS: RX bit 1
+inline constexpr std::uint32_t kUart0RxIrq = 0;             // its NVIC line on the MPS2 boards
+// NVIC (ARMv7-M B3.4): set-enable and clear-pending of interrupts 0-31.
+inline constexpr std::uintptr_t kNvicIser0 = 0xE000E100u;
+inline constexpr std::uintptr_t kNvicIcpr0 = 0xE000E280u;
+inline constexpr std::uint32_t kUartTxFull = 1u << 0;
+inline constexpr std::uint32_t kUartRxFull = 1u << 1;
+inline constexpr std::uint32_t kUartTxEnable = 1u << 0;
+inline constexpr std::uint32_t kUartRxEnable = 1u << 1;
+
+/// Enables UART 0's transmitter and receiver, and its receive interrupt
+/// in the NVIC, so that a core with interrupts masked (PRIMASK) wakes from
+/// WFI when a byte arrives (uart_wait()) without taking a handler. The
+/// divisor (16, the least the UART accepts) sets the baud rate of a real
+/// part; QEMU moves bytes as fast as its host does.
+inline void uart_init() noexcept {
+  reg(kUart0BaudDiv) = 16u;
+  reg(kUart0Ctrl) = kUartTxEnable | kUartRxEnable | kUartRxInterrupt;
+  reg(kNvicIser0) = 1u << kUart0RxIrq;
+}
+/// Sleeps (WFI) until a received byte waits; interrupts must be masked.
+inline void uart_wait() noexcept {
+  while ((reg(kUart0State) & kUartRxFull) == 0) asm volatile("wfi" ::: "memory");
+  reg(kUart0IntStatus) = 1u << 1;  // clear the receive interrupt (write one to clear)
+  reg(kNvicIcpr0) = 1u << kUart0RxIrq;
+}
+/// True when a received byte waits in the buffer.
+inline bool uart_readable() noexcept { return (reg(kUart0State) & kUartRxFull) != 0; }
+/// The received byte (call when uart_readable()).
+inline std::uint8_t uart_read() noexcept { return static_cast<std::uint8_t>(reg(kUart0Data) & 0xFFu); }
+/// Sends one byte, waiting for the transmit buffer to empty first.
+inline void uart_write(std::uint8_t byte) noexcept {
+  while ((reg(kUart0State) & kUartTxFull) != 0) {
+  }
+  reg(kUart0Data) = byte;
+}
+
 /// Starts SysTick on the core clock with an interrupt every `period_ticks`
 /// core cycles (1 .. 2^24).
 inline void start_systick(std::uint32_t period_ticks) noexcept {

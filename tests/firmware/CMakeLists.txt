@@ -75,7 +75,7 @@ endforeach()
 
 # ------------------------------------------------ self-test
 set(TENDON_FIRMWARE_SELFTEST_OPT -O2 CACHE STRING "Optimisation level of fw_selftest (its instruction counts are at this level)")
-tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp icount.cpp ${expected})
+tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp ${image_dir}/icount.cpp ${expected})
 # board.hpp, control_loop.hpp and sensor_log.hpp come from the image's directory.
 target_include_directories(fw_selftest PRIVATE ${expected_dir} ${image_dir})
 add_dependencies(fw_selftest tendon_fw_expected)
