@@ -386,7 +386,14 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
         ->check(CLI::IsMember(names_of(laws())))
         ->capture_default_str();
+    // The images run the law as the paper wrote it: the tension floor's
+    // products cost about 200 instructions a tick, past the budget of 1200.
+    a->p.step.floor = false;
     add_step_options(*cmd, a->p.step, a->target, a->finger);
+    cmd->add_flag_callback(
+        "--floor", [a] { a->p.step.floor = true; },
+        "Run the tension floor (tendon::FloorSettings) on the target too; off by default, as in the firmware "
+        "images (--no-floor is then the default)");
     auto* drop =
         cmd->add_option("--drop-frames", a->p.drop_frames, "Lose this many data frames in a row, once, from --fault-at")
             ->check(CLI::NonNegativeNumber);
@@ -410,8 +417,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_option("--ticks-csv", a->ticks_csv,
                     "Write how each tick ran on the target (link, lost, status, instructions) to FILE");
     cmd->add_option("--out", a->out,
-                    "Write pil.csv, pil_host.csv, pil_ticks.csv, pil.json and the plots pil_trace.png and "
-                    "pil_instructions.png into this folder");
+                    "Write pil.csv and pil_host.csv (the columns of step --csv), pil_ticks.csv and pil.json into "
+                    "this folder");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->callback([a, &exit_code] {
       a->p.step.finger = finger_of(a->finger);
@@ -432,12 +439,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         write_step_csv(r.host, a->out + "/pil_host.csv");
         write_pil_ticks_csv(r, a->out + "/pil_ticks.csv");
         std::ofstream(a->out + "/pil.json") << j.dump(2) << "\n";
-        std::string names;
-        for (const std::string& n : r.pil.report.joints) names += (names.empty() ? "" : ",") + n;
-        const bool plotted = plot({"pil", a->out + "/pil.csv", a->out + "/pil_host.csv", a->out + "/pil_ticks.csv",
-                                   a->out, names, r.pil.report.finger});
-        std::cerr << "tendon-sim: wrote " << a->out << "/pil.csv, pil_host.csv, pil_ticks.csv, pil.json"
-                  << (plotted ? ", pil_trace.png, pil_instructions.png" : "") << "\n";
+        std::cerr << "tendon-sim: wrote " << a->out << "/pil.csv, pil_host.csv, pil_ticks.csv, pil.json\n";
       }
       if (!a->csv.empty()) write_step_csv(r.pil, a->csv);
       if (!a->host_csv.empty()) write_step_csv(r.host, a->host_csv);

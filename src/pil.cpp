@@ -153,7 +153,8 @@ struct Session {
   std::vector<PilTick> ticks;
   int injected = 0, nonfinite = 0, outside = 0;
   double u_max = 0;
-  std::string error;  // the first failure of the link
+  std::string error;      // the first failure of the link
+  bool progress = false;  // a progress line on stderr (a terminal)
 };
 
 void send_frame(Session& s, const std::uint8_t* payload, std::size_t n) {
@@ -200,6 +201,9 @@ class RemoteController {
     Session& s = *s_;
     const PilSettings& st = *s.settings;
     const std::uint32_t k = s.tick++;
+    if (s.progress && k % 250 == 0)
+      std::fprintf(stderr, "\rpil: %.2f of %.2f s simulated on the target", static_cast<double>(k) * 1e-3,
+                   s.settings->step.duration);
     tendon::pil::Data d;
     d.n = N;
     d.seq = k;
@@ -339,6 +343,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   Session session;
   session.qemu = &qemu;
   session.settings = &ps;
+  session.progress = isatty(2) != 0;
   session.u_max = static_cast<double>(cfg.u_max);
   session.fault_tick = static_cast<std::int64_t>(std::llround(ps.fault_at * st.rate_hz));
   {
@@ -355,6 +360,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   }
   RemoteController<N> remote(&session, &*twin);
   res.pil = experiments_detail::step_with<N>(st, s, remote, gain, kp_internal, model);
+  if (session.progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!session.error.empty()) throw PilError(session.error);
   {
     std::uint8_t p[tendon::link::kMaxPayload];

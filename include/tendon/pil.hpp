@@ -287,7 +287,7 @@ inline bool decode(const std::uint8_t* p, std::size_t len, Reply& m) noexcept {
   m.link = static_cast<LinkState>(r.u8());
   m.lost = static_cast<Lost>(r.u8());
   m.status = r.u8();
-  if (!detail::joints_ok(m.n)) return false;
+  if (m.n > kMaxJoints) return false;  // 0: a target not configured
   for (int i = 0; i < m.n + 1; ++i) m.u[i] = r.f32();
   m.alpha = r.f32();
   m.margin = r.f32();
@@ -459,6 +459,11 @@ class Target {
           corrupt_since_sync_ = true;
           return 0;
         }
+        if (ticked_ && d.seq <= last_tick_) {
+          ++end_.late_frames;  // its tick is past: delayed, dropped
+          late_since_sync_ = true;
+          return 0;
+        }
         if (!have_data_ || d.seq >= data_.seq) data_ = d;  // keep the newest
         have_data_ = true;
         return 0;
@@ -509,6 +514,9 @@ class Target {
     r.n = n_;
     have_data_ = false;
     corrupt_since_sync_ = false;
+    late_since_sync_ = false;
+    ticked_ = false;
+    holding_ = false;
     lost_run_ = 0;
     end_ = End{};
     std::uint8_t payload[link::kMaxPayload];
@@ -580,6 +588,8 @@ class Target {
       } else if (have_data_) {
         r.lost = Lost::out_of_sequence;
         ++end_.out_of_sequence;
+      } else if (late_since_sync_) {
+        r.lost = Lost::late;
       } else if (corrupt_since_sync_) {
         r.lost = Lost::corrupt;
       } else {
@@ -594,6 +604,9 @@ class Target {
     holding_ = r.link == LinkState::held;
     have_data_ = false;
     corrupt_since_sync_ = false;
+    late_since_sync_ = false;
+    ticked_ = true;
+    last_tick_ = tick;
     switch (n_) {
       case 1: tick_with(s1_, r, fresh); break;
       case 2: tick_with(s2_, r, fresh); break;
@@ -610,7 +623,9 @@ class Target {
   link::FrameReceiver rx_;
   std::uint8_t n_ = 0;
   Data data_;
-  bool have_data_ = false, corrupt_since_sync_ = false, holding_ = false;
+  bool have_data_ = false, corrupt_since_sync_ = false, late_since_sync_ = false, holding_ = false;
+  bool ticked_ = false;          // a sync has come since the configuration
+  std::uint32_t last_tick_ = 0;  // the last sync's tick
   int lost_run_ = 0;
   End end_;
   Slot<1> s1_;

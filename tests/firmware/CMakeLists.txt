@@ -112,3 +112,49 @@ add_test(NAME fw.canary.exit_code_reaches_ctest
   COMMAND ${CMAKE_COMMAND} "-DEMULATOR=${emulator}" -DELF=$<TARGET_FILE:fw_canary>
     -DEXPECT_EXIT=1 "-DEXPECT_OUTPUT=canary: allocated and computed 4" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_run.cmake)
 set_tests_properties(fw.canary.exit_code_reaches_ctest PROPERTIES TIMEOUT 30)
+
+# ------------------------------------------------ processor in the loop
+# fw_pil (examples/firmware/fw_pil.cpp): its symbol table as fw_control's,
+# then closed-loop runs of the step through it, with the host's tendon-sim
+# (the release build, which scripts/test.sh builds first) running the
+# plant: the trace against the host's float run, the instruction budget,
+# and the watchdog under lost, corrupt and late frames.
+add_test(NAME fw.pil.symbols
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_pil> -DFORBID_DOUBLE=ON
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
+find_program(TENDON_SIM_EXECUTABLE tendon-sim PATHS ${PROJECT_SOURCE_DIR}/build/release/src NO_DEFAULT_PATH
+  DOC "The host's tendon-sim, for the processor-in-the-loop tests")
+if(TENDON_SIM_EXECUTABLE)
+  set(pil_common -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_pil>)
+  set(pil_safe "commands_outside_limits=0;nonfinite_commands=0;instructions_max<=1200")
+  # A 2 s step out and back: the trace within 0.05 deg and 0.1 N of the host's.
+  add_test(NAME fw.pil.step
+    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2"
+      "-DEXPECT=ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true;${pil_safe}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  # Two lost frames: the target coasts, never holds.
+  add_test(NAME fw.pil.drop_2
+    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--drop-frames;2"
+      "-DEXPECT=frames_lost_injected=2;target.lost=2;target.missing=2;holds=0;recovered=true;${pil_safe}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  # Five: the third lost tick holds, good frames resume the law.
+  add_test(NAME fw.pil.drop_5
+    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--drop-frames;5"
+      "-DEXPECT=frames_lost_injected=5;target.lost=5;holds=1;recovered=true;${pil_safe}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  add_test(NAME fw.pil.corrupt_5
+    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--corrupt-frames;5"
+      "-DEXPECT=frames_lost_injected=5;target.corrupt_frames=5;target.lost=5;holds=1;recovered=true;${pil_safe}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  # A 20 ms stall: 20 ticks lost, their 20 frames arrive late and are dropped.
+  add_test(NAME fw.pil.stall_20ms
+    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--stall-ms;20"
+      "-DEXPECT=frames_lost_injected=20;target.lost=20;target.late_frames=20;holds=1;recovered=true;${pil_safe}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  set_tests_properties(fw.pil.step fw.pil.drop_2 fw.pil.drop_5 fw.pil.corrupt_5 fw.pil.stall_20ms
+    PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+else()
+  message(STATUS "tendon-sim not found (build the release preset first): the processor-in-the-loop runs are skipped")
+  add_test(NAME fw.pil.step COMMAND ${CMAKE_COMMAND} -E echo "skipped: no tendon-sim (build the release preset first)")
+  set_tests_properties(fw.pil.step PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
+endif()

@@ -1,0 +1,331 @@
+// The processor-in-the-loop link (tendon/link.hpp, tendon/pil.hpp): the
+// CRC against its published check value, COBS against its published
+// examples, frames under every single-byte corruption, the messages, and
+// the target's tick and watchdog against the same controller run directly.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include <tendon/pil.hpp>
+#include <tendon/presets.hpp>
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+Bytes cobs(const Bytes& in) {
+  Bytes out(tendon::link::cobs_max_encoded(in.size()));
+  out.resize(tendon::link::cobs_encode(in.data(), in.size(), out.data()));
+  return out;
+}
+
+TEST(Link, Crc16MatchesTheCatalogueCheckValue) {
+  const char* check = "123456789";
+  // CRC-16/CCITT-FALSE (CRC-16/IBM-3740): check = 0x29B1.
+  EXPECT_EQ(tendon::link::crc16(reinterpret_cast<const std::uint8_t*>(check), 9), 0x29B1u);
+  EXPECT_EQ(tendon::link::crc16(nullptr, 0), 0xFFFFu);
+}
+
+TEST(Link, CobsGivesThePublishedEncodings) {
+  EXPECT_EQ(cobs({0x00}), (Bytes{0x01, 0x01}));
+  EXPECT_EQ(cobs({0x00, 0x00}), (Bytes{0x01, 0x01, 0x01}));
+  EXPECT_EQ(cobs({0x11, 0x22, 0x00, 0x33}), (Bytes{0x03, 0x11, 0x22, 0x02, 0x33}));
+  EXPECT_EQ(cobs({0x11, 0x22, 0x33, 0x44}), (Bytes{0x05, 0x11, 0x22, 0x33, 0x44}));
+  EXPECT_EQ(cobs({0x11, 0x00, 0x00, 0x00}), (Bytes{0x02, 0x11, 0x01, 0x01, 0x01}));
+  Bytes ones(254, 0x01);
+  Bytes want = {0xFF};
+  want.insert(want.end(), ones.begin(), ones.end());
+  want.push_back(0x01);
+  EXPECT_EQ(cobs(ones), want);
+}
+
+TEST(Link, CobsRoundTripsAndNeverWritesAZero) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 2000; ++trial) {
+    Bytes in(rng() % 600);
+    for (auto& b : in) b = rng() % 3 == 0 ? 0 : static_cast<std::uint8_t>(rng());
+    const Bytes enc = cobs(in);
+    for (std::uint8_t b : enc) ASSERT_NE(b, 0);
+    Bytes dec(in.size() + 1);
+    const int n = tendon::link::cobs_decode(enc.data(), enc.size(), dec.data(), dec.size());
+    ASSERT_EQ(n, static_cast<int>(in.size()));
+    dec.resize(in.size());
+    EXPECT_EQ(dec, in);
+  }
+}
+
+Bytes frame_of(const Bytes& payload) {
+  Bytes f(tendon::link::kMaxFrame);
+  f.resize(tendon::link::encode_frame(payload.data(), payload.size(), f.data()));
+  return f;
+}
+
+TEST(Link, EverySingleByteCorruptionIsCaughtAndTheNextFrameIsRead) {
+  const Bytes payload = {'D', 0, 1, 2, 0, 0, 250, 17, 0, 9};
+  const Bytes good = frame_of(payload);
+  ASSERT_EQ(good.back(), 0);
+  for (std::size_t i = 0; i + 1 < good.size(); ++i) {
+    for (int flip : {0x01, 0x20, 0x80, 0xFF}) {
+      Bytes bad = good;
+      if ((bad[i] ^ flip) == 0) continue;  // a new delimiter is a framing change, not a corruption
+      bad[i] = static_cast<std::uint8_t>(bad[i] ^ flip);
+      tendon::link::FrameReceiver rx;
+      int ended = 0;
+      for (std::uint8_t b : bad) ended += rx.push(b) ? 1 : 0;
+      ASSERT_EQ(ended, 1);
+      EXPECT_NE(rx.status(), tendon::link::FrameStatus::ok) << "byte " << i << " ^ " << int(flip);
+      for (std::size_t k = 0; k + 1 < good.size(); ++k) ASSERT_FALSE(rx.push(good[k]));
+      ASSERT_TRUE(rx.push(0));
+      ASSERT_EQ(rx.status(), tendon::link::FrameStatus::ok);
+      EXPECT_EQ(Bytes(rx.payload(), rx.payload() + rx.length()), payload);
+    }
+  }
+}
+
+TEST(Link, AnOverlongFrameIsRefusedAndTheReceiverResynchronises) {
+  tendon::link::FrameReceiver rx;
+  for (std::size_t i = 0; i < 3 * tendon::link::kMaxFrame; ++i) ASSERT_FALSE(rx.push(0x55));
+  ASSERT_TRUE(rx.push(0));
+  EXPECT_EQ(rx.status(), tendon::link::FrameStatus::overflow);
+  for (std::uint8_t b : frame_of({'S', 1, 2, 3, 4})) rx.push(b);
+  EXPECT_EQ(rx.status(), tendon::link::FrameStatus::ok);
+}
+
+TEST(Pil, MessagesRoundTripAndTruncatedOnesAreRefused) {
+  tendon::pil::Data d;
+  d.n = 3;
+  d.seq = 0x01020304u;
+  d.mode = 1;
+  for (int i = 0; i < 4; ++i) {
+    d.tension[i] = 10.5f + static_cast<float>(i);
+    d.velocity[i] = -0.25f * static_cast<float>(i);
+  }
+  for (int j = 0; j < 3; ++j) {
+    d.angle[j] = 0.1f * static_cast<float>(j);
+    d.ref[j] = -1e-3f * static_cast<float>(j);
+  }
+  std::uint8_t p[tendon::link::kMaxPayload];
+  const std::size_t n = encode(d, p);
+  tendon::pil::Data e;
+  ASSERT_TRUE(decode(p, n, e));
+  EXPECT_EQ(e.seq, d.seq);
+  EXPECT_EQ(e.mode, d.mode);
+  EXPECT_EQ(std::memcmp(e.tension, d.tension, sizeof d.tension), 0);
+  EXPECT_EQ(std::memcmp(e.angle, d.angle, sizeof d.angle), 0);
+  EXPECT_EQ(std::memcmp(e.ref, d.ref, sizeof d.ref), 0);
+  EXPECT_FALSE(decode(p, n - 1, e));
+  tendon::pil::End end;
+  end.stack_bytes = 1;
+  end.late_frames = 7;
+  const std::size_t m = encode(end, p);
+  tendon::pil::End end2;
+  ASSERT_TRUE(decode(p, m, end2));
+  EXPECT_EQ(end2.late_frames, 7u);
+  EXPECT_FALSE(decode(p, m, e));  // another message's payload
+}
+
+// The R2 index finger under the joint-space law, as a host would send it.
+tendon::pil::Config r2_config() {
+  tendon::pil::Config c;
+  c.n = 3;
+  c.law = 0;
+  const auto r = tendon::presets::r2_index_radii<float>();
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 4; ++i) c.r[j][i] = r(j, i);
+  c.f_min = 8.9f;
+  c.f_max = 178.0f;
+  for (int j = 0; j < 3; ++j) c.joint_kp[j] = 8529.0f;
+  c.stiffness[0] = 0.3f;
+  c.stiffness[1] = c.stiffness[2] = 0.2f;
+  c.joint_kp_internal = 0.27f;
+  c.joint_kd = 320.0f;
+  c.tendon_kp = 0.27f;
+  c.tendon_kd = 320.0f;
+  c.u_max = 24.0f;
+  c.max_tension_reading = 1000.0f;
+  c.max_velocity_reading = 10.0f;
+  c.max_angle_reading = 10.0f;
+  c.fault_decay_time = 0.02f;
+  c.dt = 0.001f;
+  return c;
+}
+
+// A host's end of the link to a Target, byte by byte.
+class Link {
+ public:
+  Link() { feed_payload(payload_of(r2_config())); }
+
+  template <class M>
+  static Bytes payload_of(const M& m) {
+    Bytes p(tendon::link::kMaxPayload);
+    p.resize(encode(m, p.data()));
+    return p;
+  }
+  void feed(const Bytes& frame) {
+    for (std::uint8_t b : frame) {
+      std::uint8_t out[tendon::link::kMaxFrame];
+      const std::size_t n = target.on_byte(b, out);
+      if (n > 0) answers.emplace_back(out, out + n);
+    }
+  }
+  void feed_payload(const Bytes& p) { feed(frame_of(p)); }
+  void sync(std::uint32_t k) {
+    Bytes p(8);
+    p.resize(tendon::pil::encode_sync(k, p.data()));
+    feed_payload(p);
+  }
+  template <class M>
+  M last() {
+    EXPECT_FALSE(answers.empty());
+    tendon::link::FrameReceiver rx;
+    for (std::uint8_t b : answers.back()) rx.push(b);
+    M m;
+    EXPECT_TRUE(decode(rx.payload(), rx.length(), m));
+    return m;
+  }
+
+  tendon::pil::Target target;
+  std::vector<Bytes> answers;
+};
+
+tendon::pil::Data data_of(std::uint32_t k, const tendon::ControllerInput<3, float>& in, float q_d) {
+  tendon::pil::Data d;
+  d.n = 3;
+  d.seq = k;
+  for (int i = 0; i < 4; ++i) {
+    d.tension[i] = in.tension(i);
+    d.velocity[i] = in.actuator_velocity(i);
+  }
+  for (int j = 0; j < 3; ++j) {
+    d.angle[j] = in.joint_angle(j);
+    d.ref[j] = q_d;
+  }
+  return d;
+}
+
+TEST(Pil, TheTargetRunsTheControllerCoastsThenHoldsAndResumes) {
+  Link link;
+  ASSERT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::ok);
+  tendon::pil::ConfigStatus cs;
+  std::uint8_t detail;
+  auto twin = tendon::pil::Controller<3>::create(r2_config(), cs, detail);
+  ASSERT_TRUE(twin);
+  tendon::ControllerInput<3, float> in;
+  tendon::ControllerReference<3, float> ref;
+  tendon::ControllerOutput<3, float> out;
+  const float nan = std::nanf("");
+  tendon::ControllerInput<3, float> none;
+  none.tension.setConstant(nan);
+  none.actuator_velocity.setConstant(nan);
+  none.joint_angle.setConstant(nan);
+  float u_last[4] = {};
+  auto readings = [&](std::uint32_t k) {
+    for (int i = 0; i < 4; ++i) {
+      in.tension(i) = 20.0f + static_cast<float>(i) + 0.01f * static_cast<float>(k);
+      in.actuator_velocity(i) = 1e-3f * static_cast<float>(i);
+    }
+    for (int j = 0; j < 3; ++j) in.joint_angle(j) = 0.002f * static_cast<float>(k);
+    ref.q_d.setConstant(0.3f);
+  };
+  auto fresh_tick = [&](std::uint32_t k) {
+    readings(k);
+    link.feed_payload(Link::payload_of(data_of(k, in, 0.3f)));
+    link.sync(k);
+    const auto r = link.last<tendon::pil::Reply>();
+    (void)twin->update(in, ref, out);
+    EXPECT_EQ(r.tick, k);
+    EXPECT_EQ(r.link, tendon::pil::LinkState::fresh);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_EQ(r.u[i], out.u(i)) << "tick " << k;  // the same code on the same numbers
+      u_last[i] = r.u[i];
+    }
+  };
+  for (std::uint32_t k = 0; k < 10; ++k) fresh_tick(k);
+  // Ticks 10 and 11 lost: the last command again.
+  for (std::uint32_t k = 10; k < 12; ++k) {
+    link.sync(k);
+    const auto r = link.last<tendon::pil::Reply>();
+    EXPECT_EQ(r.link, tendon::pil::LinkState::coast);
+    EXPECT_EQ(r.lost, tendon::pil::Lost::missing);
+    EXPECT_EQ(r.instructions, 0u);
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(r.u[i], u_last[i]);
+  }
+  // From the third lost tick on: the fault hold, the command decaying with
+  // fault_decay_time (20 ms) each period.
+  const float decay = std::exp(-0.001f / 0.02f);
+  for (std::uint32_t k = 12; k < 15; ++k) {
+    link.sync(k);
+    const auto r = link.last<tendon::pil::Reply>();
+    (void)twin->update(none, ref, out);
+    EXPECT_EQ(r.link, tendon::pil::LinkState::held);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_EQ(r.u[i], out.u(i));
+      EXPECT_NEAR(r.u[i], u_last[i] * decay, 1e-5f * std::abs(u_last[i]) + 1e-6f);
+      u_last[i] = r.u[i];
+    }
+  }
+  // Good frames return: the controller runs on them again.
+  for (std::uint32_t k = 15; k < 20; ++k) fresh_tick(k);
+  const tendon::pil::End& c = link.target.counters();
+  EXPECT_EQ(c.ticks, 20u);
+  EXPECT_EQ(c.fresh, 15u);
+  EXPECT_EQ(c.lost, 5u);
+  EXPECT_EQ(c.missing, 5u);
+  EXPECT_EQ(c.holds, 1u);
+}
+
+TEST(Pil, CorruptLateAndOutOfSequenceFramesLoseTheirTick) {
+  Link link;
+  tendon::ControllerInput<3, float> in;
+  in.tension.setConstant(20.0f);
+  for (std::uint32_t k = 0; k < 3; ++k) {
+    link.feed_payload(Link::payload_of(data_of(k, in, 0.1f)));
+    link.sync(k);
+  }
+  // Tick 3: its frame corrupted on the wire.
+  Bytes f = frame_of(Link::payload_of(data_of(3, in, 0.1f)));
+  f[f.size() / 2] = static_cast<std::uint8_t>(f[f.size() / 2] ^ 0x20u);
+  link.feed(f);
+  link.sync(3);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().lost, tendon::pil::Lost::corrupt);
+  // Tick 4: nothing; its frame arrives during tick 5, with tick 5's: late, dropped.
+  link.sync(4);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().lost, tendon::pil::Lost::missing);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().link, tendon::pil::LinkState::coast);
+  link.feed_payload(Link::payload_of(data_of(4, in, 0.1f)));
+  link.feed_payload(Link::payload_of(data_of(5, in, 0.1f)));
+  link.sync(5);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().link, tendon::pil::LinkState::fresh);
+  // Tick 6: only a frame numbered after it.
+  link.feed_payload(Link::payload_of(data_of(9, in, 0.1f)));
+  link.sync(6);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().lost, tendon::pil::Lost::out_of_sequence);
+  const tendon::pil::End& c = link.target.counters();
+  EXPECT_EQ(c.corrupt_frames, 1u);
+  EXPECT_EQ(c.late_frames, 1u);
+  EXPECT_EQ(c.out_of_sequence, 1u);
+  EXPECT_EQ(c.lost, 3u);
+  EXPECT_EQ(c.holds, 0u);  // never three in a row
+}
+
+TEST(Pil, ARefusedConfigurationSaysWhyAndRunsNothing) {
+  Link link;
+  tendon::pil::Config bad = r2_config();
+  for (int i = 0; i < 4; ++i) bad.r[0][i] = 0.01f;  // every tendon flexes joint 0: not tendon-controllable
+  link.feed_payload(Link::payload_of(bad));
+  const auto ready = link.last<tendon::pil::Ready>();
+  EXPECT_EQ(ready.status, tendon::pil::ConfigStatus::map_refused);
+  EXPECT_EQ(ready.n, 0);
+  link.sync(0);
+  const auto r = link.last<tendon::pil::Reply>();
+  EXPECT_EQ(r.link, tendon::pil::LinkState::held);
+  bad = r2_config();
+  bad.n = 5;
+  link.feed_payload(Link::payload_of(bad));
+  EXPECT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::bad_message);
+}
+
+}  // namespace
