@@ -3,6 +3,7 @@
 #   /usr/bin/python3 scripts/plot.py compare out/step_joint.csv out/step_tendon.csv out [JOINT,NAMES FINGER]
 #   /usr/bin/python3 scripts/plot.py torque-ramp out/torque_ramp.csv out 4.4 36 [JOINT FINGER NAME...]
 #   /usr/bin/python3 scripts/plot.py campaign out/campaign/runs.csv out/campaign 8.9 TITLE
+#   /usr/bin/python3 scripts/plot.py pil out/pil.csv out/pil_host.csv out/pil_ticks.csv out [JOINT,NAMES FINGER]
 import csv
 import math
 import sys
@@ -134,6 +135,53 @@ def campaign(path, outdir, f_min, title):
     fig.savefig(outdir + "/campaign.png", dpi=120)
 
 
+def pil(pil_csv, host_csv, ticks_csv, outdir, names=None, finger="r2-index"):
+    p, h, t = read(pil_csv), read(host_csv), read(ticks_csv)
+    n = sum(1 for k in p if k.startswith("qref"))
+    joints = names.split(",") if names else JOINTS[:n]
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4))
+    for j, name in enumerate(joints):
+        line, = a1.plot(p["t"], deg(p["q%d" % j]), label=name + " (target)")
+        a1.plot(h["t"], deg(h["q%d" % j]), ":", color="k", linewidth=1.0)
+    a1.plot([], [], ":", color="k", label="host, float")
+    a1.set_xlabel("time [s]")
+    a1.set_ylabel("joint angle [deg]")
+    a1.legend(fontsize=8)
+    for i in range(n + 1):
+        a2.plot(p["t"], p["f%d" % i], label="f%d" % i)
+        a2.plot(h["t"], h["f%d" % i], ":", color="k", linewidth=1.0)
+    a2.set_xlabel("time [s]")
+    a2.set_ylabel("tendon tension [N]")
+    a2.legend(fontsize=8)
+    dq = [max(abs(p["q%d" % j][k] - h["q%d" % j][k]) for j in range(n)) * 180.0 / math.pi for k in range(len(p["t"]))]
+    df = [max(abs(p["f%d" % i][k] - h["f%d" % i][k]) for i in range(n + 1)) for k in range(len(p["t"]))]
+    a3.semilogy(p["t"], [max(v, 1e-9) for v in dq], label="angle [deg]")
+    a3.semilogy(p["t"], [max(v, 1e-9) for v in df], label="tension [N]")
+    a3.axhline(0.05, color="tab:blue", linestyle="--", linewidth=0.8)
+    a3.axhline(0.1, color="tab:orange", linestyle="--", linewidth=0.8)
+    a3.set_xlabel("time [s]")
+    a3.set_ylabel("|target - host|, largest over joints / tendons")
+    a3.legend(fontsize=8)
+    for a in (a1, a2, a3):
+        a.grid(True, alpha=0.3)
+    fig.suptitle("%s: the controller on the Cortex-M4F image (QEMU) against the same controller on the host" % finger)
+    fig.tight_layout()
+    fig.savefig(outdir + "/pil_trace.png", dpi=120)
+    counts = [c for c in t["instructions"] if c > 0]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    lo, hi = int(min(counts)), int(max(counts))
+    ax.hist(counts, bins=range(lo - lo % 4, hi + 8, 4), color="tab:blue")
+    ax.axvline(1200, color="tab:red", linestyle="--", label="budget (1200)")
+    ax.set_xlabel("instructions of the controller tick (counted on the target, -icount)")
+    ax.set_ylabel("ticks")
+    ax.set_yscale("log")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    ax.set_title("%s: %d ticks, max %d" % (finger, len(counts), hi))
+    fig.tight_layout()
+    fig.savefig(outdir + "/pil_instructions.png", dpi=120)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "compare":
         compare(sys.argv[2], sys.argv[3], sys.argv[4], *sys.argv[5:7])
@@ -145,5 +193,7 @@ if __name__ == "__main__":
         ramp_friction(sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5])
     elif sys.argv[1] == "campaign":
         campaign(sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5])
+    elif sys.argv[1] == "pil":
+        pil(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], *sys.argv[6:8])
     else:
         sys.exit("unknown plot " + sys.argv[1])

@@ -372,6 +372,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       std::string controller = law_name(Law::joint_space);
       std::string csv, host_csv, ticks_csv, out;
       bool json = false;
+      bool no_plots = false;
     };
     auto a = std::make_shared<Args>();
     auto* cmd = app.add_subcommand(
@@ -417,8 +418,10 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_option("--ticks-csv", a->ticks_csv,
                     "Write how each tick ran on the target (link, lost, status, instructions) to FILE");
     cmd->add_option("--out", a->out,
-                    "Write pil.csv and pil_host.csv (the columns of step --csv), pil_ticks.csv and pil.json into "
-                    "this folder");
+                    "Write pil.csv and pil_host.csv (the columns of step --csv), pil_ticks.csv, pil.json and the "
+                    "plots pil_trace.png (the target's trace over the host's) and pil_instructions.png (the "
+                    "tick's instruction counts) into this folder");
+    cmd->add_flag("--no-plots", a->no_plots, "With --out: skip the PNG plots");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->callback([a, &exit_code] {
       a->p.step.finger = finger_of(a->finger);
@@ -439,7 +442,15 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         write_step_csv(r.host, a->out + "/pil_host.csv");
         write_pil_ticks_csv(r, a->out + "/pil_ticks.csv");
         std::ofstream(a->out + "/pil.json") << j.dump(2) << "\n";
-        std::cerr << "tendon-sim: wrote " << a->out << "/pil.csv, pil_host.csv, pil_ticks.csv, pil.json\n";
+        bool plotted = false;
+        if (!a->no_plots) {
+          std::string names;
+          for (const std::string& n : r.pil.report.joints) names += (names.empty() ? "" : ",") + n;
+          plotted = plot({"pil", a->out + "/pil.csv", a->out + "/pil_host.csv", a->out + "/pil_ticks.csv", a->out,
+                          names, r.pil.report.finger});
+        }
+        std::cerr << "tendon-sim: wrote " << a->out << "/pil.csv, pil_host.csv, pil_ticks.csv, pil.json"
+                  << (plotted ? ", pil_trace.png, pil_instructions.png" : "") << "\n";
       }
       if (!a->csv.empty()) write_step_csv(r.pil, a->csv);
       if (!a->host_csv.empty()) write_step_csv(r.host, a->host_csv);

@@ -1,6 +1,7 @@
 // tendon-sim finger: checks a finger file and says what it took; writes the
 // template. tendon-sim tune: the gains of both laws for a finger, with the
 // closed loop they predict and the checks of the analysis behind them.
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -106,6 +107,7 @@ struct TuneArgs {
   double rate_hz = 1000.0;
   bool json = false;
   std::string emit_cpp;
+  std::string emit_namespace = "tendon_finger";
   bool force = false;
 };
 
@@ -119,7 +121,7 @@ std::string cpp_array(const Eigen::VectorXd& v) {
 }
 
 std::string emit_cpp(const FingerSpec& f, const DesignResult& d, const ActuatorFacts& a, double rate_hz,
-                     const std::string& source) {
+                     const std::string& source, const std::string& ns) {
   std::ostringstream os;
   const int n = f.n();
   const FloorFacts ff = floor_facts(f, f.f_min, f.f_max);
@@ -127,7 +129,8 @@ std::string emit_cpp(const FingerSpec& f, const DesignResult& d, const ActuatorF
      << ": the finger's map, limits and gains\n// as constants for firmware: build the tendon::TendonMap from kR and "
         "the\n"
         "// controllers' configurations from the rest (docs/your-finger.md). Units: SI.\n\n"
-        "// clang-format off\nnamespace tendon_finger {\n"
+        "// clang-format off\nnamespace "
+     << ns << " {\n"
      << "inline constexpr int kJoints = " << n << ";\n"
      << "inline constexpr double kR[" << n << "][" << n + 1 << "] = {";
   for (int j = 0; j < n; ++j) os << (j ? ", " : "") << cpp_array(f.R.row(j).transpose());
@@ -146,7 +149,7 @@ std::string emit_cpp(const FingerSpec& f, const DesignResult& d, const ActuatorF
      << "inline constexpr double kMotorDcGain = " << fmt(ff.motor_dc_gain, "%.17g") << ";  // G(0) [m/(s·V)]\n"
      << "inline constexpr double kStallVoltage = " << fmt(ff.stall_voltage, "%.17g") << ";  // [V/N]\n"
      << "inline constexpr double kFloorOffset = " << fmt(ff.offset, "%.17g") << ";  // [N]\n"
-     << "}  // namespace tendon_finger\n// clang-format on\n";
+     << "}  // namespace " << ns << "\n// clang-format on\n";
   return os.str();
 }
 
@@ -186,7 +189,7 @@ int run_tune(const TuneArgs& args) {
   }
 
   if (!args.emit_cpp.empty()) {
-    write_new_file(args.emit_cpp, emit_cpp(f, d, a, args.rate_hz, f.source), args.force);
+    write_new_file(args.emit_cpp, emit_cpp(f, d, a, args.rate_hz, f.source, args.emit_namespace), args.force);
     std::cerr << "tune: wrote " << args.emit_cpp << "\n";
   }
   if (args.json) {
@@ -299,6 +302,14 @@ void add_finger_commands(CLI::App& app, int& exit_code) {
   tune->add_option("--rate", targs->rate_hz, "Control rate [Hz] (default 1000)")->check(CLI::PositiveNumber);
   tune->add_flag("--json", targs->json, "Print one JSON object");
   tune->add_option("--emit-cpp", targs->emit_cpp, "Also write the map, limits and gains as a C++ header");
+  tune->add_option("--emit-namespace", targs->emit_namespace,
+                   "The namespace of the --emit-cpp constants (one per finger when an image holds several)")
+      ->capture_default_str()
+      ->check([](const std::string& v) {
+        bool ok = !v.empty() && (std::isalpha(static_cast<unsigned char>(v[0])) || v[0] == '_');
+        for (char c : v) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
+        return ok ? std::string() : "not a C++ identifier: '" + v + "'";
+      });
   tune->add_flag("--force", targs->force, "Overwrite the --emit-cpp file");
   tune->callback([targs, &exit_code] { exit_code = run_tune(*targs); });
 }

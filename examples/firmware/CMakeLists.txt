@@ -48,3 +48,6 @@ tendon_fw_image(fw_finger OPT -O2 SOURCES fw_finger.cpp)
 # stack once (the tick about 1 KiB): 16 KiB reserved.
 tendon_fw_image(fw_pil OPT -O2 SOURCES fw_pil.cpp icount.cpp)
 target_link_options(fw_pil PRIVATE -Wl,--defsym=__stack_size=16384)
+# fw_hand: two 3-joint fingers and a 4-joint thumb from one SysTick handler
+# (hand_loop.hpp; the thumb's constants in fingers/thumb.hpp, from tune).
+tendon_fw_image(fw_hand OPT -O2 SOURCES fw_hand.cpp)

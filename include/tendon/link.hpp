@@ -22,11 +22,9 @@ namespace tendon::link {
 /// CRC-16/CCITT-FALSE of `n` bytes, continuing from `crc`.
 constexpr std::uint16_t crc16(const std::uint8_t* data, std::size_t n, std::uint16_t crc = 0xFFFFu) noexcept {
   for (std::size_t i = 0; i < n; ++i) {
-    crc = static_cast<std::uint16_t>(crc ^ static_cast<std::uint16_t>(data[i] << 8));
-    for (int b = 0; b < 8; ++b) {
-      crc = (crc & 0x8000u) != 0 ? static_cast<std::uint16_t>((crc << 1) ^ 0x1021u)
-                                 : static_cast<std::uint16_t>(crc << 1);
-    }
+    std::uint32_t c = static_cast<std::uint32_t>(crc) ^ (static_cast<std::uint32_t>(data[i]) << 8);
+    for (int bit = 0; bit < 8; ++bit) c = (c & 0x8000u) != 0 ? (c << 1) ^ 0x1021u : c << 1;
+    crc = static_cast<std::uint16_t>(c & 0xFFFFu);
   }
   return crc;
 }

@@ -65,6 +65,25 @@ if(CXX)
     fail("examples/firmware/fingers/two_joint.hpp is not what tune writes now (exit ${rc}): regenerate it with "
          "tendon-sim tune --finger fingers/examples/two-joint.json --emit-cpp examples/firmware/fingers/two_joint.hpp")
   endif()
+  # And fw_hand's thumb (examples/firmware/fingers/thumb.hpp), in its own namespace.
+  set(thumb_hdr ${WORK_DIR}/thumb_fw.hpp)
+  file(REMOVE ${thumb_hdr})
+  execute_process(COMMAND ${TENDON_SIM} tune --finger fingers/examples/thumb.json --emit-cpp ${thumb_hdr}
+                          --emit-namespace thumb_finger
+                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  file(READ ${thumb_hdr} fresh)
+  file(READ ${FINGERS}/../examples/firmware/fingers/thumb.hpp committed)
+  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
+    fail("examples/firmware/fingers/thumb.hpp is not what tune writes now (exit ${rc}): regenerate it with "
+         "tendon-sim tune --finger fingers/examples/thumb.json --emit-cpp examples/firmware/fingers/thumb.hpp "
+         "--emit-namespace thumb_finger")
+  endif()
+  execute_process(COMMAND ${TENDON_SIM} tune --finger ${FINGERS}/examples/thumb.json --emit-cpp ${WORK_DIR}/x.hpp
+                          --emit-namespace 9lives
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 2 OR NOT err MATCHES "not a C\+\+ identifier")
+    fail("tune --emit-namespace 9lives: expected exit 2 naming the identifier, got ${rc}: ${err}")
+  endif()
   set(EMITTED ${hdr})
   set(JOINTS 2)
   configure_file(${CMAKE_CURRENT_LIST_DIR}/emit_check.cpp.in ${WORK_DIR}/emit_check.cpp @ONLY)

@@ -158,3 +158,18 @@ else()
   add_test(NAME fw.pil.step COMMAND ${CMAKE_COMMAND} -E echo "skipped: no tendon-sim (build the release preset first)")
   set_tests_properties(fw.pil.step PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
 endif()
+
+# ------------------------------------------------ a whole hand
+# fw_hand (examples/firmware/fw_hand.cpp): its symbols as fw_control's and
+# its size; fw_hand_check runs its three controllers under QEMU and counts
+# the instructions of each finger's tick and of the hand's.
+add_test(NAME fw.hand.symbols
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_hand> -DFORBID_DOUBLE=ON
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
+add_test(NAME fw.hand.size COMMAND ${TENDON_ARM_SIZE} $<TARGET_FILE:fw_hand>)
+set_tests_properties(fw.hand.size PROPERTIES PASS_REGULAR_EXPRESSION "fw_hand")
+tendon_fw_image(fw_hand_check SEMIHOSTING SOURCES fw_hand_check.cpp ${image_dir}/icount.cpp)
+target_include_directories(fw_hand_check PRIVATE ${image_dir})
+add_test(NAME fw.hand COMMAND fw_hand_check)
+set_tests_properties(fw.hand PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "1000 ticks of 3 fingers ok"
+  FAIL_REGULAR_EXPRESSION "FAIL")
