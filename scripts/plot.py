@@ -157,8 +157,8 @@ def pil(pil_csv, host_csv, ticks_csv, outdir, names=None, finger="r2-index"):
     df = [max(abs(p["f%d" % i][k] - h["f%d" % i][k]) for i in range(n + 1)) for k in range(len(p["t"]))]
     a3.semilogy(p["t"], [max(v, 1e-9) for v in dq], label="angle [deg]")
     a3.semilogy(p["t"], [max(v, 1e-9) for v in df], label="tension [N]")
-    a3.axhline(0.05, color="tab:blue", linestyle="--", linewidth=0.8)
-    a3.axhline(0.1, color="tab:orange", linestyle="--", linewidth=0.8)
+    a3.axhline(0.05, color="tab:blue", linestyle="--", linewidth=0.8, label="target: 0.05 deg")
+    a3.axhline(0.1, color="tab:orange", linestyle="--", linewidth=0.8, label="target: 0.1 N")
     a3.set_xlabel("time [s]")
     a3.set_ylabel("|target - host|, largest over joints / tendons")
     a3.legend(fontsize=8)

@@ -106,9 +106,12 @@ class Qemu {
       }
       const auto left =
           std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0)
-        throw PilError("pil: no answer from the image within " + std::to_string(timeout_) + " s while waiting for " +
+      if (left.count() <= 0) {
+        char t[32];
+        std::snprintf(t, sizeof t, "%g", timeout_);
+        throw PilError("pil: no answer from the image within " + std::string(t) + " s while waiting for " +
                        waiting_for + " (is it fw_pil?)" + qemu_says());
+      }
       pollfd p{from_, POLLIN, 0};
       const int r = poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
       if (r < 0 && errno == EINTR) continue;
@@ -128,6 +131,7 @@ class Qemu {
     std::ifstream f(err_path_);
     std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
     while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+    std::replace(text.begin(), text.end(), '\n', ' ');  // one line
     return text.empty() ? std::string() : "; QEMU said: " + text;
   }
   std::string died(const char* what) const {
@@ -392,7 +396,13 @@ PilResult run_pil(const PilSettings& settings) {
   StepSettings& st = ps.step;
   const FingerSpec& f = st.finger;
   const int n = f.n();
-  if (ps.image.empty()) throw UsageError("pil: --image FILE is required (the fw_pil ELF of the firmware-m4 build)");
+  if (ps.image.empty()) {
+    ps.image = "build/firmware-m4/examples/firmware/fw_pil.elf";
+    if (access(ps.image.c_str(), R_OK) != 0)
+      throw UsageError("pil: no --image given and no " + ps.image +
+                       " here: build it with cmake --workflow --preset firmware-m4 (from the source folder), or pass "
+                       "--image FILE");
+  }
   {
     std::ifstream img(ps.image, std::ios::binary);
     char magic[4] = {};

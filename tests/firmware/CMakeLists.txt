@@ -153,6 +153,15 @@ if(TENDON_SIM_EXECUTABLE)
       -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
   set_tests_properties(fw.pil.step fw.pil.drop_2 fw.pil.drop_5 fw.pil.corrupt_5 fw.pil.stall_20ms
     PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+  # An image that is not fw_pil never answers: exit 1, one line, after --timeout.
+  add_test(NAME fw.pil.wrong_image
+    COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_control> "-DARGS=--timeout;2"
+      -DEXPECT_EXIT=1 "-DEXPECT_ERROR=no answer from the image.*is it fw_pil" -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  # A file that is no ELF: exit 2 before QEMU starts.
+  add_test(NAME fw.pil.not_an_image
+    COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake
+      -DEXPECT_EXIT=2 "-DEXPECT_ERROR=not an ELF file" -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  set_tests_properties(fw.pil.wrong_image fw.pil.not_an_image PROPERTIES TIMEOUT 60)
 else()
   message(STATUS "tendon-sim not found (build the release preset first): the processor-in-the-loop runs are skipped")
   add_test(NAME fw.pil.step COMMAND ${CMAKE_COMMAND} -E echo "skipped: no tendon-sim (build the release preset first)")

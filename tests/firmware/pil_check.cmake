@@ -2,8 +2,19 @@
 # checks on its JSON report. -DSIM=tendon-sim -DIMAGE=fw_pil.elf
 # -DARGS="--duration;2;..." -DEXPECT="key=value;key<=value;..." where a key
 # is a JSON path with dots (target.holds) and the value a number or true/false.
+# Or -DEXPECT_EXIT=N -DEXPECT_ERROR=REGEX: the run must fail so, with one
+# line on stderr matching REGEX.
 execute_process(COMMAND ${SIM} pil --image ${IMAGE} --json ${ARGS}
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(DEFINED EXPECT_EXIT)
+  string(STRIP "${err}" line)
+  if(NOT rc EQUAL EXPECT_EXIT OR NOT line MATCHES "${EXPECT_ERROR}" OR line MATCHES "\n")
+    message(FATAL_ERROR "FAIL: tendon-sim pil --image ${IMAGE} ${ARGS}: expected exit ${EXPECT_EXIT} and one line "
+      "matching '${EXPECT_ERROR}', got exit ${rc}:\n${err}")
+  endif()
+  message(STATUS "pil --image ${IMAGE} ${ARGS}: exit ${rc}: ${line}")
+  return()
+endif()
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "tendon-sim pil ${ARGS}: exit ${rc}\n${err}")
 endif()
