@@ -75,7 +75,7 @@ endforeach()
 
 # ------------------------------------------------ self-test
 set(TENDON_FIRMWARE_SELFTEST_OPT -O2 CACHE STRING "Optimisation level of fw_selftest (its instruction counts are at this level)")
-tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp ${image_dir}/icount.cpp ${expected})
+tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp semihosted.cpp ${image_dir}/icount.cpp ${expected})
 # board.hpp, control_loop.hpp and sensor_log.hpp come from the image's directory.
 target_include_directories(fw_selftest PRIVATE ${expected_dir} ${image_dir})
 add_dependencies(fw_selftest tendon_fw_expected)
@@ -92,7 +92,7 @@ set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "
 add_test(NAME fw.finger.symbols
   COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_finger> -DFORBID_DOUBLE=ON
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
-tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp)
+tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp semihosted.cpp)
 target_include_directories(fw_finger_check PRIVATE ${image_dir})
 add_test(NAME fw.finger COMMAND fw_finger_check)
 set_tests_properties(fw.finger PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "1000 ticks ok" FAIL_REGULAR_EXPRESSION "FAIL")
@@ -101,7 +101,7 @@ set_tests_properties(fw.finger PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "10
 # The canary links malloc and double arithmetic, prints a line and returns 1:
 # the symbol check must reject it, and QEMU must hand back its output and
 # its exit code (which fw.selftest relies on).
-tendon_fw_image(fw_canary SEMIHOSTING SOURCES canary.cpp)
+tendon_fw_image(fw_canary SEMIHOSTING SOURCES canary.cpp semihosted.cpp)
 add_test(NAME fw.canary.symbol_check_rejects_it
   COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_canary> -DFORBID_DOUBLE=ON
     "-DEXPECT_FORBIDDEN=malloc|free|_sbrk|__aeabi_d2lz|printf|initialise_monitor_handles"
@@ -177,7 +177,7 @@ add_test(NAME fw.hand.symbols
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 add_test(NAME fw.hand.size COMMAND ${TENDON_ARM_SIZE} $<TARGET_FILE:fw_hand>)
 set_tests_properties(fw.hand.size PROPERTIES PASS_REGULAR_EXPRESSION "fw_hand")
-tendon_fw_image(fw_hand_check SEMIHOSTING SOURCES fw_hand_check.cpp ${image_dir}/icount.cpp)
+tendon_fw_image(fw_hand_check SEMIHOSTING SOURCES fw_hand_check.cpp semihosted.cpp ${image_dir}/icount.cpp)
 target_include_directories(fw_hand_check PRIVATE ${image_dir})
 add_test(NAME fw.hand COMMAND fw_hand_check)
 set_tests_properties(fw.hand PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "1000 ticks of 3 fingers ok"

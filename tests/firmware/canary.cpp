@@ -5,12 +5,9 @@
 #include <cstdio>
 #include <cstdlib>
 
-extern "C" {
-void initialise_monitor_handles();
-void _init() {}
-void _fini() {}
-__attribute__((noreturn)) void tendon_fw_after_main(int rc) { std::exit(rc); }
-}
+#include "semihosted.hpp"
+
+extern "C" const char tendon_fw_image_name[] = "fw_canary";
 
 volatile double tendon_fw_canary_value = 1.5;
 

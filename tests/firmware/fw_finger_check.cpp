@@ -17,22 +17,13 @@
 #include "fingers/two_joint.hpp"
 // clang-format on
 #include "finger_loop.hpp"
+#include "semihosted.hpp"
 
 #ifndef TENDON_FW_SCALAR
 #define TENDON_FW_SCALAR float
 #endif
 
-extern "C" {
-void initialise_monitor_handles();
-void _init() {}
-void _fini() {}
-__attribute__((noreturn)) void tendon_fw_after_main(int rc) { std::exit(rc); }
-__attribute__((noreturn)) void HardFault_Handler() {
-  std::fputs("fw_finger_check: HardFault\n", stdout);
-  std::fflush(stdout);
-  std::_Exit(3);
-}
-}
+extern "C" const char tendon_fw_image_name[] = "fw_finger_check";
 
 namespace {
 

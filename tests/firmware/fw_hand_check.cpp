@@ -17,18 +17,9 @@
 // clang-format on
 #include "hand_loop.hpp"
 #include "icount.hpp"
+#include "semihosted.hpp"
 
-extern "C" {
-void initialise_monitor_handles();
-void _init() {}
-void _fini() {}
-__attribute__((noreturn)) void tendon_fw_after_main(int rc) { std::exit(rc); }
-__attribute__((noreturn)) void HardFault_Handler() {
-  std::fputs("fw_hand_check: HardFault\n", stdout);
-  std::fflush(stdout);
-  std::_Exit(3);
-}
-}
+extern "C" const char tendon_fw_image_name[] = "fw_hand_check";
 
 namespace {
 

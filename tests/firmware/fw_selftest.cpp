@@ -17,25 +17,14 @@
 
 #include "icount.hpp"
 #include "scenario.hpp"
+#include "semihosted.hpp"
 #include "tendon_fw_expected.hpp"
 
 #ifndef TENDON_FW_SCALAR
 #define TENDON_FW_SCALAR float
 #endif
 
-extern "C" {
-void initialise_monitor_handles();
-// newlib's exit() runs __libc_fini_array, which calls _fini; the C runtime
-// here has no crti/crtn, so both hooks are empty.
-void _init() {}
-void _fini() {}
-__attribute__((noreturn)) void tendon_fw_after_main(int rc) { std::exit(rc); }
-__attribute__((noreturn)) void HardFault_Handler() {
-  std::fputs("fw_selftest: HardFault\n", stdout);
-  std::fflush(stdout);
-  std::_Exit(3);
-}
-}
+extern "C" const char tendon_fw_image_name[] = "fw_selftest";
 
 namespace {
 
