@@ -125,34 +125,26 @@ add_test(NAME fw.pil.symbols
 find_program(TENDON_SIM_EXECUTABLE tendon-sim PATHS ${PROJECT_SOURCE_DIR}/build/release/src NO_DEFAULT_PATH
   DOC "The host's tendon-sim, for the processor-in-the-loop tests")
 if(TENDON_SIM_EXECUTABLE)
-  set(pil_common -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_pil>)
   set(pil_safe "commands_outside_limits=0;nonfinite_commands=0;instructions_max<=1200")
+  # pil_test(<name> <tendon-sim pil arguments> <expectations>): lists with ';'.
+  function(pil_test name args expect)
+    add_test(NAME fw.pil.${name}
+      COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_pil> "-DARGS=${args}"
+        "-DEXPECT=${expect};${pil_safe}" -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+    set_tests_properties(fw.pil.${name} PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+  endfunction()
   # A 2 s step out and back: the trace within 0.05 deg and 0.1 N of the host's.
-  add_test(NAME fw.pil.step
-    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2"
-      "-DEXPECT=ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true;${pil_safe}"
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  pil_test(step "--duration;2"
+    "ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true")
   # Two lost frames: the target coasts, never holds.
-  add_test(NAME fw.pil.drop_2
-    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--drop-frames;2"
-      "-DEXPECT=frames_lost_injected=2;target.lost=2;target.missing=2;holds=0;recovered=true;${pil_safe}"
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  pil_test(drop_2 "--duration;2;--drop-frames;2" "frames_lost_injected=2;target.lost=2;target.missing=2;holds=0;recovered=true")
   # Five: the third lost tick holds, good frames resume the law.
-  add_test(NAME fw.pil.drop_5
-    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--drop-frames;5"
-      "-DEXPECT=frames_lost_injected=5;target.lost=5;holds=1;recovered=true;${pil_safe}"
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
-  add_test(NAME fw.pil.corrupt_5
-    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--corrupt-frames;5"
-      "-DEXPECT=frames_lost_injected=5;target.corrupt_frames=5;target.lost=5;holds=1;recovered=true;${pil_safe}"
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
+  pil_test(drop_5 "--duration;2;--drop-frames;5" "frames_lost_injected=5;target.lost=5;holds=1;recovered=true")
+  pil_test(corrupt_5 "--duration;2;--corrupt-frames;5"
+    "frames_lost_injected=5;target.corrupt_frames=5;target.lost=5;holds=1;recovered=true")
   # A 20 ms stall: 20 ticks lost, their 20 frames arrive late and are dropped.
-  add_test(NAME fw.pil.stall_20ms
-    COMMAND ${CMAKE_COMMAND} ${pil_common} "-DARGS=--duration;2;--stall-ms;20"
-      "-DEXPECT=frames_lost_injected=20;target.lost=20;target.late_frames=20;holds=1;recovered=true;${pil_safe}"
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
-  set_tests_properties(fw.pil.step fw.pil.drop_2 fw.pil.drop_5 fw.pil.corrupt_5 fw.pil.stall_20ms
-    PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+  pil_test(stall_20ms "--duration;2;--stall-ms;20"
+    "frames_lost_injected=20;target.lost=20;target.late_frames=20;holds=1;recovered=true")
   # An image that is not fw_pil never answers: exit 1, one line, after --timeout.
   add_test(NAME fw.pil.wrong_image
     COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_control> "-DARGS=--timeout;2"
