@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -50,6 +51,7 @@ class Qemu {
     pid_ = fork();
     if (pid_ < 0) throw PilError("pil: cannot fork");
     if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGTERM);  // QEMU ends with this program, however it ends
       dup2(in[0], 0);
       dup2(out[1], 1);
       dup2(err, 2);
@@ -361,6 +363,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
     if (ready.status != tendon::pil::ConfigStatus::ok)
       throw PilError(std::string("pil: the image refused the configuration: ") + tendon::pil::to_string(ready.status) +
                      " (code " + std::to_string(ready.detail) + ")");
+    res.lost_ticks_before_hold = ready.lost_limit;
   }
   RemoteController<N> remote(&session, &*twin);
   res.pil = experiments_detail::step_with<N>(st, s, remote, gain, kp_internal, model);
@@ -440,9 +443,15 @@ PilResult run_pil(const PilSettings& settings) {
   for (std::size_t k = 0; k < rows; ++k) {
     const StepRow& a = r.pil.rows[k];
     const StepRow& b = r.host.rows[k];
-    r.max_angle_diff_deg = std::max(r.max_angle_diff_deg, (a.q - b.q).cwiseAbs().maxCoeff() * 180.0 / M_PI);
-    r.max_tension_diff_N = std::max(r.max_tension_diff_N, (a.f - b.f).cwiseAbs().maxCoeff());
-    r.max_command_diff_V = std::max(r.max_command_diff_V, (a.u - b.u).cwiseAbs().maxCoeff());
+    // Written so that a NaN sticks (std::max would drop it).
+    auto most = [](double& m, double d) {
+      if (!(d <= m)) m = d;
+    };
+    for (Eigen::Index j = 0; j < a.q.size(); ++j) most(r.max_angle_diff_deg, std::abs(a.q(j) - b.q(j)) * 180.0 / M_PI);
+    for (Eigen::Index i = 0; i < a.f.size(); ++i) {
+      most(r.max_tension_diff_N, std::abs(a.f(i) - b.f(i)));
+      most(r.max_command_diff_V, std::abs(a.u(i) - b.u(i)));
+    }
   }
   std::vector<std::uint32_t> counts;
   for (const PilTick& t : r.ticks)

@@ -254,11 +254,13 @@ TEST(Pil, TheTargetRunsTheControllerCoastsThenHoldsAndResumes) {
     for (int i = 0; i < 4; ++i) EXPECT_EQ(r.u[i], u_last[i]);
   }
   // From the third lost tick on: the fault hold, the command decaying with
-  // fault_decay_time (20 ms) each period.
-  const float decay = std::exp(-0.001f / 0.02f);
+  // fault_decay_time (20 ms) over the time since the controller last ran
+  // (three periods at the first held tick: it did not run while coasting).
   for (std::uint32_t k = 12; k < 15; ++k) {
     link.sync(k);
     const auto r = link.last<tendon::pil::Reply>();
+    none.interval = k == 12 ? 0.003f : 0.0f;
+    const float decay = std::exp((k == 12 ? -0.003f : -0.001f) / 0.02f);
     (void)twin->update(none, ref, out);
     EXPECT_EQ(r.link, tendon::pil::LinkState::held);
     for (int i = 0; i < 4; ++i) {
@@ -267,8 +269,9 @@ TEST(Pil, TheTargetRunsTheControllerCoastsThenHoldsAndResumes) {
       u_last[i] = r.u[i];
     }
   }
-  // Good frames return: the controller runs on them again.
+  // Good frames return: the controller runs on them again, its status ok.
   for (std::uint32_t k = 15; k < 20; ++k) fresh_tick(k);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().status, static_cast<std::uint8_t>(tendon::ControlStatus::ok));
   const tendon::pil::End& c = link.target.counters();
   EXPECT_EQ(c.ticks, 20u);
   EXPECT_EQ(c.fresh, 15u);
@@ -311,6 +314,47 @@ TEST(Pil, CorruptLateAndOutOfSequenceFramesLoseTheirTick) {
   EXPECT_EQ(c.holds, 0u);  // never three in a row
 }
 
+TEST(Pil, ATicksOwnFrameIsKeptBesideAnEarlyOneAndALateOneAloneLosesTheTick) {
+  Link link;
+  tendon::ControllerInput<3, float> in;
+  in.tension.setConstant(20.0f);
+  link.feed_payload(Link::payload_of(data_of(0, in, 0.1f)));
+  link.sync(0);
+  // Tick 1's frame, then one numbered 2, before sync 1: tick 1 runs on its own.
+  link.feed_payload(Link::payload_of(data_of(1, in, 0.1f)));
+  link.feed_payload(Link::payload_of(data_of(2, in, 0.1f)));
+  link.sync(1);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().link, tendon::pil::LinkState::fresh);
+  // Tick 2's frame was consumed as early? No: it arrived before sync 1 and
+  // was set aside; tick 2 finds nothing of its own now.
+  link.sync(2);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().lost, tendon::pil::Lost::missing);
+  // Only a frame of tick 2 (past) before sync 3: late, and tick 3 lost as late.
+  link.feed_payload(Link::payload_of(data_of(2, in, 0.1f)));
+  link.sync(3);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().lost, tendon::pil::Lost::late);
+  EXPECT_EQ(link.target.counters().late_frames, 1u);
+}
+
+TEST(Pil, SkippedSyncsCountAsLostTicksAndHold) {
+  Link link;
+  tendon::ControllerInput<3, float> in;
+  in.tension.setConstant(20.0f);
+  link.feed_payload(Link::payload_of(data_of(0, in, 0.1f)));
+  link.sync(0);
+  // Ticks 1-4 never ticked; tick 5 has no frame either: the hold.
+  link.sync(5);
+  const auto r = link.last<tendon::pil::Reply>();
+  EXPECT_EQ(r.link, tendon::pil::LinkState::held);
+  const tendon::pil::End& c = link.target.counters();
+  EXPECT_EQ(c.ticks, 6u);
+  EXPECT_EQ(c.lost, 5u);
+  EXPECT_EQ(c.holds, 1u);
+  link.feed_payload(Link::payload_of(data_of(6, in, 0.1f)));
+  link.sync(6);
+  EXPECT_EQ(link.last<tendon::pil::Reply>().link, tendon::pil::LinkState::fresh);
+}
+
 TEST(Pil, ARefusedConfigurationSaysWhyAndRunsNothing) {
   Link link;
   tendon::pil::Config bad = r2_config();
@@ -322,6 +366,7 @@ TEST(Pil, ARefusedConfigurationSaysWhyAndRunsNothing) {
   link.sync(0);
   const auto r = link.last<tendon::pil::Reply>();
   EXPECT_EQ(r.link, tendon::pil::LinkState::held);
+  // More joints than a PIL image runs: the message cannot even carry them.
   bad = r2_config();
   bad.n = 5;
   link.feed_payload(Link::payload_of(bad));

@@ -75,11 +75,14 @@ inline void uart_wait() noexcept {
 inline bool uart_readable() noexcept { return (reg(kUart0State) & kUartRxFull) != 0; }
 /// The received byte (call when uart_readable()).
 inline std::uint8_t uart_read() noexcept { return static_cast<std::uint8_t>(reg(kUart0Data) & 0xFFu); }
-/// Sends one byte, waiting for the transmit buffer to empty first.
-inline void uart_write(std::uint8_t byte) noexcept {
-  while ((reg(kUart0State) & kUartTxFull) != 0) {
+/// Sends one byte once the transmit buffer is empty; gives up after
+/// `polls` reads of a buffer that stays full (a stuck line) and returns false.
+inline bool uart_write(std::uint8_t byte, std::uint32_t polls = 1000000u) noexcept {
+  for (std::uint32_t i = 0; (reg(kUart0State) & kUartTxFull) != 0; ++i) {
+    if (i >= polls) return false;
   }
   reg(kUart0Data) = byte;
+  return true;
 }
 
 /// Starts SysTick on the core clock with an interrupt every `period_ticks`

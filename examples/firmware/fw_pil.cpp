@@ -59,6 +59,22 @@ std::uint32_t stack_high_water() {
 
 std::uint8_t frame[tendon::link::kMaxFrame];
 
+// One received byte through the target, and the frame it answers with:
+// counted, so that the end report has the cost of a whole tick.
+struct Job {
+  std::size_t reply = 0;
+};
+
+void take_byte(void* j) {
+  auto* job = static_cast<Job*>(j);
+  job->reply = target.on_byte(fw::board::uart_read(), frame);
+}
+
+void send_reply(void* j) {
+  const auto* job = static_cast<const Job*>(j);
+  for (std::size_t i = 0; i < job->reply; ++i) (void)fw::board::uart_write(frame[i]);
+}
+
 }  // namespace
 
 int main() {
@@ -66,6 +82,8 @@ int main() {
   counter.calibrate();
   fw::board::disable_interrupts();  // WFI wakes on the UART's pending interrupt; no handler runs
   fw::board::uart_init();
+  Job job;
+  std::uint32_t tick_cost = 0;  // instructions since the last reply
   for (;;) {
     // The instruction counter's timer stops while the core sleeps: under
     // QEMU -icount sleep=off, a running timer would make idle time jump to
@@ -73,8 +91,11 @@ int main() {
     fw::board::reg(fw::board::kTimer0Ctrl) = 0;
     fw::board::uart_wait();
     fw::board::reg(fw::board::kTimer0Ctrl) = 1;
-    const std::uint8_t byte = fw::board::uart_read();
-    const std::size_t n = target.on_byte(byte, frame);
-    for (std::size_t i = 0; i < n; ++i) fw::board::uart_write(frame[i]);
+    tick_cost += counter.count(&take_byte, &job);
+    if (job.reply == 0) continue;
+    tick_cost += counter.count(&send_reply, &job);
+    // frame[1] is the payload's first byte, its type (COBS's code byte first).
+    if (frame[1] == static_cast<std::uint8_t>(tendon::pil::Type::reply)) target.note_tick_cost(tick_cost);
+    tick_cost = 0;
   }
 }

@@ -19,12 +19,27 @@
 
 namespace tendon::link {
 
-/// CRC-16/CCITT-FALSE of `n` bytes, continuing from `crc`.
+namespace detail {
+/// The CRC's table, one entry per byte value, built at compile time.
+struct Crc16Table {
+  std::uint16_t v[256];
+  constexpr Crc16Table() noexcept : v() {
+    for (std::uint32_t b = 0; b < 256; ++b) {
+      std::uint32_t c = b << 8;
+      for (int bit = 0; bit < 8; ++bit) c = (c & 0x8000u) != 0 ? (c << 1) ^ 0x1021u : c << 1;
+      v[b] = static_cast<std::uint16_t>(c & 0xFFFFu);
+    }
+  }
+};
+inline constexpr Crc16Table kCrc16Table{};
+}  // namespace detail
+
+/// CRC-16/CCITT-FALSE of `n` bytes, continuing from `crc` (a table of
+/// 512 bytes: a few instructions per byte instead of a loop of eight).
 constexpr std::uint16_t crc16(const std::uint8_t* data, std::size_t n, std::uint16_t crc = 0xFFFFu) noexcept {
   for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t c = static_cast<std::uint32_t>(crc) ^ (static_cast<std::uint32_t>(data[i]) << 8);
-    for (int bit = 0; bit < 8; ++bit) c = (c & 0x8000u) != 0 ? (c << 1) ^ 0x1021u : c << 1;
-    crc = static_cast<std::uint16_t>(c & 0xFFFFu);
+    const auto index = static_cast<std::uint32_t>((static_cast<std::uint32_t>(crc) >> 8) ^ data[i]) & 0xFFu;
+    crc = static_cast<std::uint16_t>((static_cast<std::uint32_t>(crc) << 8) ^ detail::kCrc16Table.v[index]);
   }
   return crc;
 }
@@ -111,7 +126,7 @@ class FrameReceiver {
       if (fill_ < sizeof(buf_)) {
         buf_[fill_] = byte;
       }
-      ++fill_;
+      if (fill_ <= sizeof(buf_)) ++fill_;  // one past the buffer marks an overflow
       return false;
     }
     const std::size_t n = fill_;

@@ -48,7 +48,8 @@ enum class LinkState : std::uint8_t {
   held,   ///< lost, kLostTicksBeforeHold or more in a row: the controller's fault hold
 };
 
-/// Why a tick was lost (the last thing seen since the previous sync).
+/// Why a tick was lost: of what arrived since the previous sync, in this
+/// order: a late frame, a frame numbered ahead, a corrupt frame, nothing.
 enum class Lost : std::uint8_t {
   none,             ///< not lost
   missing,          ///< no data frame arrived
@@ -133,6 +134,10 @@ struct End {
   std::uint32_t stack_bytes = 0;  ///< main stack's high-water mark (painted at start)
   std::uint32_t ticks = 0, fresh = 0, lost = 0, holds = 0;
   std::uint32_t missing = 0, corrupt_frames = 0, late_frames = 0, out_of_sequence = 0;
+  /// The most instructions one tick took on the target in all (its bytes
+  /// received and decoded, the controller, the reply encoded and sent),
+  /// when the image counts them (Target::note_tick_cost); else 0.
+  std::uint32_t tick_instructions_max = 0;
 };
 
 namespace detail {
@@ -304,7 +309,7 @@ inline std::size_t encode(const End& m, std::uint8_t* p) noexcept {
   link::Writer w(p);
   w.u8(static_cast<std::uint8_t>(Type::end));
   for (std::uint32_t v : {m.stack_bytes, m.ticks, m.fresh, m.lost, m.holds, m.missing, m.corrupt_frames, m.late_frames,
-                          m.out_of_sequence})
+                          m.out_of_sequence, m.tick_instructions_max})
     w.u32(v);
   return w.size();
 }
@@ -312,8 +317,11 @@ inline std::size_t encode(const End& m, std::uint8_t* p) noexcept {
 inline bool decode(const std::uint8_t* p, std::size_t len, End& m) noexcept {
   link::Reader r(p, len);
   if (r.u8() != static_cast<std::uint8_t>(Type::end)) return false;
-  std::uint32_t* const fields[] = {&m.stack_bytes, &m.ticks,          &m.fresh,       &m.lost,           &m.holds,
-                                   &m.missing,     &m.corrupt_frames, &m.late_frames, &m.out_of_sequence};
+  std::uint32_t* const fields[] = {&m.stack_bytes,     &m.ticks,
+                                   &m.fresh,           &m.lost,
+                                   &m.holds,           &m.missing,
+                                   &m.corrupt_frames,  &m.late_frames,
+                                   &m.out_of_sequence, &m.tick_instructions_max};
   for (std::uint32_t* f : fields) *f = r.u32();
   return r.done();
 }
@@ -459,12 +467,15 @@ class Target {
           corrupt_since_sync_ = true;
           return 0;
         }
-        if (ticked_ && d.seq <= last_tick_) {
+        if (ticked_ && before_or_at(d.seq, last_tick_)) {
           ++end_.late_frames;  // its tick is past: delayed, dropped
           late_since_sync_ = true;
           return 0;
         }
-        if (!have_data_ || d.seq >= data_.seq) data_ = d;  // keep the newest
+        // Keep the frame of the next tick; of frames numbered later, the
+        // newest (which out_of_sequence reports if the next one never comes).
+        const std::uint32_t next = last_tick_ + 1u;
+        if (!have_data_ || (data_.seq != next && (d.seq == next || before_or_at(data_.seq, d.seq)))) data_ = d;
         have_data_ = true;
         return 0;
       }
@@ -484,6 +495,10 @@ class Target {
 
   /// The counters so far.
   const End& counters() const noexcept { return end_; }
+  /// The image's count of one whole tick, for End::tick_instructions_max.
+  void note_tick_cost(std::uint32_t instructions) noexcept {
+    if (instructions > end_.tick_instructions_max) end_.tick_instructions_max = instructions;
+  }
 
  private:
   template <int N>
@@ -509,7 +524,10 @@ class Target {
         case 4: build(s4_, c, r); break;
         default: r.status = ConfigStatus::joints_not_supported;
       }
-      if (r.status == ConfigStatus::ok) n_ = c.n;
+      if (r.status == ConfigStatus::ok) {
+        n_ = c.n;
+        dt_ = c.dt;
+      }
     }
     r.n = n_;
     have_data_ = false;
@@ -517,6 +535,7 @@ class Target {
     late_since_sync_ = false;
     ticked_ = false;
     holding_ = false;
+    ran_ = false;
     lost_run_ = 0;
     end_ = End{};
     std::uint8_t payload[link::kMaxPayload];
@@ -537,7 +556,7 @@ class Target {
   }
 
   template <int N>
-  void tick_with(Slot<N>& s, Reply& r, bool fresh) noexcept {
+  void tick_with(Slot<N>& s, Reply& r, bool fresh, std::uint32_t tick) noexcept {
     if (fresh) {
       for (int i = 0; i < N + 1; ++i) {
         s.in.tension(i) = data_.tension[i];
@@ -559,6 +578,12 @@ class Target {
       s.in.joint_angle.setConstant(nan);
     }
     if (r.link != LinkState::coast) {
+      // The time since the controller last ran: coasting ticks and skipped
+      // syncs pass without it (ControllerInput::interval; 0 = one period).
+      const std::uint32_t periods = ran_ ? tick - last_run_ : 1u;
+      s.in.interval = periods > 1u ? static_cast<float>(periods) * dt_ : 0.0f;
+      ran_ = true;
+      last_run_ = tick;
       if (count_ != nullptr) {
         r.instructions = count_(&thunk<N>, &s);
       } else {
@@ -571,18 +596,36 @@ class Target {
     r.margin = s.out.margin;
   }
 
+  // a <= b for sequence numbers that may wrap (32 bits: 49.7 days at 1 kHz).
+  static bool before_or_at(std::uint32_t a, std::uint32_t b) noexcept { return static_cast<std::int32_t>(a - b) <= 0; }
+
   std::size_t run_tick(std::uint32_t tick, std::uint8_t* out) noexcept {
     Reply r;
     r.n = n_;
     r.tick = tick;
     ++end_.ticks;
+    // Syncs that never came (ticks the host skipped): lost, as timer ticks
+    // with no frame would be; the controller's clock learns of the gap.
+    if (ticked_ && !before_or_at(tick, last_tick_ + 1u)) {
+      const std::uint32_t gap = tick - last_tick_ - 1u;
+      end_.lost += gap;
+      end_.missing += gap;
+      end_.ticks += gap;
+      if (gap >= static_cast<std::uint32_t>(kLostTicksBeforeHold)) {
+        if (!holding_) ++end_.holds;
+        lost_run_ = kLostTicksBeforeHold;
+        holding_ = true;
+      } else {
+        lost_run_ += static_cast<int>(gap);
+      }
+    }
     const bool fresh = have_data_ && data_.seq == tick;
     if (fresh) {
       lost_run_ = 0;
       ++end_.fresh;
       r.link = LinkState::fresh;
     } else {
-      if (have_data_ && data_.seq < tick) {
+      if (have_data_ && before_or_at(data_.seq, tick)) {
         r.lost = Lost::late;
         ++end_.late_frames;
       } else if (have_data_) {
@@ -598,6 +641,7 @@ class Target {
       }
       ++end_.lost;
       if (lost_run_ < kLostTicksBeforeHold) ++lost_run_;
+      if (lost_run_ > kLostTicksBeforeHold) lost_run_ = kLostTicksBeforeHold;
       if (lost_run_ == kLostTicksBeforeHold && !holding_) ++end_.holds;
       r.link = lost_run_ >= kLostTicksBeforeHold ? LinkState::held : LinkState::coast;
     }
@@ -608,10 +652,10 @@ class Target {
     ticked_ = true;
     last_tick_ = tick;
     switch (n_) {
-      case 1: tick_with(s1_, r, fresh); break;
-      case 2: tick_with(s2_, r, fresh); break;
-      case 3: tick_with(s3_, r, fresh); break;
-      case 4: tick_with(s4_, r, fresh); break;
+      case 1: tick_with(s1_, r, fresh, tick); break;
+      case 2: tick_with(s2_, r, fresh, tick); break;
+      case 3: tick_with(s3_, r, fresh, tick); break;
+      case 4: tick_with(s4_, r, fresh, tick); break;
       default: r.link = LinkState::held; break;  // not configured: no command
     }
     std::uint8_t payload[link::kMaxPayload];
@@ -626,6 +670,9 @@ class Target {
   bool have_data_ = false, corrupt_since_sync_ = false, late_since_sync_ = false, holding_ = false;
   bool ticked_ = false;          // a sync has come since the configuration
   std::uint32_t last_tick_ = 0;  // the last sync's tick
+  bool ran_ = false;             // the controller has run since the configuration
+  std::uint32_t last_run_ = 0;   // the tick it last ran
+  float dt_ = 0.001f;            // its period [s]
   int lost_run_ = 0;
   End end_;
   Slot<1> s1_;

@@ -124,7 +124,12 @@ add_test(NAME fw.pil.symbols
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 find_program(TENDON_SIM_EXECUTABLE tendon-sim PATHS ${PROJECT_SOURCE_DIR}/build/release/src NO_DEFAULT_PATH
   DOC "The host's tendon-sim, for the processor-in-the-loop tests")
-if(TENDON_SIM_EXECUTABLE)
+# tendon-sim pil runs the Cortex-M4F board (mps2-an386) and the budget is
+# the M4F's: the runs belong to the firmware-m4 build.
+string(JOIN " " emulator_line ${CMAKE_CROSSCOMPILING_EMULATOR})
+if(NOT emulator_line MATCHES "mps2-an386" OR NOT TENDON_FIRMWARE_SCALAR STREQUAL "float")
+  message(STATUS "the processor-in-the-loop runs need the Cortex-M4F build (firmware-m4): skipped")
+elseif(TENDON_SIM_EXECUTABLE)
   set(pil_safe "commands_outside_limits=0;nonfinite_commands=0;instructions_max<=1200")
   # pil_test(<name> <tendon-sim pil arguments> <expectations>): lists with ';'.
   function(pil_test name args expect)

@@ -6,7 +6,8 @@
 /// saturates on the way). Every command must be finite and within u_max,
 /// every requested tension within [f_min, f_max], no tick a fault. Prints
 /// the instructions of each finger's tick and of the whole hand's 1 kHz
-/// tick (worst and median), and returns 0, or names the first failure.
+/// tick (their sum; worst and median), and returns 0, or names the first
+/// failure.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -83,10 +84,11 @@ int main() {
       t.thumb_in.tension(i) = rest4.f(i) * (S(1) + S(0.4f) * s * S(i % 2 == 0 ? 1 : -1));
       t.thumb_in.actuator_velocity(i) = S(0.005f) * (S(1) - s);
     }
+    // One hand tick (HandLoop::tick: the three in turn), each finger counted.
     counts[0][k] = counter.count([](void*) { t.status[0] = hand.index_tick(t); }, nullptr);
     counts[1][k] = counter.count([](void*) { t.status[1] = hand.middle_tick(t); }, nullptr);
     counts[2][k] = counter.count([](void*) { t.status[2] = hand.thumb_tick(t); }, nullptr);
-    counts[3][k] = counter.count([](void*) { hand.tick(t); }, nullptr);
+    counts[3][k] = counts[0][k] + counts[1][k] + counts[2][k];
     for (int f = 0; f < 3; ++f)
       if (t.status[f] == tendon::ControlStatus::sensor_fault || t.status[f] == tendon::ControlStatus::reference_fault)
         return fail("a fault status", k, f);
