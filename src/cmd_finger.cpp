@@ -308,6 +308,17 @@ void add_finger_commands(CLI::App& app, int& exit_code) {
       ->check([](const std::string& v) {
         bool ok = !v.empty() && (std::isalpha(static_cast<unsigned char>(v[0])) || v[0] == '_');
         for (char c : v) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
+        static const char* const keywords[] = {
+            "alignas",  "alignof", "and",       "asm",    "auto",      "bool",     "break",    "case",
+            "catch",    "char",    "class",     "const",  "constexpr", "continue", "decltype", "default",
+            "delete",   "do",      "double",    "else",   "enum",      "explicit", "export",   "extern",
+            "false",    "float",   "for",       "friend", "goto",      "if",       "inline",   "int",
+            "long",     "mutable", "namespace", "new",    "noexcept",  "not",      "nullptr",  "operator",
+            "or",       "private", "protected", "public", "register",  "return",   "short",    "signed",
+            "sizeof",   "static",  "struct",    "switch", "template",  "this",     "throw",    "true",
+            "try",      "typedef", "typename",  "union",  "unsigned",  "using",    "virtual",  "void",
+            "volatile", "while",   "xor"};
+        for (const char* k : keywords) ok = ok && v != k;
         return ok ? std::string() : "not a C++ identifier: '" + v + "'";
       });
   tune->add_flag("--force", targs->force, "Overwrite the --emit-cpp file");
