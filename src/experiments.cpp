@@ -19,16 +19,22 @@ Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, b
   return make_setup<3>(builtin_finger(), f_min, f_max, rule, rule_value, ideal_sensors);
 }
 
-StepRun run_step(const StepSettings& settings) {
-  StepSettings st = settings;
+void resolve_step_settings(StepSettings& st, const std::string& command) {
   const FingerSpec& f = st.finger;
   const int n = f.n();
   if (st.target.size() == 0) st.target = f.step_deg * (M_PI / 180.0);
   if (st.target.size() != n)
-    throw UsageError("step: " + std::to_string(st.target.size()) + " target angles for " + std::to_string(n) +
+    throw UsageError(command + ": " + std::to_string(st.target.size()) + " target angles for " + std::to_string(n) +
                      " joints");
   if (st.f_min < 0.0) st.f_min = f.f_min;
   if (st.f_max < 0.0) st.f_max = f.f_max;
+}
+
+StepRun run_step(const StepSettings& settings) {
+  StepSettings st = settings;
+  const FingerSpec& f = st.finger;
+  const int n = f.n();
+  resolve_step_settings(st, "step");
   return with_joints(n, [&](auto k) -> StepRun {
     constexpr int kN = decltype(k)::value;
     if constexpr (kExperimentJoints[kN]) {

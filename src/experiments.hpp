@@ -160,6 +160,9 @@ struct StepRun {
   StepReport report;
 };
 
+/// Fills in what a step's settings leave to the finger (the target, f_min,
+/// f_max); UsageError, naming `command`, for a target of the wrong size.
+void resolve_step_settings(StepSettings& s, const std::string& command);
 /// Runs the step on s.finger (any N in 1..kMaxJoints).
 StepRun run_step(const StepSettings& s);
 /// The step on a finger of N joints (experiments_impl.hpp; one source per N).

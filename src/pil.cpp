@@ -422,12 +422,7 @@ PilResult run_pil(const PilSettings& settings) {
                      std::to_string(tendon::pil::kMaxJoints));
   if (st.rate_hz != 1000.0) throw UsageError("pil: the link runs at 1 kHz");
   if (st.realtime) throw UsageError("pil: runs in simulated time (lockstep); --realtime does not apply");
-  if (st.target.size() == 0) st.target = f.step_deg * (M_PI / 180.0);
-  if (st.target.size() != n)
-    throw UsageError("pil: " + std::to_string(st.target.size()) + " target angles for " + std::to_string(n) +
-                     " joints");
-  if (st.f_min < 0.0) st.f_min = f.f_min;
-  if (st.f_max < 0.0) st.f_max = f.f_max;
+  resolve_step_settings(st, "pil");
   signal(SIGPIPE, SIG_IGN);  // a QEMU that dies shows as a failed write, not a signal
   PilResult r = with_joints(n, [&](auto k) -> PilResult {
     constexpr int kN = decltype(k)::value;
