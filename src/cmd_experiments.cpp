@@ -462,12 +462,12 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
             "pil: finger '%s', %s-space law, %zu ticks on the target in %.1f s\n"
             "  against the host in float: angles within %.2g deg, tensions within %.2g N, commands within %.2g V\n"
             "  controller tick: %u instructions at most, p99 %u, median %u; stack %u bytes\n"
-            "  link: %d frames lost by injection, %u ticks lost on the target, %d holds, %s; %d commands outside "
+            "  link: %d frames lost by injection, %u ticks lost on the target, %u holds, %s; %d commands outside "
             "+-%g V, %d non-finite\n",
             r.pil.report.finger.c_str(), law_name(r.pil.report.law), r.ticks.size(), r.wall_s, r.max_angle_diff_deg,
             r.max_tension_diff_N, r.max_command_diff_V, r.instructions_max, r.instructions_p99, r.instructions_p50,
-            r.end.stack_bytes, r.frames_lost_injected, r.end.lost, r.holds, r.recovered ? "recovered" : "NOT recovered",
-            r.commands_outside_limits, r.u_max, r.nonfinite_commands);
+            r.end.stack_bytes, r.frames_lost_injected, r.end.lost, r.end.holds,
+            r.recovered ? "recovered" : "NOT recovered", r.commands_outside_limits, r.u_max, r.nonfinite_commands);
       }
       exit_code = 0;
     });

@@ -201,7 +201,7 @@ nlohmann::json to_json(const PilResult& r) {
         {"stall_ms", s.stall_ms},
         {"fault_at_s", s.fault_at}}},
       {"frames_lost_injected", r.frames_lost_injected},
-      {"holds", r.holds},
+      {"holds", r.end.holds},
       {"recovered", r.recovered},
       {"target",
        {{"ticks", r.end.ticks},

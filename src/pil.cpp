@@ -381,15 +381,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   res.nonfinite_commands = session.nonfinite;
   res.commands_outside_limits = session.outside;
   res.u_max = session.u_max;
-  res.holds = static_cast<int>(res.end.holds);
   return res;
-}
-
-std::uint32_t quantile(std::vector<std::uint32_t> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
-  return v[std::min(i, v.size() - 1)];
 }
 
 }  // namespace
@@ -448,12 +440,13 @@ PilResult run_pil(const PilSettings& settings) {
       most(r.max_command_diff_V, std::abs(a.u(i) - b.u(i)));
     }
   }
-  std::vector<std::uint32_t> counts;
+  std::vector<double> counts;
   for (const PilTick& t : r.ticks)
     if (t.instructions > 0) counts.push_back(t.instructions);
-  r.instructions_max = counts.empty() ? 0 : *std::max_element(counts.begin(), counts.end());
-  r.instructions_p99 = quantile(counts, 0.99);
-  r.instructions_p50 = quantile(counts, 0.5);
+  auto q = [&](double p) { return static_cast<std::uint32_t>(tendon::sim::detail::quantile(counts, p)); };
+  r.instructions_max = q(1.0);
+  r.instructions_p99 = q(0.99);
+  r.instructions_p50 = q(0.5);
   // Recovered: the last 100 ticks ran fresh, and the finger ended within
   // 0.1 deg of the host's run.
   bool fresh_end = r.ticks.size() >= 100;

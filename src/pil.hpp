@@ -48,7 +48,6 @@ struct PilResult {
   double max_angle_diff_deg = 0, max_tension_diff_N = 0, max_command_diff_V = 0;
   std::uint32_t instructions_max = 0, instructions_p99 = 0, instructions_p50 = 0;
   int frames_lost_injected = 0;    // data frames the host dropped, corrupted or delayed
-  int holds = 0;                   // times the target entered its hold
   int lost_ticks_before_hold = 0;  // the image's watchdog, as it said in its ready frame
   bool recovered = true;           // good frames returned and the finger ended within 0.1 deg of the host run
   int nonfinite_commands = 0, commands_outside_limits = 0;
