@@ -40,6 +40,29 @@ target_include_directories(tendon_sim INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendon-sim>)
 target_link_libraries(tendon_sim INTERFACE tendon::tendon)
 
+# ---------------------------------------------------------------- MuJoCo
+# tendon::mujoco: MuJoCo as a second physics engine for the simulated plant
+# (mujoco/include; header-only over libmujoco). Optional: found when
+# libmujoco-dev is installed (its CMake config also needs libqhull-dev and
+# the GL headers of libgl-dev); without it the program's MuJoCo plants and
+# their tests are left out.
+option(TENDON_WITH_MUJOCO "Build tendon::mujoco and the MuJoCo plants when MuJoCo is found" ON)
+set(TENDON_HAVE_MUJOCO OFF)
+if(TENDON_WITH_MUJOCO AND (TENDON_BUILD_TOOLS OR TENDON_BUILD_TESTS OR TENDON_BUILD_BENCHMARKS))
+  find_package(mujoco 2.2 QUIET)
+  if(mujoco_FOUND)
+    set(TENDON_HAVE_MUJOCO ON)
+    add_library(tendon_mujoco INTERFACE)
+    add_library(tendon::mujoco ALIAS tendon_mujoco)
+    target_include_directories(tendon_mujoco INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/mujoco/include>)
+    target_link_libraries(tendon_mujoco INTERFACE tendon::sim mujoco::mujoco)
+    message(STATUS "tendon: MuJoCo ${mujoco_VERSION} found: tendon::mujoco and the MuJoCo plants are built")
+  else()
+    message(STATUS "tendon: MuJoCo not found (libmujoco-dev, libqhull-dev, libgl-dev): the MuJoCo plants and "
+                   "their tests are left out")
+  endif()
+endif()
+
 # Warning set for the project's own targets (never pushed onto consumers).
 add_library(tendon_warnings INTERFACE)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

@@ -15,7 +15,15 @@ add_library(tendon_experiments STATIC
   finger_file.cpp
   latency.cpp
   pil.cpp
+  plants.cpp
   shapes.cpp)
+# The MuJoCo plants (tendon::mujoco) when MuJoCo is found, else their refusal.
+if(TENDON_HAVE_MUJOCO)
+  target_sources(tendon_experiments PRIVATE mujoco_plants.cpp)
+  target_link_libraries(tendon_experiments PRIVATE tendon::mujoco)
+else()
+  target_sources(tendon_experiments PRIVATE mujoco_plants_none.cpp)
+endif()
 # The fixed-size work, one source per N = 1..6 (kMaxJoints), generated:
 # shapes_<N>.cpp (map, tda, tda-grid, gain design) and experiments_<N>.cpp
 # (setup and step). Each N is instantiated once, and the sources build in

@@ -175,8 +175,16 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_option("--csv", a->csv, "Write one row per controller tick to FILE");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--realtime", a->s.realtime, "Run on the wall clock at 1 kHz and report period lateness");
-    cmd->callback([a, &exit_code] {
+    add_mjcf_options(*cmd, a->s.plant.mjcf);
+    cmd->callback([a, cmd, &exit_code] {
       a->s.finger = finger_of(a->finger);
+      if (!a->s.plant.mjcf.file.empty()) {
+        if (a->s.plant.kind != PlantKind::native)
+          throw UsageError("step: --mjcf runs your model; --plant " + std::string(plant_kind_name(a->s.plant.kind)) +
+                           " is not taken with it");
+        a->s.finger = finger_from_mjcf(a->s.plant.mjcf, cmd->count("--finger") ? &a->s.finger : nullptr);
+        a->s.plant.kind = PlantKind::mjcf;
+      }
       a->s.target = parse_target(a->target, a->s.finger);
       a->s.law = laws().at(a->controller);
       if (a->s.realtime) std::cerr << "tendon-sim: running " << a->s.duration << " s on the wall clock...\n";

@@ -22,6 +22,7 @@ double condition_number(const Eigen::MatrixXd& r) {
 
 struct MapArgs {
   MapOptions map;
+  MjcfBinding mjcf;
   bool json = false;
   double f_min = -1.0;
 };
@@ -76,8 +77,23 @@ void add_map_command(CLI::App& app, int& exit_code) {
   cmd->add_flag("--json", args->json, "Print one JSON object instead of text");
   cmd->add_option("--fmin", args->f_min, "Also print the smallest f_max that (15) allows for this f_min [N]")
       ->check(CLI::NonNegativeNumber);
-  cmd->callback([args, &exit_code] {
-    const MapSource src = load_map_option(args->map);
+  add_mjcf_options(*cmd, args->mjcf);
+  cmd->callback([args, cmd, &exit_code] {
+    if (!args->mjcf.file.empty() && (cmd->count("--finger") || cmd->count("--map")))
+      throw UsageError("map: --mjcf reads the map from the model; --finger and --map are not taken with it");
+    MapSource src;
+    if (!args->mjcf.file.empty()) {
+      const Eigen::MatrixXd r = map_from_mjcf(args->mjcf);
+      src.name = args->mjcf.file;
+      for (Eigen::Index i = 0; i < r.rows(); ++i) {
+        std::vector<double> row;
+        for (Eigen::Index k = 0; k < r.cols(); ++k) row.push_back(r(i, k));
+        src.rows.push_back(row);
+        src.lines.push_back(0);
+      }
+    } else {
+      src = load_map_option(args->map);
+    }
     exit_code = run_map(*args, src);
   });
 }

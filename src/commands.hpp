@@ -14,6 +14,7 @@
 
 #include "analysis.hpp"
 #include "finger.hpp"
+#include "plants.hpp"
 
 namespace tendon_cli {
 struct MapOptions;
@@ -29,8 +30,12 @@ void add_map_options(CLI::App& cmd, MapOptions& opts);
 std::map<std::string, GainRule> gain_rules();
 /// The --controller names (law_name()) and their laws.
 std::map<std::string, Law> laws();
-/// Adds --plant native|reference (tendon::sim::PlantIntegrator) to a subcommand.
-void add_plant_option(CLI::App& cmd, tendon::sim::PlantIntegrator& plant);
+/// Adds --plant native|reference|mujoco|mujoco-serial and --mujoco-timestep
+/// to a subcommand.
+void add_plant_option(CLI::App& cmd, PlantChoice& plant);
+/// Adds --mjcf FILE, --mjcf-joints, --mjcf-motors, --mjcf-tendons (a user's
+/// MuJoCo model bound by names).
+void add_mjcf_options(CLI::App& cmd, MjcfBinding& b);
 
 /// The names of a name -> value map, for CLI::IsMember.
 template <class T>

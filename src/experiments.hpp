@@ -15,6 +15,7 @@
 
 #include "analysis.hpp"
 #include "finger_file.hpp"
+#include "plants.hpp"
 
 namespace tendon_cli {
 
@@ -96,8 +97,8 @@ struct StepSettings {
   bool realtime = false;       // run on the wall clock
   bool ideal_sensors = false;  // no noise or quantisation
   bool floor = true;           // the tension floor's margin (tendon::FloorSettings); false: the law as written
-  tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // --plant native | reference
-  double friction = 0;  // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
+  PlantChoice plant;           // --plant native | reference | mujoco | mujoco-serial, or --mjcf
+  double friction = 0;         // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
 };
 
 /// One controller tick of a logged run.
@@ -148,9 +149,9 @@ struct StepReport {
   tendon::sim::LatenessStats timing;
   std::array<StepSegmentReport, 2> segments;  // out, back
   double max_deviation_from_analytic_deg = 0;
-  tendon::FloorSettings<> floor;                                            // the tension floor as the controller ran
-  tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // the plant's integrator
-  double planning_f_min = 0;  // the controller's TDA's f_min: f_min + floor.offset when on [N]
+  tendon::FloorSettings<> floor;  // the tension floor as the controller ran
+  std::string plant = "native";   // the plant (plant_name)
+  double planning_f_min = 0;      // the controller's TDA's f_min: f_min + floor.offset when on [N]
 };
 
 /// A finished step run.
@@ -187,9 +188,9 @@ struct RampSettings {
   GainRule rule = GainRule::fastest_pole;  // as for the step
   double rule_value = 4.0;
   bool ideal_sensors = false;
-  bool floor = true;                                                        // as for the step
-  tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // as for the step
-  double friction = 0;                                                      // as for the step
+  bool floor = true;    // as for the step
+  PlantChoice plant;    // as for the step
+  double friction = 0;  // as for the step
   double settle = 2.0;  // [s] on the surface at the preload before the ramp, not recorded
 };
 
@@ -222,14 +223,14 @@ struct RampReport {
   double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first, at f_min [N·m]
   double saturation_reference_torque_planned = -1;    // the same at the controller's planning floor [N·m]
   tendon::FloorSettings<> floor;                      // the tension floor as the controller ran
-  tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // the plant's integrator
-  double planning_f_min = 0;                                                // f_min + floor.offset when on [N]
-  double tension_min = 0, tension_max = 0;                                  // measured [N]
-  double true_tension_min = 0;                                              // the plant's own [N]
-  double margin_max = 0;                    // the tension floor's largest margin along w [N]
-  Eigen::VectorXd max_abs_torque;           // per joint, from measured tensions (4) [N·m]
-  double max_abs_unramped_torque = 0;       // the largest of max_abs_torque over the joints not ramped [N·m]
-  double max_error_to_scaled_solution = 0;  // ramped joint's |tau - alpha tau_ref| [N·m]
+  std::string plant = "native";                       // the plant (plant_name)
+  double planning_f_min = 0;                          // f_min + floor.offset when on [N]
+  double tension_min = 0, tension_max = 0;            // measured [N]
+  double true_tension_min = 0;                        // the plant's own [N]
+  double margin_max = 0;                              // the tension floor's largest margin along w [N]
+  Eigen::VectorXd max_abs_torque;                     // per joint, from measured tensions (4) [N·m]
+  double max_abs_unramped_torque = 0;                 // the largest of max_abs_torque over the joints not ramped [N·m]
+  double max_error_to_scaled_solution = 0;            // ramped joint's |tau - alpha tau_ref| [N·m]
 };
 
 struct RampRun {

@@ -212,7 +212,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
   rep.f_min = st.f_min;
   rep.f_max = st.f_max;
   rep.floor = floor_of(controller);
-  rep.plant = s.plant.integrator;
+  rep.plant = plant_name(st.plant);
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.model = model;
   rep.gain = gain;
@@ -289,7 +289,7 @@ template <int N>
 StepRun run_step_n(const StepSettings& st) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
-  s.plant.integrator = st.plant;
+  apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   switch (st.law) {
     case Law::joint_space: {
@@ -314,7 +314,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   using Controller = tendon::JointSpaceController<N, double>;
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
-  s.plant.integrator = st.plant;
+  apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   const int jr = st.joint;
   // Where (15) and the limits say saturation must begin on the ramped
@@ -425,7 +425,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   rep.saturation_reference_torque_planned = onset(peak, controller.tda());
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.floor = controller.config().floor;
-  rep.plant = s.plant.integrator;
+  rep.plant = plant_name(st.plant);
   rep.tension_min = fmin;
   rep.tension_max = fmax;
   rep.max_abs_torque = most;

@@ -16,6 +16,7 @@
 #include "analysis.hpp"
 #include "finger_file.hpp"
 #include "latency.hpp"
+#include "plants.hpp"
 
 namespace tendon_cli {
 
@@ -31,13 +32,13 @@ struct FaultSettings {
   double f_min = 8.9;      // [N] (section 5.2)
   double f_max = 178.0;    // [N]
   GainRule rule = GainRule::fastest_pole;
-  double rule_value = 4.0;   // [rad/s]
-  double band = 0.02;        // recovery band, as a fraction of the largest step of the reference
-  double settle_hold = 0.5;  // the band must hold for at least this long before the end [s]
-  double slack_guard = 2.0;  // SafetySettings::slack_guard_gain of the joint-space law [V/N]
-  double lock_pole = 100.0;  // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
-  bool floor = true;         // the tension floor's margin (tendon::FloorSettings); false: the law as written
-  tendon::sim::PlantIntegrator plant = tendon::sim::PlantIntegrator::fast;  // --plant native | reference
+  double rule_value = 4.0;        // [rad/s]
+  double band = 0.02;             // recovery band, as a fraction of the largest step of the reference
+  double settle_hold = 0.5;       // the band must hold for at least this long before the end [s]
+  double slack_guard = 2.0;       // SafetySettings::slack_guard_gain of the joint-space law [V/N]
+  double lock_pole = 100.0;       // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
+  bool floor = true;              // the tension floor's margin (tendon::FloorSettings); false: the law as written
+  PlantChoice plant;              // --plant native | reference | mujoco | mujoco-serial
   bool baseline = true;           // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
   LatencyHistogram latency;       // the jitter scenario's wake-up latency; empty: builtin_latency()
   std::uint64_t timing_seed = 1;  // the jitter scenario's draws

@@ -78,7 +78,11 @@ struct FingerSpec {
   Eigen::VectorXd tendon_stiffness, tendon_damping;  // [N/m], [N·s/m], one per tendon
   Eigen::VectorXd inertia, damping;                  // [kg·m^2], [N·m·s/rad], one per joint
   Eigen::VectorXd q_min_deg, q_max_deg;              // joint limits [deg]
-  Eigen::VectorXd surface_normal;                    // section 8.3's surface [m/rad]
+  // The serial chain (--plant mujoco-serial): link j, turned by joint j about
+  // its axis, a thin rod of this mass and length hinged at the end of link j - 1.
+  Eigen::VectorXd link_mass, link_length;                                       // [kg], [m], one per joint
+  std::vector<char> link_axis;                                                  // 'x', 'y' or 'z', one per joint
+  Eigen::VectorXd surface_normal;                                               // section 8.3's surface [m/rad]
   double surface_offset = 0.0, surface_stiffness = 0.0, surface_damping = 0.0;  // [m], [N/m], [N·s/m]
   SensorSpec sensors;
   GainSpec gains;

@@ -349,8 +349,28 @@ class Reader {
 
   void read_links(const json& top, FingerSpec& f) {
     const int n = f.n();
-    const json& b = block(top, "finger", {"inertia", "damping", "q_min_deg", "q_max_deg"});
+    const json& b =
+        block(top, "finger", {"inertia", "damping", "q_min_deg", "q_max_deg", "link_mass", "link_length", "link_axis"});
     f.inertia = optional_joints(b, "inertia", n, Sign::positive, &d_->inertia, "finger");
+    // The serial chain of --plant mujoco-serial: link j turns about joint j.
+    f.link_mass = optional_joints(b, "link_mass", n, Sign::positive, &d_->link_mass, "finger");
+    f.link_length = optional_joints(b, "link_length", n, Sign::nonnegative, &d_->link_length, "finger");
+    if (b.contains("link_axis")) {
+      const json& a = b["link_axis"];
+      if (!a.is_array() || static_cast<int>(a.size()) != n)
+        fail("finger.link_axis", "expected " + std::to_string(n) + " axes (\"x\", \"y\" or \"z\"), one per joint");
+      f.link_axis.clear();
+      for (int j = 0; j < n; ++j) {
+        const json& e = a[static_cast<std::size_t>(j)];
+        if (!e.is_string() || (e != "x" && e != "y" && e != "z"))
+          fail("finger.link_axis[" + std::to_string(j) + "]", "expected \"x\", \"y\" or \"z\", got " + e.dump());
+        f.link_axis.push_back(e.get<std::string>()[0]);
+      }
+    } else {
+      use_default("finger.link_axis");
+      f.link_axis.assign(static_cast<std::size_t>(n), 'y');
+      if (n == d_->n()) f.link_axis = d_->link_axis;
+    }
     f.damping = optional_joints(b, "damping", n, Sign::nonnegative, &d_->damping, "finger");
     f.q_min_deg = optional_joints(b, "q_min_deg", n, Sign::any, &d_->q_min_deg, "finger");
     f.q_max_deg = optional_joints(b, "q_max_deg", n, Sign::any, &d_->q_max_deg, "finger");

@@ -63,7 +63,7 @@ nlohmann::json to_json(const StepReport& r) {
   nlohmann::json rep;
   rep["controller"] = law_name(r.law);
   rep["finger"] = {{"name", r.finger}, {"source", r.finger_source}, {"joints", r.joints}};
-  rep["plant"] = tendon::sim::to_string(r.plant);
+  rep["plant"] = r.plant;
   rep["rate_hz"] = r.rate_hz;
   rep["duration"] = r.duration;
   rep["limits"] = {{"f_min", r.f_min}, {"f_max", r.f_max}};
@@ -104,7 +104,7 @@ nlohmann::json to_json(const RampReport& r) {
   nlohmann::json floor = floor_json(r.floor, r.planning_f_min);
   nlohmann::json rep;
   rep["finger"] = {{"name", r.finger}, {"source", r.finger_source}, {"joints", r.joints}};
-  rep["plant"] = tendon::sim::to_string(r.plant);
+  rep["plant"] = r.plant;
   rep["controller"] = law_name(r.gain.law);
   rep["mode"] = tendon::to_string(tendon::ControlMode::torque);
   rep["joint"] = r.joints[static_cast<std::size_t>(r.joint)];
@@ -169,7 +169,7 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"slack_guard_gain", s.slack_guard},
           {"lock_pole", s.lock_pole},
           {"tension_floor", s.floor},
-          {"plant", tendon::sim::to_string(s.plant)},
+          {"plant", plant_name(s.plant)},
           {"watchdog", s.watchdog},
           {"latency", s.latency.total() > 0 ? s.latency.source : builtin_latency().source},
           {"timing_seed", s.timing_seed},
@@ -185,7 +185,7 @@ nlohmann::json to_json(const PilResult& r) {
       {"image", s.image},
       {"finger", r.pil.report.finger},
       {"law", law_name(r.pil.report.law)},
-      {"plant", r.pil.report.plant == tendon::sim::PlantIntegrator::fast ? "native" : "reference"},
+      {"plant", r.pil.report.plant},
       {"duration_s", r.pil.settings.duration},
       {"ticks", r.ticks.size()},
       {"max_angle_diff_deg", r.max_angle_diff_deg},

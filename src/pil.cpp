@@ -327,7 +327,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   res.settings = ps;
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
-  s.plant.integrator = st.plant;
+  apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   const tendon::pil::Config cfg = config_of<N>(s, st.law, st.f_min, st.f_max);
   tendon::pil::ConfigStatus cs = tendon::pil::ConfigStatus::ok;

@@ -223,11 +223,11 @@ TEST(FastPlant, MatchesTheReferenceOnTheR2StepOutAndBack) {
     tendon_cli::StepSettings s;
     s.law = law;
     s.ideal_sensors = true;
-    s.plant = tendon::sim::PlantIntegrator::reference;
+    s.plant.kind = tendon_cli::PlantKind::reference;
     const tendon_cli::StepRun ref = tendon_cli::run_step(s);
     const tendon_cli::StepRun& fast = law == Law::joint_space ? joint_run() : tendon_run();
-    ASSERT_EQ(fast.report.plant, tendon::sim::PlantIntegrator::fast);
-    ASSERT_EQ(ref.report.plant, tendon::sim::PlantIntegrator::reference);
+    ASSERT_EQ(fast.report.plant, "native");
+    ASSERT_EQ(ref.report.plant, "reference");
     ASSERT_EQ(ref.rows.size(), fast.rows.size());
     double dq = 0.0, df = 0.0;
     for (std::size_t k = 0; k < ref.rows.size(); ++k) {

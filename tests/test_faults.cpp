@@ -204,7 +204,7 @@ TEST(FastPlant, GivesTheReferencesSlackIntervals) {
     st.floor = false;
     st.slack_guard = 0;
     FaultSettings ref = st;
-    ref.plant = tendon::sim::PlantIntegrator::reference;
+    ref.plant.kind = tendon_cli::PlantKind::reference;
     const std::vector<std::string> names = {"impact", "impact_light", "hard_surface"};
     const auto a = tendon_cli::run_fault_runs(names, st, false);
     const auto b = tendon_cli::run_fault_runs(names, ref, false);

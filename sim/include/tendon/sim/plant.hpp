@@ -66,6 +66,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -196,9 +197,16 @@ class Plant {
     substep_ = std::min(cfg_.max_substep, stable_substep_);
     // Sheath friction switches with every reversal of a tendon's sliding:
     // the fast integrator's linear model does not hold, Runge-Kutta runs.
-    if (cfg_.integrator == PlantIntegrator::fast && !friction_) build_segments();
+    if (cfg_.engine) {
+      engine_.p = cfg_.engine(cfg_);
+      if (!engine_) throw std::invalid_argument("tendon::sim::Plant: the engine factory returned no engine");
+    } else if (cfg_.integrator == PlantIntegrator::fast && !friction_) {
+      build_segments();
+    }
     reset();
   }
+  /// True when another engine integrates the plant (PlantConfig::engine).
+  bool has_engine() const noexcept { return static_cast<bool>(engine_); }
 
   /// Back to the initial state (q = 0, zero stretch, at rest), the external
   /// torque of the configuration, no holds, no sensor faults, and the noise
@@ -212,6 +220,8 @@ class Plant {
     rng_.seed(cfg_.seed);
     has_spare_normal_ = false;
     state_ = State{};
+    if (engine_) engine_->reset();
+    sync_engine();
     update_derived();
     refresh_sensors(0.0);
   }
@@ -225,6 +235,7 @@ class Plant {
       y_[kV + k] = 0.0;
       y_[kI + k] = 0.0;
     }
+    sync_engine();
     update_derived();
     refresh_sensors(0.0);
   }
@@ -247,6 +258,7 @@ class Plant {
       copy(s.qdot(j), y_[kQd + j]);
     }
     if (std::isfinite(s.time)) state_.time = s.time;
+    sync_engine();
     update_derived();
     refresh_sensors(0.0);
   }
@@ -258,6 +270,7 @@ class Plant {
     held_ = mask;
     for (int k = 0; k < kM; ++k)
       if (held(k)) y_[kV + k] = 0.0;
+    sync_engine();
     update_derived();
   }
   /// Locks or frees every actuator.
@@ -288,7 +301,9 @@ class Plant {
     }
     bool any_held = false;
     for (bool b : held_) any_held = any_held || b;
-    if (levels_ == 0 || any_held) {
+    if (engine_) {
+      step_engine(dt);
+    } else if (levels_ == 0 || any_held) {
       rk4_span(dt);
     } else {
       step_fast(dt);
@@ -410,6 +425,22 @@ class Plant {
   static constexpr double kLinearCurrentMargin = 0.95;
 
  private:
+  // The engine, cloned when the plant is copied.
+  struct EngineHandle {
+    std::unique_ptr<PlantEngine<N>> p;
+    EngineHandle() = default;
+    EngineHandle(const EngineHandle& o) : p(o.p ? o.p->clone() : nullptr) {}
+    EngineHandle& operator=(const EngineHandle& o) {
+      if (this != &o) p = o.p ? o.p->clone() : nullptr;
+      return *this;
+    }
+    EngineHandle(EngineHandle&&) noexcept = default;
+    EngineHandle& operator=(EngineHandle&&) noexcept = default;
+    ~EngineHandle() = default;
+    PlantEngine<N>* operator->() const noexcept { return p.get(); }
+    explicit operator bool() const noexcept { return p != nullptr; }
+  };
+
   struct Motor {
     double rho, inertia, resistance, inductance, kt, ke, friction, vmax, imax, stiffness, damping, friction_wrap;
   };
@@ -418,6 +449,40 @@ class Plant {
   };
 
   bool held(int k) const noexcept { return held_[static_cast<std::size_t>(k)]; }
+
+  // The engine's motion to and from y.
+  void to_motion(typename PlantEngine<N>::Motion& m) const noexcept {
+    for (int k = 0; k < kM; ++k) {
+      m.x(k) = y_[kX + k];
+      m.xdot(k) = y_[kV + k];
+      m.current(k) = y_[kI + k];
+    }
+    for (int j = 0; j < N; ++j) {
+      m.q(j) = y_[kQ + j];
+      m.qdot(j) = y_[kQd + j];
+    }
+  }
+  void sync_engine() noexcept {
+    if (!engine_) return;
+    to_motion(motion_);
+    engine_->set(motion_);
+  }
+  void step_engine(double dt) noexcept {
+    TendonVector u;
+    JointVector tau_e;
+    for (int k = 0; k < kM; ++k) u(k) = voltage_[k];
+    for (int j = 0; j < N; ++j) tau_e(j) = tau_e_[j];
+    engine_->step(u, tau_e, held_, dt, motion_);
+    for (int k = 0; k < kM; ++k) {
+      y_[kX + k] = motion_.x(k);
+      y_[kV + k] = motion_.xdot(k);
+      y_[kI + k] = motion_.current(k);
+    }
+    for (int j = 0; j < N; ++j) {
+      y_[kQ + j] = motion_.q(j);
+      y_[kQd + j] = motion_.qdot(j);
+    }
+  }
 
   // x_k - (R^T q)_k of state y.
   double stretch(const double* y, int k) const noexcept {
@@ -917,6 +982,8 @@ class Plant {
   double voltage_[kMz] = {};
   double tau_e_[kNz] = {};
   HoldMask held_{};
+  EngineHandle engine_;
+  typename PlantEngine<N>::Motion motion_;
   bool friction_ = false;  // any sheath friction
   std::array<std::array<SensorFault, static_cast<std::size_t>(N) + 1>, 4> faults_{};
   std::array<std::array<double, static_cast<std::size_t>(N) + 1>, 4> stuck_{};

@@ -7,7 +7,9 @@
 #include <cstddef>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <string>
 
@@ -93,6 +95,51 @@ struct SurfaceConfig {
   double damping = 20.0;                     ///< [N*s/m]
 };
 
+template <int N>
+struct PlantConfig;
+
+/// Where the plant's motion comes from when another physics engine
+/// integrates it in place of the plant's own integrator (the MuJoCo plants
+/// of tendon::mujoco). The plant keeps what it adds to the physics: the
+/// saturation of the voltages, the sensors, their faults, the derived state
+/// (tensions, torques) by the laws of plant.hpp, the counters. The engine
+/// gets the saturated voltages, the external torque and the brakes, and
+/// returns the motion after dt.
+template <int N>
+class PlantEngine {
+ public:
+  using JointVector = Eigen::Matrix<double, N, 1>;
+  using TendonVector = Eigen::Matrix<double, N + 1, 1>;
+  using HoldMask = std::array<bool, static_cast<std::size_t>(N) + 1>;
+  /// The plant's primary state.
+  struct Motion {
+    TendonVector x = TendonVector::Zero();        ///< actuator position [m]
+    TendonVector xdot = TendonVector::Zero();     ///< [m/s]
+    TendonVector current = TendonVector::Zero();  ///< motor current [A]
+    JointVector q = JointVector::Zero();          ///< [rad]
+    JointVector qdot = JointVector::Zero();       ///< [rad/s]
+  };
+  PlantEngine() = default;
+  PlantEngine(const PlantEngine&) = default;
+  PlantEngine& operator=(const PlantEngine&) = default;
+  virtual ~PlantEngine() = default;
+  /// Back to the engine's initial state (before set(), in Plant::reset).
+  virtual void reset() noexcept {}
+  /// Puts the engine at `m` (after a reset or a set_* call of the plant);
+  /// what the motion does not hold is left as it is.
+  virtual void set(const Motion& m) noexcept = 0;
+  /// Advances dt [s] with the voltages u [V] (saturated), the external
+  /// torque tau_e [N*m] and the brakes `held`; writes the motion after it.
+  virtual void step(const TendonVector& u, const JointVector& tau_e, const HoldMask& held, double dt,
+                    Motion& out) noexcept = 0;
+  /// A copy at the same state (for a copy of the plant).
+  virtual std::unique_ptr<PlantEngine> clone() const = 0;
+};
+
+/// Builds the engine of a plant from its configuration (may throw).
+template <int N>
+using PlantEngineFactory = std::function<std::unique_ptr<PlantEngine<N>>(const PlantConfig<N>&)>;
+
 /// Everything that defines a plant. Units: SI.
 template <int N>
 struct PlantConfig {
@@ -156,6 +203,10 @@ struct PlantConfig {
   /// linearity of the equations is checked at both ends of each segment,
   /// with margins (plant.hpp). For R2 a 1 ms tick is two segments.
   double fast_segment = 500.0e-6;
+  /// Another physics engine in place of `integrator` (PlantEngine); empty:
+  /// the plant's own. `engine_name` names it in reports ("mujoco").
+  PlantEngineFactory<N> engine;
+  std::string engine_name;
 };
 
 /// Why a configuration is unusable, in words; empty when it is fine.

@@ -1,0 +1,520 @@
+#pragma once
+/// \file
+/// MuJoCo as a second physics engine for the simulated plant (host only;
+/// the optional target tendon::mujoco, MuJoCo 2.2.2 as Debian packages it).
+///
+/// A tendon::sim::Plant whose PlantConfig::engine is one of the factories
+/// below keeps its sensors, faults, brakes and counters, and MuJoCo
+/// integrates the motion. The MJCF is generated from the plant's
+/// configuration, in two forms:
+///  - the twin (twin_mjcf): one hinge per joint on its own body, with the
+///    native plant's constant joint inertia and damping;
+///  - the serial chain (serial_mjcf): links with mass and length, each
+///    hinged on the one before, whose inertia matrix depends on the
+///    configuration.
+/// Each actuator is a slider of the actuator's reflected inertia J / rho^2
+/// with the viscous friction b / rho^2 as its damping, driven by a general
+/// actuator whose control is the voltage: force = Kt / (R rho) u - Kt Ke /
+/// (R rho^2) xdot, the motor with its inductance left out (the current
+/// follows the voltage at once), the current limit as the force range.
+///
+/// Pull-only elastic tendons. MuJoCo 2.2.2's tendon spring pushes as well as
+/// pulls. The tendons here are fixed tendons of length x_i - (R^T q)_i with
+/// MuJoCo's spring and damper off; their tension, the native law
+/// f = max(0, k s + c ds/dt) while s > 0 and 0 when slack, is applied as a
+/// passive force through the tendon's coefficients (mjcb_passive), as are
+/// the native plant's joint limits and surface for the generated models.
+/// The callback is global to the process: it acts on the models registered
+/// by this header's engines and hands every other model to the callback
+/// that was installed before it.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "tendon/sim/plant.hpp"
+
+namespace tendon::mujoco {
+
+/// A link of the serial chain: the joint at its base turns it.
+struct Link {
+  double mass = 0.01;    ///< [kg]
+  double length = 0.03;  ///< [m], along the link's x axis
+  char axis = 'y';       ///< the hinge's axis in the link's frame: 'x', 'y' or 'z'
+};
+
+/// How MuJoCo integrates.
+struct Options {
+  double timestep = 1.0e-3;    ///< the longest MuJoCo step [s]; a plant step is split into equal ones
+  int integrator = mjINT_RK4;  ///< mjtIntegrator
+};
+
+/// A model that cannot be bound or loaded: one line naming the file, the
+/// element and the problem.
+class ModelError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+namespace detail {
+
+inline std::string num(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+/// What the passive callback applies to one registered model (indices into
+/// qpos and qvel).
+struct Law {
+  struct Term {
+    int qpos = 0, dof = 0;
+    double coef = 0.0;
+    bool motor = false;  // the motor slider's term (the sheath's side)
+  };
+  struct Tendon {
+    std::vector<Term> terms;
+    double stiffness = 0.0, damping = 0.0, rest = 0.0;
+    double sheath = 0.0;  // mu theta
+    int motor_dof = -1;
+  };
+  struct Limit {
+    int qpos = 0, dof = 0;
+    double q_min = 0, q_max = 0, stiffness = 0, damping = 0, normal = 0;
+  };
+  std::vector<Tendon> tendons;
+  std::vector<Limit> joints;  // the native joint limits and surface (generated models)
+  bool surface = false;
+  double surface_offset = 0, surface_stiffness = 0, surface_damping = 0;
+  double stick_velocity = 2.0e-5;
+
+  // Tension of tendon t (the finger's side) at d; *rate gets ds/dt.
+  double tension(const Tendon& t, const mjData* d) const noexcept {
+    double s = -t.rest, sd = 0.0;
+    for (const Term& e : t.terms) {
+      s += e.coef * d->qpos[e.qpos];
+      sd += e.coef * d->qvel[e.dof];
+    }
+    if (!(s > 0.0)) return 0.0;
+    const double f = t.stiffness * s + t.damping * sd;
+    return f > 0.0 ? f : 0.0;
+  }
+  double sheath_factor(const Tendon& t, const mjData* d) const noexcept {
+    if (!(t.sheath > 0.0) || t.motor_dof < 0) return 1.0;
+    double sigma = d->qvel[t.motor_dof] / stick_velocity;
+    sigma = sigma > 1.0 ? 1.0 : (sigma < -1.0 ? -1.0 : sigma);
+    return std::exp(t.sheath * sigma);
+  }
+
+  void apply(const mjData* dc, mjtNum* qfrc) const noexcept {
+    for (const Tendon& t : tendons) {
+      const double f = tension(t, dc);
+      if (f == 0.0) continue;
+      const double on_motor = f * sheath_factor(t, dc);
+      for (const Term& e : t.terms) qfrc[e.dof] -= e.coef * (e.motor ? on_motor : f);
+    }
+    double p = -surface_offset, pd = 0.0;
+    for (const Limit& l : joints) {
+      const double q = dc->qpos[l.qpos], qd = dc->qvel[l.dof];
+      if (q < l.q_min) {
+        const double push = l.stiffness * (l.q_min - q) - l.damping * qd;
+        if (push > 0.0) qfrc[l.dof] += push;
+      } else if (q > l.q_max) {
+        const double push = l.stiffness * (q - l.q_max) + l.damping * qd;
+        if (push > 0.0) qfrc[l.dof] -= push;
+      }
+      p += l.normal * q;
+      pd += l.normal * qd;
+    }
+    if (surface && p > 0.0) {
+      const double lambda = surface_stiffness * p + surface_damping * pd;
+      if (lambda > 0.0)
+        for (const Limit& l : joints) qfrc[l.dof] -= l.normal * lambda;
+    }
+  }
+};
+
+/// The models the callback acts on.
+class Registry {
+ public:
+  static Registry& instance() {
+    static Registry r;
+    return r;
+  }
+  void add(const mjModel* m, const Law* law) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!installed_) {
+      previous_ = mjcb_passive;
+      mjcb_passive = &Registry::callback;
+      installed_ = true;
+    }
+    entries_.emplace_back(m, law);
+  }
+  void remove(const mjModel* m) noexcept {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (std::size_t i = 0; i < entries_.size(); ++i)
+      if (entries_[i].first == m) {
+        entries_[i] = entries_.back();
+        entries_.pop_back();
+        return;
+      }
+  }
+  const Law* find(const mjModel* m) noexcept {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& e : entries_)
+      if (e.first == m) return e.second;
+    return nullptr;
+  }
+
+ private:
+  static void callback(const mjModel* m, mjData* d) {
+    Registry& r = instance();
+    const Law* law = r.find(m);
+    if (law) {
+      law->apply(d, d->qfrc_passive);
+    } else if (r.previous_) {
+      r.previous_(m, d);
+    }
+  }
+  std::mutex mutex_;
+  std::vector<std::pair<const mjModel*, const Law*>> entries_;
+  mjfGeneric previous_ = nullptr;
+  bool installed_ = false;
+};
+
+inline mjModel* load_xml_text(const std::string& xml, const std::string& name) {
+  mjVFS vfs;
+  mj_defaultVFS(&vfs);
+  const std::string file = name + ".xml";
+  if (mj_makeEmptyFileVFS(&vfs, file.c_str(), static_cast<int>(xml.size())) != 0)
+    throw ModelError(name + ": cannot hold the generated MJCF in MuJoCo's file system");
+  std::copy(xml.begin(), xml.end(), static_cast<char*>(vfs.filedata[vfs.nfile - 1]));
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(file.c_str(), &vfs, error, sizeof error);
+  mj_deleteVFS(&vfs);
+  if (!m) throw ModelError(name + ": MuJoCo refused the generated MJCF: " + error);
+  return m;
+}
+
+}  // namespace detail
+
+/// The generated model's bodies, joints and tendons are named q0.., m0..,
+/// t0.. (joint j, motor and tendon i).
+template <int N>
+std::string actuators_mjcf(const tendon::sim::PlantConfig<N>& c) {
+  using detail::num;
+  std::ostringstream bodies, actuators, tendons;
+  for (int i = 0; i < N + 1; ++i) {
+    const tendon::sim::MotorParams& p = c.motors[static_cast<std::size_t>(i)];
+    const double rho = tendon::sim::transmission_ratio(p);
+    const double gain = p.torque_constant / (p.resistance * rho);
+    const double emf = p.torque_constant * p.back_emf_constant / (p.resistance * rho * rho);
+    bodies << "    <body name=\"motor" << i << "\" pos=\"0 " << num(0.05 * (i + 1)) << " -0.2\">\n"
+           << "      <joint name=\"m" << i << "\" type=\"slide\" axis=\"1 0 0\" damping=\""
+           << num(p.viscous_friction / (rho * rho)) << "\"/>\n"
+           << "      <inertial pos=\"0 0 0\" mass=\"" << num(tendon::sim::reflected_mass(p))
+           << "\" diaginertia=\"1e-6 1e-6 1e-6\"/>\n    </body>\n";
+    actuators << "    <general name=\"a" << i << "\" joint=\"m" << i << "\" gainprm=\"" << num(gain)
+              << "\" biastype=\"affine\" biasprm=\"0 0 " << num(-emf) << "\" ctrllimited=\"true\" ctrlrange=\""
+              << num(-p.rated_voltage) << " " << num(p.rated_voltage) << "\"";
+    if (std::isfinite(p.current_limit)) {
+      const double fmax = p.torque_constant * p.current_limit / rho;
+      actuators << " forcelimited=\"true\" forcerange=\"" << num(-fmax) << " " << num(fmax) << "\"";
+    }
+    actuators << "/>\n";
+    tendons << "    <fixed name=\"t" << i << "\">\n      <joint joint=\"m" << i << "\" coef=\"1\"/>\n";
+    for (int j = 0; j < N; ++j)
+      if (c.R(j, i) != 0.0) tendons << "      <joint joint=\"q" << j << "\" coef=\"" << num(-c.R(j, i)) << "\"/>\n";
+    tendons << "    </fixed>\n";
+  }
+  return "  <worldbody>\n" + bodies.str() + "@FINGER@" + "  </worldbody>\n  <tendon>\n" + tendons.str() +
+         "  </tendon>\n  <actuator>\n" + actuators.str() + "  </actuator>\n";
+}
+
+namespace detail {
+inline std::string header(const std::string& name, const Options& o) {
+  return "<mujoco model=\"" + name + "\">\n  <option timestep=\"" + num(o.timestep) + "\" integrator=\"" +
+         (o.integrator == mjINT_RK4        ? "RK4"
+          : o.integrator == mjINT_IMPLICIT ? "implicit"
+                                           : "Euler") +
+         "\" gravity=\"0 0 0\"/>\n";
+}
+inline std::string with_finger(std::string s, const std::string& finger) {
+  return s.replace(s.find("@FINGER@"), 8, finger);
+}
+}  // namespace detail
+
+/// The twin: each joint a hinge on its own body, the body's inertia about
+/// the hinge the native plant's joint inertia, the joint's damping the
+/// native one; no gravity, no contacts (no geoms).
+template <int N>
+std::string twin_mjcf(const tendon::sim::PlantConfig<N>& c, const Options& o = {}) {
+  using detail::num;
+  std::ostringstream finger;
+  for (int j = 0; j < N; ++j) {
+    const std::string J = num(c.joint_inertia(j));
+    finger << "    <body name=\"joint" << j << "\" pos=\"0 0 " << num(0.05 * j) << "\">\n"
+           << "      <joint name=\"q" << j << "\" type=\"hinge\" axis=\"0 1 0\" damping=\"" << num(c.joint_damping(j))
+           << "\"/>\n      <inertial pos=\"0 0 0\" mass=\"0.001\" diaginertia=\"" << J << " " << J << " " << J
+           << "\"/>\n    </body>\n";
+  }
+  return detail::header("twin", o) + detail::with_finger(actuators_mjcf(c), finger.str()) + "</mujoco>\n";
+}
+
+/// The serial chain: link j (links[j]) hinged at the end of link j - 1 about
+/// its axis, a thin rod of its mass and length along x, the joints' damping
+/// the native ones; no gravity, no contacts.
+template <int N>
+std::string serial_mjcf(const tendon::sim::PlantConfig<N>& c, const std::vector<Link>& links, const Options& o = {}) {
+  using detail::num;
+  if (links.size() != static_cast<std::size_t>(N))
+    throw ModelError("serial chain: " + std::to_string(links.size()) + " links for " + std::to_string(N) + " joints");
+  std::string finger, close;
+  double offset = 0.0;
+  for (int j = 0; j < N; ++j) {
+    const Link& l = links[static_cast<std::size_t>(j)];
+    const std::string axis = l.axis == 'x' ? "1 0 0" : l.axis == 'z' ? "0 0 1" : "0 1 0";
+    const double m = l.mass, len = l.length;
+    const double across = std::max(m * len * len / 12.0, 1e-9), along = 1e-9;
+    std::string pad(static_cast<std::size_t>(4 + 2 * j), ' ');
+    finger += pad + "<body name=\"link" + std::to_string(j) + "\" pos=\"" + num(offset) + " 0 0\">\n" + pad +
+              "  <joint name=\"q" + std::to_string(j) + "\" type=\"hinge\" axis=\"" + axis + "\" damping=\"" +
+              num(c.joint_damping(j)) + "\"/>\n" + pad + "  <inertial pos=\"" + num(len / 2) + " 0 0\" mass=\"" +
+              num(m) + "\" diaginertia=\"" + num(along) + " " + num(across) + " " + num(across) + "\"/>\n";
+    close = pad + "</body>\n" + close;
+    offset = len;
+  }
+  return detail::header("serial", o) + detail::with_finger(actuators_mjcf(c), finger + close) + "</mujoco>\n";
+}
+
+/// A loaded MuJoCo model with its state, bound to a plant of N joints: its
+/// finger hinges, motor sliders, the actuators on them and its fixed
+/// tendons, in order, and what the passive callback applies to it.
+template <int N>
+class Engine final : public tendon::sim::PlantEngine<N> {
+ public:
+  using Base = tendon::sim::PlantEngine<N>;
+  using typename Base::HoldMask;
+  using typename Base::JointVector;
+  using typename Base::Motion;
+  using typename Base::TendonVector;
+
+  /// Where a plant's quantities are in the model.
+  struct Binding {
+    std::array<int, static_cast<std::size_t>(N)> joint_qpos{}, joint_dof{};
+    std::array<int, static_cast<std::size_t>(N) + 1> motor_qpos{}, motor_dof{}, actuator{};
+    /// The motor current per unit of actuator force, rho / Kt [A/N].
+    std::array<double, static_cast<std::size_t>(N) + 1> current_per_force{};
+    /// The actuator's force (in its own space) gain * u + velocity * xdot,
+    /// clamped to [force_min, force_max].
+    std::array<double, static_cast<std::size_t>(N) + 1> gain{}, velocity{};
+    std::array<double, static_cast<std::size_t>(N) + 1> force_min{}, force_max{};
+  };
+
+  /// Takes ownership of `model` (deleted with the engine).
+  Engine(mjModel* model, const Binding& b, const detail::Law& law, const Options& o)
+      : model_(model), binding_(b), law_(law), options_(o) {
+    if (!model_) throw ModelError("no model");
+    data_ = mj_makeData(model_);
+    if (!data_) {
+      mj_deleteModel(model_);
+      throw ModelError("MuJoCo could not allocate the model's data");
+    }
+    detail::Registry::instance().add(model_, &law_);
+  }
+  Engine(const Engine& o)
+      : Base(o),
+        model_(mj_copyModel(nullptr, o.model_)),
+        binding_(o.binding_),
+        law_(o.law_),
+        options_(o.options_),
+        held_at_(o.held_at_),
+        was_held_(o.was_held_) {
+    data_ = mj_makeData(model_);
+    mj_copyData(data_, model_, o.data_);
+    detail::Registry::instance().add(model_, &law_);
+  }
+  Engine& operator=(const Engine&) = delete;
+  ~Engine() override {
+    detail::Registry::instance().remove(model_);
+    mj_deleteData(data_);
+    mj_deleteModel(model_);
+  }
+
+  std::unique_ptr<Base> clone() const override { return std::make_unique<Engine>(*this); }
+
+  void reset() noexcept override {
+    mj_resetData(model_, data_);
+    held_at_.fill(0.0);
+    was_held_.fill(false);
+  }
+
+  void set(const Motion& s) noexcept override {
+    for (int i = 0; i < N + 1; ++i) {
+      data_->qpos[motor_qpos(i)] = s.x(i);
+      data_->qvel[motor_dof(i)] = s.xdot(i);
+    }
+    for (int j = 0; j < N; ++j) {
+      data_->qpos[joint_qpos(j)] = s.q(j);
+      data_->qvel[joint_dof(j)] = s.qdot(j);
+    }
+    mj_forward(model_, data_);
+  }
+
+  void step(const TendonVector& u, const JointVector& tau_e, const HoldMask& held, double dt,
+            Motion& out) noexcept override {
+    for (int i = 0; i < N + 1; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      data_->ctrl[binding_.actuator[k]] = u(i);
+      if (held[k] && !was_held_[k]) held_at_[k] = data_->qpos[motor_qpos(i)];
+      was_held_[k] = held[k];
+    }
+    for (int j = 0; j < N; ++j) data_->qfrc_applied[joint_dof(j)] = tau_e(j);
+    double count = std::ceil(dt / options_.timestep * (1.0 - 1e-12));
+    if (count < 1.0) count = 1.0;
+    if (count > 1.0e7) count = 1.0e7;
+    const auto n = static_cast<long>(count);
+    model_->opt.timestep = dt / static_cast<double>(n);
+    for (long s = 0; s < n; ++s) {
+      mj_step(model_, data_);
+      // A brake: the held slider back where it was held, at rest.
+      for (int i = 0; i < N + 1; ++i)
+        if (held[static_cast<std::size_t>(i)]) {
+          data_->qpos[motor_qpos(i)] = held_at_[static_cast<std::size_t>(i)];
+          data_->qvel[motor_dof(i)] = 0.0;
+        }
+    }
+    for (int i = 0; i < N + 1; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      out.x(i) = data_->qpos[motor_qpos(i)];
+      out.xdot(i) = data_->qvel[motor_dof(i)];
+      // The actuator's force at the state reached, as MuJoCo computes it.
+      double f = binding_.gain[k] * u(i) + binding_.velocity[k] * out.xdot(i);
+      f = f > binding_.force_max[k] ? binding_.force_max[k] : (f < binding_.force_min[k] ? binding_.force_min[k] : f);
+      out.current(i) = f * binding_.current_per_force[k];
+    }
+    for (int j = 0; j < N; ++j) {
+      out.q(j) = data_->qpos[joint_qpos(j)];
+      out.qdot(j) = data_->qvel[joint_dof(j)];
+    }
+  }
+
+  const mjModel* model() const noexcept { return model_; }
+  mjData* data() const noexcept { return data_; }
+  const detail::Law& law() const noexcept { return law_; }
+  const Binding& binding() const noexcept { return binding_; }
+
+ private:
+  int motor_qpos(int i) const noexcept { return binding_.motor_qpos[static_cast<std::size_t>(i)]; }
+  int motor_dof(int i) const noexcept { return binding_.motor_dof[static_cast<std::size_t>(i)]; }
+  int joint_qpos(int j) const noexcept { return binding_.joint_qpos[static_cast<std::size_t>(j)]; }
+  int joint_dof(int j) const noexcept { return binding_.joint_dof[static_cast<std::size_t>(j)]; }
+
+  mjModel* model_ = nullptr;
+  mjData* data_ = nullptr;
+  Binding binding_;
+  detail::Law law_;
+  Options options_;
+  std::array<double, static_cast<std::size_t>(N) + 1> held_at_{};
+  std::array<bool, static_cast<std::size_t>(N) + 1> was_held_{};
+};
+
+namespace detail {
+
+inline int id_of(const mjModel* m, int type, const std::string& name, const std::string& file, const char* what) {
+  const int id = mj_name2id(m, type, name.c_str());
+  if (id < 0) throw ModelError(file + ": " + what + " '" + name + "': no such element in the model");
+  return id;
+}
+
+}  // namespace detail
+
+/// The engine of a generated model (twin_mjcf or serial_mjcf of c): the
+/// native plant's tendons, joint limits, surface and sheath friction go to
+/// the passive callback.
+template <int N>
+std::unique_ptr<Engine<N>> generated_engine(const tendon::sim::PlantConfig<N>& c, const std::string& xml,
+                                            const std::string& name, const Options& o) {
+  mjModel* m = detail::load_xml_text(xml, name);
+  typename Engine<N>::Binding b;
+  detail::Law law;
+  try {
+    for (int j = 0; j < N; ++j) {
+      const int id = detail::id_of(m, mjOBJ_JOINT, "q" + std::to_string(j), name, "joint");
+      b.joint_qpos[static_cast<std::size_t>(j)] = m->jnt_qposadr[id];
+      b.joint_dof[static_cast<std::size_t>(j)] = m->jnt_dofadr[id];
+      detail::Law::Limit l;
+      l.qpos = m->jnt_qposadr[id];
+      l.dof = m->jnt_dofadr[id];
+      l.q_min = c.q_min(j);
+      l.q_max = c.q_max(j);
+      l.stiffness = c.limit_stiffness(j);
+      l.damping = c.limit_damping(j);
+      l.normal = c.surface.normal(j);
+      law.joints.push_back(l);
+    }
+    for (int i = 0; i < N + 1; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const int id = detail::id_of(m, mjOBJ_JOINT, "m" + std::to_string(i), name, "joint");
+      b.motor_qpos[k] = m->jnt_qposadr[id];
+      b.motor_dof[k] = m->jnt_dofadr[id];
+      b.actuator[k] = detail::id_of(m, mjOBJ_ACTUATOR, "a" + std::to_string(i), name, "actuator");
+      const tendon::sim::MotorParams& p = c.motors[k];
+      b.current_per_force[k] = tendon::sim::transmission_ratio(p) / p.torque_constant;
+      const int a = b.actuator[k];
+      b.gain[k] = m->actuator_gainprm[a * mjNGAIN];
+      b.velocity[k] = m->actuator_biasprm[a * mjNBIAS + 2];
+      b.force_min[k] = m->actuator_forcelimited[a] ? m->actuator_forcerange[2 * a] : -HUGE_VAL;
+      b.force_max[k] = m->actuator_forcelimited[a] ? m->actuator_forcerange[2 * a + 1] : HUGE_VAL;
+      detail::Law::Tendon t;
+      t.stiffness = c.tendon_stiffness(i);
+      t.damping = c.tendon_damping(i);
+      t.sheath = c.sheath_friction(i);
+      t.motor_dof = b.motor_dof[k];
+      t.terms.push_back({b.motor_qpos[k], b.motor_dof[k], 1.0, true});
+      for (int j = 0; j < N; ++j)
+        if (c.R(j, i) != 0.0)
+          t.terms.push_back(
+              {b.joint_qpos[static_cast<std::size_t>(j)], b.joint_dof[static_cast<std::size_t>(j)], -c.R(j, i), false});
+      law.tendons.push_back(t);
+    }
+  } catch (...) {
+    mj_deleteModel(m);
+    throw;
+  }
+  law.surface = c.surface.enabled;
+  law.surface_offset = c.surface.offset;
+  law.surface_stiffness = c.surface.stiffness;
+  law.surface_damping = c.surface.damping;
+  law.stick_velocity = c.stick_velocity;
+  return std::make_unique<Engine<N>>(m, b, law, o);
+}
+
+/// PlantConfig::engine for the twin.
+template <int N>
+tendon::sim::PlantEngineFactory<N> twin_factory(const Options& o = {}) {
+  return [o](const tendon::sim::PlantConfig<N>& c) -> std::unique_ptr<tendon::sim::PlantEngine<N>> {
+    return generated_engine<N>(c, twin_mjcf<N>(c, o), "twin", o);
+  };
+}
+
+/// PlantConfig::engine for the serial chain of `links`.
+template <int N>
+tendon::sim::PlantEngineFactory<N> serial_factory(const std::vector<Link>& links, const Options& o = {}) {
+  return [links, o](const tendon::sim::PlantConfig<N>& c) -> std::unique_ptr<tendon::sim::PlantEngine<N>> {
+    return generated_engine<N>(c, serial_mjcf<N>(c, links, o), "serial", o);
+  };
+}
+
+}  // namespace tendon::mujoco

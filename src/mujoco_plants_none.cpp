@@ -1,0 +1,35 @@
+// A build without MuJoCo: the MuJoCo plants and --mjcf refuse (plants.cpp
+// says why before it gets here).
+#include "common.hpp"
+#include "mujoco_plants.hpp"
+
+namespace tendon_cli {
+
+bool have_mujoco() { return false; }
+
+template <int N>
+tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice&, const FingerSpec&,
+                                                 const tendon::sim::PlantConfig<N>&) {
+  throw UsageError("this tendon-sim was built without MuJoCo");
+}
+
+FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec*) {
+  throw UsageError(b.file +
+                   ": this tendon-sim was built without MuJoCo (install libmujoco-dev, libqhull-dev and "
+                   "libgl-dev, or run scripts/setup.sh, and build again)");
+}
+
+Eigen::MatrixXd map_from_mjcf(const MjcfBinding& b) { return finger_from_mjcf(b, nullptr).R; }
+
+#define TENDON_MUJOCO_ENGINE(N)                                                                       \
+  template tendon::sim::PlantEngineFactory<N> mujoco_engine<N>(const PlantChoice&, const FingerSpec&, \
+                                                               const tendon::sim::PlantConfig<N>&);
+TENDON_MUJOCO_ENGINE(1)
+TENDON_MUJOCO_ENGINE(2)
+TENDON_MUJOCO_ENGINE(3)
+TENDON_MUJOCO_ENGINE(4)
+TENDON_MUJOCO_ENGINE(5)
+TENDON_MUJOCO_ENGINE(6)
+#undef TENDON_MUJOCO_ENGINE
+
+}  // namespace tendon_cli
