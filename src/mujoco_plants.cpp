@@ -58,7 +58,12 @@ Bound bind(const MjcfBinding& b) {
   char error[1000] = "";
   Bound r;
   r.model.reset(mj_loadXML(file.c_str(), nullptr, error, sizeof error));
-  if (!r.model) throw UsageError(file + ": MuJoCo cannot load it: " + error);
+  if (!r.model) {
+    std::string why = error;
+    std::replace(why.begin(), why.end(), '\n', ' ');
+    while (!why.empty() && why.back() == ' ') why.pop_back();
+    throw UsageError(file + ": MuJoCo cannot load it: " + why);
+  }
   mjModel* m = r.model.get();
   const int n = static_cast<int>(b.joints.size());
   r.n = n;

@@ -112,6 +112,14 @@ tendon_add_test(test_campaign test_campaign.cpp)
 target_link_libraries(test_campaign PRIVATE tendon_experiments)
 tendon_add_test(test_faults test_faults.cpp)
 target_link_libraries(test_faults PRIVATE tendon_experiments)
+# MuJoCo as a second plant (tendon::mujoco), when MuJoCo is found.
+if(TENDON_HAVE_MUJOCO)
+  tendon_add_test(test_mujoco test_mujoco.cpp)
+  target_link_libraries(test_mujoco PRIVATE tendon_experiments tendon::mujoco)
+  target_compile_definitions(test_mujoco PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+else()
+  message(STATUS "tendon: test_mujoco skipped (no MuJoCo)")
+endif()
 target_compile_definitions(test_faults PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Finger files: the shipped R2 file against the simulated R2 finger, the
 # defaults, and the step on fingers of our own design.

@@ -1,0 +1,376 @@
+// MuJoCo as a second plant (tendon::mujoco): the pull-only tendon's tension
+// as MuJoCo's own dynamics show it, and the closed loop on MuJoCo against
+// the native plant (the twin, the serial chain, a user's model by --mjcf).
+// Built only when MuJoCo is found.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <tendon/mujoco/plant.hpp>
+#include <tendon/sim/plant.hpp>
+
+#include "experiments.hpp"
+#include "finger_file.hpp"
+#include "plants.hpp"
+
+namespace {
+
+using tendon_cli::Law;
+using tendon_cli::PlantKind;
+using tendon_cli::StepRun;
+using tendon_cli::StepSettings;
+
+constexpr double kDeg = M_PI / 180.0;
+
+const std::string kSource = TENDON_SOURCE_DIR;
+
+// Largest differences of two runs of the same step, tick by tick.
+struct Diff {
+  double q_deg = 0, f = 0;
+};
+Diff diff(const StepRun& a, const StepRun& b) {
+  EXPECT_EQ(a.rows.size(), b.rows.size());
+  Diff d;
+  for (std::size_t k = 0; k < std::min(a.rows.size(), b.rows.size()); ++k) {
+    d.q_deg = std::max(d.q_deg, (a.rows[k].q - b.rows[k].q).cwiseAbs().maxCoeff() / kDeg);
+    d.f = std::max(d.f, (a.rows[k].f - b.rows[k].f).cwiseAbs().maxCoeff());
+    if (!std::isfinite(a.rows[k].q.sum() + b.rows[k].q.sum() + a.rows[k].f.sum() + b.rows[k].f.sum())) {
+      d.q_deg = d.f = HUGE_VAL;
+      break;
+    }
+  }
+  return d;
+}
+
+StepSettings settings(Law law, PlantKind kind, const tendon_cli::FingerSpec& finger = tendon_cli::builtin_finger()) {
+  StepSettings s;
+  s.law = law;
+  s.finger = finger;
+  s.ideal_sensors = true;
+  s.plant.kind = kind;
+  tendon_cli::resolve_step_settings(s, "test");
+  return s;
+}
+
+const tendon_cli::FingerSpec& two_joint() {
+  static const tendon_cli::FingerSpec f = tendon_cli::load_finger(kSource + "/fingers/examples/two-joint.json");
+  return f;
+}
+
+// ---------------------------------------------------------------- the tendon in MuJoCo
+
+// A twin of R2 at a state with every tendon either stretched or slack and
+// moving, and what MuJoCo's own dynamics say each tendon pulls: on a motor
+// slider, mass * acceleration = actuator force - damping * velocity -
+// tension, so the tension is read from qacc, MuJoCo's result, not from the
+// callback's arithmetic.
+TEST(MujocoTendon, TautTensionIsTheNativeLawAndSlackIsExactlyZero) {
+  tendon::sim::PlantConfig<3> c = tendon::sim::r2_index_plant_config();
+  c.tendon_damping << 50.0, 80.0, 20.0, 50.0;
+  auto engine = tendon::mujoco::generated_engine<3>(c, tendon::mujoco::twin_mjcf<3>(c), "twin", {});
+  const mjModel* m = engine->model();
+  mjData* d = engine->data();
+  for (int t = 0; t < 4; ++t) {
+    EXPECT_EQ(m->tendon_stiffness[t], 0.0) << "MuJoCo's two-sided spring must be off";
+    EXPECT_EQ(m->tendon_damping[t], 0.0);
+  }
+  // Stretches (x - R^T q) of +1 mm, +0.2 mm, -0.5 mm (slack) and -0.05 mm
+  // (slack, lengthening fast: a damper would pull here).
+  tendon::sim::PlantEngine<3>::Motion s;
+  s.q << 0.1, 0.3, -0.05;
+  s.qdot << 0.2, -0.4, 0.8;
+  const Eigen::Vector4d rq = c.R.transpose() * s.q, rqd = c.R.transpose() * s.qdot;
+  const Eigen::Vector4d stretch(1e-3, 2e-4, -5e-4, -5e-5);
+  s.x = rq + stretch;
+  s.xdot = rqd + Eigen::Vector4d(0.01, -0.002, 0.03, 0.5);
+  engine->set(s);  // mj_forward: qacc at this state, ctrl = 0
+  const auto& b = engine->binding();
+  for (int i = 0; i < 4; ++i) {
+    const int dof = b.motor_dof[static_cast<std::size_t>(i)];
+    const int a = b.actuator[static_cast<std::size_t>(i)];
+    const double mass = tendon::sim::reflected_mass(c.motors[static_cast<std::size_t>(i)]);
+    const double v = d->qvel[dof];
+    const double pulled = d->actuator_force[a] - m->dof_damping[dof] * v - mass * d->qacc[dof];
+    // The stretch and its rate from MuJoCo's own tendon length and velocity.
+    const double len = d->ten_length[i], rate = d->ten_velocity[i];
+    ASSERT_NEAR(len, stretch(i), 1e-12);
+    if (stretch(i) > 0.0) {
+      const double law = c.tendon_stiffness(i) * len + c.tendon_damping(i) * rate;
+      ASSERT_GT(law, 1.0);
+      EXPECT_NEAR(pulled, law, 1e-4 * law) << "tendon " << i;
+    } else {
+      // Nothing of the tendon reaches the slider's passive force: MuJoCo's
+      // joint damping alone, bit for bit.
+      EXPECT_EQ(d->qfrc_passive[dof], -m->dof_damping[dof] * v) << "tendon " << i;
+      EXPECT_NEAR(pulled, 0.0, 1e-9 * mass * std::abs(d->qacc[dof]) + 1e-9) << "tendon " << i;
+    }
+  }
+}
+
+// The callback acts only on the models its engines registered: another
+// model, even one built from the same MJCF text, keeps MuJoCo's physics.
+TEST(MujocoTendon, OtherModelsAreLeftAlone) {
+  tendon::sim::PlantConfig<3> c = tendon::sim::r2_index_plant_config();
+  auto engine = tendon::mujoco::generated_engine<3>(c, tendon::mujoco::twin_mjcf<3>(c), "twin", {});
+  mjModel* other = tendon::mujoco::detail::load_xml_text(tendon::mujoco::twin_mjcf<3>(c), "other");
+  mjData* d = mj_makeData(other);
+  const int slider = other->jnt_dofadr[mj_name2id(other, mjOBJ_JOINT, "m0")];
+  d->qpos[other->jnt_qposadr[mj_name2id(other, mjOBJ_JOINT, "m0")]] = 1e-3;  // stretched
+  mj_forward(other, d);
+  EXPECT_EQ(d->qfrc_passive[slider], 0.0);
+  mj_deleteData(d);
+  mj_deleteModel(other);
+}
+
+// ---------------------------------------------------------------- closed loop: twin
+
+TEST(MujocoTwin, AgreesWithTheNativePlantOnTheR2Step) {
+  for (Law law : {Law::joint_space, Law::tendon_space}) {
+    const StepRun native = tendon_cli::run_step(settings(law, PlantKind::native));
+    const StepRun twin = tendon_cli::run_step(settings(law, PlantKind::mujoco));
+    EXPECT_EQ(twin.report.plant, "mujoco");
+    const Diff d = diff(native, twin);
+    std::printf("[ twin/%s ] %.2e deg, %.2e N\n", tendon_cli::law_name(law), d.q_deg, d.f);
+    EXPECT_LE(d.q_deg, 0.01);
+    EXPECT_LE(d.f, 0.05);
+    // The step moved: a difference this small means something.
+    EXPECT_GT(twin.rows[3999].q(2), 80.0 * kDeg);
+  }
+}
+
+// MuJoCo's motors have no inductance; with the native plant's 100 times
+// smaller the two agree ten times closer.
+TEST(MujocoTwin, AgreesCloserWithTheInductanceMadeSmall) {
+  StepSettings n = settings(Law::joint_space, PlantKind::native);
+  for (auto& a : n.finger.actuators) a.inductance /= 100.0;
+  StepSettings m = n;
+  m.plant.kind = PlantKind::mujoco;
+  const Diff d = diff(tendon_cli::run_step(n), tendon_cli::run_step(m));
+  std::printf("[ twin, L/100 ] %.2e deg, %.2e N\n", d.q_deg, d.f);
+  EXPECT_LE(d.q_deg, 1e-3);
+  EXPECT_LE(d.f, 0.01);
+}
+
+// A target past the medial joint's limit: the limit's spring and damper
+// (the native law, applied in the callback) engage on both plants.
+TEST(MujocoTwin, AgreesWithAJointLimitEngaged) {
+  StepSettings n = settings(Law::joint_space, PlantKind::native);
+  n.target = Eigen::Vector3d(0.0, 45.0, 150.0) * kDeg;  // 50 deg past the limit
+  StepSettings m = n;
+  m.plant.kind = PlantKind::mujoco;
+  m.plant.timestep = 0.25e-3;
+  const StepRun rn = tendon_cli::run_step(n), rm = tendon_cli::run_step(m);
+  const double q_max = n.finger.q_max_deg(2) * kDeg;
+  double deepest = 0.0;
+  for (const auto& r : rm.rows) deepest = std::max(deepest, r.q(2) - q_max);
+  EXPECT_GT(deepest, 0.0) << "the limit was never engaged";
+  const Diff d = diff(rn, rm);
+  std::printf("[ twin, limit ] %.2e deg, %.2e N (%.4f deg into the limit)\n", d.q_deg, d.f, deepest / kDeg);
+  EXPECT_LE(d.q_deg, 0.01);
+  EXPECT_LE(d.f, 0.1);
+}
+
+TEST(MujocoTwin, AgreesOnTheTwoJointFinger) {
+  const StepRun native = tendon_cli::run_step(settings(Law::joint_space, PlantKind::native, two_joint()));
+  const StepRun twin = tendon_cli::run_step(settings(Law::joint_space, PlantKind::mujoco, two_joint()));
+  const Diff d = diff(native, twin);
+  std::printf("[ twin, two-joint ] %.2e deg, %.2e N\n", d.q_deg, d.f);
+  EXPECT_LE(d.q_deg, 0.01);
+  EXPECT_LE(d.f, 0.05);
+}
+
+TEST(MujocoTwin, RerunsAndCopiesAreBitIdentical) {
+  const StepSettings s = settings(Law::joint_space, PlantKind::mujoco_serial);
+  const StepRun a = tendon_cli::run_step(s), b = tendon_cli::run_step(s);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  for (std::size_t k = 0; k < a.rows.size(); ++k) {
+    ASSERT_EQ(a.rows[k].q, b.rows[k].q) << "tick " << k;
+    ASSERT_EQ(a.rows[k].f, b.rows[k].f) << "tick " << k;
+  }
+  // A copied plant (its MuJoCo model and data cloned) goes on as the
+  // original does.
+  tendon::sim::PlantConfig<3> c = tendon::sim::r2_index_plant_config();
+  c.engine = tendon::mujoco::twin_factory<3>();
+  tendon::sim::Plant<3> p(c);
+  const Eigen::Vector4d u(3.0, -1.0, 2.0, 0.5);
+  for (int k = 0; k < 50; ++k) p.step(u, 1e-3);
+  tendon::sim::Plant<3> q = p;
+  for (int k = 0; k < 50; ++k) {
+    p.step(u, 1e-3);
+    q.step(u, 1e-3);
+  }
+  EXPECT_EQ(p.state().q, q.state().q);
+  EXPECT_EQ(p.state().tension, q.state().tension);
+  EXPECT_GT(p.state().tension.maxCoeff(), 1.0);
+}
+
+// ---------------------------------------------------------------- closed loop: serial chain
+
+void expect_serial_like_native(const tendon_cli::FingerSpec& finger) {
+  const StepRun native = tendon_cli::run_step(settings(Law::joint_space, PlantKind::native, finger));
+  const StepRun serial = tendon_cli::run_step(settings(Law::joint_space, PlantKind::mujoco_serial, finger));
+  EXPECT_EQ(serial.report.plant, "mujoco-serial");
+  for (std::size_t g = 0; g < 2; ++g)
+    for (std::size_t j = 0; j < native.report.segments[g].joints.size(); ++j) {
+      const auto& n = native.report.segments[g].joints[j];
+      const auto& s = serial.report.segments[g].joints[j];
+      std::printf("[ serial %s/%zu/%zu ] settling %.4f s (native %.4f s), wrong way %.3f deg\n", finger.name.c_str(),
+                  g, j, s.settling_time, n.settling_time, s.wrong_way_deg);
+      EXPECT_LE(s.wrong_way_deg, 0.5);
+      if (n.start_deg == n.target_deg) continue;  // a joint that does not move has no settling to compare
+      ASSERT_GT(n.settling_time, 0.0);
+      ASSERT_GT(s.settling_time, 0.0);
+      EXPECT_NEAR(s.settling_time, n.settling_time, 0.05 * n.settling_time);
+    }
+  const Eigen::VectorXd end = serial.rows.back().q;
+  EXPECT_LE(end.cwiseAbs().maxCoeff() / kDeg, 0.01);
+  // The chain is a different plant: its trace is not the twin's.
+  EXPECT_GT(diff(native, serial).q_deg, 1e-3);
+}
+
+TEST(MujocoSerial, SettlesAsTheNativePlantOnR2) { expect_serial_like_native(tendon_cli::builtin_finger()); }
+TEST(MujocoSerial, SettlesAsTheNativePlantOnTheTwoJointFinger) { expect_serial_like_native(two_joint()); }
+
+// The fault scenarios and the torque ramp run on MuJoCo unchanged.
+TEST(MujocoPlant, TorqueRampRunsOnTheTwin) {
+  tendon_cli::RampSettings n;
+  n.ideal_sensors = true;
+  n.duration = 4.0;
+  n.settle = 0.5;
+  tendon_cli::RampSettings m = n;
+  m.plant.kind = PlantKind::mujoco;
+  m.plant.timestep = 0.25e-3;  // the surface's contact mode is at 1100 rad/s
+  const tendon_cli::RampRun rn = tendon_cli::run_torque_ramp(n), rm = tendon_cli::run_torque_ramp(m);
+  EXPECT_EQ(rm.report.plant, "mujoco");
+  ASSERT_EQ(rn.rows.size(), rm.rows.size());
+  double dtau = 0.0;
+  for (std::size_t k = 0; k < rn.rows.size(); ++k)
+    dtau = std::max(dtau, (rn.rows[k].tau - rm.rows[k].tau).cwiseAbs().maxCoeff());
+  std::printf("[ ramp ] %.2e N*m\n", dtau);
+  EXPECT_LE(dtau, 0.01 * rn.report.peak);
+  EXPECT_GT(rm.report.saturation_reference_torque, 0.0);
+}
+
+// ---------------------------------------------------------------- a user's model
+
+tendon_cli::MjcfBinding user_binding() {
+  tendon_cli::MjcfBinding b;
+  b.file = kSource + "/examples/mujoco/two-joint-finger.xml";
+  b.joints = {"mcp", "pip"};
+  b.motors = {"drive_flex", "drive_mid", "drive_ext"};
+  b.tendons = {"flexor", "middle", "extensor"};
+  return b;
+}
+
+TEST(MujocoUserModel, ItsMapAndActuatorsAreRead) {
+  const tendon_cli::FingerSpec f = tendon_cli::finger_from_mjcf(user_binding(), nullptr);
+  // The map of the hand-written file is fingers/examples/two-joint.json's.
+  EXPECT_TRUE(f.R.isApprox(two_joint().R, 1e-12)) << f.R;
+  EXPECT_DOUBLE_EQ(f.tendon_stiffness(0), 5.0e4);
+  EXPECT_DOUBLE_EQ(f.tendon_damping(2), 30.0);
+  // G(0): the actuator's 20 N/V over the slider's 200 N*s/m and the
+  // back-EMF's 5000.
+  EXPECT_NEAR(tendon::sim::dc_gain(f.actuators[1]), 20.0 / 5200.0, 1e-15);
+  EXPECT_NEAR(tendon::sim::reflected_mass(f.actuators[1]), 20.0, 1e-9);
+  EXPECT_DOUBLE_EQ(f.actuators[0].rated_voltage, 12.0);
+  EXPECT_NEAR(tendon::sim::max_tension(f.actuators[0]), 150.0, 1e-9);
+  EXPECT_NEAR(f.q_max_deg(1), 100.0, 1e-9);
+  EXPECT_LE(f.f_max, 0.8 * 150.0 + 1e-9);
+}
+
+TEST(MujocoUserModel, TheControllersRunOnIt) {
+  StepSettings s;
+  s.finger = tendon_cli::finger_from_mjcf(user_binding(), &two_joint());
+  s.plant.kind = PlantKind::mjcf;
+  s.plant.mjcf = user_binding();
+  s.ideal_sensors = true;
+  tendon_cli::resolve_step_settings(s, "test");
+  const StepRun r = tendon_cli::run_step(s);
+  EXPECT_EQ(r.report.plant, "mjcf:" + user_binding().file);
+  // Under gravity, which the law does not compensate, the finger still
+  // follows the step within a few degrees and every tendon stays taut.
+  const Eigen::VectorXd mid = r.rows[r.rows.size() / 2 - 1].q;
+  for (int j = 0; j < 2; ++j) EXPECT_NEAR(mid(j), s.target(j), 3.0 * kDeg) << "joint " << j;
+  double f_low = 1e9;
+  for (const auto& row : r.rows) f_low = std::min(f_low, row.f.minCoeff());
+  EXPECT_GT(f_low, 0.0);
+}
+
+// What cannot be bound is refused in one line naming the file and the
+// element.
+std::string refusal(const std::string& xml, tendon_cli::MjcfBinding b) {
+  b.file = ::testing::TempDir() + "bad_model.xml";
+  std::ofstream(b.file) << xml;
+  try {
+    (void)tendon_cli::finger_from_mjcf(b, nullptr);
+  } catch (const tendon_cli::UsageError& e) {
+    const std::string w = e.what();
+    EXPECT_EQ(w.find('\n'), std::string::npos) << w;
+    EXPECT_EQ(w.rfind(b.file + ": ", 0), 0u) << w;
+    return w;
+  }
+  ADD_FAILURE() << "bound";
+  return "";
+}
+
+std::string user_xml() {
+  std::ifstream in(user_binding().file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string replaced(std::string s, const std::string& from, const std::string& to) {
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return at == std::string::npos ? s : s.replace(at, from.size(), to);
+}
+
+TEST(MujocoUserModel, WhatCannotBeBoundIsRefused) {
+  tendon_cli::MjcfBinding b = user_binding();
+  b.tendons[1] = "middel";
+  EXPECT_NE(refusal(user_xml(), b).find("tendon 'middel': no such element"), std::string::npos);
+  EXPECT_NE(refusal(replaced(user_xml(), "<joint joint=\"pip\" coef=\"-0.004\"/>",
+                             "<joint joint=\"pip\" coef=\"-0.004\"/><joint joint=\"drive_ext\" coef=\"0.5\"/>"),
+                    user_binding())
+                .find("tendon 'middle': has a coefficient on motor slider 'drive_ext'"),
+            std::string::npos);
+  // A coefficient on a joint that is not named.
+  b = user_binding();
+  b.joints = {"mcp"};
+  b.motors = {"drive_flex", "drive_mid"};
+  b.tendons = {"flexor", "middle"};
+  EXPECT_NE(refusal(user_xml(), b).find("has a coefficient on joint 'pip', which is not one of the named"),
+            std::string::npos);
+  // A spatial tendon.
+  const std::string spatial = replaced(
+      replaced(user_xml(), "<body name=\"motor_flex\" pos=\"-0.2 0 0\">",
+               "<site name=\"s0\" pos=\"0 0 0\"/><site name=\"s1\" pos=\"0 0 0.1\"/><body name=\"motor_flex\" "
+               "pos=\"-0.2 0 0\">"),
+      "</tendon>", "<spatial name=\"cable\"><site site=\"s0\"/><site site=\"s1\"/></spatial></tendon>");
+  b = user_binding();
+  b.tendons[2] = "cable";
+  EXPECT_NE(refusal(spatial, b).find("tendon 'cable': is not a fixed tendon"), std::string::npos);
+  // A map the library refuses: every tendon flexes the distal joint, so no
+  // tension distribution keeps them all pulling with zero torque.
+  EXPECT_NE(refusal(replaced(user_xml(), "<joint joint=\"pip\" coef=\"0.006\"/>", "<joint joint=\"pip\" coef=\"-0.006\"/>"),
+                    user_binding())
+                .find("the map or the limits they give are refused"),
+            std::string::npos);
+  // No actuator on a slider; no ctrlrange.
+  EXPECT_NE(refusal(replaced(user_xml(), "joint=\"drive_mid\" gainprm", "joint=\"drive_ext\" gainprm"), user_binding())
+                .find("motor slider 'drive_mid': no actuator drives it"),
+            std::string::npos);
+  EXPECT_NE(refusal(replaced(user_xml(), "ctrllimited=\"true\" ctrlrange=\"-12 12\"", ""), user_binding())
+                .find("has no ctrlrange"),
+            std::string::npos);
+  // Not a model at all.
+  EXPECT_NE(refusal("<mujoco><worldbody>", user_binding()).find("MuJoCo cannot load it"), std::string::npos);
+}
+
+}  // namespace
