@@ -4,6 +4,7 @@
 #   /usr/bin/python3 scripts/plot.py torque-ramp out/torque_ramp.csv out 4.4 36 [JOINT FINGER NAME...]
 #   /usr/bin/python3 scripts/plot.py campaign out/campaign/runs.csv out/campaign 8.9 TITLE
 #   /usr/bin/python3 scripts/plot.py pil out/pil.csv out/pil_host.csv out/pil_ticks.csv out [JOINT,NAMES FINGER]
+#   /usr/bin/python3 scripts/plot.py plants out/plant_native.csv out/plant_mujoco.csv out/plant_mujoco-serial.csv out [JOINT,NAMES FINGER]
 import csv
 import math
 import sys
@@ -182,6 +183,44 @@ def pil(pil_csv, host_csv, ticks_csv, outdir, names=None, finger="r2-index"):
     fig.savefig(outdir + "/pil_instructions.png", dpi=120)
 
 
+def plants(native_csv, twin_csv, serial_csv, outdir, names=None, finger="r2-index"):
+    nat, twin, ser = read(native_csv), read(twin_csv), read(serial_csv)
+    n = sum(1 for k in nat if k.startswith("qref"))
+    m = sum(1 for k in nat if k.startswith("f"))
+    joints = names.split(",") if names else JOINTS[:n]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    ax = axes[0]
+    for j, name in enumerate(joints):
+        line, = ax.plot(nat["t"], deg(nat["q%d" % j]), label=name + " native", linewidth=2.5, alpha=0.45)
+        ax.plot(twin["t"], deg(twin["q%d" % j]), "--", color=line.get_color(), linewidth=1.0,
+                label=name + " MuJoCo twin")
+        ax.plot(ser["t"], deg(ser["q%d" % j]), ":", color="k", linewidth=1.0,
+                label="MuJoCo serial chain" if j == 0 else None)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("joint angle [deg]")
+    ax.set_title("joint angles")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    for ax, other, title in ((axes[1], twin, "MuJoCo twin - native"), (axes[2], ser, "MuJoCo serial chain - native")):
+        for j, name in enumerate(joints):
+            ax.plot(nat["t"], [(a - b) * 180.0 / math.pi for a, b in zip(other["q%d" % j], nat["q%d" % j])],
+                    label=name + " [deg]")
+        ax2 = ax.twinx()
+        df = [max(abs(other["f%d" % i][k] - nat["f%d" % i][k]) for i in range(m)) for k in range(len(nat["t"]))]
+        ax2.plot(nat["t"], df, color="0.6", linewidth=0.8, label="largest |tension difference| [N]")
+        ax2.set_ylabel("largest tension difference [N]")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("joint angle difference [deg]")
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="upper right")
+    fig.suptitle("%s: the same step and controller on the native plant and on MuJoCo" % finger)
+    fig.tight_layout()
+    fig.savefig(outdir + "/plants.png", dpi=120)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "compare":
         compare(sys.argv[2], sys.argv[3], sys.argv[4], *sys.argv[5:7])
@@ -195,5 +234,7 @@ if __name__ == "__main__":
         campaign(sys.argv[2], sys.argv[3], float(sys.argv[4]), sys.argv[5])
     elif sys.argv[1] == "pil":
         pil(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], *sys.argv[6:8])
+    elif sys.argv[1] == "plants":
+        plants(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], *sys.argv[6:8])
     else:
         sys.exit("unknown plot " + sys.argv[1])

@@ -4,7 +4,7 @@
 # and the fuzz harnesses.
 set -euo pipefail
 pkgs=(cmake ninja-build g++ libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-      libglpk-dev python3-matplotlib clang-format clang libclang-rt-14-dev)
+      libglpk-dev python3-matplotlib clang-format clang libclang-rt-14-dev libmujoco-dev libqhull-dev libgl-dev)
 if [ "${TENDON_FIRMWARE:-1}" = 1 ]; then
   pkgs+=(gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 fi

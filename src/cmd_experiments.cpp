@@ -265,6 +265,112 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       exit_code = 0;
     });
   }
+  // ---- compare-plants
+  {
+    struct Args {
+      StepSettings s;
+      std::string target;
+      std::string finger = "r2-index";
+      std::string controller = law_name(Law::joint_space);
+      std::string out = "out";
+      bool sensors = false;
+      bool json = false;
+      bool no_plots = false;
+    };
+    auto a = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand(
+        "compare-plants",
+        "The same step and controller on the native plant and on MuJoCo (the twin and the serial chain): "
+        "the differences, CSVs and a plot (docs/mujoco.md)");
+    cmd->add_option("--finger", a->finger, "r2-index (the default, built in) or a finger file");
+    cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
+        ->check(CLI::IsMember(names_of(laws())))
+        ->capture_default_str();
+    cmd->add_option("--target-deg", a->target,
+                    "Step target, one angle per joint [deg] (default: the finger's step_deg)");
+    cmd->add_option("--duration", a->s.duration, "Run length [s]; the reference returns to zero at half of it")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_option("--mujoco-timestep", a->s.plant.timestep, "MuJoCo's step (RK4) [s]")
+        ->check(CLI::Range(1e-6, 0.1))
+        ->capture_default_str();
+    cmd->add_flag("--sensors", a->sensors,
+                  "With the finger's sensor noise and quantisation (default: ideal sensors, so that the traces "
+                  "differ by the physics alone)");
+    cmd->add_option("--out", a->out, "Folder for the CSV, JSON and PNG files")->capture_default_str();
+    cmd->add_flag("--json", a->json, "Print the comparison as JSON instead of the table");
+    cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
+    cmd->callback([a, &exit_code] {
+      if (!have_mujoco())
+        throw UsageError(
+            "compare-plants: this tendon-sim was built without MuJoCo (install libmujoco-dev, "
+            "libqhull-dev and libgl-dev, or run scripts/setup.sh, and build again)");
+      a->s.finger = finger_of(a->finger);
+      a->s.target = parse_target(a->target, a->s.finger);
+      a->s.law = laws().at(a->controller);
+      a->s.ideal_sensors = !a->sensors;
+      std::filesystem::create_directories(a->out);
+      const PlantKind kinds[3] = {PlantKind::native, PlantKind::mujoco, PlantKind::mujoco_serial};
+      std::vector<StepRun> runs;
+      for (PlantKind k : kinds) {
+        std::cerr << "tendon-sim: simulating the step on the " << plant_kind_name(k) << " plant...\n";
+        StepSettings st = a->s;
+        st.plant.kind = k;
+        runs.push_back(run_step(st));
+        write_step_csv(runs.back(), a->out + "/plant_" + plant_kind_name(k) + ".csv");
+      }
+      nlohmann::json j;
+      j["finger"] = runs[0].report.finger;
+      j["law"] = law_name(a->s.law);
+      j["mujoco_timestep"] = a->s.plant.timestep;
+      j["ideal_sensors"] = a->s.ideal_sensors;
+      char line[256];
+      std::ostringstream table;
+      table << "Finger '" << runs[0].report.finger << "', " << law_name(a->s.law) << "-space law, step to "
+            << degrees(runs[0].settings.target) << " deg and back at " << a->s.duration / 2 << " s; "
+            << (a->s.ideal_sensors ? "ideal sensors" : "the finger's sensors") << "; MuJoCo RK4 at "
+            << a->s.plant.timestep * 1e3 << " ms\n\n";
+      std::snprintf(line, sizeof line, "%-14s | %-28s | %-28s | %12s %12s\n", "plant", "settling out [s]",
+                    "settling back [s]", "max dq [deg]", "max df [N]");
+      table << line;
+      for (std::size_t p = 0; p < runs.size(); ++p) {
+        const StepRun& r = runs[p];
+        double dq = 0.0, df = 0.0;
+        for (std::size_t k = 0; k < std::min(r.rows.size(), runs[0].rows.size()); ++k) {
+          dq = std::max(dq, (r.rows[k].q - runs[0].rows[k].q).cwiseAbs().maxCoeff() * 180.0 / M_PI);
+          df = std::max(df, (r.rows[k].f - runs[0].rows[k].f).cwiseAbs().maxCoeff());
+        }
+        std::string settle[2];
+        for (std::size_t g = 0; g < 2; ++g)
+          for (const JointStepReport& m : r.report.segments[g].joints)
+            settle[g] += (settle[g].empty() ? "" : " ") + fmt(m.settling_time, 3);
+        std::snprintf(line, sizeof line, "%-14s | %-28s | %-28s | %12.2e %12.2e\n", r.report.plant.c_str(),
+                      settle[0].c_str(), settle[1].c_str(), dq, df);
+        table << line;
+        j["plants"][r.report.plant] = {{"max_angle_diff_deg", dq},
+                                       {"max_tension_diff_N", df},
+                                       {"csv", a->out + "/plant_" + r.report.plant + ".csv"},
+                                       {"report", to_json(r.report)}};
+      }
+      table << "\n(max dq, max df: the largest differences from the native plant, tick by tick; settling: "
+               "2% band, per joint, 0 for a joint that does not move)\n";
+      std::ofstream(a->out + "/compare_plants.json") << j.dump(2) << "\n";
+      if (a->json) {
+        std::cout << j.dump(2) << "\n";
+      } else {
+        std::cout << table.str();
+      }
+      bool plotted = false;
+      std::string names;
+      for (const std::string& n : runs[0].report.joints) names += (names.empty() ? "" : ",") + n;
+      if (!a->no_plots)
+        plotted = plot({"plants", a->out + "/plant_native.csv", a->out + "/plant_mujoco.csv",
+                        a->out + "/plant_mujoco-serial.csv", a->out, names, runs[0].report.finger});
+      std::cerr << "tendon-sim: wrote " << a->out << "/plant_native.csv, plant_mujoco.csv, plant_mujoco-serial.csv, "
+                << "compare_plants.json" << (plotted ? ", plants.png" : "") << "\n";
+      exit_code = 0;
+    });
+  }
   // ---- torque-ramp
   {
     struct Args {

@@ -219,8 +219,8 @@ void expect_serial_like_native(const tendon_cli::FingerSpec& finger) {
     for (std::size_t j = 0; j < native.report.segments[g].joints.size(); ++j) {
       const auto& n = native.report.segments[g].joints[j];
       const auto& s = serial.report.segments[g].joints[j];
-      std::printf("[ serial %s/%zu/%zu ] settling %.4f s (native %.4f s), wrong way %.3f deg\n", finger.name.c_str(),
-                  g, j, s.settling_time, n.settling_time, s.wrong_way_deg);
+      std::printf("[ serial %s/%zu/%zu ] settling %.4f s (native %.4f s), wrong way %.3f deg\n", finger.name.c_str(), g,
+                  j, s.settling_time, n.settling_time, s.wrong_way_deg);
       EXPECT_LE(s.wrong_way_deg, 0.5);
       if (n.start_deg == n.target_deg) continue;  // a joint that does not move has no settling to compare
       ASSERT_GT(n.settling_time, 0.0);
@@ -348,20 +348,21 @@ TEST(MujocoUserModel, WhatCannotBeBoundIsRefused) {
   EXPECT_NE(refusal(user_xml(), b).find("has a coefficient on joint 'pip', which is not one of the named"),
             std::string::npos);
   // A spatial tendon.
-  const std::string spatial = replaced(
-      replaced(user_xml(), "<body name=\"motor_flex\" pos=\"-0.2 0 0\">",
-               "<site name=\"s0\" pos=\"0 0 0\"/><site name=\"s1\" pos=\"0 0 0.1\"/><body name=\"motor_flex\" "
-               "pos=\"-0.2 0 0\">"),
-      "</tendon>", "<spatial name=\"cable\"><site site=\"s0\"/><site site=\"s1\"/></spatial></tendon>");
+  const std::string spatial =
+      replaced(replaced(user_xml(), "<body name=\"motor_flex\" pos=\"-0.2 0 0\">",
+                        "<site name=\"s0\" pos=\"0 0 0\"/><site name=\"s1\" pos=\"0 0 0.1\"/><body name=\"motor_flex\" "
+                        "pos=\"-0.2 0 0\">"),
+               "</tendon>", "<spatial name=\"cable\"><site site=\"s0\"/><site site=\"s1\"/></spatial></tendon>");
   b = user_binding();
   b.tendons[2] = "cable";
   EXPECT_NE(refusal(spatial, b).find("tendon 'cable': is not a fixed tendon"), std::string::npos);
   // A map the library refuses: every tendon flexes the distal joint, so no
   // tension distribution keeps them all pulling with zero torque.
-  EXPECT_NE(refusal(replaced(user_xml(), "<joint joint=\"pip\" coef=\"0.006\"/>", "<joint joint=\"pip\" coef=\"-0.006\"/>"),
-                    user_binding())
-                .find("the map or the limits they give are refused"),
-            std::string::npos);
+  EXPECT_NE(
+      refusal(replaced(user_xml(), "<joint joint=\"pip\" coef=\"0.006\"/>", "<joint joint=\"pip\" coef=\"-0.006\"/>"),
+              user_binding())
+          .find("the map or the limits they give are refused"),
+      std::string::npos);
   // No actuator on a slider; no ctrlrange.
   EXPECT_NE(refusal(replaced(user_xml(), "joint=\"drive_mid\" gainprm", "joint=\"drive_ext\" gainprm"), user_binding())
                 .find("motor slider 'drive_mid': no actuator drives it"),
