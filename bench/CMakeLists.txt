@@ -12,6 +12,11 @@ tendon_add_benchmark(bench_control bench_control.cpp)
 tendon_add_benchmark(bench_plant bench_plant.cpp)
 target_link_libraries(bench_control PRIVATE tendon::sim)
 target_link_libraries(bench_plant PRIVATE tendon::sim)
+# The loop on the native plant and on MuJoCo side by side (when MuJoCo is found).
+if(TENDON_HAVE_MUJOCO)
+  tendon_add_benchmark(bench_mujoco bench_mujoco.cpp)
+  target_link_libraries(bench_mujoco PRIVATE tendon_experiments)
+endif()
 
 include(${PROJECT_SOURCE_DIR}/cmake/glpk.cmake)
 tendon_add_benchmark(bench_tda bench_tda.cpp)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what tendon needs on a fresh Debian/Ubuntu machine (apt; sudo when
 # not root). Installs only what is missing. clang builds the sanitizer tree
-# and the fuzz harnesses.
+# and the fuzz harnesses; MuJoCo (libmujoco-dev, whose CMake configuration
+# needs libqhull-dev and libgl-dev) the second plant, tendon::mujoco.
 set -euo pipefail
 pkgs=(cmake ninja-build g++ libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
       libglpk-dev python3-matplotlib clang-format clang libclang-rt-14-dev libmujoco-dev libqhull-dev libgl-dev)

@@ -152,6 +152,11 @@ if(TARGET tendon-sim)
       "-DEIGEN_INCLUDE=$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/finger.cmake)
   set_tests_properties(cli.finger PROPERTIES TIMEOUT 120)
+  if(TENDON_HAVE_MUJOCO)
+    add_test(NAME cli.mujoco
+      COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-mujoco
+        -DSOURCE=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/mujoco.cmake)
+  endif()
 else()
   message(STATUS "tendon: cli tests skipped: TENDON_BUILD_TOOLS is OFF")
 endif()

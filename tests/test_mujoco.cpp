@@ -173,6 +173,13 @@ TEST(MujocoTwin, AgreesWithAJointLimitEngaged) {
   std::printf("[ twin, limit ] %.2e deg, %.2e N (%.4f deg into the limit)\n", d.q_deg, d.f, deepest / kDeg);
   EXPECT_LE(d.q_deg, 0.01);
   EXPECT_LE(d.f, 0.1);
+  // At MuJoCo's default 1 ms the engine takes 0.25 ms steps near the limit
+  // on its own (Options::contact_timestep): the same agreement.
+  m.plant.timestep = 1e-3;
+  const Diff d1 = diff(rn, tendon_cli::run_step(m));
+  std::printf("[ twin, limit, 1 ms ] %.2e deg, %.2e N\n", d1.q_deg, d1.f);
+  EXPECT_LE(d1.q_deg, 0.01);
+  EXPECT_LE(d1.f, 0.1);
 }
 
 TEST(MujocoTwin, AgreesOnTheTwoJointFinger) {
@@ -244,7 +251,8 @@ TEST(MujocoPlant, TorqueRampRunsOnTheTwin) {
   n.settle = 0.5;
   tendon_cli::RampSettings m = n;
   m.plant.kind = PlantKind::mujoco;
-  m.plant.timestep = 0.25e-3;  // the surface's contact mode is at 1100 rad/s
+  // MuJoCo's default step of 1 ms: on the surface the engine steps 0.25 ms
+  // (Options::contact_timestep).
   const tendon_cli::RampRun rn = tendon_cli::run_torque_ramp(n), rm = tendon_cli::run_torque_ramp(m);
   EXPECT_EQ(rm.report.plant, "mujoco");
   ASSERT_EQ(rn.rows.size(), rm.rows.size());

@@ -56,7 +56,12 @@ struct Link {
 
 /// How MuJoCo integrates.
 struct Options {
-  double timestep = 1.0e-3;    ///< the longest MuJoCo step [s]; a plant step is split into equal ones
+  double timestep = 1.0e-3;  ///< the longest MuJoCo step [s]; a plant step is split into equal ones
+  /// The longest step while a joint limit or the surface of a generated
+  /// model is engaged or within reach of this plant step [s]: their
+  /// springs make modes of 1,100 (R2's surface) to 3,200 rad/s (R2's medial
+  /// limit), beyond RK4's stability at 1 ms.
+  double contact_timestep = 0.25e-3;
   int integrator = mjINT_RK4;  ///< mjtIntegrator
 };
 
@@ -95,6 +100,20 @@ struct Law {
   };
   std::vector<Tendon> tendons;
   std::vector<Limit> joints;  // the native joint limits and surface (generated models)
+
+  // True when a limit or the surface is engaged at d or could be within dt
+  // (the speed of the joints over dt, and 1 mrad or 0.1 mm more).
+  bool contact_near(const mjData* d, double dt) const noexcept {
+    double p = -surface_offset, reach = 1e-4;
+    for (const Limit& l : joints) {
+      const double q = d->qpos[l.qpos], qd = d->qvel[l.dof];
+      const double margin = std::abs(qd) * dt + 1e-3;
+      if (q < l.q_min + margin || q > l.q_max - margin) return true;
+      p += l.normal * q;
+      reach += std::abs(l.normal * qd) * dt;
+    }
+    return surface && p > -reach;
+  }
   bool surface = false;
   double surface_offset = 0, surface_stiffness = 0, surface_damping = 0;
   double stick_velocity = 2.0e-5;
@@ -381,7 +400,9 @@ class Engine final : public tendon::sim::PlantEngine<N> {
       was_held_[k] = held[k];
     }
     for (int j = 0; j < N; ++j) data_->qfrc_applied[joint_dof(j)] = tau_e(j);
-    double count = std::ceil(dt / options_.timestep * (1.0 - 1e-12));
+    const double h =
+        law_.contact_near(data_, dt) ? std::min(options_.timestep, options_.contact_timestep) : options_.timestep;
+    double count = std::ceil(dt / h * (1.0 - 1e-12));
     if (count < 1.0) count = 1.0;
     if (count > 1.0e7) count = 1.0e7;
     const auto n = static_cast<long>(count);
