@@ -44,8 +44,12 @@ void r2_step(benchmark::State& state, PlantKind kind) {
   state.counters["sim_s_per_cpu_s"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
 
-BENCHMARK_CAPTURE(r2_step, native, PlantKind::native)->Name("loop/joint/r2-step-8s/native")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(r2_step, mujoco, PlantKind::mujoco)->Name("loop/joint/r2-step-8s/mujoco")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(r2_step, native, PlantKind::native)
+    ->Name("loop/joint/r2-step-8s/native")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(r2_step, mujoco, PlantKind::mujoco)
+    ->Name("loop/joint/r2-step-8s/mujoco")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(r2_step, mujoco_serial, PlantKind::mujoco_serial)
     ->Name("loop/joint/r2-step-8s/mujoco-serial")
     ->Unit(benchmark::kMillisecond);

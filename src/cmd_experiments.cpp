@@ -291,9 +291,10 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_option("--duration", a->s.duration, "Run length [s]; the reference returns to zero at half of it")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
-    cmd->add_option("--mujoco-timestep", a->s.plant.timestep, "MuJoCo's step (RK4) [s]")
+    cmd->add_option("--mujoco-timestep", a->s.plant.timestep,
+                    "MuJoCo's step (RK4) [s], at most 0.25 ms near a joint limit or the surface")
         ->check(CLI::Range(1e-6, 0.1))
-        ->capture_default_str();
+        ->default_str("0.001");
     cmd->add_flag("--sensors", a->sensors,
                   "With the finger's sensor noise and quantisation (default: ideal sensors, so that the traces "
                   "differ by the physics alone)");
@@ -309,6 +310,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       a->s.target = parse_target(a->target, a->s.finger);
       a->s.law = laws().at(a->controller);
       a->s.ideal_sensors = !a->sensors;
+      if (!(a->s.plant.timestep > 0.0)) a->s.plant.timestep = 1e-3;
       std::filesystem::create_directories(a->out);
       const PlantKind kinds[3] = {PlantKind::native, PlantKind::mujoco, PlantKind::mujoco_serial};
       std::vector<StepRun> runs;

@@ -79,7 +79,7 @@ struct FingerSpec {
   Eigen::VectorXd inertia, damping;                  // [kg·m^2], [N·m·s/rad], one per joint
   Eigen::VectorXd q_min_deg, q_max_deg;              // joint limits [deg]
   // The serial chain (--plant mujoco-serial): link j, turned by joint j about
-  // its axis, a thin rod of this mass and length hinged at the end of link j - 1.
+  // its axis, a cylinder of this mass and length hinged at the end of link j - 1.
   Eigen::VectorXd link_mass, link_length;                                       // [kg], [m], one per joint
   std::vector<char> link_axis;                                                  // 'x', 'y' or 'z', one per joint
   Eigen::VectorXd surface_normal;                                               // section 8.3's surface [m/rad]

@@ -705,7 +705,9 @@ std::string finger_template(int n) {
      << ",  // [N·m·s/rad]\n"
         "    \"q_min_deg\": "
      << list([](int) { return -15.0; }, n, 3) << ",\n    \"q_max_deg\": " << list([](int) { return 100.0; }, n, 3)
-     << "\n  },\n"
+     << "\n    // The serial chain of --plant mujoco-serial (left out: 25 g, 45 mm links about y):\n"
+        "    // \"link_mass\": [...] [kg], \"link_length\": [...] [m], \"link_axis\": [\"y\", ...]\n"
+        "  },\n"
         "  // Gains: design targets (every joint's pole of (35), or joint_poles per joint)\n"
         "  // or explicit gains {\"joint\": {\"kp\": [...], \"kp_internal\": ..., \"kd\": ...},\n"
         "  // \"tendon\": {\"kp\": ..., \"kd\": ...}}.\n"

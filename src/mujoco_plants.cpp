@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <tendon/mujoco/plant.hpp>
 
 #include "common.hpp"
@@ -58,15 +59,12 @@ Bound bind(const MjcfBinding& b) {
   char error[1000] = "";
   Bound r;
   r.model.reset(mj_loadXML(file.c_str(), nullptr, error, sizeof error));
-  if (!r.model) {
-    std::string why = error;
-    std::replace(why.begin(), why.end(), '\n', ' ');
-    while (!why.empty() && why.back() == ' ') why.pop_back();
-    throw UsageError(file + ": MuJoCo cannot load it: " + why);
-  }
+  if (!r.model) throw UsageError(file + ": MuJoCo cannot load it: " + tm::detail::one_line(error));
   mjModel* m = r.model.get();
   const int n = static_cast<int>(b.joints.size());
   r.n = n;
+  if (m->opt.disableflags & mjDSBL_PASSIVE)
+    fail("option", "passive forces are disabled (<flag passive=\"disable\"/>), and the tendons' springs are one");
   auto find = [&](int type, const std::string& name, const char* what) {
     const int id = mj_name2id(m, type, name.c_str());
     if (id < 0) fail(std::string(what) + " " + quoted(name), "no such element in the model");
@@ -111,7 +109,7 @@ Bound bind(const MjcfBinding& b) {
                        "; the convention (length x_i - (R^T q)_i) needs 1");
         own_motor = true;
       } else if (joint_it != r.joint.end()) {
-        r.R(joint_it - r.joint.begin(), i) = -coef;
+        r.R(joint_it - r.joint.begin(), i) -= coef;  // a joint listed twice counts twice, as in MuJoCo
       } else {
         fail(el, "has a coefficient on joint " + jn + ", which is not one of the named joints or motor sliders");
       }
@@ -246,7 +244,8 @@ std::unique_ptr<tm::Engine<N>> mjcf_engine(const MjcfBinding& b, const tendon::s
     m->tendon_damping[t] = 0.0;
   }
   tm::Options o;
-  o.timestep = step;
+  o.timestep = step > 0.0 ? step : m->opt.timestep;  // the model's own unless --mujoco-timestep
+  o.contact_timestep = o.timestep;                   // the model's contacts are its own
   o.integrator = m->opt.integrator;
   return std::make_unique<tm::Engine<N>>(r.model.release(), eb, law, o);
 }
@@ -257,7 +256,7 @@ template <int N>
 tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice& p, const FingerSpec& finger,
                                                  const tendon::sim::PlantConfig<N>&) {
   tm::Options o;
-  o.timestep = p.timestep;
+  o.timestep = p.timestep > 0.0 ? p.timestep : 1.0e-3;
   switch (p.kind) {
     case PlantKind::mujoco: return tm::twin_factory<N>(o);
     case PlantKind::mujoco_serial: {
@@ -292,25 +291,23 @@ FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base) {
   const double f_min = base ? base->f_min : f_max / 20.0;
   // The map and limits through the finger file's checks (the library's
   // refusal, condition (15)).
-  std::ostringstream js;
-  js.precision(17);
-  std::string stem = b.file.substr(b.file.find_last_of('/') + 1);
-  js << "{\"name\": \"" << stem << "\", \"joints\": [";
-  for (int j = 0; j < n; ++j) js << (j ? ", " : "") << "\"" << b.joints[static_cast<std::size_t>(j)] << "\"";
-  js << "], \"R\": [";
+  const std::string stem = b.file.substr(b.file.find_last_of('/') + 1);
+  nlohmann::json js;
+  js["name"] = stem;
+  js["joints"] = b.joints;
   for (int j = 0; j < n; ++j) {
-    js << (j ? ", " : "") << "[";
-    for (int i = 0; i < n + 1; ++i) js << (i ? ", " : "") << r.R(j, i);
-    js << "]";
+    std::vector<double> row;
+    for (int i = 0; i < n + 1; ++i) row.push_back(r.R(j, i));
+    js["R"].push_back(row);
   }
+  js["f_min"] = f_min;
+  js["f_max"] = f_max;
   // K of (22): the built-in finger's proximal joint's for every joint.
   const double k = builtin_finger().stiffness(std::min<Eigen::Index>(1, builtin_finger().stiffness.size() - 1));
-  js << "], \"f_min\": " << f_min << ", \"f_max\": " << f_max << ", \"stiffness\": [";
-  for (int j = 0; j < n; ++j) js << (j ? ", " : "") << k;
-  js << "]}";
+  js["stiffness"] = std::vector<double>(static_cast<std::size_t>(n), k);
   FingerSpec f;
   try {
-    f = parse_finger(js.str(), b.file, &builtin_finger());
+    f = parse_finger(js.dump(), b.file, &builtin_finger());
   } catch (const UsageError& e) {
     throw UsageError(
         b.file + ": tendons " + b.tendons.front() + ".." + b.tendons.back() +

@@ -7,9 +7,9 @@
 
 namespace tendon_cli {
 
-/// PlantConfig::engine for p (mujoco, mujoco-serial or mjcf) on `finger`.
-/// c is the configuration the plant will be built from (the serial chain
-/// checks its links against it).
+/// PlantConfig::engine for p (mujoco, mujoco-serial or mjcf) on `finger`
+/// (the serial chain's links); c is the configuration the plant will be
+/// built from.
 template <int N>
 tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice& p, const FingerSpec& finger,
                                                  const tendon::sim::PlantConfig<N>& c);

@@ -28,8 +28,8 @@ struct MjcfBinding {
 
 struct PlantChoice {
   PlantKind kind = PlantKind::native;
-  double timestep = 1.0e-3;  // MuJoCo's longest step [s] (RK4)
-  MjcfBinding mjcf;          // kind == mjcf
+  double timestep = 0.0;  // MuJoCo's longest step [s]; 0: 1 ms (RK4) for the generated models, the model's own for mjcf
+  MjcfBinding mjcf;       // kind == mjcf
 };
 
 /// The plant's name in reports: the kind, and the file for mjcf.
@@ -53,12 +53,13 @@ void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::Pl
 /// damping and limits. `base` gives the rest (limits, K, gains, step,
 /// sensors); with base == nullptr the built-in finger's defaults, with
 /// f_max 80% of the weakest actuator's static force and f_min a twentieth
-/// of it. ModelError (one line: the file, the element, the problem) when
-/// the model cannot be bound; UsageError for a refused map.
+/// of it. UsageError (one line: the file, the element, the problem) when
+/// the model cannot be bound or the library refuses its map.
 FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base);
 
-/// The map R a user's model gives (its tendons' coefficients), unchecked;
-/// UsageError when the model cannot be bound, as finger_from_mjcf.
+/// The map R a user's model gives (its tendons' coefficients), not yet
+/// checked by the library (the map command does); UsageError when the model
+/// cannot be bound, as finger_from_mjcf.
 Eigen::MatrixXd map_from_mjcf(const MjcfBinding& b);
 
 }  // namespace tendon_cli

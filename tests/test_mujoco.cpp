@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -14,6 +15,7 @@
 #include <tendon/mujoco/plant.hpp>
 #include <tendon/sim/plant.hpp>
 
+#include "alloc_probe.hpp"
 #include "experiments.hpp"
 #include "finger_file.hpp"
 #include "plants.hpp"
@@ -380,6 +382,89 @@ TEST(MujocoUserModel, WhatCannotBeBoundIsRefused) {
             std::string::npos);
   // Not a model at all.
   EXPECT_NE(refusal("<mujoco><worldbody>", user_binding()).find("MuJoCo cannot load it"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// ---------------------------------------------------------------- the plant around the engine
+
+// A brake holds a MuJoCo slider where the plant says, as it holds the native
+// actuator: through a step, and where set_actuator_position puts it.
+TEST(MujocoPlant, BrakesHoldAsTheNativePlantsDo) {
+  tendon::sim::PlantConfig<3> c = tendon::sim::r2_index_plant_config();
+  c.sensors = tendon::sim::ideal_sensors<3>();
+  tendon::sim::PlantConfig<3> cm = c;
+  cm.engine = tendon::mujoco::twin_factory<3>();
+  tendon::sim::Plant<3> native(c), twin(cm);
+  const Eigen::Vector4d u(6.0, -2.0, 4.0, 1.0);
+  for (auto* p : {&native, &twin}) {
+    p->set_actuator_position(Eigen::Vector4d::Constant(2e-4));
+    for (int k = 0; k < 20; ++k) p->step(u, 1e-3);
+  }
+  tendon::sim::Plant<3>::HoldMask mask{true, false, true, false};
+  for (auto* p : {&native, &twin}) p->set_hold(mask);
+  const Eigen::Vector4d held = twin.state().x;
+  for (int k = 0; k < 30; ++k) {
+    native.step(u, 1e-3);
+    twin.step(u, 1e-3);
+  }
+  EXPECT_EQ(twin.state().x(0), held(0));
+  EXPECT_EQ(twin.state().x(2), held(2));
+  EXPECT_EQ(twin.state().xdot(0), 0.0);
+  EXPECT_NE(twin.state().x(1), held(1)) << "a free actuator moves";
+  // Moved while held: held there.
+  Eigen::Vector4d x = twin.state().x;
+  x(0) += 1e-4;
+  twin.set_actuator_position(x);
+  native.set_actuator_position(x);
+  for (int k = 0; k < 10; ++k) {
+    native.step(u, 1e-3);
+    twin.step(u, 1e-3);
+  }
+  EXPECT_EQ(twin.state().x(0), x(0));
+  EXPECT_EQ(native.state().x(0), x(0));
+  EXPECT_LE((twin.state().q - native.state().q).cwiseAbs().maxCoeff(), 1e-3);
+  // Released, it moves again.
+  twin.set_hold(false);
+  for (int k = 0; k < 10; ++k) twin.step(u, 1e-3);
+  EXPECT_NE(twin.state().x(0), x(0));
+}
+
+std::size_t g_mujoco_mallocs = 0;
+void* counting_malloc(std::size_t size) {
+  ++g_mujoco_mallocs;
+  return std::aligned_alloc(64, (size + 63) / 64 * 64);
+}
+
+// A step of the MuJoCo plant allocates nothing: not in the project's code
+// (the test binaries' malloc probe) and not in MuJoCo (its allocator hook),
+// which works in the arena mj_makeData allocated.
+TEST(MujocoPlant, AStepAllocatesNothing) {
+  tendon::sim::PlantConfig<3> c = tendon::sim::r2_index_plant_config();
+  c.engine = tendon::mujoco::serial_factory<3>({{0.001, 0.0, 'z'}, {0.025, 0.045, 'y'}, {0.025, 0.05, 'y'}});
+  tendon::sim::Plant<3> p(c);
+  p.set_actuator_position(Eigen::Vector4d::Constant(2e-4));
+  const Eigen::Vector4d u(3.0, -1.0, 2.0, 0.5);
+  g_mujoco_mallocs = 0;
+  mju_user_malloc = &counting_malloc;
+  TENDON_EXPECT_NO_ALLOCATION(for (int k = 0; k < 500; ++k) p.step(u, 1e-3));
+  mju_user_malloc = nullptr;
+  EXPECT_EQ(g_mujoco_mallocs, 0u);
+  EXPECT_GT(p.state().q.cwiseAbs().maxCoeff(), 1e-3) << "the finger moved";
+}
+
+// The serial chain pointing along the yaw axis (proximal joint at 90 deg,
+// medial straight): its inertia about the yaw hinge is the links'
+// thickness alone. The run stays finite and returns.
+TEST(MujocoSerial, StaysStableWithTheFingerAlongTheYawAxis) {
+  StepSettings s = settings(Law::joint_space, PlantKind::mujoco_serial);
+  s.target = Eigen::Vector3d(0.0, 90.0, 0.0) * kDeg;
+  const StepRun r = tendon_cli::run_step(s);
+  for (const auto& row : r.rows) ASSERT_TRUE(row.q.allFinite() && row.f.allFinite());
+  EXPECT_NEAR(r.rows[r.rows.size() / 2 - 1].q(1), 90.0 * kDeg, 0.5 * kDeg);
+  EXPECT_LE(r.rows.back().q.cwiseAbs().maxCoeff(), 0.5 * kDeg);
 }
 
 }  // namespace

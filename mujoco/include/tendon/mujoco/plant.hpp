@@ -97,9 +97,25 @@ struct Law {
   struct Limit {
     int qpos = 0, dof = 0;
     double q_min = 0, q_max = 0, stiffness = 0, damping = 0, normal = 0;
+    // The taut tendons' stiffness and damping, with the joint's, on this
+    // joint: the diagonal of R K R^T and of R C R^T + B [N*m/rad], [N*m*s/rad].
+    double tendon_stiffness = 0, tendon_damping = 0;
   };
   std::vector<Tendon> tendons;
   std::vector<Limit> joints;  // the native joint limits and surface (generated models)
+
+  // The fastest mechanical mode at d, by the joints' diagonal: the largest
+  // D_jj / M_jj + sqrt(K_jj / M_jj), M the mass matrix at the pose (a serial
+  // chain's changes with it) [rad/s]; 0 without joints.
+  double mode_bound(const mjModel* m, const mjData* d) const noexcept {
+    double lambda = 0.0;
+    for (const Limit& l : joints) {
+      const double mass = d->qM[m->dof_Madr[l.dof]];
+      if (!(mass > 0.0)) continue;
+      lambda = std::max(lambda, l.tendon_damping / mass + std::sqrt(l.tendon_stiffness / mass));
+    }
+    return lambda;
+  }
 
   // True when a limit or the surface is engaged at d or could be within dt
   // (the speed of the joints over dt, and 1 mrad or 0.1 mm more).
@@ -173,11 +189,16 @@ class Registry {
   }
   void add(const mjModel* m, const Law* law) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!installed_) {
+    // Installed at the first engine, and again if someone replaced it since
+    // (theirs is then the one handed the other models).
+    if (mjcb_passive != &Registry::callback) {
       previous_ = mjcb_passive;
       mjcb_passive = &Registry::callback;
-      installed_ = true;
     }
+    // MuJoCo prints its warnings (an unstable step, which also resets the
+    // state) on stdout; they go to stderr, so that a JSON report on stdout
+    // stays JSON. A handler installed by the program stays.
+    if (!mju_user_warning) mju_user_warning = &Registry::warning;
     entries_.emplace_back(m, law);
   }
   void remove(const mjModel* m) noexcept {
@@ -197,6 +218,7 @@ class Registry {
   }
 
  private:
+  static void warning(const char* msg) { std::fprintf(stderr, "tendon::mujoco: MuJoCo warning: %s\n", msg); }
   static void callback(const mjModel* m, mjData* d) {
     Registry& r = instance();
     const Law* law = r.find(m);
@@ -209,20 +231,26 @@ class Registry {
   std::mutex mutex_;
   std::vector<std::pair<const mjModel*, const Law*>> entries_;
   mjfGeneric previous_ = nullptr;
-  bool installed_ = false;
 };
 
+/// MuJoCo's error text on one line.
+inline std::string one_line(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
 inline mjModel* load_xml_text(const std::string& xml, const std::string& name) {
-  mjVFS vfs;
-  mj_defaultVFS(&vfs);
+  auto vfs = std::make_unique<mjVFS>();  // 2 MB of file table: not on the stack
+  mj_defaultVFS(vfs.get());
   const std::string file = name + ".xml";
-  if (mj_makeEmptyFileVFS(&vfs, file.c_str(), static_cast<int>(xml.size())) != 0)
+  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(), static_cast<int>(xml.size())) != 0)
     throw ModelError(name + ": cannot hold the generated MJCF in MuJoCo's file system");
-  std::copy(xml.begin(), xml.end(), static_cast<char*>(vfs.filedata[vfs.nfile - 1]));
+  std::copy(xml.begin(), xml.end(), static_cast<char*>(vfs->filedata[vfs->nfile - 1]));
   char error[1000] = "";
-  mjModel* m = mj_loadXML(file.c_str(), &vfs, error, sizeof error);
-  mj_deleteVFS(&vfs);
-  if (!m) throw ModelError(name + ": MuJoCo refused the generated MJCF: " + error);
+  mjModel* m = mj_loadXML(file.c_str(), vfs.get(), error, sizeof error);
+  mj_deleteVFS(vfs.get());
+  if (!m) throw ModelError(name + ": MuJoCo refused the generated MJCF: " + one_line(error));
   return m;
 }
 
@@ -291,9 +319,13 @@ std::string twin_mjcf(const tendon::sim::PlantConfig<N>& c, const Options& o = {
   return detail::header("twin", o) + detail::with_finger(actuators_mjcf(c), finger.str()) + "</mujoco>\n";
 }
 
+/// The radius of the serial chain's links [m]: a finger about 16 mm thick.
+inline constexpr double kLinkRadius = 0.008;
+
 /// The serial chain: link j (links[j]) hinged at the end of link j - 1 about
-/// its axis, a thin rod of its mass and length along x, the joints' damping
-/// the native ones; no gravity, no contacts.
+/// its axis, a solid cylinder of its mass and length along x and of radius
+/// kLinkRadius, the joints' damping the native ones; no gravity, no
+/// contacts.
 template <int N>
 std::string serial_mjcf(const tendon::sim::PlantConfig<N>& c, const std::vector<Link>& links, const Options& o = {}) {
   using detail::num;
@@ -304,8 +336,10 @@ std::string serial_mjcf(const tendon::sim::PlantConfig<N>& c, const std::vector<
   for (int j = 0; j < N; ++j) {
     const Link& l = links[static_cast<std::size_t>(j)];
     const std::string axis = l.axis == 'x' ? "1 0 0" : l.axis == 'z' ? "0 0 1" : "0 1 0";
-    const double m = l.mass, len = l.length;
-    const double across = std::max(m * len * len / 12.0, 1e-9), along = 1e-9;
+    // A solid cylinder of the finger's thickness (kLinkRadius): a finger
+    // pointing along a hinge's axis keeps an inertia about it.
+    const double m = l.mass, len = l.length, r = kLinkRadius;
+    const double across = m * (3.0 * r * r + len * len) / 12.0, along = m * r * r / 2.0;
     std::string pad(static_cast<std::size_t>(4 + 2 * j), ' ');
     finger += pad + "<body name=\"link" + std::to_string(j) + "\" pos=\"" + num(offset) + " 0 0\">\n" + pad +
               "  <joint name=\"q" + std::to_string(j) + "\" type=\"hinge\" axis=\"" + axis + "\" damping=\"" +
@@ -360,7 +394,11 @@ class Engine final : public tendon::sim::PlantEngine<N> {
         options_(o.options_),
         held_at_(o.held_at_),
         was_held_(o.was_held_) {
-    data_ = mj_makeData(model_);
+    data_ = model_ ? mj_makeData(model_) : nullptr;
+    if (!data_) {
+      if (model_) mj_deleteModel(model_);
+      throw ModelError("MuJoCo could not copy the model");
+    }
     mj_copyData(data_, model_, o.data_);
     detail::Registry::instance().add(model_, &law_);
   }
@@ -383,6 +421,8 @@ class Engine final : public tendon::sim::PlantEngine<N> {
     for (int i = 0; i < N + 1; ++i) {
       data_->qpos[motor_qpos(i)] = s.x(i);
       data_->qvel[motor_dof(i)] = s.xdot(i);
+      // A held actuator put somewhere else is held there.
+      if (was_held_[static_cast<std::size_t>(i)]) held_at_[static_cast<std::size_t>(i)] = s.x(i);
     }
     for (int j = 0; j < N; ++j) {
       data_->qpos[joint_qpos(j)] = s.q(j);
@@ -400,8 +440,13 @@ class Engine final : public tendon::sim::PlantEngine<N> {
       was_held_[k] = held[k];
     }
     for (int j = 0; j < N; ++j) data_->qfrc_applied[joint_dof(j)] = tau_e(j);
-    const double h =
+    // RK4 stays accurate for h |lambda| <= 1 (plant.hpp's rule): the step
+    // shrinks where the chain's pose leaves a joint little inertia, and
+    // near a limit or the surface.
+    double h =
         law_.contact_near(data_, dt) ? std::min(options_.timestep, options_.contact_timestep) : options_.timestep;
+    const double lambda = law_.mode_bound(model_, data_);
+    if (lambda * h > 1.0) h = 1.0 / lambda;
     double count = std::ceil(dt / h * (1.0 - 1e-12));
     if (count < 1.0) count = 1.0;
     if (count > 1.0e7) count = 1.0e7;
@@ -483,6 +528,11 @@ std::unique_ptr<Engine<N>> generated_engine(const tendon::sim::PlantConfig<N>& c
       l.stiffness = c.limit_stiffness(j);
       l.damping = c.limit_damping(j);
       l.normal = c.surface.normal(j);
+      l.tendon_damping = c.joint_damping(j);
+      for (int i = 0; i < N + 1; ++i) {
+        l.tendon_stiffness += c.R(j, i) * c.R(j, i) * c.tendon_stiffness(i);
+        l.tendon_damping += c.R(j, i) * c.R(j, i) * c.tendon_damping(i);
+      }
       law.joints.push_back(l);
     }
     for (int i = 0; i < N + 1; ++i) {

@@ -367,7 +367,9 @@ class Plant {
   /// Energy stored in the plant [J]: magnetic (L i^2 / 2), kinetic of the
   /// motors and the finger, elastic of the taut tendons, the engaged joint
   /// limits and the surface. With u = 0 and no external torque it never
-  /// increases.
+  /// increases. With another engine (PlantConfig::engine) it is this
+  /// plant's formula on the engine's motion, which is not the energy of a
+  /// model with other inertia (a serial chain).
   double energy() const noexcept {
     double e = 0.0;
     for (int k = 0; k < kM; ++k) {
