@@ -302,10 +302,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_flag("--json", a->json, "Print the comparison as JSON instead of the table");
     cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
     cmd->callback([a, &exit_code] {
-      if (!have_mujoco())
-        throw UsageError(
-            "compare-plants: this tendon-sim was built without MuJoCo (install libmujoco-dev, "
-            "libqhull-dev and libgl-dev, or run scripts/setup.sh, and build again)");
+      if (!have_mujoco()) throw UsageError(without_mujoco("compare-plants"));
       a->s.finger = finger_of(a->finger);
       a->s.target = parse_target(a->target, a->s.finger);
       a->s.law = laws().at(a->controller);

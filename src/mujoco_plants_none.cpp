@@ -10,14 +10,10 @@ bool have_mujoco() { return false; }
 template <int N>
 tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice&, const FingerSpec&,
                                                  const tendon::sim::PlantConfig<N>&) {
-  throw UsageError("this tendon-sim was built without MuJoCo");
+  throw UsageError(without_mujoco("--plant"));
 }
 
-FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec*) {
-  throw UsageError(b.file +
-                   ": this tendon-sim was built without MuJoCo (install libmujoco-dev, libqhull-dev and "
-                   "libgl-dev, or run scripts/setup.sh, and build again)");
-}
+FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec*) { throw UsageError(without_mujoco(b.file)); }
 
 Eigen::MatrixXd map_from_mjcf(const MjcfBinding& b) { return finger_from_mjcf(b, nullptr).R; }
 

@@ -24,6 +24,12 @@ std::string plant_name(const PlantChoice& p) {
   return plant_kind_name(p.kind);
 }
 
+std::string without_mujoco(const std::string& what) {
+  return what +
+         ": this tendon-sim was built without MuJoCo (install libmujoco-dev, libqhull-dev and libgl-dev, or run "
+         "scripts/setup.sh, and build again)";
+}
+
 template <int N>
 void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::PlantConfig<N>& c) {
   c.engine = nullptr;
@@ -34,10 +40,7 @@ void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::Pl
     case PlantKind::mujoco:
     case PlantKind::mujoco_serial:
     case PlantKind::mjcf:
-      if (!have_mujoco())
-        throw UsageError(std::string("--plant ") + plant_kind_name(p.kind) +
-                         ": this tendon-sim was built without MuJoCo (install libmujoco-dev, libqhull-dev and "
-                         "libgl-dev, or run scripts/setup.sh, and build again)");
+      if (!have_mujoco()) throw UsageError(without_mujoco(std::string("--plant ") + plant_kind_name(p.kind)));
       c.engine = mujoco_engine<N>(p, finger, c);
       c.engine_name = plant_name(p);
       return;

@@ -37,6 +37,8 @@ std::string plant_name(const PlantChoice& p);
 
 /// True when this build has the MuJoCo plants.
 bool have_mujoco();
+/// "<what>: this tendon-sim was built without MuJoCo (install ...)".
+std::string without_mujoco(const std::string& what);
 
 /// Sets up c (built from `finger` by plant_config) to run on the chosen
 /// plant: the integrator, or a MuJoCo engine (the serial chain takes the
