@@ -177,13 +177,17 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_flag("--realtime", a->s.realtime, "Run on the wall clock at 1 kHz and report period lateness");
     add_mjcf_options(*cmd, a->s.plant.mjcf);
     cmd->callback([a, cmd, &exit_code] {
-      a->s.finger = finger_of(a->finger);
       if (!a->s.plant.mjcf.file.empty()) {
         if (a->s.plant.kind != PlantKind::native)
           throw UsageError("step: --mjcf runs your model; --plant " + std::string(plant_kind_name(a->s.plant.kind)) +
                            " is not taken with it");
-        a->s.finger = finger_from_mjcf(a->s.plant.mjcf, cmd->count("--finger") ? &a->s.finger : nullptr);
+        // The finger file gives what the model does not (its R2 defaults for
+        // actuators and tendons are the model's here: not reported).
+        const FingerSpec base = load_finger(a->finger);
+        a->s.finger = finger_from_mjcf(a->s.plant.mjcf, cmd->count("--finger") ? &base : nullptr);
         a->s.plant.kind = PlantKind::mjcf;
+      } else {
+        a->s.finger = finger_of(a->finger);
       }
       a->s.target = parse_target(a->target, a->s.finger);
       a->s.law = laws().at(a->controller);

@@ -171,7 +171,9 @@ Bound bind(const MjcfBinding& b) {
     const double gear = m->actuator_gear[6 * act];
     const double gain = m->actuator_gainprm[act * mjNGAIN] * gear;
     const double emf = m->actuator_biastype[act] == mjBIAS_AFFINE ? -bias[2] * gear * gear : 0.0;
-    if (!(gain > 0.0)) fail(ael, "its gain times gear is " + num(gain) + "; a positive control must pull back");
+    if (!(gain > 0.0))
+      fail(ael, "its gain times gear is " + num(gain) +
+                    "; a positive control must move the slider along its axis, which stretches the tendon");
     if (emf < 0.0) fail(ael, "its velocity term pushes along the velocity (biasprm[2] must be <= 0)");
     if (!m->actuator_ctrllimited[act])
       fail(ael, "has no ctrlrange; the controller needs its voltage limit (ctrllimited, ctrlrange)");
