@@ -296,7 +296,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     cmd->add_option("--mujoco-timestep", a->s.plant.timestep,
-                    "MuJoCo's step (RK4) [s], at most 0.25 ms near a joint limit or the surface")
+                    "MuJoCo's step (RK4) [s], at most 0.1 ms near a joint limit or the surface")
         ->check(CLI::Range(1e-6, 0.1))
         ->default_str("0.001");
     cmd->add_flag("--sensors", a->sensors,

@@ -41,7 +41,7 @@ void add_plant_option(CLI::App& cmd, PlantChoice& plant) {
       ->default_str("native");
   cmd.add_option("--mujoco-timestep", plant.timestep,
                  "MuJoCo's step [s]; a controller period is split into equal steps no longer than this (RK4 for "
-                 "the generated models, at most 0.25 ms near a joint limit or the surface; with --mjcf the model's "
+                 "the generated models, at most 0.1 ms near a joint limit or the surface; with --mjcf the model's "
                  "own integrator)")
       ->check(CLI::Range(1e-6, 0.1))
       ->default_str("0.001, or the --mjcf model's own");

@@ -148,40 +148,53 @@ TEST(MujocoTwin, AgreesWithTheNativePlantOnTheR2Step) {
 // MuJoCo's motors have no inductance; with the native plant's 100 times
 // smaller the two agree ten times closer.
 TEST(MujocoTwin, AgreesCloserWithTheInductanceMadeSmall) {
-  StepSettings n = settings(Law::joint_space, PlantKind::native);
-  for (auto& a : n.finger.actuators) a.inductance /= 100.0;
-  StepSettings m = n;
-  m.plant.kind = PlantKind::mujoco;
-  const Diff d = diff(tendon_cli::run_step(n), tendon_cli::run_step(m));
-  std::printf("[ twin, L/100 ] %.2e deg, %.2e N\n", d.q_deg, d.f);
-  EXPECT_LE(d.q_deg, 1e-3);
-  EXPECT_LE(d.f, 0.01);
+  for (const tendon_cli::FingerSpec* finger : {&tendon_cli::builtin_finger(), &two_joint()}) {
+    StepSettings n = settings(Law::joint_space, PlantKind::native, *finger);
+    for (auto& a : n.finger.actuators) a.inductance /= 100.0;
+    StepSettings m = n;
+    m.plant.kind = PlantKind::mujoco;
+    const Diff d = diff(tendon_cli::run_step(n), tendon_cli::run_step(m));
+    std::printf("[ twin, L/100, %s ] %.2e deg, %.2e N\n", finger->name.c_str(), d.q_deg, d.f);
+    EXPECT_LE(d.q_deg, 1e-3);
+    EXPECT_LE(d.f, 0.01);
+  }
 }
 
-// A target past the medial joint's limit: the limit's spring and damper
-// (the native law, applied in the callback) engage on both plants.
+// A target 50 deg past the last joint's upper limit: the limit's spring and
+// damper (the native law, applied in the callback) engage on both plants.
+// On R2 the medial joint reaches its limit slowly; the two-joint finger's
+// distal joint hits it at 250 deg/s, where the motors' current lagging the
+// voltage by L / R in the native plant moves the impact by some 50 us
+// (0.025 deg, 0.18 N); with the native inductance 100 times smaller the
+// two agree as closely as on R2.
 TEST(MujocoTwin, AgreesWithAJointLimitEngaged) {
-  StepSettings n = settings(Law::joint_space, PlantKind::native);
-  n.target = Eigen::Vector3d(0.0, 45.0, 150.0) * kDeg;  // 50 deg past the limit
-  StepSettings m = n;
-  m.plant.kind = PlantKind::mujoco;
-  m.plant.timestep = 0.25e-3;
-  const StepRun rn = tendon_cli::run_step(n), rm = tendon_cli::run_step(m);
-  const double q_max = n.finger.q_max_deg(2) * kDeg;
-  double deepest = 0.0;
-  for (const auto& r : rm.rows) deepest = std::max(deepest, r.q(2) - q_max);
-  EXPECT_GT(deepest, 0.0) << "the limit was never engaged";
-  const Diff d = diff(rn, rm);
-  std::printf("[ twin, limit ] %.2e deg, %.2e N (%.4f deg into the limit)\n", d.q_deg, d.f, deepest / kDeg);
-  EXPECT_LE(d.q_deg, 0.01);
-  EXPECT_LE(d.f, 0.1);
-  // At MuJoCo's default 1 ms the engine takes 0.25 ms steps near the limit
-  // on its own (Options::contact_timestep): the same agreement.
-  m.plant.timestep = 1e-3;
-  const Diff d1 = diff(rn, tendon_cli::run_step(m));
-  std::printf("[ twin, limit, 1 ms ] %.2e deg, %.2e N\n", d1.q_deg, d1.f);
-  EXPECT_LE(d1.q_deg, 0.01);
-  EXPECT_LE(d1.f, 0.1);
+  for (const tendon_cli::FingerSpec* finger : {&tendon_cli::builtin_finger(), &two_joint()}) {
+    StepSettings n = settings(Law::joint_space, PlantKind::native, *finger);
+    const Eigen::Index last = n.target.size() - 1;
+    n.target(last) = (finger->q_max_deg(last) + 50.0) * kDeg;
+    if (finger != &tendon_cli::builtin_finger())
+      for (auto& a : n.finger.actuators) a.inductance /= 100.0;
+    StepSettings m = n;
+    m.plant.kind = PlantKind::mujoco;
+    m.plant.timestep = 0.25e-3;
+    const StepRun rn = tendon_cli::run_step(n), rm = tendon_cli::run_step(m);
+    const double q_max = finger->q_max_deg(last) * kDeg;
+    double deepest = 0.0;
+    for (const auto& r : rm.rows) deepest = std::max(deepest, r.q(last) - q_max);
+    EXPECT_GT(deepest, 0.0) << "the limit was never engaged";
+    const Diff d = diff(rn, rm);
+    std::printf("[ twin, limit, %s ] %.2e deg, %.2e N (%.4f deg into the limit)\n", finger->name.c_str(), d.q_deg, d.f,
+                deepest / kDeg);
+    EXPECT_LE(d.q_deg, 0.01);
+    EXPECT_LE(d.f, 0.1);
+    // At MuJoCo's default 1 ms the engine takes 0.1 ms steps near the limit
+    // on its own (Options::contact_timestep): the same agreement.
+    m.plant.timestep = 1e-3;
+    const Diff d1 = diff(rn, tendon_cli::run_step(m));
+    std::printf("[ twin, limit, 1 ms, %s ] %.2e deg, %.2e N\n", finger->name.c_str(), d1.q_deg, d1.f);
+    EXPECT_LE(d1.q_deg, 0.01);
+    EXPECT_LE(d1.f, 0.1);
+  }
 }
 
 TEST(MujocoTwin, AgreesOnTheTwoJointFinger) {
@@ -253,7 +266,7 @@ TEST(MujocoPlant, TorqueRampRunsOnTheTwin) {
   n.settle = 0.5;
   tendon_cli::RampSettings m = n;
   m.plant.kind = PlantKind::mujoco;
-  // MuJoCo's default step of 1 ms: on the surface the engine steps 0.25 ms
+  // MuJoCo's default step of 1 ms: on the surface the engine steps 0.1 ms
   // (Options::contact_timestep).
   const tendon_cli::RampRun rn = tendon_cli::run_torque_ramp(n), rm = tendon_cli::run_torque_ramp(m);
   EXPECT_EQ(rm.report.plant, "mujoco");

@@ -60,8 +60,9 @@ struct Options {
   /// The longest step while a joint limit or the surface of a generated
   /// model is engaged or within reach of this plant step [s]: their
   /// springs make modes of 1,100 (R2's surface) to 3,200 rad/s (R2's medial
-  /// limit), beyond RK4's stability at 1 ms.
-  double contact_timestep = 0.25e-3;
+  /// limit), beyond RK4's stability at 1 ms; at 0.1 ms a finger that hits
+  /// its limit at 250 deg/s agrees with the native plant within 0.004 deg.
+  double contact_timestep = 0.1e-3;
   int integrator = mjINT_RK4;  ///< mjtIntegrator
 };
 
