@@ -225,13 +225,8 @@ std::unique_ptr<tm::Engine<N>> mjcf_engine(const MjcfBinding& b, const tendon::s
     eb.motor_qpos[k] = m->jnt_qposadr[jid];
     eb.motor_dof[k] = m->jnt_dofadr[jid];
     eb.actuator[k] = act;
-    const double gear = m->actuator_gear[6 * act];
-    eb.gain[k] = m->actuator_gainprm[act * mjNGAIN];
-    eb.velocity[k] = m->actuator_biastype[act] == mjBIAS_AFFINE ? m->actuator_biasprm[act * mjNBIAS + 2] * gear : 0.0;
-    constexpr double kInf = std::numeric_limits<double>::infinity();
-    eb.force_min[k] = m->actuator_forcelimited[act] ? m->actuator_forcerange[2 * act] : -kInf;
-    eb.force_max[k] = m->actuator_forcelimited[act] ? m->actuator_forcerange[2 * act + 1] : kInf;
-    eb.current_per_force[k] = 1.0 / eb.gain[k];
+    // The equivalent motor of finger_from_mjcf (rho = 1 m/rad).
+    eb.current_per_force[k] = tendon::sim::transmission_ratio(c.motors[k]) / c.motors[k].torque_constant;
     tm::detail::Law::Tendon td;
     td.stiffness = c.tendon_stiffness(i);
     td.damping = c.tendon_damping(i);
@@ -255,8 +250,7 @@ std::unique_ptr<tm::Engine<N>> mjcf_engine(const MjcfBinding& b, const tendon::s
 }  // namespace
 
 template <int N>
-tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice& p, const FingerSpec& finger,
-                                                 const tendon::sim::PlantConfig<N>&) {
+tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice& p, const FingerSpec& finger) {
   tm::Options o;
   o.timestep = p.timestep > 0.0 ? p.timestep : 1.0e-3;
   switch (p.kind) {
@@ -342,15 +336,6 @@ FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base) {
   return f;
 }
 
-#define TENDON_MUJOCO_ENGINE(N)                                                                       \
-  template tendon::sim::PlantEngineFactory<N> mujoco_engine<N>(const PlantChoice&, const FingerSpec&, \
-                                                               const tendon::sim::PlantConfig<N>&);
-TENDON_MUJOCO_ENGINE(1)
-TENDON_MUJOCO_ENGINE(2)
-TENDON_MUJOCO_ENGINE(3)
-TENDON_MUJOCO_ENGINE(4)
-TENDON_MUJOCO_ENGINE(5)
-TENDON_MUJOCO_ENGINE(6)
-#undef TENDON_MUJOCO_ENGINE
+TENDON_MUJOCO_ENGINES
 
 }  // namespace tendon_cli

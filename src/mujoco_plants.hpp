@@ -8,10 +8,20 @@
 namespace tendon_cli {
 
 /// PlantConfig::engine for p (mujoco, mujoco-serial or mjcf) on `finger`
-/// (the serial chain's links); c is the configuration the plant will be
-/// built from.
+/// (the serial chain's links).
 template <int N>
-tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice& p, const FingerSpec& finger,
-                                                 const tendon::sim::PlantConfig<N>& c);
+tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice& p, const FingerSpec& finger);
+
+/// Its instances for N = 1..6, in whichever of mujoco_plants.cpp and
+/// mujoco_plants_none.cpp the build compiles.
+#define TENDON_MUJOCO_ENGINE(N) \
+  template tendon::sim::PlantEngineFactory<N> mujoco_engine<N>(const PlantChoice&, const FingerSpec&);
+#define TENDON_MUJOCO_ENGINES \
+  TENDON_MUJOCO_ENGINE(1)     \
+  TENDON_MUJOCO_ENGINE(2)     \
+  TENDON_MUJOCO_ENGINE(3)     \
+  TENDON_MUJOCO_ENGINE(4)     \
+  TENDON_MUJOCO_ENGINE(5)     \
+  TENDON_MUJOCO_ENGINE(6)
 
 }  // namespace tendon_cli

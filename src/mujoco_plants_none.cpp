@@ -8,8 +8,7 @@ namespace tendon_cli {
 bool have_mujoco() { return false; }
 
 template <int N>
-tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice&, const FingerSpec&,
-                                                 const tendon::sim::PlantConfig<N>&) {
+tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice&, const FingerSpec&) {
   throw UsageError(without_mujoco("--plant"));
 }
 
@@ -17,15 +16,6 @@ FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec*) { throw Usa
 
 Eigen::MatrixXd map_from_mjcf(const MjcfBinding& b) { return finger_from_mjcf(b, nullptr).R; }
 
-#define TENDON_MUJOCO_ENGINE(N)                                                                       \
-  template tendon::sim::PlantEngineFactory<N> mujoco_engine<N>(const PlantChoice&, const FingerSpec&, \
-                                                               const tendon::sim::PlantConfig<N>&);
-TENDON_MUJOCO_ENGINE(1)
-TENDON_MUJOCO_ENGINE(2)
-TENDON_MUJOCO_ENGINE(3)
-TENDON_MUJOCO_ENGINE(4)
-TENDON_MUJOCO_ENGINE(5)
-TENDON_MUJOCO_ENGINE(6)
-#undef TENDON_MUJOCO_ENGINE
+TENDON_MUJOCO_ENGINES
 
 }  // namespace tendon_cli

@@ -33,7 +33,6 @@ std::string without_mujoco(const std::string& what) {
 template <int N>
 void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::PlantConfig<N>& c) {
   c.engine = nullptr;
-  c.engine_name.clear();
   switch (p.kind) {
     case PlantKind::native: c.integrator = tendon::sim::PlantIntegrator::fast; return;
     case PlantKind::reference: c.integrator = tendon::sim::PlantIntegrator::reference; return;
@@ -41,8 +40,7 @@ void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::Pl
     case PlantKind::mujoco_serial:
     case PlantKind::mjcf:
       if (!have_mujoco()) throw UsageError(without_mujoco(std::string("--plant ") + plant_kind_name(p.kind)));
-      c.engine = mujoco_engine<N>(p, finger, c);
-      c.engine_name = plant_name(p);
+      c.engine = mujoco_engine<N>(p, finger);
       return;
   }
 }

@@ -257,11 +257,14 @@ inline mjModel* load_xml_text(const std::string& xml, const std::string& name) {
 
 }  // namespace detail
 
-/// The generated model's bodies, joints and tendons are named q0.., m0..,
-/// t0.. (joint j, motor and tendon i).
+namespace detail {
+
+/// A generated model: `finger`, the finger's bodies with hinges q0..,
+/// beside the motor sliders m0.., their actuators a0.. and the fixed
+/// tendons t0.. (joint j, motor and tendon i); no gravity.
 template <int N>
-std::string actuators_mjcf(const tendon::sim::PlantConfig<N>& c) {
-  using detail::num;
+std::string generated_mjcf(const std::string& name, const tendon::sim::PlantConfig<N>& c, const Options& o,
+                           const std::string& finger) {
   std::ostringstream bodies, actuators, tendons;
   for (int i = 0; i < N + 1; ++i) {
     const tendon::sim::MotorParams& p = c.motors[static_cast<std::size_t>(i)];
@@ -286,21 +289,12 @@ std::string actuators_mjcf(const tendon::sim::PlantConfig<N>& c) {
       if (c.R(j, i) != 0.0) tendons << "      <joint joint=\"q" << j << "\" coef=\"" << num(-c.R(j, i)) << "\"/>\n";
     tendons << "    </fixed>\n";
   }
-  return "  <worldbody>\n" + bodies.str() + "@FINGER@" + "  </worldbody>\n  <tendon>\n" + tendons.str() +
-         "  </tendon>\n  <actuator>\n" + actuators.str() + "  </actuator>\n";
+  const char* integrator = o.integrator == mjINT_RK4 ? "RK4" : o.integrator == mjINT_IMPLICIT ? "implicit" : "Euler";
+  return "<mujoco model=\"" + name + "\">\n  <option timestep=\"" + num(o.timestep) + "\" integrator=\"" + integrator +
+         "\" gravity=\"0 0 0\"/>\n  <worldbody>\n" + bodies.str() + finger + "  </worldbody>\n  <tendon>\n" +
+         tendons.str() + "  </tendon>\n  <actuator>\n" + actuators.str() + "  </actuator>\n</mujoco>\n";
 }
 
-namespace detail {
-inline std::string header(const std::string& name, const Options& o) {
-  return "<mujoco model=\"" + name + "\">\n  <option timestep=\"" + num(o.timestep) + "\" integrator=\"" +
-         (o.integrator == mjINT_RK4        ? "RK4"
-          : o.integrator == mjINT_IMPLICIT ? "implicit"
-                                           : "Euler") +
-         "\" gravity=\"0 0 0\"/>\n";
-}
-inline std::string with_finger(std::string s, const std::string& finger) {
-  return s.replace(s.find("@FINGER@"), 8, finger);
-}
 }  // namespace detail
 
 /// The twin: each joint a hinge on its own body, the body's inertia about
@@ -317,7 +311,7 @@ std::string twin_mjcf(const tendon::sim::PlantConfig<N>& c, const Options& o = {
            << "\"/>\n      <inertial pos=\"0 0 0\" mass=\"0.001\" diaginertia=\"" << J << " " << J << " " << J
            << "\"/>\n    </body>\n";
   }
-  return detail::header("twin", o) + detail::with_finger(actuators_mjcf(c), finger.str()) + "</mujoco>\n";
+  return detail::generated_mjcf("twin", c, o, finger.str());
 }
 
 /// The radius of the serial chain's links [m]: a finger about 16 mm thick.
@@ -349,7 +343,7 @@ std::string serial_mjcf(const tendon::sim::PlantConfig<N>& c, const std::vector<
     close = pad + "</body>\n" + close;
     offset = len;
   }
-  return detail::header("serial", o) + detail::with_finger(actuators_mjcf(c), finger + close) + "</mujoco>\n";
+  return detail::generated_mjcf("serial", c, o, finger + close);
 }
 
 /// A loaded MuJoCo model with its state, bound to a plant of N joints: its
@@ -368,18 +362,27 @@ class Engine final : public tendon::sim::PlantEngine<N> {
   struct Binding {
     std::array<int, static_cast<std::size_t>(N)> joint_qpos{}, joint_dof{};
     std::array<int, static_cast<std::size_t>(N) + 1> motor_qpos{}, motor_dof{}, actuator{};
-    /// The motor current per unit of actuator force, rho / Kt [A/N].
+    /// The motor current per unit of force on the slider, rho / K_t [A/N].
     std::array<double, static_cast<std::size_t>(N) + 1> current_per_force{};
-    /// The actuator's force (in its own space) gain * u + velocity * xdot,
-    /// clamped to [force_min, force_max].
-    std::array<double, static_cast<std::size_t>(N) + 1> gain{}, velocity{};
-    std::array<double, static_cast<std::size_t>(N) + 1> force_min{}, force_max{};
   };
 
   /// Takes ownership of `model` (deleted with the engine).
   Engine(mjModel* model, const Binding& b, const detail::Law& law, const Options& o)
       : model_(model), binding_(b), law_(law), options_(o) {
     if (!model_) throw ModelError("no model");
+    // The actuators' force as MuJoCo computes it (its own space, gear g):
+    // gainprm u + biasprm[2] g xdot, clamped to forcerange; g times it on
+    // the slider.
+    for (std::size_t k = 0; k < static_cast<std::size_t>(N) + 1; ++k) {
+      const int a = binding_.actuator[k];
+      const double gear = model_->actuator_gear[6 * a];
+      gain_[k] = model_->actuator_gainprm[a * mjNGAIN];
+      velocity_[k] =
+          model_->actuator_biastype[a] == mjBIAS_AFFINE ? model_->actuator_biasprm[a * mjNBIAS + 2] * gear : 0.0;
+      force_min_[k] = model_->actuator_forcelimited[a] ? model_->actuator_forcerange[2 * a] : -HUGE_VAL;
+      force_max_[k] = model_->actuator_forcelimited[a] ? model_->actuator_forcerange[2 * a + 1] : HUGE_VAL;
+      current_per_force_[k] = binding_.current_per_force[k] * gear;
+    }
     data_ = mj_makeData(model_);
     if (!data_) {
       mj_deleteModel(model_);
@@ -393,6 +396,11 @@ class Engine final : public tendon::sim::PlantEngine<N> {
         binding_(o.binding_),
         law_(o.law_),
         options_(o.options_),
+        gain_(o.gain_),
+        velocity_(o.velocity_),
+        force_min_(o.force_min_),
+        force_max_(o.force_max_),
+        current_per_force_(o.current_per_force_),
         held_at_(o.held_at_),
         was_held_(o.was_held_) {
     data_ = model_ ? mj_makeData(model_) : nullptr;
@@ -467,9 +475,9 @@ class Engine final : public tendon::sim::PlantEngine<N> {
       out.x(i) = data_->qpos[motor_qpos(i)];
       out.xdot(i) = data_->qvel[motor_dof(i)];
       // The actuator's force at the state reached, as MuJoCo computes it.
-      double f = binding_.gain[k] * u(i) + binding_.velocity[k] * out.xdot(i);
-      f = f > binding_.force_max[k] ? binding_.force_max[k] : (f < binding_.force_min[k] ? binding_.force_min[k] : f);
-      out.current(i) = f * binding_.current_per_force[k];
+      double f = gain_[k] * u(i) + velocity_[k] * out.xdot(i);
+      f = f > force_max_[k] ? force_max_[k] : (f < force_min_[k] ? force_min_[k] : f);
+      out.current(i) = f * current_per_force_[k];
     }
     for (int j = 0; j < N; ++j) {
       out.q(j) = data_->qpos[joint_qpos(j)];
@@ -479,7 +487,6 @@ class Engine final : public tendon::sim::PlantEngine<N> {
 
   const mjModel* model() const noexcept { return model_; }
   mjData* data() const noexcept { return data_; }
-  const detail::Law& law() const noexcept { return law_; }
   const Binding& binding() const noexcept { return binding_; }
 
  private:
@@ -493,6 +500,8 @@ class Engine final : public tendon::sim::PlantEngine<N> {
   Binding binding_;
   detail::Law law_;
   Options options_;
+  std::array<double, static_cast<std::size_t>(N) + 1> gain_{}, velocity_{}, force_min_{}, force_max_{};
+  std::array<double, static_cast<std::size_t>(N) + 1> current_per_force_{};  // per force in the actuator's space
   std::array<double, static_cast<std::size_t>(N) + 1> held_at_{};
   std::array<bool, static_cast<std::size_t>(N) + 1> was_held_{};
 };
@@ -544,11 +553,6 @@ std::unique_ptr<Engine<N>> generated_engine(const tendon::sim::PlantConfig<N>& c
       b.actuator[k] = detail::id_of(m, mjOBJ_ACTUATOR, "a" + std::to_string(i), name, "actuator");
       const tendon::sim::MotorParams& p = c.motors[k];
       b.current_per_force[k] = tendon::sim::transmission_ratio(p) / p.torque_constant;
-      const int a = b.actuator[k];
-      b.gain[k] = m->actuator_gainprm[a * mjNGAIN];
-      b.velocity[k] = m->actuator_biasprm[a * mjNBIAS + 2];
-      b.force_min[k] = m->actuator_forcelimited[a] ? m->actuator_forcerange[2 * a] : -HUGE_VAL;
-      b.force_max[k] = m->actuator_forcelimited[a] ? m->actuator_forcerange[2 * a + 1] : HUGE_VAL;
       detail::Law::Tendon t;
       t.stiffness = c.tendon_stiffness(i);
       t.damping = c.tendon_damping(i);

@@ -205,8 +205,6 @@ class Plant {
     }
     reset();
   }
-  /// True when another engine integrates the plant (PlantConfig::engine).
-  bool has_engine() const noexcept { return static_cast<bool>(engine_); }
 
   /// Back to the initial state (q = 0, zero stretch, at rest), the external
   /// torque of the configuration, no holds, no sensor faults, and the noise

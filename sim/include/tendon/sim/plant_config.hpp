@@ -204,9 +204,8 @@ struct PlantConfig {
   /// with margins (plant.hpp). For R2 a 1 ms tick is two segments.
   double fast_segment = 500.0e-6;
   /// Another physics engine in place of `integrator` (PlantEngine); empty:
-  /// the plant's own. `engine_name` names it in reports ("mujoco").
+  /// the plant's own.
   PlantEngineFactory<N> engine;
-  std::string engine_name;
 };
 
 /// Why a configuration is unusable, in words; empty when it is fine.
