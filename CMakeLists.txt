@@ -10,7 +10,9 @@ option(TENDON_BUILD_BENCHMARKS "Build the Google Benchmark executables" ${PROJEC
 option(TENDON_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(TENDON_BUILD_TOOLS "Build the tendon-sim command-line program" ${PROJECT_IS_TOP_LEVEL})
 option(TENDON_BUILD_FIRMWARE "Build the Cortex-M firmware images (needs an arm-none-eabi toolchain file)" OFF)
-option(TENDON_WERROR "Treat warnings as errors in the project's own targets" ${PROJECT_IS_TOP_LEVEL})
+# Off in a plain configure: a user's own build and install must not fail on
+# a new compiler's new warning. The presets and CI turn it on.
+option(TENDON_WERROR "Treat warnings as errors in the project's own targets (the presets turn it on)" OFF)
 option(TENDON_BUILD_FUZZERS "Build the libFuzzer harnesses (clang only; the fuzz preset)" OFF)
 
 if(NOT TARGET Eigen3::Eigen)

@@ -8,24 +8,24 @@
 #include <tendon/sim/loop.hpp>
 #include <tendon/sim/plant.hpp>
 
-#include "experiments.hpp"
-#include "finger_file.hpp"
-#include "plants.hpp"
+#include <tendon/experiments/experiments.hpp>
+#include <tendon/experiments/finger_file.hpp>
+#include <tendon/experiments/plants.hpp>
 
 namespace {
 
-using tendon_cli::PlantKind;
+using tendon::experiments::PlantKind;
 
 void r2_step(benchmark::State& state, PlantKind kind) {
-  tendon_cli::SetupT<3> s = tendon_cli::make_setup<3>(tendon_cli::builtin_finger(), 8.9, 178.0,
-                                                      tendon_cli::GainRule::fastest_pole, 4.0, true);
-  tendon_cli::PlantChoice choice;
+  tendon::experiments::SetupT<3> s = tendon::experiments::make_setup<3>(
+      tendon::experiments::builtin_finger(), 8.9, 178.0, tendon::experiments::GainRule::fastest_pole, 4.0, true);
+  tendon::experiments::PlantChoice choice;
   choice.kind = kind;
-  tendon_cli::apply_plant<3>(choice, tendon_cli::builtin_finger(), s.plant);
+  tendon::experiments::apply_plant<3>(choice, tendon::experiments::builtin_finger(), s.plant);
   using Controller = tendon::JointSpaceController<3, double>;
   tendon::sim::Plant<3> plant(s.plant);
   Controller::Reference out_ref, back_ref;
-  out_ref.q_d = tendon_cli::builtin_finger().step_deg * (M_PI / 180.0);
+  out_ref.q_d = tendon::experiments::builtin_finger().step_deg * (M_PI / 180.0);
   back_ref.q_d.setZero();
   Controller::Input in;
   Controller::Output out;
@@ -34,7 +34,7 @@ void r2_step(benchmark::State& state, PlantKind kind) {
     state.PauseTiming();
     plant.reset();
     auto ctl = *Controller::create(s.tda, s.joint_config);
-    tendon_cli::preload(plant, s, ctl);
+    tendon::experiments::preload(plant, s, ctl);
     state.ResumeTiming();
     for (int k = 0; k < 8000; ++k) (void)tendon::sim::tick(plant, ctl, in, k < 4000 ? out_ref : back_ref, out, 1e-3);
     simulated += 8.0;

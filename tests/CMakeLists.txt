@@ -101,7 +101,14 @@ if(TENDON_TEST_CONSUMER)
       -DMODE=add_subdirectory -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
       -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-add_subdirectory
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
-  set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 300)
+  # The standard source install (plain Release configure, build, install) and
+  # a consumer of what it installed.
+  add_test(NAME consumer.source_install
+    COMMAND ${CMAKE_COMMAND}
+      -DMODE=source_install -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-source_install
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  set_tests_properties(consumer.find_package consumer.add_subdirectory consumer.source_install PROPERTIES TIMEOUT 300)
 endif()
 
 # The experiments of section 8, against the analytic closed loops, and the

@@ -4,17 +4,21 @@
 // every run that slackens a tendon is classified by the oracle.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "campaign.hpp"
+#include <tendon/experiments/campaign.hpp>
+#include <tendon/experiments/campaign_record.hpp>
+#include <tendon/experiments/error.hpp>
 
 namespace {
 
-using tendon_cli::CampaignRow;
-using tendon_cli::CampaignSettings;
+using tendon::experiments::CampaignRow;
+using tendon::experiments::CampaignSettings;
 
 CampaignSettings small() {
   CampaignSettings s;
@@ -46,7 +50,7 @@ void expect_same(const CampaignRow& a, const CampaignRow& b) {
 }
 
 const std::vector<CampaignRow>& whole() {
-  static const std::vector<CampaignRow> rows = tendon_cli::run_campaign(small());
+  static const std::vector<CampaignRow> rows = tendon::experiments::run_campaign(small());
   return rows;
 }
 
@@ -57,14 +61,14 @@ TEST(Campaign, SlicesMergeIntoTheSummaryOfTheWhole) {
     s.shard = k;
     s.shards = 3;
     s.jobs = 1;
-    const auto part = tendon_cli::run_campaign(s);
+    const auto part = tendon::experiments::run_campaign(s);
     for (const CampaignRow& r : part) EXPECT_EQ(r.run % 3, k - 1) << "slice " << k;
     merged.insert(merged.end(), part.begin(), part.end());
   }
   ASSERT_EQ(merged.size(), whole().size());
   std::sort(merged.begin(), merged.end(), [](const auto& a, const auto& b) { return a.run < b.run; });
   for (std::size_t i = 0; i < merged.size(); ++i) expect_same(merged[i], whole()[i]);
-  const auto a = tendon_cli::summarize(merged), b = tendon_cli::summarize(whole());
+  const auto a = tendon::experiments::summarize(merged), b = tendon::experiments::summarize(whole());
   EXPECT_EQ(a.runs, b.runs);
   EXPECT_EQ(a.slack_runs, b.slack_runs);
   EXPECT_EQ(a.lowest_tension, b.lowest_tension);
@@ -76,17 +80,17 @@ TEST(Campaign, SlicesMergeIntoTheSummaryOfTheWhole) {
 
 TEST(Campaign, ARunReplaysFromItsSeedAlone) {
   const CampaignRow& r = whole()[5];
-  const CampaignRow again = tendon_cli::run_campaign_seed(small(), r.run, r.seed);
+  const CampaignRow again = tendon::experiments::run_campaign_seed(small(), r.run, r.seed);
   expect_same(again, r);
-  EXPECT_EQ(r.seed, tendon_cli::campaign_run_seed(small().seed, 5));
-  EXPECT_NE(tendon_cli::campaign_run_seed(11, 5), tendon_cli::campaign_run_seed(12, 5));
-  EXPECT_NE(tendon_cli::campaign_run_seed(11, 5), tendon_cli::campaign_run_seed(11, 6));
+  EXPECT_EQ(r.seed, tendon::experiments::campaign_run_seed(small().seed, 5));
+  EXPECT_NE(tendon::experiments::campaign_run_seed(11, 5), tendon::experiments::campaign_run_seed(12, 5));
+  EXPECT_NE(tendon::experiments::campaign_run_seed(11, 5), tendon::experiments::campaign_run_seed(11, 6));
 }
 
 TEST(Campaign, TheCsvRoundTripsEveryField) {
   const std::string path = ::testing::TempDir() + "campaign_rows.csv";
-  tendon_cli::write_campaign_csv(whole(), path);
-  const auto back = tendon_cli::read_campaign_csv(path);
+  tendon::experiments::write_campaign_csv(whole(), path);
+  const auto back = tendon::experiments::read_campaign_csv(path);
   ASSERT_EQ(back.size(), whole().size());
   for (std::size_t i = 0; i < back.size(); ++i) {
     const CampaignRow &a = back[i], &b = whole()[i];
@@ -105,6 +109,79 @@ TEST(Campaign, TheCsvRoundTripsEveryField) {
     EXPECT_EQ(a.wall_ms, b.wall_ms);
   }
   std::remove(path.c_str());
+}
+
+// The settings record is written and read by one field list: every field
+// survives, and keys a file leaves out take the struct's own defaults.
+TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
+  CampaignSettings s = small();
+  s.watchdog = 0.02;
+  s.shard = 2;
+  s.shards = 3;
+  const auto r = tendon::experiments::campaign_record(s, "my.json", "lat.hist");
+  EXPECT_EQ(r.runs, 24);
+  EXPECT_EQ(r.seed, 11u);
+  EXPECT_EQ(r.f_min, s.finger.f_min);
+  const nlohmann::json j = r;
+  const auto back = j.get<tendon::experiments::CampaignRecord>();
+  EXPECT_EQ(nlohmann::json(back), j);
+  EXPECT_EQ(back.finger_arg, "my.json");
+  EXPECT_EQ(back.watchdog, 0.02);
+  const auto empty = nlohmann::json::object().get<tendon::experiments::CampaignRecord>();
+  const tendon::experiments::CampaignPlan plan;
+  EXPECT_EQ(empty.runs, plan.runs);
+  EXPECT_EQ(empty.duration, plan.duration);
+  EXPECT_EQ(empty.watchdog, plan.watchdog);
+  EXPECT_EQ(tendon::experiments::replay_options(empty), "");
+  EXPECT_EQ(tendon::experiments::replay_options(back),
+            " --finger my.json --duration 1.5 --watchdog 0.02 --latency lat.hist");
+}
+
+// Writes slice k of m of small() to dir as the program does.
+void write_slice(const std::string& dir, CampaignSettings s, int k, int m) {
+  s.shard = k;
+  s.shards = m;
+  std::filesystem::create_directories(dir);
+  const auto rows = tendon::experiments::run_campaign(s);
+  const std::string tag = "-" + std::to_string(k) + "-of-" + std::to_string(m);
+  tendon::experiments::write_campaign_csv(rows, dir + "/runs" + tag + ".csv");
+  const auto record = tendon::experiments::campaign_record(s, "r2-index", "");
+  nlohmann::json j = tendon::experiments::campaign_summary_json(tendon::experiments::summarize(rows), "");
+  j["settings"] = record;
+  std::ofstream(dir + "/summary" + tag + ".json") << j.dump(2);
+}
+
+TEST(CampaignMerge, JoinsTheSlicesIntoTheWholeAndRefusesWhatIsNotOneCampaign) {
+  const std::string root = ::testing::TempDir() + "campaign_merge";
+  std::filesystem::remove_all(root);
+  write_slice(root + "/a", small(), 1, 2);
+  write_slice(root + "/b", small(), 2, 2);
+  const auto m = tendon::experiments::merge_campaign({root + "/a", root + "/b"});
+  ASSERT_EQ(m.rows.size(), whole().size());
+  for (std::size_t i = 0; i < m.rows.size(); ++i) expect_same(m.rows[i], whole()[i]);
+  EXPECT_EQ(m.record.merged_from, 2);
+  EXPECT_EQ(m.record.shards, 1);
+  EXPECT_EQ(m.record.runs, 24);
+
+  auto refusal = [](const std::vector<std::string>& dirs) {
+    try {
+      (void)tendon::experiments::merge_campaign(dirs);
+    } catch (const tendon::experiments::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(merged)");
+  };
+  EXPECT_NE(refusal({root + "/a"}).find("a slice is missing"), std::string::npos);
+  EXPECT_NE(refusal({root + "/a", root + "/a"}).find("appears twice"), std::string::npos);
+  CampaignSettings other = small();
+  other.seed = 12;
+  write_slice(root + "/c", other, 2, 2);
+  EXPECT_NE(refusal({root + "/a", root + "/c"}).find("a slice of another campaign"), std::string::npos);
+  std::ofstream(root + "/c/summary-2-of-2.json") << "{\"settings\": {\"runs\": \"many\"}}";
+  const std::string bad = refusal({root + "/c"});
+  EXPECT_NE(bad.find("summary-2-of-2.json: settings:"), std::string::npos) << bad;
+  EXPECT_NE(refusal({root + "/none"}).find("not a folder"), std::string::npos);
+  std::filesystem::remove_all(root);
 }
 
 TEST(Campaign, TheDrawsStayInsideTheirRanges) {
@@ -136,7 +213,7 @@ TEST(Campaign, TheDrawsStayInsideTheirRanges) {
 TEST(Campaign, EverySlackRunIsClassified) {
   CampaignSettings s = small();
   s.runs = 60;
-  const auto rows = tendon_cli::run_campaign(s);
+  const auto rows = tendon::experiments::run_campaign(s);
   int impacts = 0;
   for (const CampaignRow& r : rows) {
     EXPECT_EQ(r.nonfinite_commands, 0) << r.seed;

@@ -9,11 +9,11 @@
 #include <gtest/gtest.h>
 #include <tendon/sim/plant.hpp>
 
-#include "experiments.hpp"
+#include <tendon/experiments/experiments.hpp>
 
 namespace {
 
-using tendon_cli::Law;
+using tendon::experiments::Law;
 
 constexpr double kDeg = M_PI / 180.0;
 
@@ -24,8 +24,8 @@ struct Analytic {
   Eigen::Matrix3d M = Eigen::Matrix3d::Identity();
   Eigen::Vector3d kt;
   Eigen::Matrix3d A;
-  explicit Analytic(const tendon_cli::StepReport& report) {
-    const tendon_cli::LoopModel& m = report.model;
+  explicit Analytic(const tendon::experiments::StepReport& report) {
+    const tendon::experiments::LoopModel& m = report.model;
     const Eigen::Matrix<double, 3, 4> R = m.R;
     const Eigen::Vector3d K = m.K;
     const Eigen::Vector3d kp = report.law == Law::joint_space ? Eigen::Vector3d(report.gain.kp_joint)
@@ -45,24 +45,25 @@ struct Analytic {
   }
 };
 
-tendon_cli::StepRun run(Law law, tendon_cli::GainRule rule = tendon_cli::GainRule::fastest_pole) {
-  tendon_cli::StepSettings s;
+tendon::experiments::StepRun run(Law law,
+                                 tendon::experiments::GainRule rule = tendon::experiments::GainRule::fastest_pole) {
+  tendon::experiments::StepSettings s;
   s.law = law;
   s.rule = rule;
   s.ideal_sensors = true;
-  return tendon_cli::run_step(s);
+  return tendon::experiments::run_step(s);
 }
 
-const tendon_cli::StepRun& joint_run() {
-  static const tendon_cli::StepRun r = run(Law::joint_space);
+const tendon::experiments::StepRun& joint_run() {
+  static const tendon::experiments::StepRun r = run(Law::joint_space);
   return r;
 }
-const tendon_cli::StepRun& tendon_run() {
-  static const tendon_cli::StepRun r = run(Law::tendon_space);
+const tendon::experiments::StepRun& tendon_run() {
+  static const tendon::experiments::StepRun r = run(Law::tendon_space);
   return r;
 }
 
-double max_deviation(const tendon_cli::StepRun& r, int joint) {
+double max_deviation(const tendon::experiments::StepRun& r, int joint) {
   const Analytic an(r.report);
   const Eigen::Vector3d target = r.settings.target;
   double worst = 0.0;
@@ -75,7 +76,7 @@ double max_deviation(const tendon_cli::StepRun& r, int joint) {
 
 // The fraction of joint j's step done at t = 1 / pole, against 1 - 1/e
 // for a first-order response with that pole.
-void expect_time_constant(const tendon_cli::StepRun& r, int j, double pole) {
+void expect_time_constant(const tendon::experiments::StepRun& r, int j, double pole) {
   const auto k = static_cast<std::size_t>(1.0 / pole * r.settings.rate_hz);
   const double frac = r.rows[k].q(j) / r.settings.target(j);
   EXPECT_NEAR(frac, 1.0 - std::exp(-1.0), 0.08) << "joint " << j << ", pole " << pole << " rad/s";
@@ -102,7 +103,7 @@ TEST(JointSpaceStep, TheUnsteppedYawJointStaysWithinHalfADegree) {
   // direction in the augmented joint space and (35) stays decoupled.
   const auto& r = joint_run();
   for (std::size_t sg = 0; sg < 2; ++sg) {
-    const tendon_cli::JointStepReport& yaw = r.report.segments[sg].joints[0];
+    const tendon::experiments::JointStepReport& yaw = r.report.segments[sg].joints[0];
     ASSERT_FALSE(yaw.stepped());
     EXPECT_LT(yaw.max_deviation_deg, 0.5) << "segment " << sg;
   }
@@ -111,36 +112,39 @@ TEST(JointSpaceStep, TheUnsteppedYawJointStaysWithinHalfADegree) {
 TEST(JointSpaceGains, TheSameKpOnEveryJointUnderTheFastestPoleRule) {
   // The joint-space k_p of the fastest-pole rule is one number for every
   // joint, so the law is the scalar-gain law of before the per-joint gains.
-  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  const auto s = tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::fastest_pole, 4.0, true);
   const Eigen::Vector3d kp = s.joint_config.gains.kp;
   EXPECT_EQ(kp(0), kp(1));
   EXPECT_EQ(kp(0), kp(2));
   // The fastest joint pole of (35), the stiffest joint's, at 4 rad/s.
-  EXPECT_NEAR(tendon_cli::analytic_poles(s.model, tendon_cli::joint_space_gain(Eigen::VectorXd(kp))).maxCoeff(), 4.0,
-              1e-12);
+  EXPECT_NEAR(tendon::experiments::analytic_poles(s.model, tendon::experiments::joint_space_gain(Eigen::VectorXd(kp)))
+                  .maxCoeff(),
+              4.0, 1e-12);
 }
 
 TEST(JointSpaceGains, PerJointKpPutsEveryPoleOf35WhereAsked) {
-  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  const auto s = tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::fastest_pole, 4.0, true);
   for (double pole : {1.0, 4.0, 25.0}) {
-    const Eigen::VectorXd kp = tendon_cli::joint_poles_at(s.model, pole);
+    const Eigen::VectorXd kp = tendon::experiments::joint_poles_at(s.model, pole);
     // k_pj = pole (G(0)^-1 + k_d) / K_j, so a stiffer joint needs less gain.
     EXPECT_LT(kp(0), kp(1));
-    const Eigen::VectorXd poles = tendon_cli::analytic_poles(s.model, tendon_cli::joint_space_gain(kp));
+    const Eigen::VectorXd poles =
+        tendon::experiments::analytic_poles(s.model, tendon::experiments::joint_space_gain(kp));
     // Each pole is kp_j K_j / (G(0)^-1 + k_d): a few roundings off `pole`.
     for (Eigen::Index j = 0; j < poles.size(); ++j) EXPECT_NEAR(poles(j), pole, 1e-12 * pole) << "joint " << j;
     // And (35) stays decoupled: A is diagonal whatever the gains.
-    const Eigen::MatrixXd A = tendon_cli::system_matrix(s.model, tendon_cli::joint_space_gain(kp));
+    const Eigen::MatrixXd A = tendon::experiments::system_matrix(s.model, tendon::experiments::joint_space_gain(kp));
     EXPECT_EQ((A - Eigen::MatrixXd(A.diagonal().asDiagonal())).cwiseAbs().maxCoeff(), 0.0);
   }
 }
 
 TEST(JointSpaceGains, TheEveryJointPoleRuleGivesTheControllerThoseGains) {
-  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::every_joint_pole, 4.0, true);
-  const Eigen::VectorXd want = tendon_cli::joint_poles_at(s.model, 4.0);
+  const auto s =
+      tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::every_joint_pole, 4.0, true);
+  const Eigen::VectorXd want = tendon::experiments::joint_poles_at(s.model, 4.0);
   for (int j = 0; j < 3; ++j) EXPECT_EQ(s.joint_config.gains.kp(j), want(j)) << "joint " << j;
   // The tendon-space law keeps its scalar k_p, chosen as by the fastest-pole rule.
-  const auto f = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  const auto f = tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::fastest_pole, 4.0, true);
   EXPECT_EQ(s.tendon_config.gains.kp, f.tendon_config.gains.kp);
   EXPECT_DOUBLE_EQ(s.choice.fastest_pole, 4.0);
 }
@@ -149,7 +153,7 @@ TEST(JointSpaceStep, WithPerJointGainsEachJointFollowsItsOwnPole) {
   // Under the fastest-pole rule proximal and medial (K = 0.2 N*m/rad) are
   // slower than the 4 rad/s of the stiffer yaw joint; with one k_p per
   // joint both step at 4 rad/s.
-  const auto r = run(Law::joint_space, tendon_cli::GainRule::every_joint_pole);
+  const auto r = run(Law::joint_space, tendon::experiments::GainRule::every_joint_pole);
   const Analytic an(r.report);
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(an.A(j, j), 4.0, 1e-9) << "joint " << j;
   // The faster loop leaves more to the motor and finger dynamics and the
@@ -160,7 +164,7 @@ TEST(JointSpaceStep, WithPerJointGainsEachJointFollowsItsOwnPole) {
   for (int j = 1; j < 3; ++j) {
     EXPECT_LT(max_deviation(r, j), 9.0 * kDeg) << "joint " << j;
     expect_time_constant(r, j, 4.0);
-    const tendon_cli::JointStepReport& m = a[static_cast<std::size_t>(j)];
+    const tendon::experiments::JointStepReport& m = a[static_cast<std::size_t>(j)];
     EXPECT_NEAR(m.settling_time, m.analytic_settling_time, 0.15 * m.analytic_settling_time) << "joint " << j;
   }
   // Faster than under the fastest-pole rule, where their poles are at 2.67 rad/s.
@@ -178,7 +182,7 @@ TEST(JointSpaceStep, NoJointMovesTheWrongWay) {
 // The tension floor (tendon::FloorSettings) makes f_min a promise: the true
 // tensions stay within [f_min, f_max] through the step under either law.
 TEST(StepTensions, StayWithinTheLimitsUnderEitherLaw) {
-  for (const tendon_cli::StepRun* r : {&joint_run(), &tendon_run()}) {
+  for (const tendon::experiments::StepRun* r : {&joint_run(), &tendon_run()}) {
     const char* law = r == &joint_run() ? "joint space" : "tendon space";
     for (const auto& row : r->rows) {
       ASSERT_GE(row.f.minCoeff(), r->settings.f_min) << law << ", t = " << row.t;
@@ -194,12 +198,12 @@ TEST(StepTensions, StayWithinTheLimitsUnderEitherLaw) {
 // tendon space and more than a bit in joint space, with the same motion.
 TEST(StepTensions, WithoutTheFloorDipBelowFminWithTheSameMotion) {
   for (Law law : {Law::joint_space, Law::tendon_space}) {
-    tendon_cli::StepSettings s;
+    tendon::experiments::StepSettings s;
     s.law = law;
     s.ideal_sensors = true;
     s.floor = false;
-    const tendon_cli::StepRun r = tendon_cli::run_step(s);
-    const tendon_cli::StepRun& with = law == Law::joint_space ? joint_run() : tendon_run();
+    const tendon::experiments::StepRun r = tendon::experiments::run_step(s);
+    const tendon::experiments::StepRun& with = law == Law::joint_space ? joint_run() : tendon_run();
     double lowest = 1e300, motion = 0.0;
     for (std::size_t k = 0; k < r.rows.size(); ++k) {
       lowest = std::min(lowest, r.rows[k].f.minCoeff());
@@ -220,12 +224,12 @@ TEST(StepTensions, WithoutTheFloorDipBelowFminWithTheSameMotion) {
 // sensors, tick by tick, under either law.
 TEST(FastPlant, MatchesTheReferenceOnTheR2StepOutAndBack) {
   for (Law law : {Law::joint_space, Law::tendon_space}) {
-    tendon_cli::StepSettings s;
+    tendon::experiments::StepSettings s;
     s.law = law;
     s.ideal_sensors = true;
-    s.plant.kind = tendon_cli::PlantKind::reference;
-    const tendon_cli::StepRun ref = tendon_cli::run_step(s);
-    const tendon_cli::StepRun& fast = law == Law::joint_space ? joint_run() : tendon_run();
+    s.plant.kind = tendon::experiments::PlantKind::reference;
+    const tendon::experiments::StepRun ref = tendon::experiments::run_step(s);
+    const tendon::experiments::StepRun& fast = law == Law::joint_space ? joint_run() : tendon_run();
     ASSERT_EQ(fast.report.plant, "native");
     ASSERT_EQ(ref.report.plant, "reference");
     ASSERT_EQ(ref.rows.size(), fast.rows.size());
@@ -249,7 +253,7 @@ TEST(FastPlant, MatchesTheReferenceOnTheR2StepOutAndBack) {
 // capstan's band f_d (e^(+-mu theta) - 1) plus the loop's own error; without
 // friction the error does not grow.
 TEST(TorqueRamp, WithSheathFrictionTheTensionErrorGrowsWithTension) {
-  auto error_at = [](const tendon_cli::RampRun& run, double lo, double hi) {
+  auto error_at = [](const tendon::experiments::RampRun& run, double lo, double hi) {
     double sum = 0.0;
     int n = 0;
     for (const auto& r : run.rows)
@@ -260,12 +264,12 @@ TEST(TorqueRamp, WithSheathFrictionTheTensionErrorGrowsWithTension) {
         }
     return n > 0 ? sum / n : -1.0;
   };
-  tendon_cli::RampSettings st;
+  tendon::experiments::RampSettings st;
   st.ideal_sensors = true;
   st.friction = 0.3;
-  const tendon_cli::RampRun with = tendon_cli::run_torque_ramp(st);
+  const tendon::experiments::RampRun with = tendon::experiments::run_torque_ramp(st);
   st.friction = 0.0;
-  const tendon_cli::RampRun without = tendon_cli::run_torque_ramp(st);
+  const tendon::experiments::RampRun without = tendon::experiments::run_torque_ramp(st);
   const double low = error_at(with, 5.0, 10.0), high = error_at(with, 30.0, 36.0);
   ASSERT_GT(low, 0.0);
   ASSERT_GT(high, 0.0);
@@ -302,9 +306,9 @@ TEST(StepComparison, JointSpaceSettlesFasterUnderTheSameGainRule) {
 }
 
 TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
-  tendon_cli::RampSettings s;
+  tendon::experiments::RampSettings s;
   s.ideal_sensors = true;
-  const auto r = tendon_cli::run_torque_ramp(s);
+  const auto r = tendon::experiments::run_torque_ramp(s);
   const auto& rep = r.report;
   // The built-in finger's torque_ramp is section 8.3's.
   EXPECT_EQ(rep.joint, 1);

@@ -19,15 +19,15 @@
 #include <tendon/sim/plant.hpp>
 #include <tendon/tendon.hpp>
 
-#include "experiments.hpp"
-#include "faults.hpp"
-#include "finger_file.hpp"
+#include <tendon/experiments/experiments.hpp>
+#include <tendon/experiments/faults.hpp>
+#include <tendon/experiments/finger_file.hpp>
 
 namespace {
 
-using tendon_cli::FaultResult;
-using tendon_cli::FaultRun;
-using tendon_cli::FaultSettings;
+using tendon::experiments::FaultResult;
+using tendon::experiments::FaultRun;
+using tendon::experiments::FaultSettings;
 
 // The one scenario in which a tendon may go slack (docs/faults.md): the
 // heavy impact, because the oracle below shows no command can prevent it.
@@ -38,7 +38,7 @@ class FaultScenario : public ::testing::TestWithParam<std::string> {};
 TEST_P(FaultScenario, KeepsItsPromises) {
   FaultSettings st;
   st.baseline = false;  // no deviation is checked here
-  const FaultRun run = tendon_cli::run_fault_scenario(GetParam(), st);
+  const FaultRun run = tendon::experiments::run_fault_scenario(GetParam(), st);
   const FaultResult& r = run.result;
   ASSERT_EQ(run.rows.size(), static_cast<std::size_t>(st.duration * 1000.0 + 0.5));
 
@@ -76,7 +76,7 @@ TEST_P(FaultScenario, KeepsItsPromises) {
   EXPECT_LE(r.tension_max, st.f_max) << r.name;
 }
 
-INSTANTIATE_TEST_SUITE_P(All, FaultScenario, ::testing::ValuesIn(tendon_cli::fault_scenario_names()),
+INSTANTIATE_TEST_SUITE_P(All, FaultScenario, ::testing::ValuesIn(tendon::experiments::fault_scenario_names()),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 
 TEST(FaultDetection, MissingReadingsRaiseAFaultForTheWholeWindow) {
@@ -84,17 +84,17 @@ TEST(FaultDetection, MissingReadingsRaiseAFaultForTheWholeWindow) {
   st.baseline = false;
   const auto window = static_cast<std::int64_t>((st.fault_end - st.fault_start) * 1000.0 + 0.5);
   for (const FaultRun& r :
-       tendon_cli::run_fault_runs({"tension_dropout", "tension_dropout_two", "angle_dropout"}, st, false))
+       tendon::experiments::run_fault_runs({"tension_dropout", "tension_dropout_two", "angle_dropout"}, st, false))
     EXPECT_EQ(r.result.fault_ticks, window) << r.result.name;
   // Plausible but wrong readings cannot be told from true ones.
   for (const FaultRun& r :
-       tendon_cli::run_fault_runs({"baseline", "tension_noise", "tension_bias", "tension_stuck"}, st, false))
+       tendon::experiments::run_fault_runs({"baseline", "tension_noise", "tension_bias", "tension_stuck"}, st, false))
     EXPECT_EQ(r.result.fault_ticks, 0) << r.result.name;
 }
 
 TEST(FaultDetection, OneLostLoadCellChangesTheMotionButKeepsEveryTendonTaut) {
   const FaultSettings st;
-  const auto runs = tendon_cli::run_fault_runs({"baseline", "tension_dropout", "tension_stuck"}, st, false);
+  const auto runs = tendon::experiments::run_fault_runs({"baseline", "tension_dropout", "tension_stuck"}, st, false);
   const FaultResult& base = runs[0].result;
   for (std::size_t k = 1; k < runs.size(); ++k) {
     const FaultResult& r = runs[k].result;
@@ -114,9 +114,9 @@ TEST(FaultDetection, OneLostLoadCellChangesTheMotionButKeepsEveryTendonTaut) {
 // tension of that tendon over the impact and the 100 ms after it.
 double oracle_min_tension(double impact_torque, int tendon, int delay_ticks) {
   const FaultSettings st;
-  tendon_cli::Setup setup = tendon_cli::make_setup(st.f_min, st.f_max, st.rule, st.rule_value, false);
+  tendon::experiments::Setup setup = tendon::experiments::make_setup(st.f_min, st.f_max, st.rule, st.rule_value, false);
   tendon::sim::Plant<3> plant(setup.plant);
-  tendon_cli::preload(plant, setup);
+  tendon::experiments::preload(plant, setup);
   auto controller = *tendon::JointSpaceController<3>::create(setup.tda, setup.joint_config);
   tendon::JointSpaceController<3>::Input in;
   tendon::JointSpaceController<3>::Output out;
@@ -162,7 +162,7 @@ int slackest_tendon(const FaultRun& run) {
 TEST(ImpactSlack, TheHeavyImpactIsBeyondAnyCommand) {
   FaultSettings st;
   st.baseline = false;
-  const FaultRun run = tendon_cli::run_fault_scenario("impact", st);
+  const FaultRun run = tendon::experiments::run_fault_scenario("impact", st);
   ASSERT_GT(run.result.slack_ms, 0) << "the exception is no longer needed; update docs/faults.md";
   const int tendon = slackest_tendon(run);
   const double oracle = oracle_min_tension(0.5, tendon, 0);
@@ -177,16 +177,16 @@ TEST(ImpactSlack, TheHeavyImpactIsBeyondAnyCommand) {
 TEST(ImpactSlack, TheSlackGuardOrTheFloorRidesOutTheLightImpact) {
   FaultSettings st;
   st.baseline = false;
-  EXPECT_EQ(tendon_cli::run_fault_scenario("impact_light", st).result.slack_ms, 0);
+  EXPECT_EQ(tendon::experiments::run_fault_scenario("impact_light", st).result.slack_ms, 0);
   FaultSettings guard_only = st;
   guard_only.floor = false;
-  EXPECT_EQ(tendon_cli::run_fault_scenario("impact_light", guard_only).result.slack_ms, 0);
+  EXPECT_EQ(tendon::experiments::run_fault_scenario("impact_light", guard_only).result.slack_ms, 0);
   FaultSettings floor_only = st;
   floor_only.slack_guard = 0;
-  EXPECT_EQ(tendon_cli::run_fault_scenario("impact_light", floor_only).result.slack_ms, 0);
+  EXPECT_EQ(tendon::experiments::run_fault_scenario("impact_light", floor_only).result.slack_ms, 0);
   FaultSettings plain = guard_only;
   plain.slack_guard = 0;
-  const FaultRun run = tendon_cli::run_fault_scenario("impact_light", plain);
+  const FaultRun run = tendon::experiments::run_fault_scenario("impact_light", plain);
   EXPECT_GT(run.result.slack_ms, 0) << "the law alone now rides it out; docs/faults.md says otherwise";
   EXPECT_GT(oracle_min_tension(0.05, slackest_tendon(run), 1), st.f_min / 2);
 }
@@ -197,17 +197,17 @@ TEST(ImpactSlack, TheSlackGuardOrTheFloorRidesOutTheLightImpact) {
 // millisecond (the reports count 1 kHz samples).
 TEST(FastPlant, GivesTheReferencesSlackIntervals) {
   for (const char* finger : {"", "two-joint"}) {
-    FaultSettings st = *finger ? tendon_cli::fault_settings(tendon_cli::load_finger(
+    FaultSettings st = *finger ? tendon::experiments::fault_settings(tendon::experiments::load_finger(
                                      std::string(TENDON_SOURCE_DIR "/fingers/examples/") + finger + ".json"))
                                : FaultSettings{};
     st.baseline = false;
     st.floor = false;
     st.slack_guard = 0;
     FaultSettings ref = st;
-    ref.plant.kind = tendon_cli::PlantKind::reference;
+    ref.plant.kind = tendon::experiments::PlantKind::reference;
     const std::vector<std::string> names = {"impact", "impact_light", "hard_surface"};
-    const auto a = tendon_cli::run_fault_runs(names, st, false);
-    const auto b = tendon_cli::run_fault_runs(names, ref, false);
+    const auto a = tendon::experiments::run_fault_runs(names, st, false);
+    const auto b = tendon::experiments::run_fault_runs(names, ref, false);
     ASSERT_EQ(a.size(), b.size());
     double total = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -237,14 +237,15 @@ struct Recording {
 };
 
 struct LoopRig {
-  tendon_cli::Setup setup = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  tendon::experiments::Setup setup =
+      tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::fastest_pole, 4.0, true);
   tendon::sim::Plant<3> plant{setup.plant};
   Recording ctl{*Recording::Inner::create(setup.tda, setup.joint_config), {}};
   Recording::Input in;
   Recording::Output out;
   Recording::Reference ref;
   LoopRig() {
-    tendon_cli::preload(plant, setup);
+    tendon::experiments::preload(plant, setup);
     ref.q_d << 0.0, 0.785, 1.571;
   }
 };
@@ -333,7 +334,7 @@ TEST(LateTicks, TheWatchdogHoldsTheActuatorsThroughAStallAndLetsGoOnTheNextComma
 TEST(LateTicks, StallsRunOnTheLastCommandUntilTheWatchdogHolds) {
   FaultSettings st;
   st.baseline = false;
-  const auto runs = tendon_cli::run_fault_runs({"jitter", "stall_20ms", "stall_100ms"}, st, false);
+  const auto runs = tendon::experiments::run_fault_runs({"jitter", "stall_20ms", "stall_100ms"}, st, false);
   EXPECT_GT(runs[0].result.max_interval_ms, 2.0) << "the built-in histogram reaches 13.6 ms";
   EXPECT_EQ(runs[0].result.watchdog_trips, 0);
   EXPECT_NEAR(runs[1].result.max_interval_ms, 21.0, 1e-9);
@@ -342,13 +343,13 @@ TEST(LateTicks, StallsRunOnTheLastCommandUntilTheWatchdogHolds) {
   EXPECT_EQ(runs[2].result.watchdog_trips, 1);
 
   st.stall_at = 0.05;
-  const FaultRun held = tendon_cli::run_fault_scenario("stall_1000ms", st);
+  const FaultRun held = tendon::experiments::run_fault_scenario("stall_1000ms", st);
   EXPECT_EQ(held.result.watchdog_trips, 1);
   EXPECT_EQ(held.result.slack_ms, 0);
   EXPECT_LE(held.result.tension_max, st.f_max);
   EXPECT_GE(held.result.tension_min, st.f_min);
   st.watchdog = 0;
-  const FaultRun ran_on = tendon_cli::run_fault_scenario("stall_1000ms", st);
+  const FaultRun ran_on = tendon::experiments::run_fault_scenario("stall_1000ms", st);
   EXPECT_EQ(ran_on.result.watchdog_trips, 0);
   EXPECT_GT(ran_on.result.slack_ms, 100);
   EXPECT_GT(ran_on.result.tension_max, st.f_max);
@@ -360,9 +361,9 @@ TEST(LateTicks, StallsRunOnTheLastCommandUntilTheWatchdogHolds) {
 TEST(FaultHold, TheActuatorLockKeepsTwoLostLoadCellsTaut) {
   FaultSettings st;
   st.baseline = false;
-  EXPECT_EQ(tendon_cli::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 0);
+  EXPECT_EQ(tendon::experiments::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 0);
   st.lock_pole = 0;
-  EXPECT_GT(tendon_cli::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 100);
+  EXPECT_GT(tendon::experiments::run_fault_scenario("tension_dropout_two", st).result.slack_ms, 100);
 }
 
 // The same scenarios on fingers of our own design, from their files (the
@@ -377,14 +378,14 @@ TEST(FaultHold, TheActuatorLockKeepsTwoLostLoadCellsTaut) {
 // the two-joint finger's light impact.
 class FaultsOnAFile : public ::testing::TestWithParam<std::string> {};
 
-tendon_cli::FingerSpec example_finger(const std::string& name) {
-  return tendon_cli::load_finger(TENDON_SOURCE_DIR "/fingers/examples/" + name + ".json");
+tendon::experiments::FingerSpec example_finger(const std::string& name) {
+  return tendon::experiments::load_finger(TENDON_SOURCE_DIR "/fingers/examples/" + name + ".json");
 }
 
 TEST_P(FaultsOnAFile, KeepsTheFingerIndependentPromises) {
-  const FaultSettings st = tendon_cli::fault_settings(example_finger(GetParam()));
-  const auto names = tendon_cli::fault_scenario_names();
-  const std::vector<FaultRun> runs = tendon_cli::run_fault_runs(names, st, true);
+  const FaultSettings st = tendon::experiments::fault_settings(example_finger(GetParam()));
+  const auto names = tendon::experiments::fault_scenario_names();
+  const std::vector<FaultRun> runs = tendon::experiments::run_fault_runs(names, st, true);
   ASSERT_EQ(runs.size(), names.size());
   const auto window = static_cast<std::int64_t>((st.fault_end - st.fault_start) * 1000.0 + 0.5);
   const double tol = 1e-9 * st.f_max;

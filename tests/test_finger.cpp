@@ -11,12 +11,12 @@
 #include <gtest/gtest.h>
 #include <tendon/sim/plant_config.hpp>
 
-#include "experiments.hpp"
-#include "finger_file.hpp"
+#include <tendon/experiments/experiments.hpp>
+#include <tendon/experiments/finger_file.hpp>
 
 namespace {
 
-using tendon_cli::FingerSpec;
+using tendon::experiments::FingerSpec;
 
 void expect_rel(double got, double want, double tol, const std::string& what) {
   EXPECT_LE(std::abs(got - want), tol * std::abs(want)) << what << ": " << got << " against " << want;
@@ -76,12 +76,12 @@ void expect_same_plant(const tendon::sim::PlantConfig<3>& got, const tendon::sim
 }
 
 TEST(FingerFile, BuiltInIsTheSimulatedR2Finger) {
-  const FingerSpec& f = tendon_cli::builtin_finger();
+  const FingerSpec& f = tendon::experiments::builtin_finger();
   ASSERT_EQ(f.n(), 3);
   EXPECT_EQ(f.name, "r2-index");
   EXPECT_TRUE(f.defaulted.empty());
   EXPECT_TRUE(f.warnings.empty()) << f.warnings.front();
-  expect_same_plant(tendon_cli::plant_config<3>(f, false), tendon::sim::r2_index_plant_config());
+  expect_same_plant(tendon::experiments::plant_config<3>(f, false), tendon::sim::r2_index_plant_config());
   // The paper's limits (section 5.2), step (sections 8.1-8.2) and Table 1's stiffness.
   EXPECT_EQ(f.f_min, 8.9);
   EXPECT_EQ(f.f_max, 178.0);
@@ -95,11 +95,11 @@ TEST(FingerFile, ShippedFileIsTheBuiltInOne) {
   ASSERT_TRUE(in);
   std::stringstream ss;
   ss << in.rdbuf();
-  const FingerSpec f = tendon_cli::parse_finger(ss.str(), "r2-index.json", nullptr);
+  const FingerSpec f = tendon::experiments::parse_finger(ss.str(), "r2-index.json", nullptr);
   // Every key is given but gains, which the built-in finger has not either.
   EXPECT_EQ(f.defaulted, std::vector<std::string>{"gains"});
-  expect_same_plant(tendon_cli::plant_config<3>(f, false),
-                    tendon_cli::plant_config<3>(tendon_cli::builtin_finger(), false));
+  expect_same_plant(tendon::experiments::plant_config<3>(f, false),
+                    tendon::experiments::plant_config<3>(tendon::experiments::builtin_finger(), false));
 }
 
 TEST(FingerFile, MissingKeysTakeR2sProximalJointAndFirstTendon) {
@@ -109,8 +109,8 @@ TEST(FingerFile, MissingKeysTakeR2sProximalJointAndFirstTendon) {
     "actuators": {"rated_voltage": 12},
     "finger": {"inertia": [2e-4, 1e-4]}
   })";
-  const FingerSpec f = tendon_cli::parse_finger(text, "two.json", nullptr);
-  const FingerSpec& r2 = tendon_cli::builtin_finger();
+  const FingerSpec f = tendon::experiments::parse_finger(text, "two.json", nullptr);
+  const FingerSpec& r2 = tendon::experiments::builtin_finger();
   ASSERT_EQ(f.n(), 2);
   EXPECT_EQ(f.name, "two");
   ASSERT_EQ(f.actuators.size(), 3u);
@@ -144,17 +144,17 @@ TEST(FingerFile, MissingKeysTakeR2sProximalJointAndFirstTendon) {
 TEST(FingerFile, ErrorsNameTheFileAndTheKeyPath) {
   const std::string base = R"("R": [[0.008, -0.008, 0.0], [0.0, 0.006, -0.006]], "f_min": 5, "f_max": 100)";
   try {
-    tendon_cli::parse_finger("{" + base + R"(, "stiffness": [0.2, 0.12], "actuators": [{}, {}, {"inductance": "x"}]})",
-                             "f.json", nullptr);
+    tendon::experiments::parse_finger(
+        "{" + base + R"(, "stiffness": [0.2, 0.12], "actuators": [{}, {}, {"inductance": "x"}]})", "f.json", nullptr);
     FAIL() << "accepted a string inductance";
-  } catch (const tendon_cli::UsageError& e) {
+  } catch (const tendon::experiments::Error& e) {
     EXPECT_STREQ(e.what(), "f.json: actuators[2].inductance: expected a number, got a string");
   }
 }
 
 TEST(FingerFile, TemplatesParseWithoutDefaultsOrWarnings) {
-  for (int n = 1; n <= tendon_cli::kMaxJoints; ++n) {
-    const FingerSpec f = tendon_cli::parse_finger(tendon_cli::finger_template(n), "t.json", nullptr);
+  for (int n = 1; n <= tendon::experiments::kMaxJoints; ++n) {
+    const FingerSpec f = tendon::experiments::parse_finger(tendon::experiments::finger_template(n), "t.json", nullptr);
     EXPECT_EQ(f.n(), n);
     EXPECT_TRUE(f.warnings.empty()) << n << ": " << f.warnings.front();
     EXPECT_TRUE(f.gains.given);
@@ -167,7 +167,7 @@ FingerSpec example(const std::string& name) {
   EXPECT_TRUE(in) << path;
   std::stringstream ss;
   ss << in.rdbuf();
-  return tendon_cli::parse_finger(ss.str(), path, nullptr);
+  return tendon::experiments::parse_finger(ss.str(), path, nullptr);
 }
 
 // The joint-space step on fingers of our own design (not R2) follows (35)
@@ -176,11 +176,11 @@ FingerSpec example(const std::string& name) {
 // program's design.
 TEST(FingerClosedLoop, JointSpaceStepFollowsTheFilesPoles) {
   for (const char* name : {"two-joint", "thumb"}) {
-    tendon_cli::StepSettings s;
+    tendon::experiments::StepSettings s;
     s.finger = example(name);
-    s.law = tendon_cli::Law::joint_space;
+    s.law = tendon::experiments::Law::joint_space;
     s.ideal_sensors = true;
-    const tendon_cli::StepRun r = tendon_cli::run_step(s);
+    const tendon::experiments::StepRun r = tendon::experiments::run_step(s);
     const int n = s.finger.n();
     const double half = r.settings.duration / 2.0;
     for (int j = 0; j < n; ++j) {
@@ -188,7 +188,7 @@ TEST(FingerClosedLoop, JointSpaceStepFollowsTheFilesPoles) {
       const double p = s.finger.gains.joint_poles(j);
       double sum = 0.0;
       int count = 0;
-      for (const tendon_cli::StepRow& row : r.rows) {
+      for (const tendon::experiments::StepRow& row : r.rows) {
         if (row.t >= half) break;
         const double e = row.q(j) - target * (1.0 - std::exp(-p * row.t));
         sum += e * e;
@@ -198,7 +198,7 @@ TEST(FingerClosedLoop, JointSpaceStepFollowsTheFilesPoles) {
       EXPECT_LT(rms, 0.05) << name << " joint " << j << ": rms error " << rms << " of the step";
       RecordProperty(std::string(name) + "_rms_" + std::to_string(j), std::to_string(rms));
     }
-    for (const tendon_cli::StepRow& row : r.rows) {
+    for (const tendon::experiments::StepRow& row : r.rows) {
       ASSERT_LE(row.f.maxCoeff(), r.settings.f_max) << name << " t = " << row.t;
       ASSERT_GE(row.f.minCoeff(), r.settings.f_min) << name << " t = " << row.t;  // the tension floor
     }
@@ -210,15 +210,15 @@ TEST(FingerClosedLoop, JointSpaceStepFollowsTheFilesPoles) {
 // the floor they dip below f_min.
 TEST(FingerClosedLoop, TendonSpaceStepKeepsTheFloor) {
   for (const char* name : {"two-joint", "thumb"}) {
-    tendon_cli::StepSettings s;
+    tendon::experiments::StepSettings s;
     s.finger = example(name);
-    s.law = tendon_cli::Law::tendon_space;
+    s.law = tendon::experiments::Law::tendon_space;
     s.ideal_sensors = true;
     for (bool floor : {true, false}) {
       s.floor = floor;
-      const tendon_cli::StepRun r = tendon_cli::run_step(s);
+      const tendon::experiments::StepRun r = tendon::experiments::run_step(s);
       double lowest = 1e300;
-      for (const tendon_cli::StepRow& row : r.rows) {
+      for (const tendon::experiments::StepRow& row : r.rows) {
         ASSERT_LE(row.f.maxCoeff(), r.settings.f_max) << name << " t = " << row.t;
         lowest = std::min(lowest, row.f.minCoeff());
       }
@@ -237,11 +237,11 @@ TEST(FingerClosedLoop, TendonSpaceStepKeepsTheFloor) {
 // carry no torque to speak of, and the tensions stay within the limits.
 TEST(FingerClosedLoop, TorqueRampScalesOnTheFilesFingers) {
   for (const char* name : {"two-joint", "thumb"}) {
-    tendon_cli::RampSettings s;
+    tendon::experiments::RampSettings s;
     s.finger = example(name);
     s.ideal_sensors = true;
-    const tendon_cli::RampRun r = tendon_cli::run_torque_ramp(s);
-    const tendon_cli::RampReport& rep = r.report;
+    const tendon::experiments::RampRun r = tendon::experiments::run_torque_ramp(s);
+    const tendon::experiments::RampReport& rep = r.report;
     // Neither file has a torque_ramp: the joint with the largest surface
     // normal is ramped (two-joint: proximal, thumb: cmc-flexion).
     EXPECT_EQ(rep.joint, std::string(name) == "thumb" ? 1 : 0) << name;
@@ -254,7 +254,7 @@ TEST(FingerClosedLoop, TorqueRampScalesOnTheFilesFingers) {
     EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_planned, 0.04 * rep.peak) << name;
     EXPECT_GT(rep.saturation_reference_torque, 0.95 * rep.saturation_reference_torque_predicted) << name;
     double unramped = 0.0;  // the largest torque of a joint not ramped after the first second
-    for (const tendon_cli::RampRow& row : r.rows) {
+    for (const tendon::experiments::RampRow& row : r.rows) {
       // Ideal sensors: the readings are the true tensions (the tension floor).
       ASSERT_GE(row.f.minCoeff(), rep.f_min) << name << " t = " << row.t;
       ASSERT_LE(row.f.maxCoeff(), rep.f_max + 1.0) << name << " t = " << row.t;

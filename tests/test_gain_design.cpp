@@ -25,8 +25,8 @@
 #include <tendon/sim/plant.hpp>
 
 #include "alloc_probe.hpp"
-#include "analysis.hpp"
-#include "experiments.hpp"
+#include <tendon/experiments/analysis.hpp>
+#include <tendon/experiments/experiments.hpp>
 #include "random.hpp"
 #include "random_maps.hpp"
 #include "gain_reference.hpp"
@@ -122,10 +122,12 @@ TEST(GainDesignR2, EveryJointAtFourRadPerSecondGivesThePolesOfTheAnalysis) {
 TEST(GainDesignR2, PolesAgreeWithTheExperimentsAnalysis) {
   // src/analysis.cpp is a separate implementation of (27) and (35).
   const auto d = design_r2(tendon::every_joint_at<3>(4.0));
-  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::every_joint_pole, 4.0, true);
+  const auto s =
+      tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::every_joint_pole, 4.0, true);
   const Eigen::VectorXd pj =
-      tendon_cli::analytic_poles(s.model, tendon_cli::joint_space_gain(Eigen::VectorXd(d.joint.kp)));
-  const Eigen::VectorXd pt = tendon_cli::analytic_poles(s.model, tendon_cli::tendon_space_gain(d.tendon.kp));
+      tendon::experiments::analytic_poles(s.model, tendon::experiments::joint_space_gain(Eigen::VectorXd(d.joint.kp)));
+  const Eigen::VectorXd pt =
+      tendon::experiments::analytic_poles(s.model, tendon::experiments::tendon_space_gain(d.tendon.kp));
   EXPECT_LT(max_rel(d.joint_space_poles, pj), 1e-12);
   EXPECT_LT(max_rel(d.tendon_space_poles, pt), 1e-12);
   // And its every-joint-pole rule picks the same gains for both laws.
@@ -152,7 +154,7 @@ TEST(GainDesignR2, OneGainOnEveryJointPassesEveryCheck) {
   GainTargets<3, double> t;
   t.joint_poles = 4.0 * r2_stiffness<double>() / 0.3;
   const auto d = design_r2(t);
-  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::fastest_pole, 4.0, true);
+  const auto s = tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::fastest_pole, 4.0, true);
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(d.joint.kp(j), s.joint_config.gains.kp(j), 1e-12 * d.joint.kp(j)) << j;
   // (33) with k_p = 8529.4 on every joint: 19.74, 53.91, 157.39 rad/s.
   EXPECT_LT(max_rel(d.torque_loop_poles, reference_r2(t).torque_poles), 1e-12);
@@ -449,17 +451,18 @@ TEST(GainDesignAllocation, DesignGainsAllocatesNothing) {
 TEST(GainDesignClosedLoop, R2AtFourRadPerSecondFollowsTheFirstOrderResponseOf35) {
   // The designed gains on the simulated R2 finger (ideal sensors), a small
   // step on every joint; each joint against q_d (1 - exp(-p_j t)).
-  const auto s = tendon_cli::make_setup(8.9, 178.0, tendon_cli::GainRule::every_joint_pole, 4.0, true);
+  const auto s =
+      tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::every_joint_pole, 4.0, true);
   GainDesign<3, double> d;
   ASSERT_EQ(
       tendon::design_gains(s.map, r2_actuator<double>(), r2_stiffness<double>(), tendon::every_joint_at<3>(4.0), d),
       GainDesignStatus::ok);
   auto config = s.joint_config;
   config.gains = d.joint;
-  auto controller = tendon_cli::JointController::create(s.tda, config);
+  auto controller = tendon::experiments::JointController::create(s.tda, config);
   ASSERT_TRUE(controller.has_value());
   tendon::sim::Plant<3> plant(s.plant);
-  tendon_cli::preload(plant, s);
+  tendon::experiments::preload(plant, s);
   const Eigen::Vector3d q0 = plant.state().q;
   const Eigen::Vector3d target = Eigen::Vector3d(2.0, 5.0, 5.0) * (M_PI / 180.0);
   tendon::sim::LoopConfig lc;
@@ -468,14 +471,14 @@ TEST(GainDesignClosedLoop, R2AtFourRadPerSecondFollowsTheFirstOrderResponseOf35)
   double worst = 0.0;
   Eigen::Vector3d at_tau = Eigen::Vector3d::Zero();  // q at t = 1 / p_j
   auto reference_of_tick = [&](std::int64_t, double) {
-    tendon_cli::JointController::Reference ref;
+    tendon::experiments::JointController::Reference ref;
     ref.mode = tendon::ControlMode::stiffness;
     ref.q_d = target;
     return ref;
   };
   auto log_tick = [&](std::int64_t k, double t, const tendon::sim::Plant<3>& p,
-                      const tendon_cli::JointController::Input&, const tendon_cli::JointController::Output&,
-                      tendon::ControlStatus status) {
+                      const tendon::experiments::JointController::Input&,
+                      const tendon::experiments::JointController::Output&, tendon::ControlStatus status) {
     EXPECT_EQ(status, tendon::ControlStatus::ok) << "tick " << k;
     const double tt = t + 1.0 / lc.rate_hz;  // the state after the tick's period
     for (int j = 0; j < 3; ++j) {

@@ -16,16 +16,16 @@
 #include <tendon/sim/plant.hpp>
 
 #include "alloc_probe.hpp"
-#include "experiments.hpp"
-#include "finger_file.hpp"
-#include "plants.hpp"
+#include <tendon/experiments/experiments.hpp>
+#include <tendon/experiments/finger_file.hpp>
+#include <tendon/experiments/plants.hpp>
 
 namespace {
 
-using tendon_cli::Law;
-using tendon_cli::PlantKind;
-using tendon_cli::StepRun;
-using tendon_cli::StepSettings;
+using tendon::experiments::Law;
+using tendon::experiments::PlantKind;
+using tendon::experiments::StepRun;
+using tendon::experiments::StepSettings;
 
 constexpr double kDeg = M_PI / 180.0;
 
@@ -49,18 +49,20 @@ Diff diff(const StepRun& a, const StepRun& b) {
   return d;
 }
 
-StepSettings settings(Law law, PlantKind kind, const tendon_cli::FingerSpec& finger = tendon_cli::builtin_finger()) {
+StepSettings settings(Law law, PlantKind kind,
+                      const tendon::experiments::FingerSpec& finger = tendon::experiments::builtin_finger()) {
   StepSettings s;
   s.law = law;
   s.finger = finger;
   s.ideal_sensors = true;
   s.plant.kind = kind;
-  tendon_cli::resolve_step_settings(s, "test");
+  tendon::experiments::resolve_step_settings(s, "test");
   return s;
 }
 
-const tendon_cli::FingerSpec& two_joint() {
-  static const tendon_cli::FingerSpec f = tendon_cli::load_finger(kSource + "/fingers/examples/two-joint.json");
+const tendon::experiments::FingerSpec& two_joint() {
+  static const tendon::experiments::FingerSpec f =
+      tendon::experiments::load_finger(kSource + "/fingers/examples/two-joint.json");
   return f;
 }
 
@@ -133,11 +135,11 @@ TEST(MujocoTendon, OtherModelsAreLeftAlone) {
 
 TEST(MujocoTwin, AgreesWithTheNativePlantOnTheR2Step) {
   for (Law law : {Law::joint_space, Law::tendon_space}) {
-    const StepRun native = tendon_cli::run_step(settings(law, PlantKind::native));
-    const StepRun twin = tendon_cli::run_step(settings(law, PlantKind::mujoco));
+    const StepRun native = tendon::experiments::run_step(settings(law, PlantKind::native));
+    const StepRun twin = tendon::experiments::run_step(settings(law, PlantKind::mujoco));
     EXPECT_EQ(twin.report.plant, "mujoco");
     const Diff d = diff(native, twin);
-    std::printf("[ twin/%s ] %.2e deg, %.2e N\n", tendon_cli::law_name(law), d.q_deg, d.f);
+    std::printf("[ twin/%s ] %.2e deg, %.2e N\n", tendon::experiments::law_name(law), d.q_deg, d.f);
     EXPECT_LE(d.q_deg, 0.01);
     EXPECT_LE(d.f, 0.05);
     // The step moved: a difference this small means something.
@@ -145,15 +147,40 @@ TEST(MujocoTwin, AgreesWithTheNativePlantOnTheR2Step) {
   }
 }
 
+// compare_plants (the compare-plants command): the three plants in order,
+// each difference the one measured here from separate runs of each plant.
+TEST(MujocoPlant, ComparePlantsRunsEachPlantAndMeasuresItsDifference) {
+  StepSettings s = settings(Law::joint_space, PlantKind::native);
+  s.duration = 2.0;
+  std::vector<PlantKind> announced;
+  const tendon::experiments::PlantComparison c =
+      tendon::experiments::compare_plants(s, [&](PlantKind k) { announced.push_back(k); });
+  const std::vector<PlantKind> order = {PlantKind::native, PlantKind::mujoco, PlantKind::mujoco_serial};
+  EXPECT_EQ(announced, order);
+  ASSERT_EQ(c.plants.size(), 3u);
+  const StepRun native = tendon::experiments::run_step(s);
+  for (std::size_t p = 0; p < 3; ++p) {
+    StepSettings own = s;
+    own.plant.kind = order[p];
+    const Diff d = diff(native, tendon::experiments::run_step(own));
+    EXPECT_EQ(c.plants[p].run.report.plant, tendon::experiments::plant_kind_name(order[p]));
+    EXPECT_DOUBLE_EQ(c.plants[p].max_angle_diff_deg, d.q_deg) << p;
+    EXPECT_DOUBLE_EQ(c.plants[p].max_tension_diff_N, d.f) << p;
+  }
+  EXPECT_EQ(c.plants[0].max_angle_diff_deg, 0.0);
+  // The serial chain's inertia couples the joints; the twin's does not.
+  EXPECT_GT(c.plants[2].max_angle_diff_deg, c.plants[1].max_angle_diff_deg);
+}
+
 // MuJoCo's motors have no inductance; with the native plant's 100 times
 // smaller the two agree ten times closer.
 TEST(MujocoTwin, AgreesCloserWithTheInductanceMadeSmall) {
-  for (const tendon_cli::FingerSpec* finger : {&tendon_cli::builtin_finger(), &two_joint()}) {
+  for (const tendon::experiments::FingerSpec* finger : {&tendon::experiments::builtin_finger(), &two_joint()}) {
     StepSettings n = settings(Law::joint_space, PlantKind::native, *finger);
     for (auto& a : n.finger.actuators) a.inductance /= 100.0;
     StepSettings m = n;
     m.plant.kind = PlantKind::mujoco;
-    const Diff d = diff(tendon_cli::run_step(n), tendon_cli::run_step(m));
+    const Diff d = diff(tendon::experiments::run_step(n), tendon::experiments::run_step(m));
     std::printf("[ twin, L/100, %s ] %.2e deg, %.2e N\n", finger->name.c_str(), d.q_deg, d.f);
     EXPECT_LE(d.q_deg, 1e-3);
     EXPECT_LE(d.f, 0.01);
@@ -168,16 +195,16 @@ TEST(MujocoTwin, AgreesCloserWithTheInductanceMadeSmall) {
 // (0.025 deg, 0.18 N); with the native inductance 100 times smaller the
 // two agree as closely as on R2.
 TEST(MujocoTwin, AgreesWithAJointLimitEngaged) {
-  for (const tendon_cli::FingerSpec* finger : {&tendon_cli::builtin_finger(), &two_joint()}) {
+  for (const tendon::experiments::FingerSpec* finger : {&tendon::experiments::builtin_finger(), &two_joint()}) {
     StepSettings n = settings(Law::joint_space, PlantKind::native, *finger);
     const Eigen::Index last = n.target.size() - 1;
     n.target(last) = (finger->q_max_deg(last) + 50.0) * kDeg;
-    if (finger != &tendon_cli::builtin_finger())
+    if (finger != &tendon::experiments::builtin_finger())
       for (auto& a : n.finger.actuators) a.inductance /= 100.0;
     StepSettings m = n;
     m.plant.kind = PlantKind::mujoco;
     m.plant.timestep = 0.25e-3;
-    const StepRun rn = tendon_cli::run_step(n), rm = tendon_cli::run_step(m);
+    const StepRun rn = tendon::experiments::run_step(n), rm = tendon::experiments::run_step(m);
     const double q_max = finger->q_max_deg(last) * kDeg;
     double deepest = 0.0;
     for (const auto& r : rm.rows) deepest = std::max(deepest, r.q(last) - q_max);
@@ -190,7 +217,7 @@ TEST(MujocoTwin, AgreesWithAJointLimitEngaged) {
     // At MuJoCo's default 1 ms the engine takes 0.1 ms steps near the limit
     // on its own (Options::contact_timestep): the same agreement.
     m.plant.timestep = 1e-3;
-    const Diff d1 = diff(rn, tendon_cli::run_step(m));
+    const Diff d1 = diff(rn, tendon::experiments::run_step(m));
     std::printf("[ twin, limit, 1 ms, %s ] %.2e deg, %.2e N\n", finger->name.c_str(), d1.q_deg, d1.f);
     EXPECT_LE(d1.q_deg, 0.01);
     EXPECT_LE(d1.f, 0.1);
@@ -198,8 +225,8 @@ TEST(MujocoTwin, AgreesWithAJointLimitEngaged) {
 }
 
 TEST(MujocoTwin, AgreesOnTheTwoJointFinger) {
-  const StepRun native = tendon_cli::run_step(settings(Law::joint_space, PlantKind::native, two_joint()));
-  const StepRun twin = tendon_cli::run_step(settings(Law::joint_space, PlantKind::mujoco, two_joint()));
+  const StepRun native = tendon::experiments::run_step(settings(Law::joint_space, PlantKind::native, two_joint()));
+  const StepRun twin = tendon::experiments::run_step(settings(Law::joint_space, PlantKind::mujoco, two_joint()));
   const Diff d = diff(native, twin);
   std::printf("[ twin, two-joint ] %.2e deg, %.2e N\n", d.q_deg, d.f);
   EXPECT_LE(d.q_deg, 0.01);
@@ -208,7 +235,7 @@ TEST(MujocoTwin, AgreesOnTheTwoJointFinger) {
 
 TEST(MujocoTwin, RerunsAndCopiesAreBitIdentical) {
   const StepSettings s = settings(Law::joint_space, PlantKind::mujoco_serial);
-  const StepRun a = tendon_cli::run_step(s), b = tendon_cli::run_step(s);
+  const StepRun a = tendon::experiments::run_step(s), b = tendon::experiments::run_step(s);
   ASSERT_EQ(a.rows.size(), b.rows.size());
   for (std::size_t k = 0; k < a.rows.size(); ++k) {
     ASSERT_EQ(a.rows[k].q, b.rows[k].q) << "tick " << k;
@@ -233,9 +260,9 @@ TEST(MujocoTwin, RerunsAndCopiesAreBitIdentical) {
 
 // ---------------------------------------------------------------- closed loop: serial chain
 
-void expect_serial_like_native(const tendon_cli::FingerSpec& finger) {
-  const StepRun native = tendon_cli::run_step(settings(Law::joint_space, PlantKind::native, finger));
-  const StepRun serial = tendon_cli::run_step(settings(Law::joint_space, PlantKind::mujoco_serial, finger));
+void expect_serial_like_native(const tendon::experiments::FingerSpec& finger) {
+  const StepRun native = tendon::experiments::run_step(settings(Law::joint_space, PlantKind::native, finger));
+  const StepRun serial = tendon::experiments::run_step(settings(Law::joint_space, PlantKind::mujoco_serial, finger));
   EXPECT_EQ(serial.report.plant, "mujoco-serial");
   for (std::size_t g = 0; g < 2; ++g)
     for (std::size_t j = 0; j < native.report.segments[g].joints.size(); ++j) {
@@ -255,20 +282,21 @@ void expect_serial_like_native(const tendon_cli::FingerSpec& finger) {
   EXPECT_GT(diff(native, serial).q_deg, 1e-3);
 }
 
-TEST(MujocoSerial, SettlesAsTheNativePlantOnR2) { expect_serial_like_native(tendon_cli::builtin_finger()); }
+TEST(MujocoSerial, SettlesAsTheNativePlantOnR2) { expect_serial_like_native(tendon::experiments::builtin_finger()); }
 TEST(MujocoSerial, SettlesAsTheNativePlantOnTheTwoJointFinger) { expect_serial_like_native(two_joint()); }
 
 // The fault scenarios and the torque ramp run on MuJoCo unchanged.
 TEST(MujocoPlant, TorqueRampRunsOnTheTwin) {
-  tendon_cli::RampSettings n;
+  tendon::experiments::RampSettings n;
   n.ideal_sensors = true;
   n.duration = 4.0;
   n.settle = 0.5;
-  tendon_cli::RampSettings m = n;
+  tendon::experiments::RampSettings m = n;
   m.plant.kind = PlantKind::mujoco;
   // MuJoCo's default step of 1 ms: on the surface the engine steps 0.1 ms
   // (Options::contact_timestep).
-  const tendon_cli::RampRun rn = tendon_cli::run_torque_ramp(n), rm = tendon_cli::run_torque_ramp(m);
+  const tendon::experiments::RampRun rn = tendon::experiments::run_torque_ramp(n),
+                                     rm = tendon::experiments::run_torque_ramp(m);
   EXPECT_EQ(rm.report.plant, "mujoco");
   ASSERT_EQ(rn.rows.size(), rm.rows.size());
   double dtau = 0.0;
@@ -281,8 +309,8 @@ TEST(MujocoPlant, TorqueRampRunsOnTheTwin) {
 
 // ---------------------------------------------------------------- a user's model
 
-tendon_cli::MjcfBinding user_binding() {
-  tendon_cli::MjcfBinding b;
+tendon::experiments::MjcfBinding user_binding() {
+  tendon::experiments::MjcfBinding b;
   b.file = kSource + "/examples/mujoco/two-joint-finger.xml";
   b.joints = {"mcp", "pip"};
   b.motors = {"drive_flex", "drive_mid", "drive_ext"};
@@ -291,7 +319,7 @@ tendon_cli::MjcfBinding user_binding() {
 }
 
 TEST(MujocoUserModel, ItsMapAndActuatorsAreRead) {
-  const tendon_cli::FingerSpec f = tendon_cli::finger_from_mjcf(user_binding(), nullptr);
+  const tendon::experiments::FingerSpec f = tendon::experiments::finger_from_mjcf(user_binding(), nullptr);
   // The map of the hand-written file is fingers/examples/two-joint.json's.
   EXPECT_TRUE(f.R.isApprox(two_joint().R, 1e-12)) << f.R;
   EXPECT_DOUBLE_EQ(f.tendon_stiffness(0), 5.0e4);
@@ -308,12 +336,12 @@ TEST(MujocoUserModel, ItsMapAndActuatorsAreRead) {
 
 TEST(MujocoUserModel, TheControllersRunOnIt) {
   StepSettings s;
-  s.finger = tendon_cli::finger_from_mjcf(user_binding(), &two_joint());
+  s.finger = tendon::experiments::finger_from_mjcf(user_binding(), &two_joint());
   s.plant.kind = PlantKind::mjcf;
   s.plant.mjcf = user_binding();
   s.ideal_sensors = true;
-  tendon_cli::resolve_step_settings(s, "test");
-  const StepRun r = tendon_cli::run_step(s);
+  tendon::experiments::resolve_step_settings(s, "test");
+  const StepRun r = tendon::experiments::run_step(s);
   EXPECT_EQ(r.report.plant, "mjcf:" + user_binding().file);
   // Under gravity, which the law does not compensate, the finger still
   // follows the step within a few degrees and every tendon stays taut.
@@ -326,12 +354,12 @@ TEST(MujocoUserModel, TheControllersRunOnIt) {
 
 // What cannot be bound is refused in one line naming the file and the
 // element.
-std::string refusal(const std::string& xml, tendon_cli::MjcfBinding b) {
+std::string refusal(const std::string& xml, tendon::experiments::MjcfBinding b) {
   b.file = ::testing::TempDir() + "bad_model.xml";
   std::ofstream(b.file) << xml;
   try {
-    (void)tendon_cli::finger_from_mjcf(b, nullptr);
-  } catch (const tendon_cli::UsageError& e) {
+    (void)tendon::experiments::finger_from_mjcf(b, nullptr);
+  } catch (const tendon::experiments::Error& e) {
     const std::string w = e.what();
     EXPECT_EQ(w.find('\n'), std::string::npos) << w;
     EXPECT_EQ(w.rfind(b.file + ": ", 0), 0u) << w;
@@ -355,7 +383,7 @@ std::string replaced(std::string s, const std::string& from, const std::string& 
 }
 
 TEST(MujocoUserModel, WhatCannotBeBoundIsRefused) {
-  tendon_cli::MjcfBinding b = user_binding();
+  tendon::experiments::MjcfBinding b = user_binding();
   b.tendons[1] = "middel";
   EXPECT_NE(refusal(user_xml(), b).find("tendon 'middel': no such element"), std::string::npos);
   EXPECT_NE(refusal(replaced(user_xml(), "<joint joint=\"pip\" coef=\"-0.004\"/>",
@@ -474,7 +502,7 @@ TEST(MujocoPlant, AStepAllocatesNothing) {
 TEST(MujocoSerial, StaysStableWithTheFingerAlongTheYawAxis) {
   StepSettings s = settings(Law::joint_space, PlantKind::mujoco_serial);
   s.target = Eigen::Vector3d(0.0, 90.0, 0.0) * kDeg;
-  const StepRun r = tendon_cli::run_step(s);
+  const StepRun r = tendon::experiments::run_step(s);
   for (const auto& row : r.rows) ASSERT_TRUE(row.q.allFinite() && row.f.allFinite());
   EXPECT_NEAR(r.rows[r.rows.size() / 2 - 1].q(1), 90.0 * kDeg, 0.5 * kDeg);
   EXPECT_LE(r.rows.back().q.cwiseAbs().maxCoeff(), 0.5 * kDeg);

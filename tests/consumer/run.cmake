@@ -1,5 +1,8 @@
 # Configures, builds and runs the outside consumer against this build tree.
-#   MODE        find_package | add_subdirectory
+#   MODE        find_package | add_subdirectory | source_install
+#               (source_install: configure the source tree the way a user
+#               does, plain Release with an install prefix and no preset,
+#               build it, install it, then consume it with find_package)
 #   SOURCE_DIR  the tendon source tree
 #   BINARY_DIR  the tendon build tree (installed from, for find_package)
 #   WORK_DIR    scratch folder of this test
@@ -14,7 +17,21 @@ function(run)
 endfunction()
 
 set(args -S ${SOURCE_DIR}/tests/consumer -B ${WORK_DIR}/build -DTENDON_CONSUME=${MODE})
-if(MODE STREQUAL "find_package")
+if(MODE STREQUAL "source_install")
+  # The standard source install, as a user types it; only the host parts that
+  # take minutes to compile are left out (the release tree builds those). A
+  # plain configure must leave warnings as warnings.
+  run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/tendon -DCMAKE_BUILD_TYPE=Release
+      -DCMAKE_INSTALL_PREFIX=${WORK_DIR}/prefix -DTENDON_BUILD_TESTS=OFF -DTENDON_BUILD_TOOLS=OFF
+      -DTENDON_BUILD_BENCHMARKS=OFF)
+  file(STRINGS ${WORK_DIR}/tendon/CMakeCache.txt werror REGEX "^TENDON_WERROR:BOOL=")
+  if(NOT werror STREQUAL "TENDON_WERROR:BOOL=OFF")
+    message(FATAL_ERROR "a plain configure turned warnings into errors: ${werror}")
+  endif()
+  run(${CMAKE_COMMAND} --build ${WORK_DIR}/tendon)
+  run(${CMAKE_COMMAND} --install ${WORK_DIR}/tendon)
+  list(APPEND args -DTENDON_CONSUME=find_package -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix)
+elseif(MODE STREQUAL "find_package")
   run(${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${WORK_DIR}/prefix)
   list(APPEND args -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix)
 else()

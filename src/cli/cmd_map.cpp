@@ -1,0 +1,101 @@
+// tendon-sim map: prints a tendon map and what follows from it.
+#include <cstdio>
+#include <iostream>
+
+#include <Eigen/SVD>
+
+#include "commands.hpp"
+#include "tendon/experiments/common.hpp"
+#include "tendon/experiments/finger_file.hpp"
+#include "json.hpp"
+#include "tendon/experiments/shapes.hpp"
+
+namespace tendon_cli {
+
+namespace {
+
+double condition_number(const Eigen::MatrixXd& r) {
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(r);
+  const auto& s = svd.singularValues();
+  return s(0) / s(s.size() - 1);
+}
+
+struct MapArgs {
+  MapOptions map;
+  MjcfBinding mjcf;
+  bool json = false;
+  double f_min = -1.0;
+};
+
+int run_map(const MapArgs& args, const MapSource& src) {
+  const MapFacts map = map_facts(src);
+  const int N = map.n;
+  const double min_f_max = args.f_min * map.w_ratio;  // TendonMap::min_f_max
+  if (args.json) {
+    nlohmann::json j;
+    j["source"] = src.name;
+    j["n"] = N;
+    j["m"] = N + 1;
+    j["units"] = {{"R", "m"}, {"pseudo_inverse", "1/m"}};
+    j["R"] = to_json(map.R);
+    j["W"] = to_json(map.W);
+    j["P"] = to_json(map.P);
+    j["P_inverse"] = to_json(map.P_inverse);
+    j["pseudo_inverse"] = to_json(map.pseudo_inverse);
+    j["RRt"] = to_json(map.RRt);
+    j["condition_number"] = condition_number(map.R);
+    j["w_ratio"] = map.w_ratio;
+    if (args.f_min >= 0.0) j["min_f_max"] = {{"f_min", args.f_min}, {"f_max", min_f_max}};
+    j["controllable"] = true;
+    j["status"] = tendon::to_string(tendon::MapStatus::ok);
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "tendon map '" << src.name << "': " << N << " joints, " << N + 1 << " tendons\n\n"
+            << format_matrix("R [m] (rows: joints, columns: tendons)", map.R, 5) << "\n"
+            << format_matrix("W (unit, all-positive null space of R)", map.W, 5) << "\n"
+            << format_matrix("P^-1 = [R^+ W^T]", map.P_inverse, 3) << "\n"
+            << format_matrix("R^+ [1/m]", map.pseudo_inverse, 3) << "\n";
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "existence ratio of (15), max w_i / w_j: %.4f\n", map.w_ratio);
+  std::cout << buf;
+  if (args.f_min >= 0.0) {
+    std::snprintf(buf, sizeof buf, "smallest f_max for f_min = %.3f N: %.3f N\n", args.f_min, min_f_max);
+    std::cout << buf;
+  }
+  std::snprintf(buf, sizeof buf, "condition number of R: %.3f\n", condition_number(map.R));
+  std::cout << buf << "tendon-controllable: yes (status ok)\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_map_command(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<MapArgs>();
+  auto* cmd = app.add_subcommand("map", "Print a tendon map: R, W, P^-1, R^+, the ratio of (15), controllability");
+  add_map_options(*cmd, args->map);
+  cmd->add_flag("--json", args->json, "Print one JSON object instead of text");
+  cmd->add_option("--fmin", args->f_min, "Also print the smallest f_max that (15) allows for this f_min [N]")
+      ->check(CLI::NonNegativeNumber);
+  add_mjcf_options(*cmd, args->mjcf);
+  cmd->callback([args, cmd, &exit_code] {
+    if (!args->mjcf.file.empty() && (cmd->count("--finger") || cmd->count("--map")))
+      throw UsageError("map: --mjcf reads the map from the model; --finger and --map are not taken with it");
+    MapSource src;
+    if (!args->mjcf.file.empty()) {
+      const Eigen::MatrixXd r = map_from_mjcf(args->mjcf);
+      src.name = args->mjcf.file;
+      for (Eigen::Index i = 0; i < r.rows(); ++i) {
+        std::vector<double> row;
+        for (Eigen::Index k = 0; k < r.cols(); ++k) row.push_back(r(i, k));
+        src.rows.push_back(row);
+        src.lines.push_back(0);
+      }
+    } else {
+      src = load_map_option(args->map.finger, args->map.file);
+    }
+    exit_code = run_map(*args, src);
+  });
+}
+
+}  // namespace tendon_cli

@@ -1,0 +1,119 @@
+#include "tendon/experiments/experiments.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include <tendon/sim/loop.hpp>
+#include <tendon/sim/plant.hpp>
+#include <tendon/tendon.hpp>
+
+#include "tendon/experiments/common.hpp"
+#include "tendon/experiments/csv.hpp"
+#include "experiment_joints.hpp"  // generated
+
+namespace tendon::experiments {
+
+Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, bool ideal_sensors) {
+  return make_setup<3>(builtin_finger(), f_min, f_max, rule, rule_value, ideal_sensors);
+}
+
+void resolve_step_settings(StepSettings& st, const std::string& command) {
+  const FingerSpec& f = st.finger;
+  const int n = f.n();
+  if (st.target.size() == 0) st.target = f.step_deg * (M_PI / 180.0);
+  if (st.target.size() != n)
+    throw Error(command + ": " + std::to_string(st.target.size()) + " target angles for " + std::to_string(n) +
+                " joints");
+  if (st.f_min < 0.0) st.f_min = f.f_min;
+  if (st.f_max < 0.0) st.f_max = f.f_max;
+}
+
+StepRun run_step(const StepSettings& settings) {
+  StepSettings st = settings;
+  const FingerSpec& f = st.finger;
+  const int n = f.n();
+  resolve_step_settings(st, "step");
+  return with_joints(n, [&](auto k) -> StepRun {
+    constexpr int kN = decltype(k)::value;
+    if constexpr (kExperimentJoints[kN]) {
+      return run_step_n<kN>(st);
+    } else {
+      throw Error("step: '" + f.name + "' has " + std::to_string(kN) + " joints; this build compiles the step for " +
+                  kExperimentJointList + " joints only (CMake option TENDON_EXPERIMENT_JOINTS)");
+    }
+  });
+}
+
+void write_step_csv(const StepRun& run, const std::string& path) {
+  const int n = static_cast<int>(run.settings.target.size());
+  CsvWriter csv(path, 9);
+  csv.row("t", indexed("q", n), indexed("qref", n), indexed("f", n + 1), indexed("u", n + 1), "alpha");
+  for (const StepRow& r : run.rows) csv.row(r.t, r.q, r.q_ref, r.f, r.u, r.alpha);
+}
+
+RampRun run_torque_ramp(const RampSettings& settings) {
+  RampSettings st = settings;
+  const FingerSpec& f = st.finger;
+  const RampSpec& spec = f.torque_ramp;
+  const int n = f.n();
+  if (st.joint < 0 && !spec.joint.empty())
+    st.joint = static_cast<int>(std::find(f.joints.begin(), f.joints.end(), spec.joint) - f.joints.begin());
+  if (st.joint < 0) {
+    // The joint that presses hardest into the surface per radian.
+    Eigen::Index j = 0;
+    f.surface_normal.cwiseAbs().maxCoeff(&j);
+    st.joint = static_cast<int>(j);
+  }
+  if (st.joint >= n)
+    throw Error("torque-ramp: joint " + std::to_string(st.joint) + " of a finger with " + std::to_string(n) +
+                " joints");
+  if (st.peak < 0.0) st.peak = spec.peak;  // still negative: run_torque_ramp_n derives it
+  if (st.f_min < 0.0) st.f_min = spec.f_min < 0.0 ? f.f_min : spec.f_min;
+  if (st.f_max < 0.0) st.f_max = spec.f_max < 0.0 ? f.f_max : spec.f_max;
+  return with_joints(n, [&](auto k) -> RampRun {
+    constexpr int kN = decltype(k)::value;
+    if constexpr (kExperimentJoints[kN]) {
+      return run_torque_ramp_n<kN>(st);
+    } else {
+      throw Error("torque-ramp: '" + f.name + "' has " + std::to_string(kN) +
+                  " joints; this build compiles the experiments for " + kExperimentJointList +
+                  " joints only (CMake option TENDON_EXPERIMENT_JOINTS)");
+    }
+  });
+}
+
+void write_ramp_csv(const RampRun& run, const std::string& path) {
+  const int n = run.settings.finger.n();
+  CsvWriter csv(path, 9);
+  csv.row("t", indexed("tauref", n), indexed("tau", n), indexed("f", n + 1), "alpha", indexed("fd", n + 1),
+          indexed("ffinger", n + 1));
+  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha, r.f_d, r.f_finger);
+}
+
+PlantComparison compare_plants(const StepSettings& s, const std::function<void(PlantKind)>& on_plant) {
+  if (!have_mujoco()) throw Error(without_mujoco("the plant comparison"));
+  PlantComparison c;
+  for (PlantKind k : {PlantKind::native, PlantKind::mujoco, PlantKind::mujoco_serial}) {
+    if (on_plant) on_plant(k);
+    StepSettings st = s;
+    st.plant.kind = k;
+    PlantComparisonRow row;
+    row.run = run_step(st);
+    if (!c.plants.empty()) {
+      const std::vector<StepRow>& native = c.plants.front().run.rows;
+      const std::vector<StepRow>& rows = row.run.rows;
+      for (std::size_t t = 0; t < std::min(rows.size(), native.size()); ++t) {
+        row.max_angle_diff_deg =
+            std::max(row.max_angle_diff_deg, (rows[t].q - native[t].q).cwiseAbs().maxCoeff() * 180.0 / M_PI);
+        row.max_tension_diff_N = std::max(row.max_tension_diff_N, (rows[t].f - native[t].f).cwiseAbs().maxCoeff());
+      }
+    }
+    c.plants.push_back(std::move(row));
+  }
+  return c;
+}
+
+}  // namespace tendon::experiments

@@ -1,0 +1,438 @@
+#pragma once
+// The per-N part of the experiments (experiments.hpp): the setup of a finger
+// and the step. Included by the generated experiments_<N>.cpp, each of which
+// instantiates them for its one N.
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include <tendon/sim/loop.hpp>
+#include <tendon/sim/plant.hpp>
+#include <tendon/tendon.hpp>
+
+#include "tendon/experiments/common.hpp"
+#include "tendon/experiments/experiments.hpp"
+#include "tendon/experiments/shapes.hpp"
+
+namespace tendon::experiments {
+
+namespace experiments_detail {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// The gains of the finger file: explicit, or designed from its targets.
+inline GainChoice file_gains(const FingerSpec& f, double rate_hz, double& joint_kd, double& tendon_kd) {
+  GainChoice g;
+  const GainSpec& s = f.gains;
+  std::ostringstream os;
+  if (s.explicit_gains) {
+    g.kp_joint = s.joint_kp;
+    g.kp_internal = s.joint_kp_internal;
+    g.kp_tendon = s.tendon_kp;
+    joint_kd = s.joint_kd;
+    tendon_kd = s.tendon_kd;
+    os << "the finger file's explicit gains";
+  } else {
+    const DesignInput in = design_input(f, rate_hz);  // the same design as tune's
+    const DesignResult d = design_gains(in);
+    if (d.status != "ok") throw Error(f.source + ": gains: the design refused the targets (" + d.status + ")");
+    g.kp_joint = d.joint_kp;
+    g.kp_internal = d.joint_kp_internal;
+    g.kp_tendon = d.tendon_kp;
+    joint_kd = d.joint_kd;
+    tendon_kd = d.tendon_kd;
+    os << "designed from the finger file's targets (tendon::design_gains): joint space, every joint's pole of (35) "
+          "at its target; tendon space, the fastest pole of (27) at the fastest target";
+  }
+  g.rule = os.str();
+  return g;
+}
+
+}  // namespace experiments_detail
+
+template <int N>
+SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule rule, double rule_value,
+                     bool ideal_sensors) {
+  using MapN = tendon::TendonMap<N, double>;
+  using TdaN = tendon::TensionDistribution<N, double>;
+  auto cfg = plant_config<N>(f, ideal_sensors);
+  tendon::MapStatus ms = tendon::MapStatus::ok;
+  const auto map = MapN::create(cfg.R, &ms);
+  if (!map) throw Error(describe_map_fault(map_source(f), ms));
+  tendon::LimitsStatus ls = tendon::LimitsStatus::ok;
+  const auto tda = TdaN::create(*map, {f_min, f_max}, {tendon::Algorithm::exact}, &ls);
+  if (!tda) {
+    std::ostringstream os;
+    os << "tension limits [" << f_min << ", " << f_max << "] N refused: " << tendon::to_string(ls);
+    if (ls == tendon::LimitsStatus::breaks_condition_15)
+      os << " (the smallest f_max that (15) allows for f_min = " << f_min << " N is " << map->min_f_max(f_min) << " N)";
+    throw Error(os.str());
+  }
+  const ActuatorFacts a = actuator_facts(f);
+  LoopModel m;
+  m.R = map->R();
+  m.K = f.stiffness;
+  m.tendon_stiffness = a.tendon_stiffness;
+  m.dc_gain = a.dc_gain;
+  // k_d equal to G(0)^-1: the controller doubles the velocity damping the
+  // motor's back EMF already gives (collocated, so it cannot destabilise).
+  m.kd = 1.0 / m.dc_gain;
+  constexpr double kRate = 1000.0;  // [Hz]
+  GainChoice choice;
+  double joint_kd = m.kd, tendon_kd = m.kd;
+  if (f.gains.given) {
+    choice = experiments_detail::file_gains(f, kRate, joint_kd, tendon_kd);
+  } else {
+    choice = choose_gains(m, rule, rule_value);
+  }
+  m.kd = joint_kd;
+  choice.fastest_pole =
+      std::max(analytic_poles(m, choice.joint_gain()).maxCoeff(), analytic_poles(m, choice.tendon_gain()).maxCoeff());
+  choice.tension_pole = m.tendon_stiffness * choice.kp_tendon / (1.0 / m.dc_gain + tendon_kd);
+  tendon::StiffnessSettings<N> stiffness;
+  stiffness.stiffness = f.stiffness;
+  tendon::SafetySettings<> safety;
+  safety.u_max = a.u_max;
+  // The amplifier's current limit as a drive voltage (controller.hpp), from
+  // the first actuator's resistance, back-EMF and transmission.
+  const tendon::sim::MotorParams& motor = f.actuators.front();
+  if (std::isfinite(motor.current_limit)) {
+    safety.drive_limit = motor.current_limit * motor.resistance;
+    safety.back_emf = motor.back_emf_constant / tendon::sim::transmission_ratio(motor);
+  }
+  // Actuator lock for when the tension loop cannot run: its slow pole at
+  // about 100 rad/s, well below the R2 motor's mechanical pole (341 rad/s),
+  // and never above a third of this finger's. It never acts in a fault-free run.
+  const double lock_pole = std::min(100.0, a.mechanical_pole / 3.0);  // [rad/s]
+  safety.lock_gain = (1.0 / m.dc_gain) * lock_pole;
+  typename tendon::JointSpaceController<N, double>::Config jc;
+  jc.gains.kp = choice.kp_joint;
+  jc.gains.kp_internal = choice.kp_internal;
+  jc.gains.kd = joint_kd;
+  jc.stiffness = stiffness;
+  jc.safety = safety;
+  jc.dt = 1.0 / kRate;
+  typename tendon::TendonSpaceController<N, double>::Config tc;
+  tc.gains.kp = choice.kp_tendon;
+  tc.gains.kd = tendon_kd;
+  tc.stiffness = stiffness;
+  tc.safety = safety;
+  tc.dt = 1.0 / kRate;
+  // The tension floor (tendon::FloorSettings, finger.hpp's floor_facts):
+  // callers turn it off on request.
+  const FloorFacts ff = floor_facts(f, f_min, f_max);
+  jc.floor.motor_dc_gain = ff.motor_dc_gain;
+  jc.floor.stall_voltage = ff.stall_voltage;
+  jc.floor.offset = ff.offset;
+  tc.floor = jc.floor;
+  return SetupT<N>{cfg, *map, *tda, m, choice, jc, tc};
+}
+
+template <int N>
+void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s) {
+  typename tendon::TensionDistribution<N, double>::Result r;
+  (void)s.tda.solve(Eigen::Matrix<double, N, 1>::Zero(), r);
+  Eigen::Matrix<double, N + 1, 1> x;
+  for (int i = 0; i < N + 1; ++i) x(i) = r.f(i) / s.plant.tendon_stiffness(i);
+  plant.set_actuator_position(x);
+}
+
+namespace experiments_detail {
+
+// What step_with() asks of its controller beyond update() and tda(), as
+// functions that other controller types (the processor-in-the-loop's
+// remote controller, pil.hpp) overload where they are declared.
+/// The controller that preload() runs a copy of: the controller itself.
+template <class Controller>
+const Controller& preload_twin(const Controller& c) {
+  return c;
+}
+/// Its tension floor, in double.
+template <class Controller>
+tendon::FloorSettings<> floor_of(const Controller& c) {
+  const auto& f = c.config().floor;
+  return {static_cast<double>(f.motor_dc_gain), static_cast<double>(f.stall_voltage), static_cast<double>(f.offset)};
+}
+
+template <int N, class Controller>
+StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller controller, const LawGain& gain,
+                  double kp_internal, const LoopModel& model) {
+  using JointVector = Eigen::Matrix<double, N, 1>;
+  using Scalar = typename decltype(std::declval<typename Controller::Output>().u)::Scalar;
+  tendon::sim::Plant<N> plant(s.plant);
+  preload(plant, s, preload_twin(controller));
+  StepRun run;
+  run.settings = st;
+  const JointVector target = st.target;
+  const JointVector zero = JointVector::Zero();
+  const double half = st.duration / 2.0;
+  const auto n = static_cast<std::size_t>(st.duration * st.rate_hz + 0.5);
+  run.rows.reserve(n);
+  auto reference = [&](std::int64_t, double t) {
+    typename Controller::Reference ref;
+    ref.mode = tendon::ControlMode::stiffness;
+    ref.q_d = (t < half ? target : zero).template cast<Scalar>();
+    return ref;
+  };
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input&,
+                 const typename Controller::Output& out, tendon::ControlStatus) {
+    StepRow r;
+    r.t = t + 1.0 / st.rate_hz;  // the plant state after the tick's period
+    r.q = p.state().q;
+    r.q_ref = t < half ? target : zero;
+    r.f = p.state().tension;
+    r.u = out.u.template cast<double>();
+    r.alpha = out.tda.alpha;
+    r.margin = out.margin;
+    run.rows.push_back(r);
+  };
+  tendon::sim::LoopConfig lc;
+  lc.rate_hz = st.rate_hz;
+  lc.duration = st.duration;
+  StepReport& rep = run.report;
+  if (st.realtime) {
+    rep.wall_clock = true;
+    rep.timing = tendon::sim::run_wall_clock(plant, controller, lc, reference, log, true);
+  } else {
+    tendon::sim::run_simulated(plant, controller, lc, reference, log);
+  }
+
+  // Metrics per segment and joint, beside the analytic prediction.
+  std::vector<double> t(run.rows.size());
+  for (std::size_t k = 0; k < run.rows.size(); ++k) t[k] = run.rows[k].t;
+  rep.law = st.law;
+  rep.finger = st.finger.name;
+  rep.finger_source = st.finger.source;
+  rep.joints = st.finger.joints;
+  rep.rate_hz = st.rate_hz;
+  rep.duration = st.duration;
+  rep.f_min = st.f_min;
+  rep.f_max = st.f_max;
+  rep.floor = floor_of(controller);
+  rep.plant = plant_name(st.plant);
+  rep.planning_f_min = controller.tda().limits().f_min;
+  rep.model = model;
+  rep.gain = gain;
+  rep.kp_internal = kp_internal;
+  rep.rule = st.rule;
+  rep.gain_rule = s.choice.rule;
+  rep.analytic_poles = analytic_poles(model, gain);
+  struct Seg {
+    double t0, t1;
+    Eigen::VectorXd from, to;
+  };
+  const Seg segs[2] = {{0.0, half + 0.5 / st.rate_hz, zero, target},
+                       {half + 0.5 / st.rate_hz, st.duration + 1.0, target, zero}};
+  double worst_dev = 0.0;
+  for (std::size_t g = 0; g < 2; ++g) {
+    const Seg& sg = segs[g];
+    StepSegmentReport& js = rep.segments[g];
+    js.t_start = sg.t0;
+    js.joints.assign(static_cast<std::size_t>(N), JointStepReport{});
+    double fmin = 1e300, fmax = -1e300;
+    for (std::size_t k = 0; k < run.rows.size(); ++k) {
+      if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
+      fmin = std::min(fmin, run.rows[k].f.minCoeff());
+      fmax = std::max(fmax, run.rows[k].f.maxCoeff());
+      js.margin_max = std::max(js.margin_max, run.rows[k].margin);
+    }
+    // The analytic response starts from the simulated state at the step.
+    Eigen::VectorXd q0 = sg.from;
+    for (std::size_t k = 0; k < run.rows.size(); ++k)
+      if (t[k] < sg.t0) q0 = run.rows[k].q;
+    std::vector<Eigen::VectorXd> analytic(run.rows.size(), q0);
+    for (std::size_t k = 0; k < run.rows.size(); ++k) {
+      if (t[k] < sg.t0 || t[k] >= sg.t1) continue;
+      analytic[k] = analytic_response(model, gain, q0, sg.to, t[k] - sg.t0);
+      worst_dev = std::max(worst_dev, (run.rows[k].q - analytic[k]).cwiseAbs().maxCoeff());
+    }
+    for (int j = 0; j < N; ++j) {
+      std::vector<double> q(run.rows.size()), qa(run.rows.size());
+      for (std::size_t k = 0; k < run.rows.size(); ++k) {
+        q[k] = run.rows[k].q(j);
+        qa[k] = analytic[k](j);
+      }
+      const JointStepMetrics m = step_metrics(t, q, sg.t0, sg.t1, sg.from(j), sg.to(j));
+      const JointStepMetrics ma = step_metrics(t, qa, sg.t0, sg.t1, sg.from(j), sg.to(j));
+      JointStepReport& jr = js.joints[static_cast<std::size_t>(j)];
+      jr.start_deg = sg.from(j) / kDeg;
+      jr.target_deg = sg.to(j) / kDeg;
+      jr.settling_time = m.settling_time;
+      jr.analytic_settling_time = analytic_settling_time(model, gain, q0, sg.to, j);
+      jr.overshoot_deg = m.overshoot / kDeg;
+      jr.wrong_way_deg = m.wrong_way / kDeg;
+      jr.analytic_wrong_way_deg = ma.wrong_way / kDeg;
+      jr.max_deviation_deg = m.max_deviation / kDeg;
+    }
+    js.tension_min = fmin;
+    js.tension_max = fmax;
+  }
+  rep.max_deviation_from_analytic_deg = worst_dev / kDeg;
+  return run;
+}
+
+// The controller, or Error naming the setting it refused.
+template <class Controller, class Tda, class Config>
+Controller controller_or_throw(const Tda& tda, const Config& config) {
+  tendon::ControllerConfigStatus cs = tendon::ControllerConfigStatus::ok;
+  auto c = Controller::create(tda, config, &cs);
+  if (!c) throw Error(std::string("controller configuration refused: ") + tendon::to_string(cs));
+  return *c;
+}
+
+}  // namespace experiments_detail
+
+template <int N>
+StepRun run_step_n(const StepSettings& st) {
+  SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
+  if (!st.floor) without_floor(s);
+  apply_plant<N>(st.plant, st.finger, s.plant);
+  s.plant.sheath_friction.setConstant(st.friction);
+  switch (st.law) {
+    case Law::joint_space: {
+      auto c = experiments_detail::controller_or_throw<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config);
+      return experiments_detail::step_with<N>(st, s, c, joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp)),
+                                              s.joint_config.gains.kp_internal, s.model);
+    }
+    case Law::tendon_space: {
+      auto c =
+          experiments_detail::controller_or_throw<tendon::TendonSpaceController<N, double>>(s.tda, s.tendon_config);
+      LoopModel m = s.model;
+      m.kd = s.tendon_config.gains.kd;
+      return experiments_detail::step_with<N>(st, s, c, tendon_space_gain(s.tendon_config.gains.kp), 0.0, m);
+    }
+  }
+  throw std::logic_error("run_step: unknown law");
+}
+
+template <int N>
+RampRun run_torque_ramp_n(const RampSettings& st) {
+  using JointVector = Eigen::Matrix<double, N, 1>;
+  using Controller = tendon::JointSpaceController<N, double>;
+  SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
+  if (!st.floor) without_floor(s);
+  apply_plant<N>(st.plant, st.finger, s.plant);
+  s.plant.sheath_friction.setConstant(st.friction);
+  const int jr = st.joint;
+  // Where (15) and the limits say saturation must begin on the ramped
+  // joint, from the TDA alone: the first torque of a fine scan up to `top`
+  // whose alpha falls below 1.
+  auto onset = [&](double top, const tendon::TensionDistribution<N, double>& tda) {
+    typename tendon::TensionDistribution<N, double>::Result sol;
+    for (int k = 0; k <= 10000; ++k) {
+      const double tau = top * k / 10000.0;
+      JointVector t = JointVector::Zero();
+      t(jr) = tau;
+      (void)tda.solve(t, sol);
+      if (sol.alpha < 1.0) return tau;  // as the run's own saturation point is judged
+    }
+    return -1.0;
+  };
+  RampRun run;
+  run.settings = st;
+  if (run.settings.peak < 0.0) {
+    // 4/3 of the onset, which the TDA finds from alpha of a torque far beyond it.
+    typename tendon::TensionDistribution<N, double>::Result sol;
+    JointVector big = JointVector::Zero();
+    big(jr) = 1.0e3;
+    (void)s.tda.solve(big, sol);
+    run.settings.peak = sol.alpha * big(jr) * 4.0 / 3.0;
+  }
+  const double peak = run.settings.peak;
+  // The finger rests on a hard surface; the ramped joint presses into it.
+  s.plant.surface.enabled = true;
+  auto controller = experiments_detail::controller_or_throw<Controller>(s.tda, s.joint_config);
+  tendon::sim::Plant<N> plant(s.plant);
+  preload(plant, s, controller);
+  const double half = st.duration / 2.0;
+  auto ref_torque = [&](double t) {
+    const double a = t < half ? t / half : std::max(0.0, (st.duration - t) / half);
+    JointVector tau = JointVector::Zero();
+    tau(jr) = peak * a;
+    return tau;
+  };
+  auto reference = [&](std::int64_t, double t) {
+    typename Controller::Reference ref;
+    ref.mode = tendon::ControlMode::torque;
+    ref.tau_d = ref_torque(t);
+    return ref;
+  };
+  run.rows.reserve(static_cast<std::size_t>(st.duration * st.rate_hz + 0.5));
+  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input& in,
+                 const typename Controller::Output& out, tendon::ControlStatus) {
+    RampRow r;
+    r.f_true_min = p.state().tension.minCoeff();
+    r.t = t;
+    r.tau_ref = ref_torque(t);
+    r.f = in.tension;  // measured, as the controller saw it
+    r.f_d = out.f_d;
+    r.f_finger = p.state().finger_tension;
+    r.tau = s.map.joint_torques(in.tension).eval();  // (4), from measured tensions
+    r.alpha = out.tda.alpha;
+    r.margin = out.margin;
+    run.rows.push_back(r);
+  };
+  // The finger first settles onto the surface at the preload (torque mode,
+  // no torque), unrecorded, so that the trace starts from rest and shows
+  // the ramp, not the settling.
+  tendon::sim::LoopConfig pre;
+  pre.rate_hz = st.rate_hz;
+  pre.duration = st.settle;
+  auto rest = [&](std::int64_t, double) {
+    typename Controller::Reference ref;
+    ref.mode = tendon::ControlMode::torque;
+    ref.tau_d.setZero();
+    return ref;
+  };
+  auto unlogged = [](std::int64_t, double, const tendon::sim::Plant<N>&, const typename Controller::Input&,
+                     const typename Controller::Output&, tendon::ControlStatus) {};
+  if (st.settle > 0.0) tendon::sim::run_simulated(plant, controller, pre, rest, unlogged);
+  tendon::sim::LoopConfig lc;
+  lc.rate_hz = st.rate_hz;
+  lc.duration = st.duration;
+  tendon::sim::run_simulated(plant, controller, lc, reference, log);
+
+  RampReport& rep = run.report;
+  rep.finger = st.finger.name;
+  rep.finger_source = st.finger.source;
+  rep.joints = st.finger.joints;
+  rep.joint = jr;
+  rep.rate_hz = st.rate_hz;
+  rep.f_min = st.f_min;
+  rep.f_max = st.f_max;
+  rep.peak = peak;
+  rep.model = s.model;
+  rep.gain = joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp));
+  rep.kp_internal = s.joint_config.gains.kp_internal;
+  rep.gain_rule = s.choice.rule;
+  double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, track = 0.0;
+  rep.true_tension_min = 1e300;
+  Eigen::VectorXd most = Eigen::VectorXd::Zero(N);
+  for (const RampRow& r : run.rows) {
+    if (sat_ref < 0 && r.alpha < 1.0) sat_ref = r.tau_ref(jr);
+    fmin = std::min(fmin, r.f.minCoeff());
+    fmax = std::max(fmax, r.f.maxCoeff());
+    rep.margin_max = std::max(rep.margin_max, r.margin);
+    rep.true_tension_min = std::min(rep.true_tension_min, r.f_true_min);
+    most = most.cwiseMax(r.tau.cwiseAbs());
+    track = std::max(track, std::abs(r.tau(jr) - r.alpha * r.tau_ref(jr)));
+  }
+  rep.saturation_reference_torque = sat_ref;
+  rep.saturation_reference_torque_predicted = onset(peak, s.tda);
+  rep.saturation_reference_torque_planned = onset(peak, controller.tda());
+  rep.planning_f_min = controller.tda().limits().f_min;
+  rep.floor = controller.config().floor;
+  rep.plant = plant_name(st.plant);
+  rep.tension_min = fmin;
+  rep.tension_max = fmax;
+  rep.max_abs_torque = most;
+  for (int j = 0; j < N; ++j)
+    if (j != jr) rep.max_abs_unramped_torque = std::max(rep.max_abs_unramped_torque, most(j));
+  rep.max_error_to_scaled_solution = track;
+  return run;
+}
+
+}  // namespace tendon::experiments

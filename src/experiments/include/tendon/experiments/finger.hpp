@@ -1,0 +1,179 @@
+#pragma once
+// A finger as its file describes it (docs/your-finger.md): the tendon map,
+// the tension limits, the stiffness of (22), the actuators, tendons, links,
+// sensors and gains, in SI units and of run-time size. The program reads it
+// from JSON (finger_file.hpp); the experiments turn it into the plant and
+// controller configurations of its N.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include <tendon/sim/plant_config.hpp>
+
+#include "tendon/experiments/common.hpp"
+#include "tendon/experiments/shapes.hpp"
+
+namespace tendon::experiments {
+
+/// How the finger's gains are chosen.
+struct GainSpec {
+  /// The file has a "gains" block (else the experiments take --gain-rule).
+  bool given = false;
+  /// True: explicit gains (the "joint" and "tendon" blocks of "gains").
+  bool explicit_gains = false;
+  // Design targets (tendon::design_gains), used unless explicit_gains.
+  Eigen::VectorXd joint_poles;  // wanted pole of each joint in (35) [rad/s]
+  double internal_pole = 0.0;   // [rad/s]; 0: k_pi = the tendon-space k_p
+  double kd = 0.0;              // [V·s/m]; 0: G(0)^-1
+  // Explicit gains.
+  Eigen::VectorXd joint_kp;  // [V/(N·m^2)], one per joint
+  double joint_kp_internal = 0.0, joint_kd = 0.0;
+  double tendon_kp = 0.0, tendon_kd = 0.0;
+};
+
+/// The sensors, one set of figures for every channel of a kind.
+struct SensorSpec {
+  bool ideal = false;                   // no noise, bias or quantisation; true velocity
+  double tension_noise = 0.0;           // load-cell noise, standard deviation [N]
+  double tension_resolution = 0.0;      // [N]; 0: none
+  double tension_full_scale = 0.0;      // [N]
+  double encoder_counts_per_rev = 0.0;  // motor encoder counts per motor revolution; 0: exact
+  double joint_noise = 0.0;             // [rad]
+  double joint_resolution = 0.0;        // [rad]; 0: none
+};
+
+/// The torque ramp of section 8.3 on this finger (`torque_ramp`); what is
+/// left out is derived from the finger, not taken from R2 (RampSettings).
+struct RampSpec {
+  std::string joint;    // the joint ramped, by name; empty: "proximal" if there is one, else the first
+  double peak = -1.0;   // [N·m]; negative: 4/3 of where the TDA begins to scale
+  double f_min = -1.0;  // [N]; negative: the finger's
+  double f_max = -1.0;  // [N]; negative: the finger's
+};
+
+/// The fault scenarios on this finger (`faults`, docs/faults.md); what is
+/// left out is derived from the finger, not taken from R2.
+struct FaultSpec {
+  std::string joint;             // the joint of the angle dropout and the impacts; empty: the largest step
+  int tendon = -1;               // the tendon of the single-sensor, stiffness and actuator faults; -1: the
+                                 // one that pulls that joint hardest against its step
+  double impact = -1.0;          // heavy impact torque [N·m]; negative: 40% of the joint's strength
+  double light_impact = -1.0;    // light impact torque [N·m]; negative: 4% of the joint's strength
+  double surface_offset = -1.0;  // hard_surface's table [m]; negative: half of normal . step target
+};
+
+struct FingerSpec {
+  std::string name;    // "name", or the file's name
+  std::string source;  // the file path, or "built-in"
+  std::vector<std::string> joints;
+  Eigen::MatrixXd R;                                 // N x (N+1) [m]
+  double f_min = 0.0, f_max = 0.0;                   // [N]
+  Eigen::VectorXd stiffness;                         // diagonal of K of (22) [N·m/rad]
+  Eigen::VectorXd step_deg;                          // the step experiment's target [deg]
+  RampSpec torque_ramp;                              // the torque ramp's joint, peak and limits
+  FaultSpec faults;                                  // the fault scenarios' joint, tendon and magnitudes
+  std::vector<tendon::sim::MotorParams> actuators;   // one per tendon
+  Eigen::VectorXd tendon_stiffness, tendon_damping;  // [N/m], [N·s/m], one per tendon
+  Eigen::VectorXd inertia, damping;                  // [kg·m^2], [N·m·s/rad], one per joint
+  Eigen::VectorXd q_min_deg, q_max_deg;              // joint limits [deg]
+  // The serial chain (--plant mujoco-serial): link j, turned by joint j about
+  // its axis, a cylinder of this mass and length hinged at the end of link j - 1.
+  Eigen::VectorXd link_mass, link_length;                                       // [kg], [m], one per joint
+  std::vector<char> link_axis;                                                  // 'x', 'y' or 'z', one per joint
+  Eigen::VectorXd surface_normal;                                               // section 8.3's surface [m/rad]
+  double surface_offset = 0.0, surface_stiffness = 0.0, surface_damping = 0.0;  // [m], [N/m], [N·s/m]
+  SensorSpec sensors;
+  GainSpec gains;
+  /// Key paths that the file left out and that took the R2 defaults.
+  std::vector<std::string> defaulted;
+  /// Plausibility warnings (a finger that is valid but unlikely, such as
+  /// radii in millimetres), one sentence each.
+  std::vector<std::string> warnings;
+
+  int n() const { return static_cast<int>(R.rows()); }
+};
+
+/// The actuator model of the analysis ((23), (25)-(35)), from the first
+/// tendon's actuator and tendon: the analysis assumes them alike ((28)), so
+/// `identical` says whether they are (G(0) and k_t within 0.1%).
+struct ActuatorFacts {
+  double dc_gain = 0;           // G(0) [m/(s·V)]
+  double mechanical_pole = 0;   // slow pole of G(s), as a positive rate [rad/s]
+  double electrical_pole = 0;   // fast pole [rad/s]
+  double tendon_stiffness = 0;  // k_t [N/m]
+  double u_max = 0;             // rated voltage [V]
+  double stall_voltage = 0;     // the voltage that holds 1 N at stall, R rho / K_t [V/N]
+  bool identical = true;
+};
+ActuatorFacts actuator_facts(const FingerSpec& f);
+
+/// The tension floor the experiments and `tune --emit-cpp` configure
+/// (tendon::FloorSettings): G(0) and the stall voltage of the first
+/// actuator, and an offset of three standard deviations of the load-cell
+/// noise, at most 90% of the headroom that (15) leaves above f_min.
+struct FloorFacts {
+  double motor_dc_gain = 0;  // [m/(s·V)]
+  double stall_voltage = 0;  // [V/N]
+  double offset = 0;         // [N]
+  double w_ratio = 0;        // max w / min w
+  // The most the offset lowers the torque the TDA can give on any joint,
+  // as a fraction: offset w_ratio / (f_max - w_ratio f_min).
+  double torque_cost = 0;
+};
+FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max);
+
+/// The input of the gain design for the finger at `rate_hz`: its map, K and
+/// first actuator, and its gains block's targets (every joint at 4 rad/s
+/// when it has none, or explicit gains).
+DesignInput design_input(const FingerSpec& f, double rate_hz);
+
+/// The map part of a finger, for the commands that take a map.
+MapSource map_source(const FingerSpec& f);
+
+/// The simulated plant of the finger (sensors as the finger says, or
+/// ideal), for its N (f.n() == N).
+template <int N>
+tendon::sim::PlantConfig<N> plant_config(const FingerSpec& f, bool ideal_sensors) {
+  tendon::sim::PlantConfig<N> c;
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < N + 1; ++i) c.R(j, i) = f.R(j, i);
+  for (int i = 0; i < N + 1; ++i) {
+    c.motors[static_cast<std::size_t>(i)] = f.actuators[static_cast<std::size_t>(i)];
+    c.tendon_stiffness(i) = f.tendon_stiffness(i);
+    c.tendon_damping(i) = f.tendon_damping(i);
+  }
+  constexpr double kDeg = tendon::sim::kPi / 180.0;
+  for (int j = 0; j < N; ++j) {
+    c.joint_inertia(j) = f.inertia(j);
+    c.joint_damping(j) = f.damping(j);
+    c.q_min(j) = f.q_min_deg(j) * kDeg;
+    c.q_max(j) = f.q_max_deg(j) * kDeg;
+    c.surface.normal(j) = f.surface_normal(j);
+  }
+  c.surface.enabled = false;
+  c.surface.offset = f.surface_offset;
+  c.surface.stiffness = f.surface_stiffness;
+  c.surface.damping = f.surface_damping;
+  if (ideal_sensors || f.sensors.ideal) {
+    c.sensors = tendon::sim::ideal_sensors<N>();
+    return c;
+  }
+  const SensorSpec& s = f.sensors;
+  c.sensors.tension.noise_stddev.setConstant(s.tension_noise);
+  c.sensors.tension.resolution.setConstant(s.tension_resolution);
+  c.sensors.tension_full_scale = s.tension_full_scale;
+  for (int i = 0; i < N + 1; ++i)
+    c.sensors.actuator_position.resolution(i) =
+        s.encoder_counts_per_rev > 0.0
+            ? 2.0 * tendon::sim::kPi * tendon::sim::transmission_ratio(c.motors[static_cast<std::size_t>(i)]) /
+                  s.encoder_counts_per_rev
+            : 0.0;
+  c.sensors.velocity_from_position = true;
+  c.sensors.joint_angle.noise_stddev.setConstant(s.joint_noise);
+  c.sensors.joint_angle.resolution.setConstant(s.joint_resolution);
+  return c;
+}
+
+}  // namespace tendon::experiments
