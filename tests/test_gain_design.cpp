@@ -1,5 +1,5 @@
 // design_gains(): the R2 finger against the reference numbers and against
-// the experiments' own gain rules (src/analysis.cpp, an independent
+// the experiments' own gain rules (src/experiments/analysis.cpp, an independent
 // implementation); random maps N = 1..6 in double and float against poles
 // computed here by a dynamic, non-symmetric eigen-solver of the matrices of
 // (27) and (33) as the paper writes them; each warning on both sides of its
@@ -120,7 +120,7 @@ TEST(GainDesignR2, EveryJointAtFourRadPerSecondGivesThePolesOfTheAnalysis) {
 }
 
 TEST(GainDesignR2, PolesAgreeWithTheExperimentsAnalysis) {
-  // src/analysis.cpp is a separate implementation of (27) and (35).
+  // src/experiments/analysis.cpp is a separate implementation of (27) and (35).
   const auto d = design_r2(tendon::every_joint_at<3>(4.0));
   const auto s =
       tendon::experiments::make_setup(8.9, 178.0, tendon::experiments::GainRule::every_joint_pole, 4.0, true);
