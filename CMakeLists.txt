@@ -40,6 +40,21 @@ target_include_directories(tendon_sim INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendon-sim>)
 target_link_libraries(tendon_sim INTERFACE tendon::tendon)
 
+# ---------------------------------------------------------------- processor in the loop
+# tendon::pil: the frames (COBS + CRC-16) and messages of the link between
+# tendon-sim pil and a target running the controller, and the target's side
+# of it (docs/firmware.md). Host and target code, no heap and no exceptions
+# like the core, but not the core: a firmware image that links
+# tendon::tendon alone cannot include them (pil/include, installed to
+# include/tendon-pil); the spelling is <tendon/pil/...>.
+add_library(tendon_pil INTERFACE)
+add_library(tendon::pil ALIAS tendon_pil)
+set_target_properties(tendon_pil PROPERTIES EXPORT_NAME pil)
+target_include_directories(tendon_pil INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/pil/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendon-pil>)
+target_link_libraries(tendon_pil INTERFACE tendon::tendon)
+
 # ---------------------------------------------------------------- MuJoCo
 # tendon::mujoco: MuJoCo as a second physics engine for the simulated plant
 # (mujoco/include; header-only over libmujoco). Optional: found when
@@ -87,6 +102,10 @@ install(EXPORT tendonTargets NAMESPACE tendon:: DESTINATION ${TENDON_CMAKE_DIR})
 install(TARGETS tendon_sim EXPORT tendonSimTargets COMPONENT sim)
 install(DIRECTORY sim/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendon-sim COMPONENT sim)
 install(EXPORT tendonSimTargets NAMESPACE tendon:: DESTINATION ${TENDON_CMAKE_DIR} COMPONENT sim)
+# Component pil, likewise: find_package(tendon COMPONENTS pil).
+install(TARGETS tendon_pil EXPORT tendonPilTargets COMPONENT pil)
+install(DIRECTORY pil/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendon-pil COMPONENT pil)
+install(EXPORT tendonPilTargets NAMESPACE tendon:: DESTINATION ${TENDON_CMAKE_DIR} COMPONENT pil)
 configure_package_config_file(cmake/tendonConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/tendonConfig.cmake
   INSTALL_DESTINATION ${TENDON_CMAKE_DIR})
@@ -117,8 +136,8 @@ if(TENDON_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
 if(TENDON_BUILD_FIRMWARE)
-  add_subdirectory(examples/firmware)  # the image (fw_control)
-  add_subdirectory(tests/firmware)     # its checks, the self-test, the canary
+  add_subdirectory(examples/firmware)  # the images a user copies (fw_control, fw_finger, fw_hand)
+  add_subdirectory(tests/firmware)     # their checks, the self-test, the canary, the PIL image
 endif()
 if(TENDON_BUILD_FUZZERS)
   enable_testing()

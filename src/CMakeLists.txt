@@ -59,7 +59,7 @@ configure_file(latency_cyclictest.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/latency_cyc
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/latency/cyclictest-1khz.hist)
 target_include_directories(tendon_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 find_package(Threads REQUIRED)
-target_link_libraries(tendon_experiments PUBLIC tendon::sim Threads::Threads PRIVATE nlohmann_json::nlohmann_json tendon_warnings)
+target_link_libraries(tendon_experiments PUBLIC tendon::sim tendon::pil Threads::Threads PRIVATE nlohmann_json::nlohmann_json tendon_warnings)
 
 if(NOT TENDON_BUILD_TOOLS)
   return()

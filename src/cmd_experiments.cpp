@@ -498,7 +498,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         "Cortex-M4F, float), the finger simulated here, one frame pair per 1 ms tick in lockstep; compared with the "
         "same controller run on the host in float (docs/firmware.md)");
     cmd->add_option("--image", a->p.image,
-                    "The fw_pil ELF (default: build/firmware-m4/examples/firmware/fw_pil.elf, what cmake --workflow "
+                    "The fw_pil ELF (default: build/firmware-m4/tests/firmware/pil/fw_pil.elf, what cmake --workflow "
                     "--preset firmware-m4 builds)");
     cmd->add_option("--qemu", a->p.qemu, "The QEMU to run")->capture_default_str();
     cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")

@@ -100,7 +100,7 @@ class Qemu {
     for (;;) {
       while (pos_ < fill_) {
         if (rx_.push(buf_[pos_++])) {
-          if (rx_.status() != tendon::link::FrameStatus::ok)
+          if (rx_.status() != tendon::pil::link::FrameStatus::ok)
             throw PilError("pil: a corrupt frame came back from the image while waiting for " +
                            std::string(waiting_for));
           return;
@@ -144,7 +144,7 @@ class Qemu {
   pid_t pid_ = -1;
   int to_ = -1, from_ = -1;
   std::string err_path_;
-  tendon::link::FrameReceiver rx_;
+  tendon::pil::link::FrameReceiver rx_;
   std::uint8_t buf_[4096];
   std::size_t fill_ = 0, pos_ = 0;
 };
@@ -164,8 +164,8 @@ struct Session {
 };
 
 void send_frame(Session& s, const std::uint8_t* payload, std::size_t n) {
-  std::uint8_t f[tendon::link::kMaxFrame];
-  const std::size_t m = tendon::link::encode_frame(payload, n, f);
+  std::uint8_t f[tendon::pil::link::kMaxFrame];
+  const std::size_t m = tendon::pil::link::encode_frame(payload, n, f);
   s.qemu->send(f, m);
 }
 
@@ -222,10 +222,10 @@ class RemoteController {
       d.angle[j] = in.joint_angle(j);
       d.ref[j] = ref.mode == tendon::ControlMode::stiffness ? ref.q_d(j) : ref.tau_d(j);
     }
-    std::uint8_t p[tendon::link::kMaxPayload];
+    std::uint8_t p[tendon::pil::link::kMaxPayload];
     const std::size_t n = encode(d, p);
-    std::vector<std::uint8_t> f(tendon::link::kMaxFrame);
-    f.resize(tendon::link::encode_frame(p, n, f.data()));
+    std::vector<std::uint8_t> f(tendon::pil::link::kMaxFrame);
+    f.resize(tendon::pil::link::encode_frame(p, n, f.data()));
     const std::int64_t since = static_cast<std::int64_t>(k) - s.fault_tick;
     const bool in_window = since >= 0;
     if (in_window && since < st.drop_frames) {
@@ -353,7 +353,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   session.u_max = static_cast<double>(cfg.u_max);
   session.fault_tick = static_cast<std::int64_t>(std::llround(ps.fault_at * st.rate_hz));
   {
-    std::uint8_t p[tendon::link::kMaxPayload];
+    std::uint8_t p[tendon::pil::link::kMaxPayload];
     const std::size_t n = encode(cfg, p);
     send_frame(session, p, n);
     qemu.receive("the answer to the configuration");
@@ -370,7 +370,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   if (session.progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!session.error.empty()) throw PilError(session.error);
   {
-    std::uint8_t p[tendon::link::kMaxPayload];
+    std::uint8_t p[tendon::pil::link::kMaxPayload];
     send_frame(session, p, tendon::pil::encode_quit(p));
     qemu.receive("the end report");
     if (!decode(qemu.payload(), qemu.length(), res.end)) throw PilError("pil: the image's end report did not decode");
@@ -392,7 +392,7 @@ PilResult run_pil(const PilSettings& settings) {
   const FingerSpec& f = st.finger;
   const int n = f.n();
   if (ps.image.empty()) {
-    ps.image = "build/firmware-m4/examples/firmware/fw_pil.elf";
+    ps.image = "build/firmware-m4/tests/firmware/pil/fw_pil.elf";
     if (access(ps.image.c_str(), R_OK) != 0)
       throw UsageError("pil: no --image given and no " + ps.image +
                        " here: build it with cmake --workflow --preset firmware-m4 (from the source folder), or pass "

@@ -82,8 +82,9 @@ tendon_add_test(test_controllers test_controllers.cpp test_controllers_bad_input
 foreach(t test_map test_controllers)
   target_link_libraries(${t} PRIVATE tendon_test_instances)
 endforeach()
-# The processor-in-the-loop link: frames, messages, the target's watchdog.
+# The processor-in-the-loop link (tendon::pil): frames, messages, the target's watchdog.
 tendon_add_test(test_link test_link.cpp)
+target_link_libraries(test_link PRIVATE tendon::pil)
 tendon_add_test(test_plant test_plant.cpp)
 target_link_libraries(test_plant PRIVATE tendon::sim)
 

@@ -1,4 +1,4 @@
-// The processor-in-the-loop link (tendon/link.hpp, tendon/pil.hpp): the
+// The processor-in-the-loop link (tendon::pil: tendon/pil/link.hpp, protocol.hpp, target.hpp): the
 // CRC against its published check value, COBS against its published
 // examples, frames under every single-byte corruption, the messages, and
 // the target's tick and watchdog against the same controller run directly.
@@ -17,16 +17,16 @@ namespace {
 using Bytes = std::vector<std::uint8_t>;
 
 Bytes cobs(const Bytes& in) {
-  Bytes out(tendon::link::cobs_max_encoded(in.size()));
-  out.resize(tendon::link::cobs_encode(in.data(), in.size(), out.data()));
+  Bytes out(tendon::pil::link::cobs_max_encoded(in.size()));
+  out.resize(tendon::pil::link::cobs_encode(in.data(), in.size(), out.data()));
   return out;
 }
 
 TEST(Link, Crc16MatchesTheCatalogueCheckValue) {
   const char* check = "123456789";
   // CRC-16/CCITT-FALSE (CRC-16/IBM-3740): check = 0x29B1.
-  EXPECT_EQ(tendon::link::crc16(reinterpret_cast<const std::uint8_t*>(check), 9), 0x29B1u);
-  EXPECT_EQ(tendon::link::crc16(nullptr, 0), 0xFFFFu);
+  EXPECT_EQ(tendon::pil::link::crc16(reinterpret_cast<const std::uint8_t*>(check), 9), 0x29B1u);
+  EXPECT_EQ(tendon::pil::link::crc16(nullptr, 0), 0xFFFFu);
 }
 
 TEST(Link, CobsGivesThePublishedEncodings) {
@@ -50,7 +50,7 @@ TEST(Link, CobsRoundTripsAndNeverWritesAZero) {
     const Bytes enc = cobs(in);
     for (std::uint8_t b : enc) ASSERT_NE(b, 0);
     Bytes dec(in.size() + 1);
-    const int n = tendon::link::cobs_decode(enc.data(), enc.size(), dec.data(), dec.size());
+    const int n = tendon::pil::link::cobs_decode(enc.data(), enc.size(), dec.data(), dec.size());
     ASSERT_EQ(n, static_cast<int>(in.size()));
     dec.resize(in.size());
     EXPECT_EQ(dec, in);
@@ -58,8 +58,8 @@ TEST(Link, CobsRoundTripsAndNeverWritesAZero) {
 }
 
 Bytes frame_of(const Bytes& payload) {
-  Bytes f(tendon::link::kMaxFrame);
-  f.resize(tendon::link::encode_frame(payload.data(), payload.size(), f.data()));
+  Bytes f(tendon::pil::link::kMaxFrame);
+  f.resize(tendon::pil::link::encode_frame(payload.data(), payload.size(), f.data()));
   return f;
 }
 
@@ -72,26 +72,26 @@ TEST(Link, EverySingleByteCorruptionIsCaughtAndTheNextFrameIsRead) {
       Bytes bad = good;
       if ((bad[i] ^ flip) == 0) continue;  // a new delimiter is a framing change, not a corruption
       bad[i] = static_cast<std::uint8_t>(bad[i] ^ flip);
-      tendon::link::FrameReceiver rx;
+      tendon::pil::link::FrameReceiver rx;
       int ended = 0;
       for (std::uint8_t b : bad) ended += rx.push(b) ? 1 : 0;
       ASSERT_EQ(ended, 1);
-      EXPECT_NE(rx.status(), tendon::link::FrameStatus::ok) << "byte " << i << " ^ " << int(flip);
+      EXPECT_NE(rx.status(), tendon::pil::link::FrameStatus::ok) << "byte " << i << " ^ " << int(flip);
       for (std::size_t k = 0; k + 1 < good.size(); ++k) ASSERT_FALSE(rx.push(good[k]));
       ASSERT_TRUE(rx.push(0));
-      ASSERT_EQ(rx.status(), tendon::link::FrameStatus::ok);
+      ASSERT_EQ(rx.status(), tendon::pil::link::FrameStatus::ok);
       EXPECT_EQ(Bytes(rx.payload(), rx.payload() + rx.length()), payload);
     }
   }
 }
 
 TEST(Link, AnOverlongFrameIsRefusedAndTheReceiverResynchronises) {
-  tendon::link::FrameReceiver rx;
-  for (std::size_t i = 0; i < 3 * tendon::link::kMaxFrame; ++i) ASSERT_FALSE(rx.push(0x55));
+  tendon::pil::link::FrameReceiver rx;
+  for (std::size_t i = 0; i < 3 * tendon::pil::link::kMaxFrame; ++i) ASSERT_FALSE(rx.push(0x55));
   ASSERT_TRUE(rx.push(0));
-  EXPECT_EQ(rx.status(), tendon::link::FrameStatus::overflow);
+  EXPECT_EQ(rx.status(), tendon::pil::link::FrameStatus::overflow);
   for (std::uint8_t b : frame_of({'S', 1, 2, 3, 4})) rx.push(b);
-  EXPECT_EQ(rx.status(), tendon::link::FrameStatus::ok);
+  EXPECT_EQ(rx.status(), tendon::pil::link::FrameStatus::ok);
 }
 
 TEST(Pil, MessagesRoundTripAndTruncatedOnesAreRefused) {
@@ -107,7 +107,7 @@ TEST(Pil, MessagesRoundTripAndTruncatedOnesAreRefused) {
     d.angle[j] = 0.1f * static_cast<float>(j);
     d.ref[j] = -1e-3f * static_cast<float>(j);
   }
-  std::uint8_t p[tendon::link::kMaxPayload];
+  std::uint8_t p[tendon::pil::link::kMaxPayload];
   const std::size_t n = encode(d, p);
   tendon::pil::Data e;
   ASSERT_TRUE(decode(p, n, e));
@@ -160,13 +160,13 @@ class Link {
 
   template <class M>
   static Bytes payload_of(const M& m) {
-    Bytes p(tendon::link::kMaxPayload);
+    Bytes p(tendon::pil::link::kMaxPayload);
     p.resize(encode(m, p.data()));
     return p;
   }
   void feed(const Bytes& frame) {
     for (std::uint8_t b : frame) {
-      std::uint8_t out[tendon::link::kMaxFrame];
+      std::uint8_t out[tendon::pil::link::kMaxFrame];
       const std::size_t n = target.on_byte(b, out);
       if (n > 0) answers.emplace_back(out, out + n);
     }
@@ -180,7 +180,7 @@ class Link {
   template <class M>
   M last() {
     EXPECT_FALSE(answers.empty());
-    tendon::link::FrameReceiver rx;
+    tendon::pil::link::FrameReceiver rx;
     for (std::uint8_t b : answers.back()) rx.push(b);
     M m;
     EXPECT_TRUE(decode(rx.payload(), rx.length(), m));

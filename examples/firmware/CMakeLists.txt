@@ -1,12 +1,17 @@
-# The firmware image for a Cortex-M core (preset firmware-m4, or firmware-m7
-# for the Cortex-M7 with double): what a firmware project copies.
-#   fw_control, fw_control_os  the image a user would flash, at -O2 and -Os
-#   fw_finger                  the same for a finger of your own, from the
-#                              header of `tendon-sim tune --emit-cpp`
-# Sources: startup.cpp (vector table, reset handler), mps2.ld (memory map),
-# board.hpp (SysTick, timer), control_loop.hpp and sensor_log.hpp (one
-# control tick), fw_control.cpp (the SysTick handler). The self-test, the
-# symbol and stack checks around it are in tests/firmware/.
+# The firmware images for a Cortex-M core (preset firmware-m4, or firmware-m7
+# for the Cortex-M7 with double): what a firmware project copies. Each links
+# the real-time core alone (tendon::tendon).
+#   fw_control, fw_control_os  the R2 index finger, at -O2 and -Os
+#   fw_finger                  a finger of your own, from the header of
+#                              `tendon-sim tune --emit-cpp` (fingers/)
+#   fw_hand                    two 3-joint fingers and a 4-joint thumb
+# Shared: startup.cpp (vector table, reset handler), mps2.ld (memory map),
+# main.cpp (main and the SysTick handler, written once), board.hpp (SysTick),
+# drivers.hpp and drivers.cpp (the board's sensors and motor drivers: stubs
+# to fill in), finger_tick.hpp (one finger's tick: read, update, write).
+# Each image supplies image.hpp's init() and tick(). The verification images
+# (self-test, canary, the checks, the processor-in-the-loop image) and the
+# symbol and stack checks are in tests/firmware/.
 if(NOT CMAKE_CROSSCOMPILING OR NOT CMAKE_CXX_COMPILER MATCHES "arm-none-eabi")
   message(FATAL_ERROR "TENDON_BUILD_FIRMWARE needs an arm-none-eabi toolchain file, "
     "e.g. --toolchain cmake/arm-none-eabi-m4f.cmake, or: cmake --workflow --preset firmware-m4")
@@ -37,17 +42,23 @@ function(tendon_fw_image name)
   set_property(TARGET ${name} APPEND PROPERTY LINK_DEPENDS ${linker_script})
 endfunction()
 
-# fw_control at -O2 and -Os.
-tendon_fw_image(fw_control OPT -O2 SOURCES fw_control.cpp)
-tendon_fw_image(fw_control_os OPT -Os SOURCES fw_control.cpp)
+# tendon_fw_app(<name> [OPT <flag>] SOURCES <files>...): an image a user
+# flashes: tendon_fw_image() with main.cpp and drivers.cpp; SOURCES define
+# image.hpp's init() and tick().
+function(tendon_fw_app name)
+  cmake_parse_arguments(arg "" "OPT" "SOURCES" ${ARGN})
+  if(NOT arg_OPT)
+    set(arg_OPT -O2)
+  endif()
+  tendon_fw_image(${name} OPT ${arg_OPT} SOURCES ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/main.cpp
+    ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/drivers.cpp ${arg_SOURCES})
+endfunction()
+
+# fw_control at -O2 and -Os: the R2 index finger (r2_finger.hpp).
+tendon_fw_app(fw_control OPT -O2 SOURCES fw_control.cpp)
+tendon_fw_app(fw_control_os OPT -Os SOURCES fw_control.cpp)
 # fw_finger: finger_loop.hpp on fingers/two_joint.hpp, as tune emitted it.
-tendon_fw_image(fw_finger OPT -O2 SOURCES fw_finger.cpp)
-# fw_pil: the controller of a processor-in-the-loop run (tendon-sim pil),
-# its configuration from the host, its ticks driven over UART 0. Building
-# a controller for the configuration the host sends takes about 6 KiB of
-# stack once (the tick about 1 KiB): 16 KiB reserved.
-tendon_fw_image(fw_pil OPT -O2 SOURCES fw_pil.cpp icount.cpp)
-target_link_options(fw_pil PRIVATE -Wl,--defsym=__stack_size=16384)
+tendon_fw_app(fw_finger OPT -O2 SOURCES fw_finger.cpp)
 # fw_hand: two 3-joint fingers and a 4-joint thumb from one SysTick handler
 # (hand_loop.hpp; the thumb's constants in fingers/thumb.hpp, from tune).
-tendon_fw_image(fw_hand OPT -O2 SOURCES fw_hand.cpp)
+tendon_fw_app(fw_hand OPT -O2 SOURCES fw_hand.cpp)

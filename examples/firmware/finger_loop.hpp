@@ -59,6 +59,7 @@ class FingerLoop {
   }
 
   const Controller& controller() const noexcept { return *controller_; }
+  Controller& controller() noexcept { return *controller_; }
 
  private:
   std::optional<Controller> controller_;

@@ -1,49 +1,33 @@
 /// \file
-/// The image a user would flash: startup.cpp's vector table and reset
-/// handler, SysTick at 1 kHz, and a SysTick handler that runs one control
-/// tick (control_loop.hpp: joint-space law (30), stiffness mode, exact TDA)
-/// on the next reading of a fixed sensor log and hands the motor voltages
-/// to where a driver would pick them up. No stdio, no semihosting, no heap.
+/// The image a user would flash, for the R2 index finger (r2_finger.hpp):
+/// the joint-space law (30) in stiffness mode (22), the exact tension
+/// distribution inside, holding r2_reference()'s pose. main.cpp starts
+/// SysTick at 1 kHz and calls tick() from its handler; the readings come
+/// from the board's drivers and the motor voltages go back to them
+/// (drivers.hpp). No stdio, no semihosting, no heap.
 
-#include <cstdint>
+#include <optional>
 
-#include "board.hpp"
-#include "control_loop.hpp"
-
-#ifndef TENDON_FW_SCALAR
-#define TENDON_FW_SCALAR float
-#endif
+#include "finger_tick.hpp"
+#include "image.hpp"
+#include "r2_finger.hpp"
 
 namespace {
 
-using S = TENDON_FW_SCALAR;
+using Controller = tendon::JointSpaceController<3, fw::Scalar>;
 
-fw::ControlLoop<S> loop;
+std::optional<Controller> controller;
+Controller::Reference reference;
 
 }  // namespace
 
-/// Motor voltages of the last tick, one per tendon [V]: the hand-off to the
-/// motor drivers (volatile: written for hardware the compiler cannot see).
-volatile S tendon_fw_motor_voltage[4];
-/// Ticks run, and ticks whose status was a fault.
-volatile std::uint32_t tendon_fw_ticks;
-volatile std::uint32_t tendon_fw_fault_ticks;
-
-extern "C" void SysTick_Handler() {
-  fw::ControlLoop<S>::Output out;
-  const tendon::ControlStatus status = loop.tick(out);
-  for (int i = 0; i < 4; ++i) tendon_fw_motor_voltage[i] = out.u(i);
-  tendon_fw_ticks = tendon_fw_ticks + 1u;
-  if (status == tendon::ControlStatus::sensor_fault || status == tendon::ControlStatus::reference_fault) {
-    tendon_fw_fault_ticks = tendon_fw_fault_ticks + 1u;
-  }
+bool fw::image::init() noexcept {
+  controller = r2_controller<Scalar>();
+  reference = r2_reference<Scalar>();
+  return controller.has_value();
 }
 
-int main() {
-  if (!loop.init()) {
-    for (;;) fw::board::wait_for_interrupt();  // refused configuration: never start the motors
-  }
-  fw::board::start_systick(fw::board::kCoreClockHz / 1000u);  // 1 kHz
-  fw::board::enable_interrupts();
-  for (;;) fw::board::wait_for_interrupt();
+bool fw::image::tick() noexcept {
+  Controller::Output out;
+  return !is_fault(finger_tick(0, *controller, reference, out));
 }

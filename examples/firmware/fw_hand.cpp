@@ -1,58 +1,39 @@
 /// \file
 /// A whole hand's fingers on one Cortex-M4F: two 3-joint fingers and a
-/// 4-joint thumb (hand_loop.hpp), all three ticked from one SysTick handler
-/// at 1 kHz. Until the board's drivers are wired in, the readings are
-/// those of each finger at rest on its preload. Flags and symbol checks of
-/// fw_control; its size is the hand's flash and RAM (docs/firmware.md).
-
-#include <cstdint>
+/// 4-joint thumb (hand_loop.hpp), all three ticked from main.cpp's SysTick
+/// handler at 1 kHz, their readings and motor voltages through the board's
+/// drivers (drivers.hpp: finger 0 index, 1 middle, 2 thumb). Flags and
+/// symbol checks of fw_control; its size is the hand's flash and RAM
+/// (docs/firmware.md).
 
 // clang-format off
 #include "fingers/thumb.hpp"  // tendon-sim tune --finger fingers/examples/thumb.json --emit-cpp ... --emit-namespace thumb_finger
 // clang-format on
-#include "board.hpp"
+#include "finger_tick.hpp"
 #include "hand_loop.hpp"
-
-#ifndef TENDON_FW_SCALAR
-#define TENDON_FW_SCALAR float
-#endif
+#include "image.hpp"
 
 namespace {
 
-using S = TENDON_FW_SCALAR;
-using Hand = fw::HandLoop<S>;
+using Hand = fw::HandLoop<fw::Scalar>;
+
+// The fingers as the drivers number them.
+constexpr int kIndexFinger = 0, kMiddleFinger = 1, kThumbFinger = 2;
 
 Hand hand;
-Hand::Tick t;  // the drivers' readings, the references, the commands
+Hand::Tick t;  // the readings, the references (q_d = 0), the commands
 
 }  // namespace
 
-/// Motor voltages of the last tick: index (4), middle (4), thumb (5) [V].
-volatile S tendon_fw_motor_voltage[13];
-volatile std::uint32_t tendon_fw_ticks;
+bool fw::image::init() noexcept { return hand.init(); }
 
-extern "C" void SysTick_Handler() {
+bool fw::image::tick() noexcept {
+  read_sensors(kIndexFinger, t.index_in);
+  read_sensors(kMiddleFinger, t.middle_in);
+  read_sensors(kThumbFinger, t.thumb_in);
   hand.tick(t);
-  for (int i = 0; i < 4; ++i) {
-    tendon_fw_motor_voltage[i] = t.index_out.u(i);
-    tendon_fw_motor_voltage[4 + i] = t.middle_out.u(i);
-  }
-  for (int i = 0; i < Hand::kThumb + 1; ++i) tendon_fw_motor_voltage[8 + i] = t.thumb_out.u(i);
-  tendon_fw_ticks = tendon_fw_ticks + 1u;
-}
-
-int main() {
-  if (!hand.init()) {
-    for (;;) fw::board::wait_for_interrupt();  // refused configuration: never start the motors
-  }
-  typename Hand::Finger::Tda::Result rest3;
-  (void)hand.index().tda().solve(Eigen::Matrix<S, 3, 1>::Zero(), rest3);
-  typename Hand::Thumb::Tda::Result rest4;
-  (void)hand.thumb().tda().solve(Eigen::Matrix<S, Hand::kThumb, 1>::Zero(), rest4);
-  t.index_in.tension = rest3.f;
-  t.middle_in.tension = rest3.f;
-  t.thumb_in.tension = rest4.f;
-  fw::board::start_systick(fw::board::kCoreClockHz / 1000u);  // 1 kHz
-  fw::board::enable_interrupts();
-  for (;;) fw::board::wait_for_interrupt();
+  write_motors(kIndexFinger, t.index_out);
+  write_motors(kMiddleFinger, t.middle_out);
+  write_motors(kThumbFinger, t.thumb_out);
+  return !is_fault(t.status[0]) && !is_fault(t.status[1]) && !is_fault(t.status[2]);
 }

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// One 1 kHz tick of a whole hand's fingers on one core: two 3-joint
-/// fingers (the R2 index map (18), the gains of control_loop.hpp) and a
+/// fingers (the R2 index map (18), the gains of r2_finger.hpp) and a
 /// 4-joint thumb (fingers/examples/thumb.json, its constants from
 /// `tendon-sim tune --finger fingers/examples/thumb.json --emit-cpp
 /// fingers/thumb.hpp --emit-namespace thumb_finger`), each under the
@@ -13,7 +13,7 @@
 
 #include <tendon/tendon.hpp>
 
-#include "control_loop.hpp"
+#include "r2_finger.hpp"
 
 namespace fw {
 

@@ -1,11 +1,12 @@
 # A minimal outside project that uses tendon the way a firmware team would
-# (tendon::tendon alone), and the way a desktop program would (tendon::sim).
+# (tendon::tendon alone, and tendon::pil for a processor-in-the-loop
+# target), and the way a desktop program would (tendon::sim).
 cmake_minimum_required(VERSION 3.21)
 project(tendon_consumer LANGUAGES CXX)
 
 set(TENDON_CONSUME "find_package" CACHE STRING "find_package or add_subdirectory")
 if(TENDON_CONSUME STREQUAL "find_package")
-  find_package(tendon 1.0 REQUIRED COMPONENTS sim)
+  find_package(tendon 1.0 REQUIRED COMPONENTS sim pil)
 else()
   add_subdirectory(${TENDON_SOURCE_DIR} tendon)
   # add_subdirectory users get the libraries alone.
@@ -15,14 +16,14 @@ else()
     endif()
   endforeach()
 endif()
-foreach(t tendon::tendon tendon::sim)
+foreach(t tendon::tendon tendon::sim tendon::pil)
   if(NOT TARGET ${t})
     message(FATAL_ERROR "${TENDON_CONSUME}: no target ${t}")
   endif()
 endforeach()
 
-# The core, as firmware uses it; main.cpp also checks that no simulator
-# header is visible through tendon::tendon.
+# The core, as firmware uses it; main.cpp also checks that no simulator or
+# processor-in-the-loop header is visible through tendon::tendon.
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE tendon::tendon)
 target_compile_options(consumer PRIVATE -fno-exceptions -fno-rtti -Wall -Wextra -Wpedantic -Werror)
@@ -31,3 +32,8 @@ target_compile_options(consumer PRIVATE -fno-exceptions -fno-rtti -Wall -Wextra 
 add_executable(consumer_sim sim_main.cpp)
 target_link_libraries(consumer_sim PRIVATE tendon::sim)
 target_compile_options(consumer_sim PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
+# The processor-in-the-loop link, as a target's firmware uses it: no exceptions, no RTTI.
+add_executable(consumer_pil pil_main.cpp)
+target_link_libraries(consumer_pil PRIVATE tendon::pil)
+target_compile_options(consumer_pil PRIVATE -fno-exceptions -fno-rtti -Wall -Wextra -Wpedantic -Werror)

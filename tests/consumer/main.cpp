@@ -2,10 +2,14 @@
 // checks one identity; the exit status tells the test runner.
 #include <tendon/tendon.hpp>
 
-// The simulator's headers come with tendon::sim: linking tendon::tendon
-// alone, as a firmware image does, must not make them visible.
+// The simulator's headers come with tendon::sim, the processor-in-the-loop
+// link's with tendon::pil: linking tendon::tendon alone, as a firmware image
+// does, must make neither visible.
 #if __has_include(<tendon/sim/plant.hpp>) || __has_include(<tendon/sim.hpp>)
 #error "tendon::tendon exposes the host-only simulator headers"
+#endif
+#if __has_include(<tendon/pil/link.hpp>) || __has_include(<tendon/pil.hpp>)
+#error "tendon::tendon exposes the processor-in-the-loop headers"
 #endif
 
 int main() {

@@ -1,15 +1,31 @@
 # Verification of the firmware images of examples/firmware/ (preset
 # firmware-m4, or firmware-m7), run under QEMU:
 #   fw.control_*.stack, .symbols  stack bound and symbol table of fw_control, fw_control_os
-#   fw_selftest                   semihosting self-test against host-computed values
+#                                 (no heap, exceptions, stdio, double helpers, PIL or simulator code)
+#   fw_selftest                   semihosting self-test against host-computed values,
+#                                 on the canned sensor log (control_loop.hpp, sensor_log.hpp)
 #   fw.finger.symbols, fw.finger  fw_finger's symbol table, and its controller under QEMU
+#   fw.hand.*                     fw_hand's symbol table and size, its controllers under QEMU
 #   fw_canary                     links what fw_control must not, so the checks are seen to fail
+#   pil/                          the processor-in-the-loop image fw_pil and its runs
 # Added after examples/firmware/, whose tendon_fw_image() and images it uses.
 if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
   message(FATAL_ERROR "TENDON_BUILD_FIRMWARE runs its tests under QEMU: install qemu-system-arm "
     "(./scripts/setup.sh does) or set CMAKE_CROSSCOMPILING_EMULATOR")
 endif()
 set(image_dir ${PROJECT_SOURCE_DIR}/examples/firmware)
+
+# The images a user copies link the real-time core alone: not tendon::pil,
+# not tendon::sim (their symbol checks below also look for their code).
+set(user_images fw_control fw_control_os fw_finger fw_hand)
+foreach(image IN LISTS user_images)
+  get_target_property(libs ${image} LINK_LIBRARIES)
+  foreach(lib IN LISTS libs)
+    if(lib MATCHES "^tendon(::|_)(pil|sim|mujoco|experiments)$")
+      message(FATAL_ERROR "${image} links ${lib}: the images of examples/firmware/ link tendon::tendon alone")
+    endif()
+  endforeach()
+endforeach()
 
 # ------------------------------------------------ expected values, from the host
 # A host program built with the host compiler and this library computes the
@@ -31,7 +47,7 @@ if(NOT rc EQUAL 0)
 endif()
 
 file(GLOB_RECURSE tendon_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/tendon/*.hpp)
-set(shared_headers scenario.hpp values.hpp ${image_dir}/control_loop.hpp ${image_dir}/sensor_log.hpp)
+set(shared_headers scenario.hpp values.hpp control_loop.hpp sensor_log.hpp ${image_dir}/r2_finger.hpp)
 set(expected_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(expected ${expected_dir}/tendon_fw_expected.hpp)
 add_custom_command(OUTPUT ${expected}
@@ -63,20 +79,28 @@ foreach(variant IN ITEMS O2 Os)
   add_test(NAME fw.control_${variant}.stack
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stack_report.py --name ${name}
       --root SysTick_Handler --elf $<TARGET_FILE:${name}> --objdump ${CMAKE_OBJDUMP} --size ${TENDON_ARM_SIZE}
-      --stack-size ${stack_size} ${name_bin}/CMakeFiles/${name}.dir/fw_control.cpp.ci)
-  # No heap, no exceptions, no stdio or semihosting, and no double-precision
-  # soft-float helper: on
-  # the M4F float stays in the FPU; on the M7 (double) double runs in its
-  # FPU, so the helpers must be absent there too.
-  add_test(NAME fw.control_${variant}.symbols
-    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:${name}> -DFORBID_DOUBLE=ON
-      -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
+      --stack-size ${stack_size} ${name_bin}/CMakeFiles/${name}.dir/main.cpp.ci
+      ${name_bin}/CMakeFiles/${name}.dir/fw_control.cpp.ci ${name_bin}/CMakeFiles/${name}.dir/drivers.cpp.ci)
 endforeach()
+
+# No heap, no exceptions, no stdio or semihosting, and no double-precision
+# soft-float helper: on the M4F float stays in the FPU; on the M7 (double)
+# double runs in its FPU, so the helpers must be absent there too. And no
+# code of the processor in the loop or of the simulator, in the symbols or
+# the map file: the images link the real-time core alone.
+function(user_image_symbols test image)
+  get_target_property(image_bin ${image} BINARY_DIR)
+  add_test(NAME ${test}
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:${image}> -DFORBID_DOUBLE=ON
+      -DFORBID_PIL=ON -DMAP=${image_bin}/${image}.map -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
+endfunction()
+user_image_symbols(fw.control_O2.symbols fw_control)
+user_image_symbols(fw.control_Os.symbols fw_control_os)
 
 # ------------------------------------------------ self-test
 set(TENDON_FIRMWARE_SELFTEST_OPT -O2 CACHE STRING "Optimisation level of fw_selftest (its instruction counts are at this level)")
-tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp semihosted.cpp ${image_dir}/icount.cpp ${expected})
-# board.hpp, control_loop.hpp and sensor_log.hpp come from the image's directory.
+tendon_fw_image(fw_selftest SEMIHOSTING OPT ${TENDON_FIRMWARE_SELFTEST_OPT} SOURCES fw_selftest.cpp semihosted.cpp icount.cpp ${expected})
+# board.hpp and r2_finger.hpp come from the images' directory.
 target_include_directories(fw_selftest PRIVATE ${expected_dir} ${image_dir})
 add_dependencies(fw_selftest tendon_fw_expected)
 # Runs through CMAKE_CROSSCOMPILING_EMULATOR (qemu-system-arm, see the
@@ -89,9 +113,7 @@ set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "
 # fw_finger (examples/firmware/fw_finger.cpp) links what fw_control may, and
 # fw_finger_check runs its controller, built from the emitted constants of
 # fingers/two_joint.hpp, on the target (semihosting).
-add_test(NAME fw.finger.symbols
-  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_finger> -DFORBID_DOUBLE=ON
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
+user_image_symbols(fw.finger.symbols fw_finger)
 tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp semihosted.cpp)
 target_include_directories(fw_finger_check PRIVATE ${image_dir})
 add_test(NAME fw.finger COMMAND fw_finger_check)
@@ -114,67 +136,17 @@ add_test(NAME fw.canary.exit_code_reaches_ctest
 set_tests_properties(fw.canary.exit_code_reaches_ctest PROPERTIES TIMEOUT 30)
 
 # ------------------------------------------------ processor in the loop
-# fw_pil (examples/firmware/fw_pil.cpp): its symbol table as fw_control's,
-# then closed-loop runs of the step through it, with the host's tendon-sim
-# (the release build, which scripts/test.sh builds first) running the
-# plant: the trace against the host's float run, the instruction budget,
-# and the watchdog under lost, corrupt and late frames.
-add_test(NAME fw.pil.symbols
-  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_pil> -DFORBID_DOUBLE=ON
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
-find_program(TENDON_SIM_EXECUTABLE tendon-sim PATHS ${PROJECT_SOURCE_DIR}/build/release/src NO_DEFAULT_PATH
-  DOC "The host's tendon-sim, for the processor-in-the-loop tests")
-# tendon-sim pil runs the Cortex-M4F board (mps2-an386) and the budget is
-# the M4F's: the runs belong to the firmware-m4 build.
-string(JOIN " " emulator_line ${CMAKE_CROSSCOMPILING_EMULATOR})
-if(NOT emulator_line MATCHES "mps2-an386" OR NOT TENDON_FIRMWARE_SCALAR STREQUAL "float")
-  message(STATUS "the processor-in-the-loop runs need the Cortex-M4F build (firmware-m4): skipped")
-elseif(TENDON_SIM_EXECUTABLE)
-  set(pil_safe "commands_outside_limits=0;nonfinite_commands=0;instructions_max<=1200")
-  # pil_test(<name> <tendon-sim pil arguments> <expectations>): lists with ';'.
-  function(pil_test name args expect)
-    add_test(NAME fw.pil.${name}
-      COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_pil> "-DARGS=${args}"
-        "-DEXPECT=${expect};${pil_safe}" -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
-    set_tests_properties(fw.pil.${name} PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
-  endfunction()
-  # A 2 s step out and back: the trace within 0.05 deg and 0.1 N of the host's.
-  pil_test(step "--duration;2"
-    "ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true")
-  # Two lost frames: the target coasts, never holds.
-  pil_test(drop_2 "--duration;2;--drop-frames;2" "frames_lost_injected=2;target.lost=2;target.missing=2;holds=0;recovered=true")
-  # Five: the third lost tick holds, good frames resume the law.
-  pil_test(drop_5 "--duration;2;--drop-frames;5" "frames_lost_injected=5;target.lost=5;holds=1;recovered=true")
-  pil_test(corrupt_5 "--duration;2;--corrupt-frames;5"
-    "frames_lost_injected=5;target.corrupt_frames=5;target.lost=5;holds=1;recovered=true")
-  # A 20 ms stall: 20 ticks lost, their 20 frames arrive late and are dropped.
-  pil_test(stall_20ms "--duration;2;--stall-ms;20"
-    "frames_lost_injected=20;target.lost=20;target.late_frames=20;holds=1;recovered=true")
-  # An image that is not fw_pil never answers: exit 1, one line, after --timeout.
-  add_test(NAME fw.pil.wrong_image
-    COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_control> "-DARGS=--timeout;2"
-      -DEXPECT_EXIT=1 "-DEXPECT_ERROR=no answer from the image.*is it fw_pil" -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
-  # A file that is no ELF: exit 2 before QEMU starts.
-  add_test(NAME fw.pil.not_an_image
-    COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake
-      -DEXPECT_EXIT=2 "-DEXPECT_ERROR=not an ELF file" -P ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
-  set_tests_properties(fw.pil.wrong_image fw.pil.not_an_image PROPERTIES TIMEOUT 60)
-else()
-  message(STATUS "tendon-sim not found (build the release preset first): the processor-in-the-loop runs are skipped")
-  add_test(NAME fw.pil.step COMMAND ${CMAKE_COMMAND} -E echo "skipped: no tendon-sim (build the release preset first)")
-  set_tests_properties(fw.pil.step PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
-endif()
+# fw_pil and its runs with the host's tendon-sim (pil/CMakeLists.txt).
+add_subdirectory(pil)
 
 # ------------------------------------------------ a whole hand
 # fw_hand (examples/firmware/fw_hand.cpp): its symbols as fw_control's and
 # its size; fw_hand_check runs its three controllers under QEMU and counts
 # the instructions of each finger's tick and of the hand's.
-add_test(NAME fw.hand.symbols
-  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DELF=$<TARGET_FILE:fw_hand> -DFORBID_DOUBLE=ON
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
+user_image_symbols(fw.hand.symbols fw_hand)
 add_test(NAME fw.hand.size COMMAND ${TENDON_ARM_SIZE} $<TARGET_FILE:fw_hand>)
 set_tests_properties(fw.hand.size PROPERTIES PASS_REGULAR_EXPRESSION "fw_hand")
-tendon_fw_image(fw_hand_check SEMIHOSTING SOURCES fw_hand_check.cpp semihosted.cpp ${image_dir}/icount.cpp)
+tendon_fw_image(fw_hand_check SEMIHOSTING SOURCES fw_hand_check.cpp semihosted.cpp icount.cpp)
 target_include_directories(fw_hand_check PRIVATE ${image_dir})
 add_test(NAME fw.hand COMMAND fw_hand_check)
 set_tests_properties(fw.hand PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "1000 ticks of 3 fingers ok"

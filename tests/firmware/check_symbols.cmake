@@ -5,11 +5,16 @@
 #   personality routines that come with them), stdio and the semihosting
 #   layer (printf puts fwrite _write initialise_monitor_handles), and, with
 #   FORBID_DOUBLE, double-precision soft-float helpers (__aeabi_d*, the
-#   conversions to double __aeabi_*2d, and libgcc's *df* routines).
-#   cmake -DNM=arm-none-eabi-nm -DELF=fw_control.elf [-DFORBID_DOUBLE=ON] -P check_symbols.cmake
+#   conversions to double __aeabi_*2d, and libgcc's *df* routines), and,
+#   with FORBID_PIL, code of the processor in the loop or of the simulator
+#   (anything in tendon::pil or tendon::sim, the link's frames included),
+#   in the symbol table and, with MAP, in the memory map of the linker's map
+#   file (mangled: 6tendon3pil, 6tendon3sim).
+#   cmake -DNM=arm-none-eabi-nm -DELF=fw_control.elf [-DFORBID_DOUBLE=ON]
+#         [-DFORBID_PIL=ON [-DMAP=fw_control.map]] -P check_symbols.cmake
 # With -DEXPECT_FORBIDDEN=sym1|sym2 the check is turned round (for an image
 # built to break the rules): it passes only if each of those symbols is
-# found and reported.
+# found and reported; an entry `map` asks for a finding in the map file.
 execute_process(COMMAND ${NM} -C ${ELF} RESULT_VARIABLE rc OUTPUT_VARIABLE symbols ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "${NM} failed on ${ELF}: ${err}")
@@ -32,6 +37,9 @@ set(patterns
 if(FORBID_DOUBLE)
   list(APPEND patterns " __aeabi_d[a-z0-9]+$" " __aeabi_[a-z0-9]+2d$" " __[a-z]+df[0-9a-z]*$")
 endif()
+if(FORBID_PIL)
+  list(APPEND patterns "tendon::(pil|sim)::")
+endif()
 
 set(found "")
 foreach(line IN LISTS lines)
@@ -41,10 +49,30 @@ foreach(line IN LISTS lines)
     endif()
   endforeach()
 endforeach()
+set(map_found "")
+if(FORBID_PIL AND DEFINED MAP)
+  file(READ ${MAP} map_text)
+  # The memory map only: the list of discarded input sections comes before it.
+  string(FIND "${map_text}" "Linker script and memory map" at)
+  if(at LESS 0)
+    message(FATAL_ERROR "${MAP}: no memory map; is it a GNU ld map file?")
+  endif()
+  string(SUBSTRING "${map_text}" ${at} -1 map_text)
+  string(REGEX MATCHALL "[^ \n]*6tendon3(pil|sim)[^ \n]*" map_hits "${map_text}")
+  list(REMOVE_DUPLICATES map_hits)
+  foreach(hit IN LISTS map_hits)
+    string(APPEND map_found "\n  map file: ${hit}")
+  endforeach()
+  string(APPEND found "${map_found}")
+endif()
 if(DEFINED EXPECT_FORBIDDEN)
   string(REPLACE "|" ";" expected "${EXPECT_FORBIDDEN}")
   foreach(sym IN LISTS expected)
-    if(NOT found MATCHES " ${sym}\n| ${sym}$")
+    if(sym STREQUAL "map")
+      if(NOT map_found)
+        message(FATAL_ERROR "${ELF}: the check found nothing in the map file ${MAP}")
+      endif()
+    elseif(NOT found MATCHES " ${sym}\n| ${sym}$")
       message(FATAL_ERROR "${ELF}: the check did not report ${sym}; it reported:${found}")
     endif()
   endforeach()
@@ -54,4 +82,4 @@ endif()
 if(found)
   message(FATAL_ERROR "${ELF} links forbidden symbols:${found}")
 endif()
-message(STATUS "${ELF}: ${count} symbols, none forbidden (double helpers ${FORBID_DOUBLE})")
+message(STATUS "${ELF}: ${count} symbols, none forbidden (double helpers ${FORBID_DOUBLE}, PIL and simulator ${FORBID_PIL})")

@@ -9,7 +9,7 @@ endif()
 # The library alone (tests, tools and examples default to off below the top level).
 add_subdirectory(${TENDON_SOURCE_DIR} tendon EXCLUDE_FROM_ALL)
 add_executable(generate_expected generate_expected.cpp)
-# scenario.hpp and values.hpp (tests/firmware), control_loop.hpp and
-# sensor_log.hpp (examples/firmware, the image's directory).
+# scenario.hpp, values.hpp, control_loop.hpp and sensor_log.hpp
+# (tests/firmware), r2_finger.hpp (examples/firmware, the images' directory).
 target_include_directories(generate_expected PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${TENDON_SOURCE_DIR}/examples/firmware)
 target_link_libraries(generate_expected PRIVATE tendon::tendon tendon_warnings)

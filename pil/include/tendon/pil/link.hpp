@@ -2,8 +2,9 @@
 /// \file
 /// Frames for a controller's serial link (host and target code; no heap,
 /// no exceptions, bounded loops), as the processor-in-the-loop run uses
-/// them between `tendon-sim pil` and the fw_pil image (docs/firmware.md,
-/// "Processor in the loop").
+/// them between `tendon-sim pil` and its target (docs/firmware.md,
+/// "Processor in the loop"). Target tendon::pil, apart from the real-time
+/// core: an image that links tendon::tendon alone holds none of it.
 ///
 /// A frame on the wire is COBS(payload ++ crc) ++ 0x00: consistent-overhead
 /// byte stuffing removes every zero byte from the frame, so a zero always
@@ -17,7 +18,7 @@
 #include <cstdint>
 #include <cstring>
 
-namespace tendon::link {
+namespace tendon::pil::link {
 
 namespace detail {
 /// The CRC's table, one entry per byte value, built at compile time.
@@ -218,4 +219,4 @@ class Reader {
   bool ok_ = true;
 };
 
-}  // namespace tendon::link
+}  // namespace tendon::pil::link

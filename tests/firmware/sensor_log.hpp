@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// A short fixed log of sensor readings that stands in for the finger's
-/// sensors in the firmware images: measured tendon tensions [N], actuator
+/// sensors in the self-test (control_loop.hpp): measured tendon tensions [N], actuator
 /// velocities [m/s] and joint angles [rad], as the R2 index finger closing
 /// towards q_d = (0, 0.785, 1.571) rad would report them, with one bad
 /// reading (a NaN tension, as from a failed sensor read) to exercise the

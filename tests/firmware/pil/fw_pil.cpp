@@ -8,14 +8,18 @@
 /// fault hold). It counts the instructions of every controller tick on the
 /// board's timer and reports the main stack's high-water mark at the end.
 /// Same flags and symbol checks as fw_control: no heap, no exceptions, no
-/// stdio, no semihosting, float only.
+/// stdio, no semihosting, float only. Verification, not an image to copy:
+/// a board of your own runs tendon::pil::Target behind its own UART.
 
 #include <cstdint>
 
-#include <tendon/pil.hpp>
+#include <tendon/pil/link.hpp>
+#include <tendon/pil/protocol.hpp>
+#include <tendon/pil/target.hpp>
 
 #include "board.hpp"
 #include "icount.hpp"
+#include "uart.hpp"
 
 extern "C" {
 extern std::uint32_t __stack_limit;  // mps2.ld: the bottom of the main stack
@@ -57,7 +61,7 @@ std::uint32_t stack_high_water() {
   return static_cast<std::uint32_t>(top - a);
 }
 
-std::uint8_t frame[tendon::link::kMaxFrame];
+std::uint8_t frame[tendon::pil::link::kMaxFrame];
 
 // One received byte through the target, and the frame it answers with:
 // counted, so that the end report has the cost of a whole tick.
@@ -67,12 +71,12 @@ struct Job {
 
 void take_byte(void* j) {
   auto* job = static_cast<Job*>(j);
-  job->reply = target.on_byte(fw::board::uart_read(), frame);
+  job->reply = target.on_byte(fw::mps2::uart_read(), frame);
 }
 
 void send_reply(void* j) {
   const auto* job = static_cast<const Job*>(j);
-  for (std::size_t i = 0; i < job->reply; ++i) (void)fw::board::uart_write(frame[i]);
+  for (std::size_t i = 0; i < job->reply; ++i) (void)fw::mps2::uart_write(frame[i]);
 }
 
 }  // namespace
@@ -81,16 +85,16 @@ int main() {
   paint_stack();
   counter.calibrate();
   fw::board::disable_interrupts();  // WFI wakes on the UART's pending interrupt; no handler runs
-  fw::board::uart_init();
+  fw::mps2::uart_init();
   Job job;
   std::uint32_t tick_cost = 0;  // instructions since the last reply
   for (;;) {
     // The instruction counter's timer stops while the core sleeps: under
     // QEMU -icount sleep=off, a running timer would make idle time jump to
     // its next deadline.
-    fw::board::reg(fw::board::kTimer0Ctrl) = 0;
-    fw::board::uart_wait();
-    fw::board::reg(fw::board::kTimer0Ctrl) = 1;
+    fw::board::reg(fw::mps2::kTimer0Ctrl) = 0;
+    fw::mps2::uart_wait();
+    fw::board::reg(fw::mps2::kTimer0Ctrl) = 1;
     tick_cost += counter.count(&take_byte, &job);
     if (job.reply == 0) continue;
     tick_cost += counter.count(&send_reply, &job);

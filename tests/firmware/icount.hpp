@@ -1,6 +1,7 @@
 #pragma once
 /// \file
-/// Deterministic instruction counts under QEMU (target only).
+/// Deterministic instruction counts under QEMU (target only; the
+/// verification images: fw_selftest, fw_hand_check, fw_pil).
 ///
 /// Under `qemu-system-arm -icount shift=S` the virtual clock advances by
 /// exactly 2^S ns per executed instruction, so a timer on that clock counts
@@ -19,6 +20,14 @@
 
 namespace fw {
 
+namespace mps2 {
+// CMSDK APB timer 0 of the MPS2 boards: a 32-bit down-counter on the 25 MHz
+// peripheral clock.
+inline constexpr std::uintptr_t kTimer0Ctrl = 0x40000000u;
+inline constexpr std::uintptr_t kTimer0Value = 0x40000004u;
+inline constexpr std::uintptr_t kTimer0Reload = 0x40000008u;
+}  // namespace mps2
+
 extern "C" void tendon_fw_empty_function(void*);
 extern "C" void tendon_fw_thousand_nops(void*);
 extern "C" void tendon_fw_ten_thousand_nops(void*);
@@ -27,10 +36,10 @@ class InstructionCounter {
  public:
   /// Starts timer 0 free-running and calibrates.
   void calibrate() noexcept {
-    board::reg(board::kTimer0Ctrl) = 0;
-    board::reg(board::kTimer0Reload) = 0xFFFFFFFFu;
-    board::reg(board::kTimer0Value) = 0xFFFFFFFFu;
-    board::reg(board::kTimer0Ctrl) = 1u;  // enable, no interrupt
+    board::reg(mps2::kTimer0Ctrl) = 0;
+    board::reg(mps2::kTimer0Reload) = 0xFFFFFFFFu;
+    board::reg(mps2::kTimer0Value) = 0xFFFFFFFFu;
+    board::reg(mps2::kTimer0Ctrl) = 1u;  // enable, no interrupt
     empty_ticks_ = ticks(&tendon_fw_empty_function, nullptr);
     const std::uint32_t t = ticks(&tendon_fw_ten_thousand_nops, nullptr);
     per_ten_thousand_ = t > empty_ticks_ ? t - empty_ticks_ : 1u;
@@ -59,11 +68,11 @@ class InstructionCounter {
   /// Calls fn(context) between two reads of the timer.
   static std::uint32_t ticks(void (*fn)(void*), void* context) noexcept {
     asm volatile("" : "+r"(fn), "+r"(context));
-    const std::uint32_t before = board::reg(board::kTimer0Value);
+    const std::uint32_t before = board::reg(mps2::kTimer0Value);
     asm volatile("" ::: "memory");
     fn(context);
     asm volatile("" ::: "memory");
-    const std::uint32_t after = board::reg(board::kTimer0Value);
+    const std::uint32_t after = board::reg(mps2::kTimer0Value);
     return before - after;  // a down-counter; unsigned arithmetic survives one wrap
   }
 
