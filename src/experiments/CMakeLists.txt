@@ -61,4 +61,4 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 target_include_directories(tendon_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 add_library(tendon::experiments ALIAS tendon_experiments)
 find_package(Threads REQUIRED)
-target_link_libraries(tendon_experiments PUBLIC tendon::sim nlohmann_json::nlohmann_json Threads::Threads PRIVATE tendon_warnings)
+target_link_libraries(tendon_experiments PUBLIC tendon::sim tendon::pil nlohmann_json::nlohmann_json Threads::Threads PRIVATE tendon_warnings)
