@@ -18,12 +18,12 @@ endfunction()
 
 set(args -S ${SOURCE_DIR}/tests/consumer -B ${WORK_DIR}/build -DTENDON_CONSUME=${MODE})
 if(MODE STREQUAL "source_install")
-  # The standard source install, as a user types it; only the host parts that
-  # take minutes to compile are left out (the release tree builds those). A
-  # plain configure must leave warnings as warnings.
+  # The standard source install, as a user types it, with the parts the
+  # release tree builds and runs left out (they take minutes). A plain
+  # configure must leave warnings as warnings.
   run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/tendon -DCMAKE_BUILD_TYPE=Release
       -DCMAKE_INSTALL_PREFIX=${WORK_DIR}/prefix -DTENDON_BUILD_TESTS=OFF -DTENDON_BUILD_TOOLS=OFF
-      -DTENDON_BUILD_BENCHMARKS=OFF)
+      -DTENDON_BUILD_BENCHMARKS=OFF -DTENDON_BUILD_EXAMPLES=OFF)
   file(STRINGS ${WORK_DIR}/tendon/CMakeCache.txt werror REGEX "^TENDON_WERROR:BOOL=")
   if(NOT werror STREQUAL "TENDON_WERROR:BOOL=OFF")
     message(FATAL_ERROR "a plain configure turned warnings into errors: ${werror}")
