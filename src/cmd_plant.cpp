@@ -126,7 +126,8 @@ int run_plant(const PlantArgs& args) {
     j["substep"] = plant.substep();
     j["stable_substep"] = plant.stable_substep();
     j["substeps_per_ms"] = substeps_per_ms;
-    j["integrator"] = tendon::sim::to_string(c.integrator);
+    j["integrator"] =
+        plant_kind_name(c.integrator == tendon::sim::PlantIntegrator::fast ? PlantKind::native : PlantKind::reference);
     j["fast_segment"] = c.fast_segment;
     j["fallback"] = "rk4";
     std::cout << j.dump(2) << "\n";

@@ -34,9 +34,14 @@ enum class PlantIntegrator {
   reference
 };
 
-/// Name of an integrator ("native" for the fast one, as the program's
-/// --plant option spells it, "reference" for the other).
-inline const char* to_string(PlantIntegrator i) noexcept { return i == PlantIntegrator::fast ? "native" : "reference"; }
+/// Name of an integrator, as the enumerator is spelled ("fast", "reference").
+inline const char* to_string(PlantIntegrator i) noexcept {
+  switch (i) {
+    case PlantIntegrator::fast: return "fast";
+    case PlantIntegrator::reference: return "reference";
+  }
+  return "unknown";
+}
 
 /// Imperfections of one group of sensors (one entry per channel). A
 /// reading is quantize(gain * true + bias + noise), with noise Gaussian of
