@@ -3,7 +3,8 @@
 // form, the actuators' analytic second-order step response, the energy
 // balance, the quasi-static limit of a vanishing finger inertia, slack
 // tendons, bit-for-bit determinism, no heap allocation in a step, and the
-// fast integrator against Eigen's matrix exponential and the reference.
+// fast integrator against Eigen's matrix exponential of the test's own
+// linear model, fine Runge-Kutta steps of it, and the reference integrator.
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -29,6 +30,10 @@ template class tendon::sim::Plant<3>;
 template struct tendon::sim::PlantConfig<1>;
 template struct tendon::sim::PlantState<1>;
 template struct tendon::sim::SensorReadings<1>;
+template class tendon::sim::detail::PlantDynamics<1>;
+template class tendon::sim::detail::RungeKutta4<1>;
+template class tendon::sim::detail::ExactSegments<1>;
+template class tendon::sim::detail::SensorModel<1>;
 
 namespace {
 
@@ -549,11 +554,20 @@ Eigen::VectorXd state_vector(const Plant3::State& s) {
   return y;
 }
 
+// The names the library gives its integrators are its enumerators' (the
+// program maps its own option spellings onto them).
+TEST(PlantIntegratorName, IsTheEnumeratorsSpelling) {
+  EXPECT_STREQ(tendon::sim::to_string(PlantIntegrator::fast), "fast");
+  EXPECT_STREQ(tendon::sim::to_string(PlantIntegrator::reference), "reference");
+}
+
 // One 1 ms tick from a taut, moving state with moderate voltages is the
-// exact solution of the linear equations: exp([A B; 0 0] h) computed here
-// by Eigen's matrix exponential (Pade, not the plant's Taylor series), A
-// from linearised() with no limit or surface engaged, B the voltages into
-// the windings and the external torques into the joints.
+// exact solution of the linear equations, against two references built
+// here from the test's own linear model (A from linearised() with no limit
+// or surface engaged, B the voltages into the windings and the external
+// torques into the joints): exp([A B; 0 0] h) by Eigen's matrix
+// exponential, and, free of any exponential, 2,000 Runge-Kutta steps of
+// 0.5 us on z' = [A B; 0 0] z.
 TEST(PlantFast, OneTickIsTheExactSolutionOfTheLinearEquations) {
   Config3 c = ideal_r2();
   Config3 free = c;
@@ -584,17 +598,31 @@ TEST(PlantFast, OneTickIsTheExactSolutionOfTheLinearEquations) {
   ASSERT_EQ(plant.state().exact_segments, 2u) << "two 500 us segments, both linear";
   ASSERT_EQ(plant.state().rk4_segments, 0u);
   const Eigen::VectorXd want = (e * z).head(18);
+  Eigen::VectorXd w = z;
+  const double dt = h / 2000.0;
+  for (int n = 0; n < 2000; ++n) {
+    const Eigen::VectorXd k1 = aug * w;
+    const Eigen::VectorXd k2 = aug * (w + 0.5 * dt * k1);
+    const Eigen::VectorXd k3 = aug * (w + 0.5 * dt * k2);
+    const Eigen::VectorXd k4 = aug * (w + dt * k3);
+    w += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  const Eigen::VectorXd want_rk4 = w.head(18);
   const Eigen::VectorXd got = state_vector(plant.state());
-  // Per block, relative to the block's size: 1e-9 is above the rounding of
-  // either exponential (this one and Eigen's differ by 3e-10 in the joint
-  // velocities, the plant and Runge-Kutta sub-steps of 1 us by 5e-11: the
-  // state's units span nine orders of magnitude) and far below what any
-  // wrong coefficient leaves.
+  // Per block, relative to the block's size (the state's units span nine
+  // orders of magnitude). Eigen's exponential of the test's matrix as it
+  // stands is accurate in norm, not entry by entry: it is 2.3e-10 off in the
+  // joint velocities here, hence 1e-9. The Runge-Kutta steps (h |lambda| =
+  // 0.0065 at the electrical pole) are good to about 1e-13 (checked against
+  // a long double Taylor series), hence 1e-11, which the plant meets (3e-13)
+  // because it balances its matrix before the exponential. Either is far
+  // below what any wrong coefficient leaves.
   for (int b = 0; b < 5; ++b) {
     const int at = b < 3 ? 4 * b : 12 + 3 * (b - 3);
     const int n = b < 3 ? 4 : 3;
     const double scale = want.segment(at, n).cwiseAbs().maxCoeff();
     EXPECT_LT((got - want).segment(at, n).cwiseAbs().maxCoeff(), 1e-9 * scale) << "block " << b;
+    EXPECT_LT((got - want_rk4).segment(at, n).cwiseAbs().maxCoeff(), 1e-11 * scale) << "block " << b;
   }
 }
 
