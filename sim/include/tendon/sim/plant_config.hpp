@@ -20,17 +20,16 @@
 
 namespace tendon::sim {
 
-/// How the plant integrates its equations (see plant.hpp's file comment).
+/// How the plant integrates its equations (docs/plant.md#integration-the-fast-plant-and-the-reference).
 enum class PlantIntegrator {
   /// The default: wherever the equations are linear over a segment (every
   /// tendon taut, no current limit, no contact, no brake), their exact
   /// solution over it, precomputed as a matrix exponential; elsewhere the
-  /// reference's Runge-Kutta sub-steps. The same physics, about 30 times
-  /// faster on the R2 step.
+  /// reference's Runge-Kutta sub-steps. The same physics, faster.
   fast,
   /// Classical fourth-order Runge-Kutta sub-steps of at most max_substep
   /// everywhere: the plant as it was first written, kept to check the fast
-  /// one against (`--plant reference`).
+  /// one against.
   reference
 };
 
@@ -206,7 +205,8 @@ struct PlantConfig {
   /// Longest segment the fast integrator solves exactly [s], halved until it
   /// is at most 0.3 over the bound on the finger's mechanical modes; the
   /// linearity of the equations is checked at both ends of each segment,
-  /// with margins (plant.hpp). For R2 a 1 ms tick is two segments.
+  /// with margins (Plant::kLinearTensionMargin, kLinearCurrentMargin). For
+  /// R2 a 1 ms tick is two segments.
   double fast_segment = 500.0e-6;
   /// Another physics engine in place of `integrator` (PlantEngine); empty:
   /// the plant's own.
