@@ -26,7 +26,7 @@ typename Controller::Config config() {
     c.gains.kp = Scalar(0.27);
   }
   c.gains.kd = Scalar(320);
-  c.stiffness.stiffness << Scalar(0.3), Scalar(0.2), Scalar(0.2);
+  c.stiffness.k << Scalar(0.3), Scalar(0.2), Scalar(0.2);
   c.safety.u_max = Scalar(24);
   return c;
 }

@@ -80,7 +80,7 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
   auto& stiff = config.stiffness;
   auto& safety = config.safety;
   read_gains(rd, config.gains);
-  for (int j = 0; j < 3; ++j) stiff.stiffness(j) = std::abs(rd.scalar<S>(S(0.3)));
+  for (int j = 0; j < 3; ++j) stiff.k(j) = std::abs(rd.scalar<S>(S(0.3)));
   safety.u_max = std::abs(rd.scalar<S>(S(24)));
   safety.fault_decay_time = std::abs(rd.scalar<S>(S(0.02)));
   if (rd.flag()) {
@@ -103,7 +103,7 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
     config.floor.offset = std::abs(rd.scalar<S>(S(0.6)));
   }
   tendon::ControllerConfigStatus cs = tendon::ControllerConfigStatus::ok;
-  auto made = Controller::create(tda, config, &cs);
+  auto made = Controller::create(tda, config, cs);
   TENDON_FUZZ_CHECK(made.has_value() == (cs == tendon::ControllerConfigStatus::ok), "create and status disagree");
   const tendon::ControllerConfigStatus want = law_status(config.gains);
   if (want != tendon::ControllerConfigStatus::ok)

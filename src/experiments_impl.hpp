@@ -93,7 +93,7 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
       std::max(analytic_poles(m, choice.joint_gain()).maxCoeff(), analytic_poles(m, choice.tendon_gain()).maxCoeff());
   choice.tension_pole = m.tendon_stiffness * choice.kp_tendon / (1.0 / m.dc_gain + tendon_kd);
   tendon::StiffnessSettings<N> stiffness;
-  stiffness.stiffness = f.stiffness;
+  stiffness.k = f.stiffness;
   tendon::SafetySettings<> safety;
   safety.u_max = a.u_max;
   // The amplifier's current limit as a drive voltage (controller.hpp), from
@@ -278,7 +278,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
 template <class Controller, class Tda, class Config>
 Controller controller_or_throw(const Tda& tda, const Config& config) {
   tendon::ControllerConfigStatus cs = tendon::ControllerConfigStatus::ok;
-  auto c = Controller::create(tda, config, &cs);
+  auto c = Controller::create(tda, config, cs);
   if (!c) throw UsageError(std::string("controller configuration refused: ") + tendon::to_string(cs));
   return *c;
 }

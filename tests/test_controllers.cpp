@@ -49,7 +49,7 @@ Tda r2_tda(double f_min = 8.9, double f_max = 178.0) {
 // voltage so high that no command is clamped unless a test asks for it.
 template <class Config>
 Config with_test_blocks(Config c) {
-  c.stiffness.stiffness = Eigen::Vector3d(0.3, 0.2, 0.2);
+  c.stiffness.k = Eigen::Vector3d(0.3, 0.2, 0.2);
   c.safety.u_max = 1e6;
   return c;
 }
@@ -111,7 +111,7 @@ TEST(JointSpaceLaw, MatchesEquation30) {
     Output out;
     (void)ctl.update(in, r, out);
     // (22), then the TDA (checked elsewhere), then (30).
-    const Eigen::VectorXd tau_d = -(g.stiffness.stiffness.array() * (in.joint_angle - r.q_d).array()).matrix();
+    const Eigen::VectorXd tau_d = -(g.stiffness.k.array() * (in.joint_angle - r.q_d).array()).matrix();
     ASSERT_LT((out.tau_d - tau_d).norm(), 1e-15);
     Eigen::VectorXd tau_bar_d(4);
     tau_bar_d << out.tda.alpha * tau_d, out.tda.t;
@@ -349,19 +349,19 @@ TEST(Controllers, BadGainsAreRefused) {
   ControllerConfigStatus st = ControllerConfigStatus::ok;
   JsConfig g = js_config();
   g.gains.kd = -1;
-  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_FALSE(Js::create(tda, g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::negative_gain);
   TsConfig gt = ts_config();
   gt.gains.kp = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE(Ts::create(tda, gt, &st).has_value());
+  EXPECT_FALSE(Ts::create(tda, gt, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::not_finite);
   g = js_config();
   g.safety.u_max = 0;
-  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_FALSE(Js::create(tda, g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::bad_voltage_limit);
   g = js_config();
   g.dt = 0;
-  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_FALSE(Js::create(tda, g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::bad_period);
 }
 
@@ -596,7 +596,7 @@ TEST(Controllers, TickDoesNotAllocate) {
   gf.gains.kp.setConstant(30.f);
   gf.gains.kp_internal = 0.05f;
   gf.gains.kd = 20.f;
-  gf.stiffness.stiffness << 0.3f, 0.2f, 0.2f;
+  gf.stiffness.k << 0.3f, 0.2f, 0.2f;
   gf.safety.u_max = 24.f;
   gf.floor.motor_dc_gain = 3.1e-3f;
   gf.floor.stall_voltage = 6.3e-3f;
@@ -653,9 +653,8 @@ TEST(JointSpaceLaw, PerJointTorqueGainsMatchEquation30) {
     for (int i = 0; i < 3; ++i) r.q_d(i) = uq(rng), r.tau_d(i) = ut(rng);
     Output out;
     (void)ctl.update(in, r, out);
-    const Eigen::Vector3d tau_d = r.mode == ControlMode::torque
-                                      ? r.tau_d
-                                      : Eigen::Vector3d(-g.stiffness.stiffness.cwiseProduct(in.joint_angle - r.q_d));
+    const Eigen::Vector3d tau_d =
+        r.mode == ControlMode::torque ? r.tau_d : Eigen::Vector3d(-g.stiffness.k.cwiseProduct(in.joint_angle - r.q_d));
     ASSERT_LT((out.tau_d - tau_d).norm(), 1e-15) << "case " << c;
     const Eigen::VectorXd u = equation_30(ref30, g.gains.kp, g.gains.kp_internal, g.gains.kd, in, out, tau_d);
     ASSERT_LT((out.u - u).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + u.cwiseAbs().maxCoeff()))
@@ -734,28 +733,28 @@ TEST(ControllerConfig, ZeroOrNegativeTorqueGainIsRefusedInEitherLaw) {
     // Joint space: all joints, and each joint alone.
     JsConfig g = js_config();
     g.gains.kp.setConstant(kp);
-    EXPECT_FALSE(Js::create(tda, g, &st).has_value()) << kp;
+    EXPECT_FALSE(Js::create(tda, g, st).has_value()) << kp;
     EXPECT_EQ(st, want) << kp;
     for (int j = 0; j < 3; ++j) {
       g = js_config();
       g.gains.kp(j) = kp;
-      EXPECT_FALSE(Js::create(tda, g, &st).has_value()) << kp << " on joint " << j;
+      EXPECT_FALSE(Js::create(tda, g, st).has_value()) << kp << " on joint " << j;
       EXPECT_EQ(st, want) << kp << " on joint " << j;
     }
     // Tendon space.
     TsConfig t = ts_config();
     t.gains.kp = kp;
-    EXPECT_FALSE(Ts::create(tda, t, &st).has_value()) << kp;
+    EXPECT_FALSE(Ts::create(tda, t, st).has_value()) << kp;
     EXPECT_EQ(st, want) << kp;
   }
   // The smallest positive gain is a gain.
   JsConfig g = js_config();
   g.gains.kp(1) = std::numeric_limits<double>::denorm_min();
-  EXPECT_TRUE(Js::create(tda, g, &st).has_value());
+  EXPECT_TRUE(Js::create(tda, g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::ok);
   TsConfig t = ts_config();
   t.gains.kp = std::numeric_limits<double>::denorm_min();
-  EXPECT_TRUE(Ts::create(tda, t, &st).has_value());
+  EXPECT_TRUE(Ts::create(tda, t, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::ok);
 }
 
@@ -765,7 +764,7 @@ TEST(ControllerConfig, ZeroOrNegativeInternalTensionGainIsRefusedInJointSpace) {
   for (double kpi : {0.0, -0.0, -1e-300, -0.05}) {
     JsConfig g = js_config();
     g.gains.kp_internal = kpi;
-    EXPECT_FALSE(Js::create(tda, g, &st).has_value()) << kpi;
+    EXPECT_FALSE(Js::create(tda, g, st).has_value()) << kpi;
     EXPECT_EQ(st, ControllerConfigStatus::kp_internal_not_positive) << kpi;
     EXPECT_EQ(Js::check(g), ControllerConfigStatus::kp_internal_not_positive) << kpi;
   }
@@ -780,31 +779,31 @@ TEST(ControllerConfig, DefaultsAloneAreRefusedNoDefaultTurnsALoopOff) {
   const Tda tda = r2_tda();
   ControllerConfigStatus st = ControllerConfigStatus::ok;
   // Nothing but defaults: every loop gain is zero.
-  EXPECT_FALSE(Js::create(tda, JsConfig{}, &st).has_value());
+  EXPECT_FALSE(Js::create(tda, JsConfig{}, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::kp_not_positive);
-  EXPECT_FALSE(Ts::create(tda, TsConfig{}, &st).has_value());
+  EXPECT_FALSE(Ts::create(tda, TsConfig{}, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::kp_not_positive);
   // Torque gains alone: k_pi is still the default zero.
   JsConfig g;
   g.gains.kp.setConstant(30.0);
-  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_FALSE(Js::create(tda, g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::kp_internal_not_positive);
   // The law's gains alone: the rated voltage is still the default zero,
   // which would clamp every command to 0 V.
   g.gains.kp_internal = 0.05;
-  EXPECT_FALSE(Js::create(tda, g, &st).has_value());
+  EXPECT_FALSE(Js::create(tda, g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::bad_voltage_limit);
   TsConfig t;
   t.gains.kp = 30.0;
-  EXPECT_FALSE(Ts::create(tda, t, &st).has_value());
+  EXPECT_FALSE(Ts::create(tda, t, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::bad_voltage_limit);
   // With a rated voltage both are accepted: the remaining defaults (k_d,
   // K, k_i, the lock and the slack guard at zero) are optional parts, off.
   g.safety.u_max = 24.0;
   t.safety.u_max = 24.0;
-  EXPECT_TRUE(Js::create(tda, g, &st).has_value());
+  EXPECT_TRUE(Js::create(tda, g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::ok);
-  EXPECT_TRUE(Ts::create(tda, t, &st).has_value());
+  EXPECT_TRUE(Ts::create(tda, t, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::ok);
   EXPECT_EQ(Js::create(tda, g)->config().gains.kd, 0.0);
   EXPECT_EQ(Js::create(tda, g)->config().dt, 0.001);
@@ -1013,9 +1012,9 @@ TEST(TensionFloor, OffByDefaultAndRefusesBadSettings) {
   EXPECT_EQ(out.f_d, out.tda.f);
   // R2's w ratio is about 1.45: f_max = 20 N allows f_min up to about 13.8 N.
   ControllerConfigStatus s = ControllerConfigStatus::ok;
-  EXPECT_FALSE(Js::create(tda, with_floor(js_config(), 3.1e-3, 0.0, 6.0), &s).has_value());
+  EXPECT_FALSE(Js::create(tda, with_floor(js_config(), 3.1e-3, 0.0, 6.0), s).has_value());
   EXPECT_EQ(s, ControllerConfigStatus::floor_offset_refused);
-  EXPECT_TRUE(Js::create(tda, with_floor(js_config(), 3.1e-3, 0.0, 1.0), &s).has_value());
+  EXPECT_TRUE(Js::create(tda, with_floor(js_config(), 3.1e-3, 0.0, 1.0), s).has_value());
   EXPECT_EQ(s, ControllerConfigStatus::ok);
   EXPECT_EQ(Js::check(with_floor(js_config(), -1.0, 0.0, 0.0)), ControllerConfigStatus::negative_gain);
   EXPECT_EQ(Js::check(with_floor(js_config(), 1.0, -1.0, 0.0)), ControllerConfigStatus::negative_gain);

@@ -50,7 +50,7 @@ typename C::Config fault_config() {
   using S = typename C::Scalar;
   typename C::Config c;
   set_law_gains(c.gains);
-  c.stiffness.stiffness = Eigen::Matrix<S, 3, 1>(S(0.3), S(0.2), S(0.2));
+  c.stiffness.k = Eigen::Matrix<S, 3, 1>(S(0.3), S(0.2), S(0.2));
   c.safety.u_max = S(24);
   c.safety.fault_decay_time = S(0.01);
   return c;
@@ -234,7 +234,7 @@ TYPED_TEST(ControllerBadInput, HugeFiniteReferenceNeverGivesANonFiniteCommand) {
   using S = typename C::Tda::scalar_type;
   const S big = std::numeric_limits<S>::max();
   auto stiff = fault_config<C>();
-  stiff.stiffness.stiffness.setConstant(S(5));
+  stiff.stiffness.k.setConstant(S(5));
   for (S q : {big, -big, S(2) * stiff.safety.max_angle_reading}) {
     C c = *C::create(tda_for<S>(Algorithm::exact), stiff);
     typename C::Output out;
@@ -449,11 +449,11 @@ void every_rule_is_refused_with_its_status() {
   };
   const Case cases[] = {
       {[](auto& g) { g.gains.kd = kNaN<double>; }, ControllerConfigStatus::not_finite},
-      {[](auto& g) { g.stiffness.stiffness(2) = kInf<double>; }, ControllerConfigStatus::not_finite},
+      {[](auto& g) { g.stiffness.k(2) = kInf<double>; }, ControllerConfigStatus::not_finite},
       {[](auto& g) { g.safety.fault_decay_time = kInf<double>; }, ControllerConfigStatus::not_finite},
       {[](auto& g) { g.safety.max_angle_reading = kNaN<double>; }, ControllerConfigStatus::not_finite},
       {[](auto& g) { g.gains.kd = -1e-300; }, ControllerConfigStatus::negative_gain},
-      {[](auto& g) { g.stiffness.stiffness(0) = -0.1; }, ControllerConfigStatus::negative_gain},
+      {[](auto& g) { g.stiffness.k(0) = -0.1; }, ControllerConfigStatus::negative_gain},
       {[](auto& g) { g.stiffness.ki = -1; }, ControllerConfigStatus::negative_gain},
       {[](auto& g) { g.safety.lock_gain = -1; }, ControllerConfigStatus::negative_gain},
       {[](auto& g) { g.safety.slack_guard_gain = -0.5; }, ControllerConfigStatus::negative_gain},
@@ -470,7 +470,7 @@ void every_rule_is_refused_with_its_status() {
     Config g = fault_config<C>();
     c.change(g);
     ControllerConfigStatus st = ControllerConfigStatus::ok;
-    EXPECT_FALSE(C::create(tda, g, &st).has_value());
+    EXPECT_FALSE(C::create(tda, g, st).has_value());
     EXPECT_EQ(st, c.want);
     EXPECT_EQ(C::check(g), c.want);
     EXPECT_STRNE(tendon::to_string(st), "unknown");
@@ -489,7 +489,7 @@ TEST(ControllerBadConfig, EveryRuleIsRefusedWithItsStatus) {
   auto g = fault_config<C>();
   g.gains.kp_internal = -1e-300;
   ControllerConfigStatus st = ControllerConfigStatus::ok;
-  EXPECT_FALSE(C::create(tda_for<double>(Algorithm::exact), g, &st).has_value());
+  EXPECT_FALSE(C::create(tda_for<double>(Algorithm::exact), g, st).has_value());
   EXPECT_EQ(st, ControllerConfigStatus::kp_internal_not_positive);
 }
 

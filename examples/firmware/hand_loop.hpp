@@ -43,7 +43,7 @@ class HandLoop {
     typename Thumb::Config c;
     for (int j = 0; j < kThumb; ++j) {
       c.gains.kp(j) = kConstants.kp[j];
-      c.stiffness.stiffness(j) = kConstants.stiffness[j];
+      c.stiffness.k(j) = kConstants.stiffness[j];
     }
     c.gains.kp_internal = S(thumb_finger::kJointKpInternal);
     c.gains.kd = S(thumb_finger::kJointKd);

@@ -20,6 +20,19 @@ struct JointSpaceGains {
   Eigen::Matrix<Scalar, N, 1> kp = Eigen::Matrix<Scalar, N, 1>::Zero();
   Scalar kp_internal = Scalar(0);  ///< internal-tension gain k_pi of K_p [V/N]
   Scalar kd = Scalar(0);           ///< damping on the actuator velocity [V·s/m]
+
+  /// The table of these fields (settings_schema.hpp): a gain added above
+  /// gets its row here, and the law uses it.
+  static constexpr auto fields() noexcept {
+    using R = FieldRule;
+    using S = ControllerConfigStatus;
+    // clang-format off
+    return std::make_tuple(
+        field("gains", "kp", "V/(N·m^2)", R::positive, S::kp_not_positive, [](auto& c) -> auto& { return c.gains.kp; }),
+        field("gains", "kp_internal", "V/N", R::positive, S::kp_internal_not_positive, [](auto& c) -> auto& { return c.gains.kp_internal; }),
+        field("gains", "kd", "V·s/m", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.gains.kd; }));
+    // clang-format on
+  }
 };
 
 /// The joint-space law (30), the part of JointSpaceController that differs.
@@ -28,14 +41,6 @@ struct JointSpaceLaw {
   static constexpr int kJoints = N;
   using Gains = JointSpaceGains<N, Scalar>;
   using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
-
-  /// Every k_pj and k_pi positive: a zero one turns its loop off.
-  static ControllerConfigStatus check(const Gains& g) noexcept {
-    if (!detail::all_finite(g.kp) || !std::isfinite(g.kp_internal)) return ControllerConfigStatus::not_finite;
-    if (!(g.kp.minCoeff() > Scalar(0))) return ControllerConfigStatus::kp_not_positive;
-    if (!(g.kp_internal > Scalar(0))) return ControllerConfigStatus::kp_internal_not_positive;
-    return ControllerConfigStatus::ok;
-  }
 
   /// M = (P^T K_p P)^-1 = P^-1 K_p^-1 P^-T, the inverse of the law's
   /// tension feedback (the tension floor's prediction, FloorSettings).

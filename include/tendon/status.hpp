@@ -2,7 +2,8 @@
 /// \file
 /// Every status of the library and its name. Errors are values, never
 /// exceptions. Configuration errors (MapStatus, LimitsStatus,
-/// ControllerConfigStatus), returned once by a create(), and the inputs of
+/// ControllerConfigStatus, and SetupStatus that gathers them), returned once
+/// by a create(), and the inputs of
 /// the start-up gain design (GainDesignStatus) are kept apart
 /// from the per-cycle outcomes of a solve (SolveStatus) or a controller
 /// tick (ControlStatus), each returned by its call and stored nowhere else.
@@ -158,6 +159,26 @@ constexpr const char* to_string(ControlStatus s) noexcept {
     case ControlStatus::reference_fault: return "reference_fault";
   }
   return "unknown";
+}
+
+/// Why a Controller::create() from a map (or R) and tension limits refused:
+/// each stage's status, the first non-ok one the stage that refused (the
+/// later ones stay ok, not reached).
+struct SetupStatus {
+  MapStatus map = MapStatus::ok;                               ///< the map (from R only)
+  LimitsStatus limits = LimitsStatus::ok;                      ///< the tension limits for the map
+  ControllerConfigStatus config = ControllerConfigStatus::ok;  ///< the controller's configuration
+
+  constexpr bool ok() const noexcept {
+    return map == MapStatus::ok && limits == LimitsStatus::ok && config == ControllerConfigStatus::ok;
+  }
+};
+
+/// The name of the first stage's status that is not ok ("ok" when none is).
+constexpr const char* to_string(const SetupStatus& s) noexcept {
+  if (s.map != MapStatus::ok) return to_string(s.map);
+  if (s.limits != LimitsStatus::ok) return to_string(s.limits);
+  return to_string(s.config);
 }
 
 }  // namespace tendon

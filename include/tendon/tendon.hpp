@@ -8,6 +8,8 @@
 #include "tendon/presets.hpp"
 #include "tendon/tension_distribution.hpp"
 #include "tendon/stiffness_law.hpp"
+#include "tendon/settings_schema.hpp"
+#include "tendon/controller_types.hpp"
 #include "tendon/controller.hpp"
 #include "tendon/joint_space_controller.hpp"
 #include "tendon/tendon_space_controller.hpp"

@@ -17,6 +17,18 @@ template <class Scalar = double>
 struct TendonSpaceGains {
   Scalar kp = Scalar(0);  ///< tension gain k_p [V/N]
   Scalar kd = Scalar(0);  ///< damping on the actuator velocity [V·s/m]
+
+  /// The table of these fields (settings_schema.hpp): a gain added above
+  /// gets its row here, and the law uses it.
+  static constexpr auto fields() noexcept {
+    using R = FieldRule;
+    using S = ControllerConfigStatus;
+    // clang-format off
+    return std::make_tuple(
+        field("gains", "kp", "V/N", R::positive, S::kp_not_positive, [](auto& c) -> auto& { return c.gains.kp; }),
+        field("gains", "kd", "V·s/m", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.gains.kd; }));
+    // clang-format on
+  }
 };
 
 /// The tendon-space law (20)(21), the part of TendonSpaceController that differs.
@@ -25,13 +37,6 @@ struct TendonSpaceLaw {
   static constexpr int kJoints = N;
   using Gains = TendonSpaceGains<Scalar>;
   using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
-
-  /// k_p positive: zero turns the tension loop off.
-  static ControllerConfigStatus check(const Gains& g) noexcept {
-    if (!std::isfinite(g.kp)) return ControllerConfigStatus::not_finite;
-    if (!(g.kp > Scalar(0))) return ControllerConfigStatus::kp_not_positive;
-    return ControllerConfigStatus::ok;
-  }
 
   /// M = I / k_p, the inverse of the law's tension feedback (the tension
   /// floor's prediction, FloorSettings).

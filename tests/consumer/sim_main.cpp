@@ -18,7 +18,7 @@ int main() {
   c.gains.kp.setConstant(8529.0);
   c.gains.kp_internal = 0.27;
   c.gains.kd = 320.0;
-  c.stiffness.stiffness << 0.3, 0.2, 0.2;
+  c.stiffness.k << 0.3, 0.2, 0.2;
   c.safety.u_max = 24.0;
   auto ctl = Controller::create(*tda, c);
   if (!ctl) return 1;

@@ -298,7 +298,7 @@ class Checker {
     }
     expect(tendon::detail::all_finite(out.f_d) && tendon::detail::all_finite(out.tau_d), "f_d, tau_d finite");
     expect(out.f_d.minCoeff() >= lim.f_min && out.f_d.maxCoeff() <= lim.f_max, "f_min <= f_d <= f_max");
-    const JointVector spring = -c.stiffness.stiffness.cwiseProduct(in.joint_angle - loop.reference().q_d);
+    const JointVector spring = -c.stiffness.k.cwiseProduct(in.joint_angle - loop.reference().q_d);
     expect((out.tau_d - spring).cwiseAbs().maxCoeff() <= c.stiffness.integrator_limit + tolerance(Kind::torque),
            "tau_d = (22) + a bounded integral");
     // (30): u = -P^T K_p (P f - (alpha tau_d; t_d)) - k_d xdot.

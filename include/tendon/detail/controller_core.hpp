@@ -9,64 +9,32 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <type_traits>
 
+#include "tendon/controller_types.hpp"
 #include "tendon/detail/numeric.hpp"
 #include "tendon/status.hpp"
 #include "tendon/stiffness_law.hpp"
 #include "tendon/tda_types.hpp"
+#include "tendon/tendon_map.hpp"
 
 namespace tendon::detail {
 
 /// State of a controller between ticks, and the steps of a tick. Each step
-/// takes the controller's configuration (a ControllerConfig), which it
-/// reads but does not keep.
+/// takes the controller's configuration (a ControllerConfig of any law's
+/// Gains), which it reads but does not keep.
 template <int N, class Scalar>
 class ControllerCore {
  public:
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
   using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
+  template <class Gains>
+  using Config = ControllerConfig<Gains, N, Scalar>;
+  using Input = ControllerInput<N, Scalar>;
+  using Reference = ControllerReference<N, Scalar>;
+  using Output = ControllerOutput<N, Scalar>;
 
-  /// Checks the blocks every law shares (the stiffness law, the safety
-  /// settings, the period) and the damping gain k_d.
-  template <class Config>
-  static ControllerConfigStatus check(const Config& c) noexcept {
-    const auto& k = c.stiffness;
-    const auto& s = c.safety;
-    const Scalar scalars[] = {c.gains.kd,
-                              k.ki,
-                              k.integrator_limit,
-                              s.u_max,
-                              s.max_tension_reading,
-                              s.max_velocity_reading,
-                              s.max_angle_reading,
-                              s.fault_decay_time,
-                              s.lock_gain,
-                              s.slack_guard_gain,
-                              s.drive_limit,
-                              s.back_emf,
-                              c.floor.motor_dc_gain,
-                              c.floor.stall_voltage,
-                              c.floor.offset,
-                              c.dt};
-    for (Scalar v : scalars)
-      if (!std::isfinite(v)) return ControllerConfigStatus::not_finite;
-    if (!all_finite(k.stiffness)) return ControllerConfigStatus::not_finite;
-    if (c.gains.kd < Scalar(0) || k.ki < Scalar(0) || s.lock_gain < Scalar(0) || s.slack_guard_gain < Scalar(0) ||
-        k.stiffness.minCoeff() < Scalar(0) || c.floor.motor_dc_gain < Scalar(0) || c.floor.stall_voltage < Scalar(0) ||
-        c.floor.offset < Scalar(0))
-      return ControllerConfigStatus::negative_gain;
-    if (!(s.u_max > Scalar(0))) return ControllerConfigStatus::bad_voltage_limit;
-    if (s.drive_limit < Scalar(0) || s.back_emf < Scalar(0)) return ControllerConfigStatus::bad_voltage_limit;
-    if (!(c.dt > Scalar(0))) return ControllerConfigStatus::bad_period;
-    if (!(s.max_tension_reading > Scalar(0)) || !(s.max_velocity_reading > Scalar(0)) ||
-        !(s.max_angle_reading > Scalar(0)) || !(s.fault_decay_time > Scalar(0)) || k.integrator_limit < Scalar(0))
-      return ControllerConfigStatus::bad_fault_limits;
-    return ControllerConfigStatus::ok;
-  }
-
-  template <class Config>
-  explicit ControllerCore(const Config& c) noexcept
+  template <class Gains>
+  explicit ControllerCore(const Config<Gains>& c) noexcept
       : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)), step_(c.dt), decay_(hold_decay_) {}
 
   /// A measured interval counts for at most this many periods (1 s at
@@ -98,8 +66,8 @@ class ControllerCore {
   /// the law is to use (a bad tension replaced by its last good value, a bad
   /// velocity by zero), and decides how the tick runs. On a held tick it
   /// also writes out.u (the lock, or the decaying last command).
-  template <class Config, class Input, class Reference, class Output>
-  Tick accept(const Config& c, const Input& in, const Reference& ref, Input& use, Output& out) noexcept {
+  template <class Gains>
+  Tick accept(const Config<Gains>& c, const Input& in, const Reference& ref, Input& use, Output& out) noexcept {
     const auto& s = c.safety;
     // This tick's period: the measured interval if it is one, else dt.
     // NaN, 0 and negative give dt; +inf and any other long gap the cap.
@@ -170,8 +138,8 @@ class ControllerCore {
 
   /// tau_d of the tick: (22) with the integrator, or the reference torque;
   /// on a preload tick the last request, decayed.
-  template <class Config, class Input, class Reference>
-  JointVector desired_torque(const Config& c, const Input& in, const Reference& ref, Tick tick) noexcept {
+  template <class Gains>
+  JointVector desired_torque(const Config<Gains>& c, const Input& in, const Reference& ref, Tick tick) noexcept {
     if (tick == Tick::preload) {
       last_tau_d_ *= decay_;
       return last_tau_d_;
@@ -179,7 +147,7 @@ class ControllerCore {
     const JointVector tau =
         ref.mode == ControlMode::torque
             ? JointVector(ref.tau_d)
-            : JointVector(stiffness_torque<N, Scalar>(c.stiffness.stiffness, in.joint_angle, ref.q_d) + integral_);
+            : JointVector(stiffness_torque<N, Scalar>(c.stiffness.k, in.joint_angle, ref.q_d) + integral_);
     if (all_finite(tau)) last_tau_d_ = tau;
     return tau;
   }
@@ -197,8 +165,8 @@ class ControllerCore {
   /// the rated voltage (scaled or clamped, SafetySettings::saturation), records it as the last good command, advances
   /// the integrator (on normal ticks, while neither the voltage nor the TDA saturates, so it cannot wind up) and
   /// returns the status of the tick.
-  template <class Config, class Input, class Reference, class Output>
-  ControlStatus finish(const Config& c, const Input& in, const Reference& ref, Scalar f_min, SolveStatus solve,
+  template <class Gains>
+  ControlStatus finish(const Config<Gains>& c, const Input& in, const Reference& ref, Scalar f_min, SolveStatus solve,
                        Tick tick, Output& out) noexcept {
     const auto& s = c.safety;
     out.u -= c.gains.kd * in.actuator_velocity;
@@ -213,8 +181,7 @@ class ControllerCore {
       if (tick != Tick::normal) return fault_status_;
       return all_finite(out.tau_d) ? ControlStatus::sensor_fault : ControlStatus::reference_fault;
     }
-    // (Saturation is declared in controller.hpp, after this header.)
-    const bool scale = s.saturation != std::decay_t<decltype(s.saturation)>::clamp;
+    const bool scale = s.saturation != Saturation::clamp;
     bool limited[static_cast<std::size_t>(N) + 1] = {};
     if (scale && s.drive_limit > Scalar(0)) {
       // The largest c <= 1 with |c u_i - e_i| <= drive_limit for every
@@ -271,8 +238,8 @@ class ControllerCore {
   // Actuator lock: a position loop on the displacement since the lock
   // began, integrated from the (sane) velocity readings, around the last
   // good command: u = u0 - lock_gain dx - k_d xdot.
-  template <class Config, class Input>
-  void lock(const Config& c, const Input& in, TendonVector& u) noexcept {
+  template <class Gains>
+  void lock(const Config<Gains>& c, const Input& in, TendonVector& u) noexcept {
     if (!locked_) {
       locked_ = true;
       lock_u0_ = last_u_;
@@ -334,8 +301,8 @@ class TensionFloor {
   /// `compliance` is M, the inverse of the law's tension feedback. Plain
   /// loops, not Eigen products: this runs once, and on a microcontroller
   /// the unrolled products cost a kilobyte of flash.
-  template <class Map, class Settings>
-  TensionFloor(const Map& map, const Settings& s, Scalar kd, const TendonMatrix& compliance) noexcept
+  TensionFloor(const TendonMap<N, Scalar>& map, const FloorSettings<Scalar>& s, Scalar kd,
+               const TendonMatrix& compliance) noexcept
       : w_(map.w()), on_(s.motor_dc_gain > Scalar(0)) {
     if (!on_) return;
     // C = a M (I - w w^T) = a (M - (M w) w^T), a = G(0)^-1 + k_d; S = r M.
@@ -354,8 +321,7 @@ class TensionFloor {
   /// Raises f_d along w by the least margin m >= 0 with
   /// f_d + m w - e >= f_min (the planning TDA's, offset included), but
   /// never above f_max; returns m.
-  template <class Limits>
-  Scalar raise(const TendonVector& xdot, const Limits& limits, TendonVector& f_d) const noexcept {
+  Scalar raise(const TendonVector& xdot, const TensionLimits<Scalar>& limits, TendonVector& f_d) const noexcept {
     if (!on_) return Scalar(0);
     const TendonVector e = velocity_ * xdot + load_ * f_d;
     Scalar need = Scalar(0);

@@ -1,0 +1,223 @@
+#pragma once
+/// \file
+/// What a controller is configured with (ControllerConfig: the law's gains,
+/// the stiffness law (22), the safety settings, the tension floor, the
+/// period) and its table of fields, and the readings, reference and output
+/// of a tick. Declared before the per-tick core (detail/controller_core.hpp),
+/// which takes them as they are; Controller<Law> is in controller.hpp.
+
+#include <Eigen/Core>
+#include <tuple>
+
+#include "tendon/settings_schema.hpp"
+#include "tendon/status.hpp"
+#include "tendon/stiffness_law.hpp"
+#include "tendon/tda_types.hpp"
+
+namespace tendon {
+
+/// The stiffness law (22) and its limited-range integrator.
+template <int N, class Scalar = double>
+struct StiffnessSettings {
+  Eigen::Matrix<Scalar, N, 1> k = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< diagonal of K [N·m/rad]
+  Scalar ki = Scalar(0);                ///< integral gain on q_d - q [N·m/(rad·s)]; 0 turns it off
+  Scalar integrator_limit = Scalar(0);  ///< bound on each joint's integral torque [N·m]
+
+  /// k(j), the element spelling of the member `stiffness` before 2.0 (kept
+  /// until the processor-in-the-loop code moves to the settings table;
+  /// `stiffness.stiffness = v` and `<<` are gone: write `k`).
+  Scalar& stiffness(Eigen::Index j) noexcept { return k(j); }
+  /// \copydoc stiffness(Eigen::Index)
+  const Scalar& stiffness(Eigen::Index j) const noexcept { return k(j); }
+};
+
+/// How a command beyond the rated voltage is brought back within it.
+enum class Saturation {
+  /// The whole command vector scaled by u_max / max_i |u_i| (the voltage
+  /// analogue of the TDA's alpha): its direction is kept, so under the
+  /// joint-space law u~ = P^-T u is scaled uniformly and (35) stays decoupled.
+  scale,
+  /// Each motor's command clamped on its own: the other motors keep their
+  /// full command, which turns the command's direction.
+  clamp,
+};
+
+/// Name of a Saturation (static storage, never null): its JSON and C++ spelling.
+constexpr const char* to_string(Saturation s) noexcept {
+  switch (s) {
+    case Saturation::scale: return "scale";
+    case Saturation::clamp: return "clamp";
+  }
+  return "unknown";
+}
+
+/// The Saturation named `name` (to_string's spelling); false, `out` left as
+/// it was, for any other name.
+constexpr bool from_string(const char* name, Saturation& out) noexcept {
+  for (Saturation s : {Saturation::scale, Saturation::clamp}) {
+    if (detail::same_name(name, to_string(s))) {
+      out = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+/// Limits and fault handling every law shares (docs/faults.md).
+template <class Scalar = double>
+struct SafetySettings {
+  Scalar u_max = Scalar(0);                   ///< rated voltage: every command within [-u_max, u_max] [V]
+  Saturation saturation = Saturation::scale;  ///< how a command beyond u_max (or drive_limit) is limited
+  /// The amplifier's current limit as the voltage across the winding,
+  /// i_max R [V]; 0: none. The motor current is about (u - e) / R with the
+  /// back-EMF e = back_emf * xdot (the electrical pole is far above the
+  /// rate). Under Saturation::scale the whole command is scaled by the
+  /// largest factor <= 1 that keeps every driving motor's u - e within
+  /// +-drive_limit, so that the amplifier does not cut one motor's current
+  /// alone, which would turn the command's direction as a clamp does. The
+  /// command is only ever scaled, never shifted by the modelled back-EMF.
+  Scalar drive_limit = Scalar(0);
+  Scalar back_emf = Scalar(0);                ///< back-EMF per tendon velocity, K_e / rho [V·s/m] (with drive_limit)
+  Scalar max_tension_reading = Scalar(1000);  ///< a tension reading beyond +-this is a sensor fault [N]
+  Scalar max_velocity_reading = Scalar(10);   ///< an actuator velocity beyond +-this is a sensor fault [m/s]
+  Scalar max_angle_reading = Scalar(10);      ///< an angle (or q_d) beyond +-this is a sensor (reference) fault [rad]
+  Scalar fault_decay_time = Scalar(0.02);     ///< time constant of the fault hold's decay [s]
+  Scalar lock_gain = Scalar(0);               ///< actuator lock when the tension loop cannot run [V/m]; 0: decay to 0 V
+  Scalar slack_guard_gain = Scalar(0);        ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
+};
+
+/// The tension floor (docs/api.md, "The tension floor"). The TDA
+/// asks for exactly f_min on its lowest tendon, and the tension loop's
+/// tracking error shows below it. An actuator that moves at xdot against
+/// a tension f takes the voltage G(0)^-1 xdot + r f (r the stall voltage
+/// per newton), and a proportional tension loop makes that voltage, with
+/// its damping k_d xdot on top, only from an error:
+///     f_d - f = M ((G(0)^-1 + k_d) xdot + r f),
+/// M the inverse of the law's tension feedback (I / k_p in tendon space,
+/// P^-1 K_p^-1 P^-T in joint space). Each tick the controller predicts
+/// that error from the velocity readings and the TDA's tensions, and
+/// raises the tensions along w by the least margin that keeps every
+/// predicted tension at or above the planning floor (and none above
+/// f_max): along w the joint torques R f_d do not change. The planning
+/// floor is f_min + offset: the controller's TDA plans with it, so that the
+/// offset still stands above f_min where the TDA saturates (there the
+/// tensions span [floor, f_max] and leave no room along w), at a cost of at most
+/// offset rho / (f_max - rho f_min) of the torque the TDA can give on any
+/// joint, rho = max w / min w. The velocity's own
+/// component along w is left out of the prediction: a margin that answered
+/// it would cancel the actuators' damping of the internal tension
+/// (positive feedback).
+template <class Scalar = double>
+struct FloorSettings {
+  /// The actuators' DC gain G(0), tendon velocity per volt [m/(s·V)]; 0 (the
+  /// default) turns the floor off: the TDA's tensions, as the law was written.
+  Scalar motor_dc_gain = Scalar(0);
+  /// r, the voltage that holds one newton of tension at stall, R rho / K_t
+  /// for a DC motor of resistance R and torque constant K_t behind a
+  /// transmission of ratio rho [V/N]; 0: not predicted.
+  Scalar stall_voltage = Scalar(0);
+  /// The planning floor's height above f_min, for what the prediction
+  /// leaves out (load-cell noise, the transient after a jump of the
+  /// reference) [N]; it applies with motor_dc_gain > 0 only.
+  Scalar offset = Scalar(0);
+};
+
+/// Everything a controller is configured with: its law's gains, the shared
+/// blocks and the period.
+template <class Gains, int N, class Scalar = double>
+struct ControllerConfig {
+  Gains gains{};                             ///< the law's gains (their type fixes their units)
+  StiffnessSettings<N, Scalar> stiffness{};  ///< (22)
+  SafetySettings<Scalar> safety{};
+  FloorSettings<Scalar> floor{};  ///< the margin above f_min (off by default)
+  Scalar dt = Scalar(0.001);      ///< controller period [s]
+
+  /// The table of every field: the law's (Gains::fields()) and then the
+  /// shared blocks' (shared_fields()). for_each_field() walks it; create()
+  /// checks each field against its rule. A field added to a block must be
+  /// added to its table: Controller<Law> does not compile otherwise.
+  static constexpr auto fields() noexcept { return std::tuple_cat(Gains::fields(), shared_fields()); }
+
+  /// The fields of the blocks every law shares, with what create() requires of each.
+  static constexpr auto shared_fields() noexcept {
+    using R = FieldRule;
+    using S = ControllerConfigStatus;
+    // clang-format off
+    return std::make_tuple(
+        field("stiffness", "k", "N·m/rad", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.stiffness.k; }),
+        field("stiffness", "ki", "N·m/(rad·s)", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.stiffness.ki; }),
+        field("stiffness", "integrator_limit", "N·m", R::non_negative, S::bad_fault_limits, [](auto& c) -> auto& { return c.stiffness.integrator_limit; }),
+        field("safety", "u_max", "V", R::positive, S::bad_voltage_limit, [](auto& c) -> auto& { return c.safety.u_max; }),
+        field("safety", "saturation", "", R::any, S::ok, [](auto& c) -> auto& { return c.safety.saturation; }),
+        field("safety", "drive_limit", "V", R::non_negative, S::bad_voltage_limit, [](auto& c) -> auto& { return c.safety.drive_limit; }),
+        field("safety", "back_emf", "V·s/m", R::non_negative, S::bad_voltage_limit, [](auto& c) -> auto& { return c.safety.back_emf; }),
+        field("safety", "max_tension_reading", "N", R::positive, S::bad_fault_limits, [](auto& c) -> auto& { return c.safety.max_tension_reading; }),
+        field("safety", "max_velocity_reading", "m/s", R::positive, S::bad_fault_limits, [](auto& c) -> auto& { return c.safety.max_velocity_reading; }),
+        field("safety", "max_angle_reading", "rad", R::positive, S::bad_fault_limits, [](auto& c) -> auto& { return c.safety.max_angle_reading; }),
+        field("safety", "fault_decay_time", "s", R::positive, S::bad_fault_limits, [](auto& c) -> auto& { return c.safety.fault_decay_time; }),
+        field("safety", "lock_gain", "V/m", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.safety.lock_gain; }),
+        field("safety", "slack_guard_gain", "V/N", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.safety.slack_guard_gain; }),
+        field("floor", "motor_dc_gain", "m/(s·V)", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.floor.motor_dc_gain; }),
+        field("floor", "stall_voltage", "V/N", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.floor.stall_voltage; }),
+        field("floor", "offset", "N", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.floor.offset; }),
+        field("", "dt", "s", R::positive, S::bad_period, [](auto& c) -> auto& { return c.dt; }));
+    // clang-format on
+  }
+};
+
+namespace detail {
+
+/// True when every member of every block of the configuration has its row
+/// in ControllerConfig::fields(): member_count() of each block against
+/// the table's rows of that block.
+template <class Gains, int N, class Scalar>
+constexpr bool table_complete() noexcept {
+  using Config = ControllerConfig<Gains, N, Scalar>;
+  constexpr auto table = Config::fields();
+  constexpr std::size_t kBlocks = 4;  // gains, stiffness, safety, floor; the other members are top-level fields
+  return member_count<Gains>() == rows_in(table, "gains") &&
+         member_count<StiffnessSettings<N, Scalar>>() == rows_in(table, "stiffness") &&
+         member_count<SafetySettings<Scalar>>() == rows_in(table, "safety") &&
+         member_count<FloorSettings<Scalar>>() == rows_in(table, "floor") &&
+         member_count<Config>() == kBlocks + rows_in(table, "");
+}
+
+}  // namespace detail
+
+/// Sensor readings of one tick.
+template <int N, class Scalar = double>
+struct ControllerInput {
+  Eigen::Matrix<Scalar, N + 1, 1> tension = Eigen::Matrix<Scalar, N + 1, 1>::Zero();            ///< f [N]
+  Eigen::Matrix<Scalar, N + 1, 1> actuator_velocity = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< xdot [m/s]
+  Eigen::Matrix<Scalar, N, 1> joint_angle = Eigen::Matrix<Scalar, N, 1>::Zero();                ///< q [rad]
+  /// The measured time since the previous tick [s], for the integrator, the
+  /// fault hold's decay and the actuator lock: a loop that runs late says
+  /// so here, up to 1000 periods (a longer gap, +inf too, counts as 1000).
+  /// 0 (the default), NaN or a negative value: the configured period dt.
+  Scalar interval = Scalar(0);
+};
+
+/// Reference of one tick.
+template <int N, class Scalar = double>
+struct ControllerReference {
+  ControlMode mode = ControlMode::stiffness;
+  Eigen::Matrix<Scalar, N, 1> q_d = Eigen::Matrix<Scalar, N, 1>::Zero();    ///< stiffness mode [rad]
+  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< torque mode [N·m]
+};
+
+/// What one tick computes; its ControlStatus is update()'s return value.
+template <int N, class Scalar = double>
+struct ControllerOutput {
+  Eigen::Matrix<Scalar, N + 1, 1> u = Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< motor voltages [V]
+  Eigen::Matrix<Scalar, N + 1, 1> f_d =
+      Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max], the margin included [N]
+  Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< requested torque before the TDA [N·m]
+  TdaResult<N, Scalar> tda{};                                               ///< the TDA's solution for tau_d
+  /// The floor's margin along w this tick: f_d = the requested tensions
+  /// (tda.f, or a capped paper iterate clamped into the limits) + margin w
+  /// (FloorSettings) [N]; left as it was on a held tick.
+  Scalar margin = Scalar(0);
+  int saturated = 0;  ///< motor commands beyond u_max or drive_limit before limiting (scaled or clamped) this tick
+};
+
+}  // namespace tendon

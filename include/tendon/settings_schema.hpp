@@ -1,0 +1,221 @@
+#pragma once
+/// \file
+/// The description of a settings block, written once: a table of field
+/// descriptors (name, unit, accessor, what create() requires) that the
+/// check, the JSON writer and reader, the generated C++ of `tendon-sim tune
+/// --emit-cpp` and the documentation test all walk. constexpr, no heap, no
+/// RTTI: it compiles for the target. The controller's table is
+/// ControllerConfig::fields() (controller_types.hpp); docs/api.md lists it.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+
+#include "tendon/detail/numeric.hpp"
+#include "tendon/status.hpp"
+
+namespace tendon {
+
+/// What create() requires of a field's value (of every element of a vector).
+enum class FieldRule {
+  any,           ///< a choice (an enum): every value is accepted
+  finite,        ///< finite, of either sign
+  non_negative,  ///< finite and >= 0
+  positive,      ///< finite and > 0
+};
+
+/// What a field holds; it follows from the member's type (shape_of).
+enum class FieldShape {
+  scalar,  ///< one Scalar
+  joints,  ///< one Scalar per joint, an N-vector
+  choice,  ///< an enum, written by its to_string() name
+};
+
+/// One field of a settings block.
+struct FieldInfo {
+  const char* block;  ///< the member of ControllerConfig that holds it ("gains", "safety", ...); "" at the top level
+  const char* name;   ///< the member's name, also its JSON key and its name in docs/api.md
+  const char* unit;   ///< SI unit as docs/api.md writes it; "" for a choice
+  FieldRule rule;     ///< what create() requires
+  /// What create() returns for a finite value that breaks the rule (a
+  /// value that is not finite gives ControllerConfigStatus::not_finite).
+  ControllerConfigStatus refusal;
+};
+
+/// A field descriptor: its FieldInfo and an accessor, get(config) -> a
+/// reference to the member (const for a const config).
+template <class Get>
+struct Field {
+  FieldInfo info;
+  Get get;
+};
+
+/// Makes a Field; `get` is a captureless generic lambda, `[](auto& c) -> auto& { return c.safety.u_max; }`.
+template <class Get>
+constexpr Field<Get> field(const char* block, const char* name, const char* unit, FieldRule rule,
+                           ControllerConfigStatus refusal, Get get) noexcept {
+  return Field<Get>{FieldInfo{block, name, unit, rule, refusal}, get};
+}
+
+/// The shape of a member of type T.
+template <class T>
+constexpr FieldShape shape_of() noexcept {
+  if constexpr (std::is_enum_v<T>) {
+    return FieldShape::choice;
+  } else if constexpr (std::is_arithmetic_v<T>) {
+    return FieldShape::scalar;
+  } else {
+    static_assert(T::ColsAtCompileTime == 1 && T::RowsAtCompileTime > 0, "a field is a scalar, an enum or an N-vector");
+    return FieldShape::joints;
+  }
+}
+
+/// Calls visitor(const FieldInfo&, member) for every field of `config`
+/// (const or not), in the order of the table Config::fields().
+template <class Config, class Visitor>
+constexpr void for_each_field(Config& config, Visitor&& visitor) {
+  std::apply([&](const auto&... f) { (visitor(f.info, f.get(config)), ...); }, std::remove_const_t<Config>::fields());
+}
+
+/// Name of a rule (static storage, never null).
+constexpr const char* to_string(FieldRule r) noexcept {
+  switch (r) {
+    case FieldRule::any: return "any";
+    case FieldRule::finite: return "finite";
+    case FieldRule::non_negative: return ">= 0";
+    case FieldRule::positive: return "> 0";
+  }
+  return "unknown";
+}
+
+/// \copydoc to_string(FieldRule)
+constexpr const char* to_string(FieldShape s) noexcept {
+  switch (s) {
+    case FieldShape::scalar: return "scalar";
+    case FieldShape::joints: return "N-vector";
+    case FieldShape::choice: return "choice";
+  }
+  return "unknown";
+}
+
+namespace detail {
+
+// A value of any type, for counting an aggregate's members (never evaluated).
+struct AnyMember {
+  template <class T>
+  constexpr operator T() const noexcept;  // NOLINT: implicit on purpose
+};
+
+template <class T, class Seq, class = void>
+struct BraceInitializable : std::false_type {};
+template <class T, std::size_t... I>
+struct BraceInitializable<T, std::index_sequence<I...>, std::void_t<decltype(T{(void(I), AnyMember{})...})>>
+    : std::true_type {};
+
+/// The number of members of an aggregate T: the most initializers T{...}
+/// takes. A member of aggregate type takes one initializer (AnyMember
+/// converts to it), so nested blocks count once.
+template <class T, std::size_t Count = 0>
+constexpr std::size_t member_count() noexcept {
+  static_assert(std::is_aggregate_v<T>, "member_count counts the members of an aggregate");
+  if constexpr (Count > 64) {
+    return Count;
+  } else if constexpr (BraceInitializable<T, std::make_index_sequence<Count + 1>>::value) {
+    return member_count<T, Count + 1>();
+  } else {
+    return Count;
+  }
+}
+
+constexpr bool same_name(const char* a, const char* b) noexcept {
+  while (*a != '\0' && *a == *b) {
+    ++a;
+    ++b;
+  }
+  return *a == *b;
+}
+
+/// The number of rows of a table whose block is `block`.
+template <class Table>
+constexpr std::size_t rows_in(const Table& table, const char* block) noexcept {
+  return std::apply(
+      [&](const auto&... f) { return (std::size_t(0) + ... + (same_name(f.info.block, block) ? 1u : 0u)); }, table);
+}
+
+template <class T>
+bool field_finite(const T& v) noexcept {
+  if constexpr (std::is_enum_v<T>) {
+    return true;
+  } else if constexpr (std::is_arithmetic_v<T>) {
+    return std::isfinite(v);
+  } else {
+    return all_finite(v);
+  }
+}
+
+template <class Scalar>
+bool meets(FieldRule rule, Scalar v) noexcept {
+  switch (rule) {
+    case FieldRule::any:
+    case FieldRule::finite: return true;
+    case FieldRule::non_negative: return v >= Scalar(0);
+    case FieldRule::positive: return v > Scalar(0);
+  }
+  return false;
+}
+
+/// True when a finite value meets its rule (every element of a vector).
+template <class T>
+bool field_meets(FieldRule rule, const T& v) noexcept {
+  if constexpr (std::is_enum_v<T>) {
+    return true;
+  } else if constexpr (std::is_arithmetic_v<T>) {
+    return meets(rule, v);
+  } else {
+    for (Eigen::Index i = 0; i < v.size(); ++i)
+      if (!meets(rule, v(i))) return false;
+    return true;
+  }
+}
+
+// A refusal that says a law's loop would be off; these fields are checked
+// before the others, as the laws' own checks ran before the shared ones.
+constexpr bool names_a_loop(ControllerConfigStatus s) noexcept {
+  return s == ControllerConfigStatus::kp_not_positive || s == ControllerConfigStatus::kp_internal_not_positive;
+}
+
+/// The check of every field of `config` against its rule: the first
+/// refusal in this order, or ok. First the fields whose refusal names a
+/// law's loop (k_p, k_pi), then the others; in each group a value that is
+/// not finite first (not_finite), then the refusals in the order
+/// ControllerConfigStatus declares them.
+template <class Config>
+ControllerConfigStatus check_fields(const Config& config) noexcept {
+  constexpr ControllerConfigStatus kOrder[] = {
+      ControllerConfigStatus::kp_not_positive, ControllerConfigStatus::kp_internal_not_positive,
+      ControllerConfigStatus::negative_gain,   ControllerConfigStatus::bad_voltage_limit,
+      ControllerConfigStatus::bad_period,      ControllerConfigStatus::bad_fault_limits,
+  };
+  for (bool loops : {true, false}) {
+    bool finite = true;
+    for_each_field(config, [&](const FieldInfo& f, const auto& v) {
+      if (names_a_loop(f.refusal) == loops && !field_finite(v)) finite = false;
+    });
+    if (!finite) return ControllerConfigStatus::not_finite;
+    for (ControllerConfigStatus refusal : kOrder) {
+      if (names_a_loop(refusal) != loops) continue;
+      bool met = true;
+      for_each_field(config, [&](const FieldInfo& f, const auto& v) {
+        if (f.refusal == refusal && !field_meets(f.rule, v)) met = false;
+      });
+      if (!met) return refusal;
+    }
+  }
+  return ControllerConfigStatus::ok;
+}
+
+}  // namespace detail
+}  // namespace tendon
