@@ -1,5 +1,9 @@
 #include "json.hpp"
 
+#include <tendon/tendon_space_controller.hpp>
+
+#include "settings_io.hpp"
+
 namespace tendon_cli {
 
 namespace {
@@ -10,12 +14,15 @@ constexpr double kDeg = M_PI / 180.0;
 // The tension floor as the controller ran (tendon::FloorSettings); its
 // planning floor is f_min + offset.
 nlohmann::json floor_json(const tendon::FloorSettings<>& f, double planning_f_min) {
-  return {{"on", f.motor_dc_gain > 0},
-          {"motor_dc_gain", f.motor_dc_gain},
-          {"stall_voltage", f.stall_voltage},
-          {"offset", f.offset},
-          {"planning_f_min", planning_f_min},
-          {"units", {{"motor_dc_gain", "m/s/V"}, {"stall_voltage", "V/N"}, {"offset", "N"}, {"planning_f_min", "N"}}}};
+  tendon::TendonSpaceController<1, double>::Config c;  // only its floor block is read
+  c.floor = f;
+  const nlohmann::json settings = settings_json(c);
+  nlohmann::json j = settings["floor"];
+  j["on"] = f.motor_dc_gain > 0;
+  j["planning_f_min"] = planning_f_min;
+  j["units"] = settings["units"]["floor"];
+  j["units"]["planning_f_min"] = "N";
+  return j;
 }
 
 nlohmann::json model_json(const LoopModel& m, const LawGain& gain, double kp_internal) {

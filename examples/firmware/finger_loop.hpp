@@ -22,30 +22,14 @@ class FingerLoop {
   using Output = typename Controller::Output;
   using Reference = typename Controller::Reference;
 
-  /// Builds map, tension distribution and controller from the constants;
-  /// false if any was refused.
+  /// Builds map, tension distribution and controller from the header's R,
+  /// limits and configuration (every field); false if any was refused.
   bool init() noexcept {
     Eigen::Matrix<S, N, N + 1> r;
     for (int j = 0; j < N; ++j)
       for (int i = 0; i < N + 1; ++i) r(j, i) = S(tendon_finger::kR[j][i]);
-    const auto map = tendon::TendonMap<N, S>::create(r);
-    if (!map) return false;
-    const auto tda =
-        tendon::TensionDistribution<N, S>::create(*map, {S(tendon_finger::kFMin), S(tendon_finger::kFMax)});
-    if (!tda) return false;
-    typename Controller::Config c;
-    for (int j = 0; j < N; ++j) {
-      c.gains.kp(j) = S(tendon_finger::kJointKp[j]);
-      c.stiffness.stiffness(j) = S(tendon_finger::kStiffness[j]);
-    }
-    c.gains.kp_internal = S(tendon_finger::kJointKpInternal);
-    c.gains.kd = S(tendon_finger::kJointKd);
-    c.safety.u_max = S(tendon_finger::kUMax);
-    c.dt = S(tendon_finger::kDt);
-    c.floor.motor_dc_gain = S(tendon_finger::kMotorDcGain);
-    c.floor.stall_voltage = S(tendon_finger::kStallVoltage);
-    c.floor.offset = S(tendon_finger::kFloorOffset);
-    controller_ = Controller::create(*tda, c);
+    controller_ = Controller::create(r, {S(tendon_finger::kFMin), S(tendon_finger::kFMax)},
+                                     tendon_finger::joint_space_config<S>());
     return controller_.has_value();
   }
 
