@@ -123,6 +123,13 @@ endif()
 target_compile_definitions(test_faults PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Finger files: the shipped R2 file against the simulated R2 finger, the
 # defaults, and the step on fingers of our own design.
+# The controller's table of settings and what it drives: the checks, the
+# JSON and C++ writers of the program (src/settings_io.hpp), docs/api.md's
+# table; and the setup calls.
+find_package(nlohmann_json 3 REQUIRED)
+tendon_add_test(test_controller_settings test_controller_settings.cpp)
+target_link_libraries(test_controller_settings PRIVATE tendon_experiments nlohmann_json::nlohmann_json)
+target_compile_definitions(test_controller_settings PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 tendon_add_test(test_finger test_finger.cpp)
 target_link_libraries(test_finger PRIVATE tendon_experiments)
 target_compile_definitions(test_finger PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
