@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.21)
-project(tendon VERSION 1.0.0 LANGUAGES CXX
+project(tendon VERSION 2.0.0 LANGUAGES CXX
         DESCRIPTION "Header-only real-time control for n+1 tendon-driven fingers")
 
 include(GNUInstallDirs)

@@ -1,6 +1,7 @@
-// Example 3: the whole host loop at 1 kHz for 2 s. Map, tension
-// distribution and joint-space controller (30) with the stiffness law (22)
-// step the simulated R2 index finger to a new posture. Every joint gets the
+// Example 3: the whole host loop at 1 kHz for 2 s. The joint-space
+// controller (30) with the stiffness law (22), built from the map, the
+// tension limits and its configuration, steps the simulated R2 index finger
+// to a new posture. Every joint gets the
 // same closed-loop pole by its own torque gain. Exits non-zero if the
 // finger misses the target or a tendon leaves its limits, so CI runs it.
 #include <cmath>
@@ -11,10 +12,6 @@
 
 int main() {
   using Controller = tendon::JointSpaceController3d;
-  const auto map = tendon::presets::r2_index<double>();
-  tendon::LimitsStatus limits_status{};
-  const auto tda = tendon::TensionDistribution3d::create(*map, {8.9, 178.0}, {}, &limits_status);
-  if (!tda) return std::printf("limits refused: %s\n", tendon::to_string(limits_status)), 1;
 
   // The plant: motors, elastic tendons, finger, noisy sensors.
   const tendon::sim::PlantConfig<3> plant_config = tendon::sim::r2_index_plant_config();
@@ -25,23 +22,25 @@ int main() {
   // Gains: k_d = G(0)^-1; each joint's pole of (35), k_pj K_j / (G(0)^-1 + k_d),
   // at 4 rad/s; the internal tension loop (25) at 100 rad/s.
   Controller::Config config;
-  config.stiffness.stiffness << 0.3, 0.2, 0.2;  // K of Table 1 [N·m/rad]
+  config.stiffness.k << 0.3, 0.2, 0.2;  // K of Table 1 [N·m/rad]
   config.gains.kd = 1.0 / g0;
   const double lag = 1.0 / g0 + config.gains.kd;
-  config.gains.kp = (4.0 * lag) * config.stiffness.stiffness.cwiseInverse();
+  config.gains.kp = (4.0 * lag) * config.stiffness.k.cwiseInverse();
   config.gains.kp_internal = 100.0 * lag / k_t;
   config.safety.u_max = plant_config.motors[0].rated_voltage;
-  tendon::ControllerConfigStatus config_status{};
-  auto controller = Controller::create(*tda, config, &config_status);
-  if (!controller) return std::printf("gains refused: %s\n", tendon::to_string(config_status)), 1;
 
-  // Start at rest with the zero-torque preload on the tendons.
-  Controller::Output out;
-  (void)tda->solve(Eigen::Vector3d::Zero(), out.tda);
-  plant.set_actuator_position(out.tda.f.cwiseQuotient(plant_config.tendon_stiffness));
+  // The map R of (18), the tension limits [N] and the configuration: the
+  // controller builds its tension distribution.
+  tendon::SetupStatus setup;
+  auto controller = Controller::create(tendon::presets::r2_index_radii(), {8.9, 178.0}, config, setup);
+  if (!controller) return std::printf("refused: %s\n", tendon::to_string(setup)), 1;
+
+  // Start at rest with the tensions the controller asks for at rest.
+  plant.set_actuator_position(controller->preload_tensions().cwiseQuotient(plant_config.tendon_stiffness));
 
   Controller::Input in;
   Controller::Reference ref;
+  Controller::Output out;
   ref.q_d << 0.0, 0.5, 0.8;  // [rad]
   double f_lo = 1e9, f_hi = 0.0;
   int faults = 0;

@@ -48,10 +48,8 @@ int main() {
   if (!loop.init()) {
     for (;;) fw::board::wait_for_interrupt();  // refused configuration: never start the motors
   }
-  // At rest on the zero-torque preload until real readings arrive.
-  typename Loop::Controller::Tda::Result preload;
-  (void)loop.controller().tda().solve(Eigen::Matrix<S, Loop::N, 1>::Zero(), preload);
-  reading.tension = preload.f;
+  // At rest on the preload until real readings arrive.
+  reading.tension = loop.controller().preload_tensions();
   target.mode = tendon::ControlMode::stiffness;
   target.q_d.setZero();
   fw::board::start_systick(fw::board::kCoreClockHz / 1000u);  // 1 kHz

@@ -45,13 +45,9 @@ int main() {
   if (!hand.init()) {
     for (;;) fw::board::wait_for_interrupt();  // refused configuration: never start the motors
   }
-  typename Hand::Finger::Tda::Result rest3;
-  (void)hand.index().tda().solve(Eigen::Matrix<S, 3, 1>::Zero(), rest3);
-  typename Hand::Thumb::Tda::Result rest4;
-  (void)hand.thumb().tda().solve(Eigen::Matrix<S, Hand::kThumb, 1>::Zero(), rest4);
-  t.index_in.tension = rest3.f;
-  t.middle_in.tension = rest3.f;
-  t.thumb_in.tension = rest4.f;
+  t.index_in.tension = hand.index().preload_tensions();
+  t.middle_in.tension = t.index_in.tension;
+  t.thumb_in.tension = hand.thumb().preload_tensions();
   fw::board::start_systick(fw::board::kCoreClockHz / 1000u);  // 1 kHz
   fw::board::enable_interrupts();
   for (;;) fw::board::wait_for_interrupt();

@@ -5,7 +5,7 @@ project(tendon_consumer LANGUAGES CXX)
 
 set(TENDON_CONSUME "find_package" CACHE STRING "find_package or add_subdirectory")
 if(TENDON_CONSUME STREQUAL "find_package")
-  find_package(tendon 1.0 REQUIRED COMPONENTS sim)
+  find_package(tendon 2.0 REQUIRED COMPONENTS sim)
 else()
   add_subdirectory(${TENDON_SOURCE_DIR} tendon)
   # add_subdirectory users get the libraries alone.
