@@ -43,7 +43,7 @@ class Controller {
   /// (Config::fields(), docs/api.md): the law's loop gains first, then the
   /// rest (detail::check_fields).
   [[nodiscard]] static ControllerConfigStatus check(const Config& config) noexcept {
-    return detail::check_fields(config);
+    return detail::check_fields<Scalar>(config);
   }
 
   /// Builds the controller from a tension distribution (copied) and a

@@ -7,6 +7,7 @@
 /// which takes them as they are; Controller<Law> is in controller.hpp.
 
 #include <Eigen/Core>
+#include <initializer_list>
 #include <tuple>
 
 #include "tendon/settings_schema.hpp"

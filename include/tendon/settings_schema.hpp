@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstddef>
+#include <initializer_list>
 #include <tuple>
 #include <type_traits>
 #include <utility>
@@ -73,11 +74,16 @@ constexpr FieldShape shape_of() noexcept {
   }
 }
 
+/// The table of Config's fields as a constant (in read-only memory on the
+/// target, not built at run time).
+template <class Config>
+inline constexpr auto kFields = Config::fields();
+
 /// Calls visitor(const FieldInfo&, member) for every field of `config`
 /// (const or not), in the order of the table Config::fields().
 template <class Config, class Visitor>
 constexpr void for_each_field(Config& config, Visitor&& visitor) {
-  std::apply([&](const auto&... f) { (visitor(f.info, f.get(config)), ...); }, std::remove_const_t<Config>::fields());
+  std::apply([&](const auto&... f) { (visitor(f.info, f.get(config)), ...); }, kFields<std::remove_const_t<Config>>);
 }
 
 /// Name of a rule (static storage, never null).
@@ -145,76 +151,60 @@ constexpr std::size_t rows_in(const Table& table, const char* block) noexcept {
       [&](const auto&... f) { return (std::size_t(0) + ... + (same_name(f.info.block, block) ? 1u : 0u)); }, table);
 }
 
-template <class T>
-bool field_finite(const T& v) noexcept {
-  if constexpr (std::is_enum_v<T>) {
-    return true;
-  } else if constexpr (std::is_arithmetic_v<T>) {
-    return std::isfinite(v);
-  } else {
-    return all_finite(v);
-  }
+// The precedence of a failing field's status: the refusals that say a
+// law's loop would be off (k_p, k_pi) before all others, as the laws' own
+// checks ran before the shared ones; within each group not_finite first,
+// then the refusals in the order ControllerConfigStatus declares them.
+constexpr int precedence(ControllerConfigStatus s, bool loop) noexcept {
+  return (loop ? 0 : 16) + (s == ControllerConfigStatus::not_finite ? 0 : 1 + static_cast<int>(s));
 }
 
-template <class Scalar>
-bool meets(FieldRule rule, Scalar v) noexcept {
-  switch (rule) {
-    case FieldRule::any:
-    case FieldRule::finite: return true;
-    case FieldRule::non_negative: return v >= Scalar(0);
-    case FieldRule::positive: return v > Scalar(0);
-  }
-  return false;
-}
-
-/// True when a finite value meets its rule (every element of a vector).
-template <class T>
-bool field_meets(FieldRule rule, const T& v) noexcept {
-  if constexpr (std::is_enum_v<T>) {
-    return true;
-  } else if constexpr (std::is_arithmetic_v<T>) {
-    return meets(rule, v);
-  } else {
-    for (Eigen::Index i = 0; i < v.size(); ++i)
-      if (!meets(rule, v(i))) return false;
-    return true;
-  }
-}
-
-// A refusal that says a law's loop would be off; these fields are checked
-// before the others, as the laws' own checks ran before the shared ones.
 constexpr bool names_a_loop(ControllerConfigStatus s) noexcept {
   return s == ControllerConfigStatus::kp_not_positive || s == ControllerConfigStatus::kp_internal_not_positive;
 }
 
-/// The check of every field of `config` against its rule: the first
-/// refusal in this order, or ok. First the fields whose refusal names a
-/// law's loop (k_p, k_pi), then the others; in each group a value that is
-/// not finite first (not_finite), then the refusals in the order
-/// ControllerConfigStatus declares them.
-template <class Config>
-ControllerConfigStatus check_fields(const Config& config) noexcept {
-  constexpr ControllerConfigStatus kOrder[] = {
-      ControllerConfigStatus::kp_not_positive, ControllerConfigStatus::kp_internal_not_positive,
-      ControllerConfigStatus::negative_gain,   ControllerConfigStatus::bad_voltage_limit,
-      ControllerConfigStatus::bad_period,      ControllerConfigStatus::bad_fault_limits,
-  };
-  for (bool loops : {true, false}) {
-    bool finite = true;
-    for_each_field(config, [&](const FieldInfo& f, const auto& v) {
-      if (names_a_loop(f.refusal) == loops && !field_finite(v)) finite = false;
-    });
-    if (!finite) return ControllerConfigStatus::not_finite;
-    for (ControllerConfigStatus refusal : kOrder) {
-      if (names_a_loop(refusal) != loops) continue;
-      bool met = true;
-      for_each_field(config, [&](const FieldInfo& f, const auto& v) {
-        if (f.refusal == refusal && !field_meets(f.rule, v)) met = false;
-      });
-      if (!met) return refusal;
+/// The check of one value after another: keeps the status first in
+/// precedence. One out-of-line step per scalar keeps the check of a whole
+/// table to a few instructions per field on the target.
+template <class Scalar>
+class FieldCheck {
+ public:
+  void value(const FieldInfo& f, Scalar v) noexcept {
+    ControllerConfigStatus s = ControllerConfigStatus::ok;
+    if (!std::isfinite(v)) {
+      s = ControllerConfigStatus::not_finite;
+    } else if ((f.rule == FieldRule::non_negative && !(v >= Scalar(0))) ||
+               (f.rule == FieldRule::positive && !(v > Scalar(0)))) {
+      s = f.refusal;
+    }
+    if (s == ControllerConfigStatus::ok) return;
+    const int p = precedence(s, names_a_loop(f.refusal));
+    if (p < best_) {
+      best_ = p;
+      result_ = s;
     }
   }
-  return ControllerConfigStatus::ok;
+  ControllerConfigStatus result() const noexcept { return result_; }
+
+ private:
+  ControllerConfigStatus result_ = ControllerConfigStatus::ok;
+  int best_ = 1 << 30;
+};
+
+/// The check of every field of `config` against its rule: of the fields
+/// that fail, the status of the one first in precedence (above), or ok.
+template <class Scalar, class Config>
+ControllerConfigStatus check_fields(const Config& config) noexcept {
+  FieldCheck<Scalar> check;
+  for_each_field(config, [&](const FieldInfo& f, const auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (std::is_arithmetic_v<T>) {
+      check.value(f, v);
+    } else if constexpr (!std::is_enum_v<T>) {
+      for (Eigen::Index i = 0; i < v.size(); ++i) check.value(f, v(i));
+    }
+  });
+  return check.result();
 }
 
 }  // namespace detail
