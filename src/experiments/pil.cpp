@@ -293,7 +293,7 @@ tendon::pil::Config config_of(const SetupT<N>& s, Law law, double f_min, double 
   const auto& tc = s.tendon_config;
   for (int j = 0; j < N; ++j) {
     c.joint_kp[j] = static_cast<float>(jc.gains.kp(j));
-    c.stiffness[j] = static_cast<float>(jc.stiffness.stiffness(j));
+    c.stiffness[j] = static_cast<float>(jc.stiffness.k(j));
   }
   c.joint_kp_internal = static_cast<float>(jc.gains.kp_internal);
   c.joint_kd = static_cast<float>(jc.gains.kd);

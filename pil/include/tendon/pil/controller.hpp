@@ -67,13 +67,13 @@ class Controller {
       jc.gains.kp_internal = c.joint_kp_internal;
       jc.gains.kd = c.joint_kd;
       shared(c, jc);
-      joint_ = Joint::create(*tda, jc, &cs);
+      joint_ = Joint::create(*tda, jc, cs);
     } else {
       typename Tendon::Config tc;
       tc.gains.kp = c.tendon_kp;
       tc.gains.kd = c.tendon_kd;
       shared(c, tc);
-      tendon_ = Tendon::create(*tda, tc, &cs);
+      tendon_ = Tendon::create(*tda, tc, cs);
     }
     if (!joint_ && !tendon_) {
       detail = static_cast<std::uint8_t>(cs);
@@ -94,7 +94,7 @@ class Controller {
  private:
   template <class Cfg>
   static void shared(const Config& c, Cfg& k) noexcept {
-    for (int j = 0; j < N; ++j) k.stiffness.stiffness(j) = c.stiffness[j];
+    for (int j = 0; j < N; ++j) k.stiffness.k(j) = c.stiffness[j];
     k.stiffness.ki = c.ki;
     k.stiffness.integrator_limit = c.integrator_limit;
     k.safety.u_max = c.u_max;
