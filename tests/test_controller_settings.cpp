@@ -303,9 +303,11 @@ TEST(ControllerSettings, JsonWritesEveryFieldByItsNameAndReadsItBack) {
 TEST(ControllerSettings, JsonReaderRefusesAnUnknownKeyAWrongLengthOrAnUnknownChoice) {
   using C = tendon::JointSpaceController3d;
   auto c = valid_config<C>();
-  EXPECT_THROW(tendon::experiments::read_settings(nlohmann::json{{"safety", {{"u_maxx", 1}}}}, c, "t"), tendon::experiments::Error);
+  EXPECT_THROW(tendon::experiments::read_settings(nlohmann::json{{"safety", {{"u_maxx", 1}}}}, c, "t"),
+               tendon::experiments::Error);
   EXPECT_THROW(tendon::experiments::read_settings(nlohmann::json{{"period", 1}}, c, "t"), tendon::experiments::Error);
-  EXPECT_THROW(tendon::experiments::read_settings(nlohmann::json{{"gains", {{"kp", {1, 2}}}}}, c, "t"), tendon::experiments::Error);
+  EXPECT_THROW(tendon::experiments::read_settings(nlohmann::json{{"gains", {{"kp", {1, 2}}}}}, c, "t"),
+               tendon::experiments::Error);
   EXPECT_THROW(tendon::experiments::read_settings(nlohmann::json{{"safety", {{"saturation", "cut"}}}}, c, "t"),
                tendon::experiments::Error);
   EXPECT_THROW(tendon::experiments::read_settings(nlohmann::json{{"dt", "fast"}}, c, "t"), tendon::experiments::Error);

@@ -24,14 +24,14 @@ tendon::TensionLimits<S> r2_limits() noexcept {
 template <class S>
 typename tendon::JointSpaceController<3, S>::Config r2_joint_config() noexcept {
   typename tendon::JointSpaceController<3, S>::Config c;
-  c.gains.kp.setConstant(S(8529.0f));                  // [V/(N·m^2)]
-  c.gains.kp_internal = S(0.27f);                      // [V/N]
-  c.gains.kd = S(320.0f);                              // [V·s/m]
+  c.gains.kp.setConstant(S(8529.0f));          // [V/(N·m^2)]
+  c.gains.kp_internal = S(0.27f);              // [V/N]
+  c.gains.kd = S(320.0f);                      // [V·s/m]
   c.stiffness.k << S(0.3f), S(0.2f), S(0.2f);  // [N·m/rad]
-  c.stiffness.ki = S(0.5f);                            // [N·m/(rad·s)]
-  c.stiffness.integrator_limit = S(0.05f);             // [N·m]
-  c.safety.u_max = S(24.0f);                           // [V]
-  c.dt = S(0.001f);                                    // [s]
+  c.stiffness.ki = S(0.5f);                    // [N·m/(rad·s)]
+  c.stiffness.integrator_limit = S(0.05f);     // [N·m]
+  c.safety.u_max = S(24.0f);                   // [V]
+  c.dt = S(0.001f);                            // [s]
   return c;
 }
 

@@ -25,8 +25,8 @@ struct CampaignRecord : CampaignPlan {
   std::string latency_arg;              // --latency as given; empty: the built-in histogram
   int merged_from = 1;                  // the number of slices a merged campaign was joined from
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(CampaignRecord, finger, finger_arg, runs, seed, duration, shard,
-                                                shards, watchdog, f_min, f_max, latency, latency_arg, merged_from)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(CampaignRecord, finger, finger_arg, runs, seed, duration, shard, shards,
+                                                watchdog, f_min, f_max, latency, latency_arg, merged_from)
 
 /// The record of a campaign about to run on `s`; `finger_arg` and
 /// `latency_arg` are what the user named them by (a replay repeats them).
@@ -44,7 +44,7 @@ nlohmann::json campaign_summary_json(const CampaignSummary& s, const std::string
 
 /// The slices of one campaign, joined.
 struct CampaignMerge {
-  CampaignRecord record;  // the campaign's, as one slice of itself (shard 1 of 1, merged_from the slices)
+  CampaignRecord record;          // the campaign's, as one slice of itself (shard 1 of 1, merged_from the slices)
   std::vector<CampaignRow> rows;  // every run, by index
 };
 
