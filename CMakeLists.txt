@@ -28,34 +28,29 @@ target_include_directories(tendon INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tendon INTERFACE Eigen3::Eigen)
 
-# ---------------------------------------------------------------- the simulator
-# tendon::sim: the host-only plant and loop runner (standard library,
-# exceptions, POSIX clocks). Its headers live apart from the core's, in
-# sim/include (installed to include/tendon-sim), so that a target linking
+# tendon_add_component(<name>): the header-only target tendon::<name> over
+# <name>/include, installed to include/tendon-<name>, on the core. Its
+# headers live apart from the core's so that a target linking
 # tendon::tendon alone, a firmware image, cannot include them; the
-# spelling stays <tendon/sim/...>, after the namespace tendon::sim.
-add_library(tendon_sim INTERFACE)
-add_library(tendon::sim ALIAS tendon_sim)
-set_target_properties(tendon_sim PROPERTIES EXPORT_NAME sim)
-target_include_directories(tendon_sim INTERFACE
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendon-sim>)
-target_link_libraries(tendon_sim INTERFACE tendon::tendon)
+# spelling stays <tendon/<name>/...>, after the namespace tendon::<name>.
+function(tendon_add_component name)
+  add_library(tendon_${name} INTERFACE)
+  add_library(tendon::${name} ALIAS tendon_${name})
+  set_target_properties(tendon_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(tendon_${name} INTERFACE
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${name}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendon-${name}>)
+  target_link_libraries(tendon_${name} INTERFACE tendon::tendon)
+endfunction()
 
-# ---------------------------------------------------------------- processor in the loop
+# tendon::sim: the host-only plant and loop runner (standard library,
+# exceptions, POSIX clocks).
+tendon_add_component(sim)
 # tendon::pil: the frames (COBS + CRC-16) and messages of the link between
 # tendon-sim pil and a target running the controller, and the target's side
 # of it (docs/firmware.md). Host and target code, no heap and no exceptions
-# like the core, but not the core: a firmware image that links
-# tendon::tendon alone cannot include them (pil/include, installed to
-# include/tendon-pil); the spelling is <tendon/pil/...>.
-add_library(tendon_pil INTERFACE)
-add_library(tendon::pil ALIAS tendon_pil)
-set_target_properties(tendon_pil PROPERTIES EXPORT_NAME pil)
-target_include_directories(tendon_pil INTERFACE
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/pil/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendon-pil>)
-target_link_libraries(tendon_pil INTERFACE tendon::tendon)
+# like the core, but not the core.
+tendon_add_component(pil)
 
 # ---------------------------------------------------------------- MuJoCo
 # tendon::mujoco: MuJoCo as a second physics engine for the simulated plant

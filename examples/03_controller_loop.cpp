@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include <tendon/sim/plant.hpp>
+#include <tendon/sim.hpp>
 #include <tendon/tendon.hpp>
 
 int main() {
@@ -28,6 +28,10 @@ int main() {
   config.gains.kp = (4.0 * lag) * config.stiffness.k.cwiseInverse();
   config.gains.kp_internal = 100.0 * lag / k_t;
   config.safety.u_max = plant_config.motors[0].rated_voltage;
+  // The tension floor (off by default: it needs the actuator's G(0) and
+  // stall voltage): it keeps every tendon at or above f_min, here with
+  // 0.6 N to spare for the load cells' noise.
+  config.floor = tendon::sim::floor_settings(plant_config.motors[0], 0.6);
 
   // The map R of (18), the tension limits [N] and the configuration: the
   // controller builds its tension distribution.
@@ -63,6 +67,6 @@ int main() {
   std::printf("q after 2 s = [%.4f %.4f %.4f] rad (target [%.1f %.1f %.1f]), largest error %.4f rad\n", q(0), q(1),
               q(2), ref.q_d(0), ref.q_d(1), ref.q_d(2), error);
   std::printf("tensions after 0.5 s: %.2f .. %.2f N (limits 8.9 .. 178 N), fault ticks: %d\n", f_lo, f_hi, faults);
-  const bool ok = error < 0.01 && f_lo > 8.9 - 2.0 && f_hi < 178.0 && faults == 0;
+  const bool ok = error < 0.01 && f_lo > 8.9 - 0.3 && f_hi < 178.0 && faults == 0;
   return ok ? 0 : 1;
 }

@@ -52,13 +52,12 @@ constexpr unsigned bit(GainWarning w) { return static_cast<unsigned>(w); }
 // The R2 actuator of the simulated plant, as (23) sees it.
 template <class S>
 ActuatorModel<S> r2_actuator() {
-  const auto m = tendon::sim::r2_index_actuator();
-  const auto poles = tendon::sim::actuator_poles(m);
+  const auto m = tendon::sim::actuator_model(tendon::sim::r2_index_actuator(), 7.0e4);
   ActuatorModel<S> a;
-  a.dc_gain = S(tendon::sim::dc_gain(m));
-  a.mechanical_pole = S(-poles[0].real());
-  a.electrical_pole = S(-poles[1].real());
-  a.tendon_stiffness = S(7.0e4);
+  a.dc_gain = S(m.dc_gain);
+  a.mechanical_pole = S(m.mechanical_pole);
+  a.electrical_pole = S(m.electrical_pole);
+  a.tendon_stiffness = S(m.tendon_stiffness);
   return a;
 }
 
@@ -77,6 +76,29 @@ GainDesign<3, S> design_r2(const GainTargets<3, S>& t) {
 
 Reference reference_r2(const GainTargets<3, double>& t) {
   return reference(*tendon::presets::r2_index<double>(), r2_actuator<double>(), r2_stiffness<double>(), t);
+}
+
+// actuator_model() against the coefficients of G(s) = n / (a2 s^2 + a1 s + a0):
+// G(0) = n / a0, and the poles' product a0 / a2 and sum a1 / a2 (real pair)
+// or their common magnitude sqrt(a0 / a2) (complex pair).
+TEST(ActuatorModelOfAMotor, MatchesTheCoefficientsOfItsTransferFunction) {
+  tendon::sim::MotorParams m = tendon::sim::r2_index_actuator();
+  auto g = tendon::sim::actuator_transfer(m);
+  ASSERT_GT(g.a1 * g.a1, 4.0 * g.a2 * g.a0);  // R2's poles are real
+  auto a = tendon::sim::actuator_model(m, 7.0e4);
+  EXPECT_NEAR(a.dc_gain, g.numerator / g.a0, 1e-12 * a.dc_gain);
+  EXPECT_NEAR(a.mechanical_pole * a.electrical_pole, g.a0 / g.a2, 1e-9 * g.a0 / g.a2);
+  EXPECT_NEAR(a.mechanical_pole + a.electrical_pole, g.a1 / g.a2, 1e-9 * g.a1 / g.a2);
+  EXPECT_LT(a.mechanical_pole, a.electrical_pole);
+  EXPECT_EQ(a.tendon_stiffness, 7.0e4);
+  m.inductance = 0.1;  // a slow winding: the pair turns complex
+  g = tendon::sim::actuator_transfer(m);
+  ASSERT_LT(g.a1 * g.a1, 4.0 * g.a2 * g.a0);
+  a = tendon::sim::actuator_model(m, 5.0e4);
+  const double magnitude = std::sqrt(g.a0 / g.a2);
+  EXPECT_NEAR(a.mechanical_pole, magnitude, 1e-9 * magnitude);
+  EXPECT_NEAR(a.electrical_pole, magnitude, 1e-9 * magnitude);
+  EXPECT_GT(a.mechanical_pole, 0.0);
 }
 
 TEST(GainDesignR2, TheActuatorIsTheSimulatedPlantsOwn) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include <tendon/pil.hpp>
@@ -137,20 +138,86 @@ tendon::pil::Config r2_config() {
     for (int i = 0; i < 4; ++i) c.r[j][i] = r(j, i);
   c.f_min = 8.9f;
   c.f_max = 178.0f;
-  for (int j = 0; j < 3; ++j) c.joint_kp[j] = 8529.0f;
-  c.stiffness[0] = 0.3f;
-  c.stiffness[1] = c.stiffness[2] = 0.2f;
-  c.joint_kp_internal = 0.27f;
-  c.joint_kd = 320.0f;
-  c.tendon_kp = 0.27f;
-  c.tendon_kd = 320.0f;
-  c.u_max = 24.0f;
-  c.max_tension_reading = 1000.0f;
-  c.max_velocity_reading = 10.0f;
-  c.max_angle_reading = 10.0f;
-  c.fault_decay_time = 0.02f;
-  c.dt = 0.001f;
+  tendon::JointSpaceController<3, float>::Config k;
+  k.gains.kp.setConstant(8529.0f);
+  k.gains.kp_internal = 0.27f;
+  k.gains.kd = 320.0f;
+  k.stiffness.k << 0.3f, 0.2f, 0.2f;
+  k.safety.u_max = 24.0f;
+  k.safety.fault_decay_time = 0.02f;
+  k.dt = 0.001f;
+  tendon::pil::pack(k, c);
   return c;
+}
+
+// Sets every value of a configuration to a different number (choices to
+// their last enumerator), in the table's order.
+template <class Cfg>
+void number_every_field(Cfg& k) {
+  float next = 1.0f;
+  tendon::for_each_field(k, [&](const tendon::FieldInfo&, auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (std::is_enum_v<T>) {
+      v = static_cast<T>(1);
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      v = next++;
+    } else {
+      for (Eigen::Index j = 0; j < v.size(); ++j) v(j) = next++;
+    }
+  });
+}
+
+// Every field of the law's configuration crosses the wire (both laws, in
+// the table's order), and a message that does not hold exactly one
+// configuration of the law is refused.
+template <class Cfg>
+void expect_the_configuration_crosses_the_wire(std::uint8_t law) {
+  Cfg sent;
+  number_every_field(sent);
+  tendon::pil::Config c = r2_config();
+  c.law = law;
+  tendon::pil::pack(sent, c);
+  std::uint8_t p[tendon::pil::link::kMaxPayload];
+  const std::size_t n = encode(c, p);
+  ASSERT_GT(n, 0u);
+  tendon::pil::Config d;
+  ASSERT_TRUE(decode(p, n, d));
+  EXPECT_FALSE(decode(p, n - 1, d));
+  ASSERT_TRUE(decode(p, n, d));
+  Cfg got;
+  ASSERT_TRUE(tendon::pil::unpack(d, got));
+  int fields = 0;
+  tendon::for_each_field(sent, [&](const tendon::FieldInfo& f, const auto& a) {
+    int index = 0;
+    tendon::for_each_field(got, [&](const tendon::FieldInfo&, const auto& b) {
+      if constexpr (std::is_same_v<decltype(a), decltype(b)>) {
+        if (index == fields) {
+          EXPECT_TRUE(a == b) << f.block << "." << f.name;
+        }
+      }
+      ++index;
+    });
+    ++fields;
+  });
+  EXPECT_EQ(d.settings_count, tendon::pil::settings_values<Cfg>());
+  tendon::pil::Config shorter = d;
+  --shorter.settings_count;
+  EXPECT_FALSE(tendon::pil::unpack(shorter, got));
+  tendon::pil::Config bad_choice = d;
+  int at = 0;
+  tendon::for_each_field(sent, [&](const tendon::FieldInfo&, const auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (std::is_enum_v<T>) {
+      bad_choice.settings[at] = 99.0f;  // no enumerator
+    }
+    at += tendon::pil::detail::values_of<T>();
+  });
+  EXPECT_FALSE(tendon::pil::unpack(bad_choice, got));
+}
+
+TEST(Pil, EveryFieldOfEitherLawsConfigurationCrossesTheWire) {
+  expect_the_configuration_crosses_the_wire<tendon::JointSpaceController<3, float>::Config>(0);
+  expect_the_configuration_crosses_the_wire<tendon::TendonSpaceController<3, float>::Config>(1);
 }
 
 // A host's end of the link to a Target, byte by byte.
@@ -369,6 +436,12 @@ TEST(Pil, ARefusedConfigurationSaysWhyAndRunsNothing) {
   // More joints than a PIL image runs: the message cannot even carry them.
   bad = r2_config();
   bad.n = 5;
+  link.feed_payload(Link::payload_of(bad));
+  EXPECT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::bad_message);
+  // The tendon-space law's configuration sent as the joint-space law's: its
+  // values do not match the table.
+  bad = r2_config();
+  tendon::pil::pack(tendon::TendonSpaceController<3, float>::Config{}, bad);
   link.feed_payload(Link::payload_of(bad));
   EXPECT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::bad_message);
 }

@@ -70,13 +70,9 @@ struct SafetySettings {
   Scalar u_max = Scalar(0);                   ///< rated voltage: every command within [-u_max, u_max] [V]
   Saturation saturation = Saturation::scale;  ///< how a command beyond u_max (or drive_limit) is limited
   /// The amplifier's current limit as the voltage across the winding,
-  /// i_max R [V]; 0: none. The motor current is about (u - e) / R with the
-  /// back-EMF e = back_emf * xdot (the electrical pole is far above the
-  /// rate). Under Saturation::scale the whole command is scaled by the
-  /// largest factor <= 1 that keeps every driving motor's u - e within
-  /// +-drive_limit, so that the amplifier does not cut one motor's current
-  /// alone, which would turn the command's direction as a clamp does. The
-  /// command is only ever scaled, never shifted by the modelled back-EMF.
+  /// i_max R [V]; 0: none. Under Saturation::scale the command is scaled
+  /// (never shifted) so that every driving motor's u - back_emf * xdot
+  /// stays within +-drive_limit (docs/api.md, "Saturation").
   Scalar drive_limit = Scalar(0);
   Scalar back_emf = Scalar(0);                ///< back-EMF per tendon velocity, K_e / rho [V·s/m] (with drive_limit)
   Scalar max_tension_reading = Scalar(1000);  ///< a tension reading beyond +-this is a sensor fault [N]
@@ -87,27 +83,15 @@ struct SafetySettings {
   Scalar slack_guard_gain = Scalar(0);        ///< extra pull on a tendon read below f_min [V/N]; 0: the law as written
 };
 
-/// The tension floor (docs/api.md, "The tension floor"). The TDA
-/// asks for exactly f_min on its lowest tendon, and the tension loop's
-/// tracking error shows below it. An actuator that moves at xdot against
-/// a tension f takes the voltage G(0)^-1 xdot + r f (r the stall voltage
-/// per newton), and a proportional tension loop makes that voltage, with
-/// its damping k_d xdot on top, only from an error:
-///     f_d - f = M ((G(0)^-1 + k_d) xdot + r f),
-/// M the inverse of the law's tension feedback (I / k_p in tendon space,
-/// P^-1 K_p^-1 P^-T in joint space). Each tick the controller predicts
-/// that error from the velocity readings and the TDA's tensions, and
-/// raises the tensions along w by the least margin that keeps every
-/// predicted tension at or above the planning floor (and none above
-/// f_max): along w the joint torques R f_d do not change. The planning
-/// floor is f_min + offset: the controller's TDA plans with it, so that the
-/// offset still stands above f_min where the TDA saturates (there the
-/// tensions span [floor, f_max] and leave no room along w), at a cost of at most
-/// offset rho / (f_max - rho f_min) of the torque the TDA can give on any
-/// joint, rho = max w / min w. The velocity's own
-/// component along w is left out of the prediction: a margin that answered
-/// it would cancel the actuators' damping of the internal tension
-/// (positive feedback).
+/// The tension floor: each tick the controller predicts the tension
+/// loop's tracking error from the velocity readings and raises the
+/// tensions along w (which leaves the joint torques R f_d unchanged) by the
+/// least margin that keeps every predicted tension at or above f_min +
+/// offset and none above f_max; its TDA plans with f_min + offset. The
+/// derivation, and what it costs in torque: docs/api.md, "The tension floor".
+/// Off by default (motor_dc_gain = 0): it needs the actuator's G(0) and
+/// stall voltage; without it the lowest tendon sags below f_min by the
+/// tension loop's tracking error.
 template <class Scalar = double>
 struct FloorSettings {
   /// The actuators' DC gain G(0), tendon velocity per volt [m/(s·V)]; 0 (the

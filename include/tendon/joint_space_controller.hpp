@@ -24,13 +24,11 @@ struct JointSpaceGains {
   /// The table of these fields (settings_schema.hpp): a gain added above
   /// gets its row here, and the law uses it.
   static constexpr auto fields() noexcept {
-    using R = FieldRule;
-    using S = ControllerConfigStatus;
     // clang-format off
     return std::make_tuple(
-        field("gains", "kp", "V/(N·m^2)", R::positive, S::kp_not_positive, [](auto& c) -> auto& { return c.gains.kp; }),
-        field("gains", "kp_internal", "V/N", R::positive, S::kp_internal_not_positive, [](auto& c) -> auto& { return c.gains.kp_internal; }),
-        field("gains", "kd", "V·s/m", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.gains.kd; }));
+        field("gains", "kp", "V/(N·m^2)", FieldRule::positive, ControllerConfigStatus::kp_not_positive, [](auto& c) -> auto& { return c.gains.kp; }),
+        field("gains", "kp_internal", "V/N", FieldRule::positive, ControllerConfigStatus::kp_internal_not_positive, [](auto& c) -> auto& { return c.gains.kp_internal; }),
+        field("gains", "kd", "V·s/m", FieldRule::non_negative, ControllerConfigStatus::negative_gain, [](auto& c) -> auto& { return c.gains.kd; }));
     // clang-format on
   }
 };

@@ -18,15 +18,12 @@ struct TendonSpaceGains {
   Scalar kp = Scalar(0);  ///< tension gain k_p [V/N]
   Scalar kd = Scalar(0);  ///< damping on the actuator velocity [V·s/m]
 
-  /// The table of these fields (settings_schema.hpp): a gain added above
-  /// gets its row here, and the law uses it.
+  /// The table of these fields, as JointSpaceGains::fields().
   static constexpr auto fields() noexcept {
-    using R = FieldRule;
-    using S = ControllerConfigStatus;
     // clang-format off
     return std::make_tuple(
-        field("gains", "kp", "V/N", R::positive, S::kp_not_positive, [](auto& c) -> auto& { return c.gains.kp; }),
-        field("gains", "kd", "V·s/m", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.gains.kd; }));
+        field("gains", "kp", "V/N", FieldRule::positive, ControllerConfigStatus::kp_not_positive, [](auto& c) -> auto& { return c.gains.kp; }),
+        field("gains", "kd", "V·s/m", FieldRule::non_negative, ControllerConfigStatus::negative_gain, [](auto& c) -> auto& { return c.gains.kd; }));
     // clang-format on
   }
 };

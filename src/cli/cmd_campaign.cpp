@@ -130,7 +130,7 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", a->s.seed, "Campaign seed: run i's own seed follows from it and i alone")
       ->capture_default_str();
   cmd->add_option("--jobs", a->s.jobs, "Threads (0: every core)")->check(CLI::NonNegativeNumber)->capture_default_str();
-  cmd->add_option("--finger", a->finger, "r2-index (the default, built in) or a finger file")->capture_default_str();
+  add_finger_option(*cmd, a->finger);
   cmd->add_option("--duration", a->s.duration, "Length of each run [s] (at least 1)")->capture_default_str();
   cmd->add_option("--shard", a->shard,
                   "Run slice K of M (runs i with i % M == K - 1), for a scheduler to spread a campaign over machines; "

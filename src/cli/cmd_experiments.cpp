@@ -69,7 +69,7 @@ int joint_index(const FingerSpec& f, const std::string& text) {
 }
 
 void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::string& finger) {
-  cmd.add_option("--finger", finger, "r2-index (the default, built in) or a finger file (tendon-sim finger --help)");
+  add_finger_option(cmd, finger);
   cmd.add_option("--target-deg", target,
                  "Step target, one angle per joint, comma-separated [deg] (default: the finger's step_deg; R2: "
                  "0,45,90)");
@@ -101,8 +101,9 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::
       ->capture_default_str();
 }
 
-// A settling time of -1 means not settled within the segment.
-std::string fmt(double v, int prec = 2, double horizon = 0.0) {
+// A number for a table whose header gives the unit; a settling time of -1
+// means not settled within the segment ("> horizon", or "never").
+std::string cell(double v, int prec = 2, double horizon = 0.0) {
   if (v < 0) {
     char b[32];
     std::snprintf(b, sizeof b, "> %.1f", horizon);
@@ -113,8 +114,11 @@ std::string fmt(double v, int prec = 2, double horizon = 0.0) {
   return b;
 }
 
+// A settling time with its unit, or "never" (-1: not settled).
+std::string seconds(double v) { return v < 0 ? std::string("never") : cell(v) + " s"; }
+
 std::string tensions(const StepSegmentReport& sg) {
-  return fmt(sg.tension_min, 1) + " .. " + fmt(sg.tension_max, 1) + " N";
+  return cell(sg.tension_min, 1) + " .. " + cell(sg.tension_max, 1) + " N";
 }
 
 void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
@@ -130,7 +134,7 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
                 "settle s", "(27) s", "wrong deg");
   os << line << std::string(80, '-') << "\n";
   auto wrong = [](const JointStepReport& x) {
-    return x.stepped() ? fmt(x.wrong_way_deg, 2) : fmt(x.max_deviation_deg, 2) + "*";
+    return x.stepped() ? cell(x.wrong_way_deg, 2) : cell(x.max_deviation_deg, 2) + "*";
   };
   for (std::size_t sg = 0; sg < 2; ++sg) {
     const StepSegmentReport& sa = js.report.segments[sg];
@@ -139,8 +143,8 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
       const JointStepReport& a = sa.joints[j];
       const JointStepReport& b = sb.joints[j];
       std::snprintf(line, sizeof line, "%-8s %-9s | %9s %9s %9s | %9s %9s %9s\n", sg == 0 ? "out" : "back",
-                    names[j].c_str(), fmt(a.settling_time, 2, half).c_str(), fmt(a.analytic_settling_time).c_str(),
-                    wrong(a).c_str(), fmt(b.settling_time, 2, half).c_str(), fmt(b.analytic_settling_time).c_str(),
+                    names[j].c_str(), cell(a.settling_time, 2, half).c_str(), cell(a.analytic_settling_time).c_str(),
+                    wrong(a).c_str(), cell(b.settling_time, 2, half).c_str(), cell(b.analytic_settling_time).c_str(),
                     wrong(b).c_str());
       os << line;
     }
@@ -168,9 +172,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     auto a = std::make_shared<Args>();
     auto* cmd = app.add_subcommand(
         "step", "The step of sections 8.1-8.2 on the simulated finger (R2 index finger, or --finger FILE)");
-    cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
-        ->check(CLI::IsMember(names_of(laws())))
-        ->capture_default_str();
+    add_law_option(*cmd, a->controller);
     add_step_options(*cmd, a->s, a->target, a->finger);
     cmd->add_option("--csv", a->csv, "Write one row per controller tick to FILE");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
@@ -202,9 +204,9 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         for (std::size_t sg = 0; sg < 2; ++sg)
           for (std::size_t j = 0; j < run.report.segments[sg].joints.size(); ++j) {
             const JointStepReport& m = run.report.segments[sg].joints[j];
-            std::printf("  %s %-8s settling %s s (analytic %s s), wrong-way %.2f deg, overshoot %.2f deg\n",
-                        sg == 0 ? "out " : "back", run.report.joints[j].c_str(), fmt(m.settling_time).c_str(),
-                        fmt(m.analytic_settling_time).c_str(), m.wrong_way_deg, m.overshoot_deg);
+            std::printf("  %s %-8s settling %s (analytic %s), wrong-way %.2f deg, overshoot %.2f deg\n",
+                        sg == 0 ? "out " : "back", run.report.joints[j].c_str(), seconds(m.settling_time).c_str(),
+                        seconds(m.analytic_settling_time).c_str(), m.wrong_way_deg, m.overshoot_deg);
           }
         if (a->s.realtime) {
           const tendon::sim::LatenessStats& ls = run.report.timing;
@@ -286,10 +288,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         "compare-plants",
         "The same step and controller on the native plant and on MuJoCo (the twin and the serial chain): "
         "the differences, CSVs and a plot (docs/mujoco.md)");
-    cmd->add_option("--finger", a->finger, "r2-index (the default, built in) or a finger file");
-    cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
-        ->check(CLI::IsMember(names_of(laws())))
-        ->capture_default_str();
+    add_finger_option(*cmd, a->finger);
+    add_law_option(*cmd, a->controller);
     cmd->add_option("--target-deg", a->target,
                     "Step target, one angle per joint [deg] (default: the finger's step_deg)");
     cmd->add_option("--duration", a->s.duration, "Run length [s]; the reference returns to zero at half of it")
@@ -341,7 +341,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         std::string settle[2];
         for (std::size_t g = 0; g < 2; ++g)
           for (const JointStepReport& m : r.report.segments[g].joints)
-            settle[g] += (settle[g].empty() ? "" : " ") + fmt(m.settling_time, 3);
+            settle[g] += (settle[g].empty() ? "" : " ") + cell(m.settling_time, 3);
         std::snprintf(line, sizeof line, "%-14s | %-28s | %-28s | %12.2e %12.2e\n", r.report.plant.c_str(),
                       settle[0].c_str(), settle[1].c_str(), dq, df);
         table << line;
@@ -385,10 +385,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
                                    "Section 8.3: joint-space torque mode against a hard surface, one joint's torque "
                                    "ramped up and back down (R2: proximal, 0 -> 3 in-lb -> 0 with f in [4.4, 36] N, "
                                    "Fig. 12)");
-    cmd->add_option("--finger", a->finger,
-                    "r2-index (the default, built in) or a finger file; its torque_ramp block sets the defaults of "
-                    "--joint, --peak, --fmin and --fmax")
-        ->capture_default_str();
+    add_finger_option(*cmd, a->finger, "its torque_ramp block sets the defaults of --joint, --peak, --fmin and --fmax");
     cmd->add_option("--joint", a->joint,
                     "Joint to ramp, by name or index (default: the file's torque_ramp.joint, else the joint with "
                     "the largest surface normal)");
@@ -496,9 +493,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
                     "The fw_pil ELF (default: build/firmware-m4/tests/firmware/pil/fw_pil.elf, what cmake --workflow "
                     "--preset firmware-m4 builds)");
     cmd->add_option("--qemu", a->p.qemu, "The QEMU to run")->capture_default_str();
-    cmd->add_option("--controller", a->controller, "Control law: joint (30) or tendon (20)(21)")
-        ->check(CLI::IsMember(names_of(laws())))
-        ->capture_default_str();
+    add_law_option(*cmd, a->controller);
     // The images run the law as the paper wrote it: the tension floor's
     // products cost about 200 instructions a tick, past the budget of 1200.
     a->p.step.floor = false;

@@ -27,10 +27,7 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       "Fault scenarios on the simulated finger (R2 index finger, or --finger FILE): joint-space law (30) in "
       "stiffness mode, step to the finger's step_deg and back, sensor, actuator and contact faults "
       "(docs/faults.md)");
-  cmd->add_option("--finger", a->finger,
-                  "r2-index (the default, built in) or a finger file; its faults block picks the joint, the tendon "
-                  "and the impacts")
-      ->capture_default_str();
+  add_finger_option(*cmd, a->finger, "its faults block picks the joint, the tendon and the impacts");
   cmd->add_flag("--json", a->json, "Print one JSON object instead of the table");
   cmd->add_option("--scenario", a->only, "Run only this scenario (repeatable)");
   cmd->add_option("--csv-dir", a->csv_dir, "Write one CSV per scenario (one row per tick) into this folder");
@@ -73,24 +70,9 @@ void add_faults_command(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->callback([a, &exit_code] {
-    {
-      // The finger's step and limits; the timeline and gains as given.
-      FaultSettings f = fault_settings(finger_of(a->finger));
-      f.step_back = a->st.step_back;
-      f.fault_start = a->st.fault_start;
-      f.fault_end = a->st.fault_end;
-      f.duration = a->st.duration;
-      f.rule = a->st.rule;
-      f.rule_value = a->st.rule_value;
-      f.slack_guard = a->st.slack_guard;
-      f.lock_pole = a->st.lock_pole;
-      f.floor = a->st.floor;
-      f.plant = a->st.plant;
-      f.stall_at = a->st.stall_at;
-      f.watchdog = a->st.watchdog;
-      if (!a->latency_file.empty()) f.latency = load_latency_histogram(a->latency_file);
-      a->st = f;
-    }
+    // The finger's step and limits; the timeline and gains as given.
+    a->st = fault_settings(finger_of(a->finger), a->st);
+    if (!a->latency_file.empty()) a->st.latency = load_latency_histogram(a->latency_file);
     const FaultSettings& st = a->st;
     for (double v : {st.fault_start, st.fault_end, st.step_back, st.duration})
       if (!std::isfinite(v) || v < 0)

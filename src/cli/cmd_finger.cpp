@@ -126,8 +126,19 @@ std::string cpp_array(const Eigen::VectorXd& v) {
 // field at its default.
 struct TunedSettings {
   nlohmann::json joint_json, tendon_json;
-  std::string joint_cpp, tendon_cpp;  // one assignment per field, on `c` of scalar S
+  // One assignment per field, on `c` of scalar S: each law's gains, and the
+  // fields both laws share (K, the safety limits, the floor, the period).
+  std::string joint_gains_cpp, tendon_gains_cpp, shared_cpp;
 };
+
+// The lines of `cpp` (one assignment each) that set `c.gains.` (gains) or not.
+std::string gain_lines(const std::string& cpp, const std::string& indent, bool gains) {
+  std::istringstream in(cpp);
+  std::string out;
+  for (std::string line; std::getline(in, line);)
+    if ((line.rfind(indent + "c.gains.", 0) == 0) == gains) out += line + "\n";
+  return out;
+}
 
 TunedSettings tuned_settings(const FingerSpec& f, const DesignResult& d, const ActuatorFacts& a, double rate_hz) {
   const FloorFacts ff = floor_facts(f, f.f_min, f.f_max);
@@ -150,9 +161,10 @@ TunedSettings tuned_settings(const FingerSpec& f, const DesignResult& d, const A
     tc.safety = jc.safety;
     tc.floor = jc.floor;
     tc.dt = jc.dt;
-    const std::string indent = "  ";
-    return TunedSettings{settings_json(jc), settings_json(tc), settings_cpp(jc, "c", "S", indent),
-                         settings_cpp(tc, "c", "S", indent)};
+    const std::string indent = "  ", joint_cpp = settings_cpp(jc, "c", "S", indent);
+    return TunedSettings{settings_json(jc), settings_json(tc), gain_lines(joint_cpp, indent, true),
+                         gain_lines(settings_cpp(tc, "c", "S", indent), indent, true),
+                         gain_lines(joint_cpp, indent, false)};
   });
 }
 
@@ -175,17 +187,21 @@ std::string emit_cpp(const FingerSpec& f, const DesignResult& d, const ActuatorF
   os << "};  // [m]\n"
      << "inline constexpr double kFMin = " << fmt(f.f_min, "%.17g") << ";  // [N]\n"
      << "inline constexpr double kFMax = " << fmt(f.f_max, "%.17g") << ";  // [N]\n\n"
+     << "/// The fields both laws share: K of (22), the safety limits, the tension floor, the period.\n"
+     << "template <class S, class Config>\n"
+     << "void set_shared_settings(Config& c) noexcept {\n"
+     << settings.shared_cpp << "}\n\n"
      << "/// The joint-space controller (30), every field; S float on the target (the literals convert when "
         "compiled).\n"
      << "template <class S = float>\n"
      << "typename tendon::JointSpaceController<kJoints, S>::Config joint_space_config() noexcept {\n"
      << "  typename tendon::JointSpaceController<kJoints, S>::Config c;\n"
-     << settings.joint_cpp << "  return c;\n}\n\n"
+     << settings.joint_gains_cpp << "  set_shared_settings<S>(c);\n  return c;\n}\n\n"
      << "/// The tendon-space controller (20)(21), every field.\n"
      << "template <class S = float>\n"
      << "typename tendon::TendonSpaceController<kJoints, S>::Config tendon_space_config() noexcept {\n"
      << "  typename tendon::TendonSpaceController<kJoints, S>::Config c;\n"
-     << settings.tendon_cpp << "  return c;\n}\n\n"
+     << settings.tendon_gains_cpp << "  set_shared_settings<S>(c);\n  return c;\n}\n\n"
      << "// The same values as constants, as 1.x wrote them.\n"
      << "inline constexpr double kStiffness[" << n << "] = " << cpp_array(f.stiffness) << ";  // K of (22) [N·m/rad]\n"
      << "inline constexpr double kJointKp[" << n << "] = " << cpp_array(d.joint_kp) << ";  // [V/(N·m^2)]\n"
@@ -343,7 +359,7 @@ void add_finger_commands(CLI::App& app, int& exit_code) {
       "tune",
       "Gain design: both laws' gains for a finger from the wanted closed-loop poles, with the poles and\n"
       "settling times predicted by (25)-(35) and the checks of that analysis (warnings when they fail)");
-  tune->add_option("--finger", targs->finger, "r2-index (default) or a finger file");
+  add_finger_option(*tune, targs->finger);
   tune->add_option("--pole", targs->pole,
                    "Every joint's pole of (35) [rad/s] (default: the file's gains targets, else 4)")
       ->check(CLI::PositiveNumber);

@@ -102,14 +102,17 @@ int run_plant(const PlantArgs& args) {
     nlohmann::json motors = nlohmann::json::array();
     for (const auto& m : c.motors) motors.push_back(motor_json(m));
     j["actuators"] = motors;
-    j["tendon_stiffness"] = to_json(c.tendon_stiffness);
-    j["tendon_damping"] = to_json(c.tendon_damping);
-    j["joint_inertia"] = to_json(c.joint_inertia);
-    j["joint_damping"] = to_json(c.joint_damping);
-    j["q_min"] = to_json(c.q_min);
-    j["q_max"] = to_json(c.q_max);
-    j["limit_stiffness"] = to_json(c.limit_stiffness);
-    j["limit_damping"] = to_json(c.limit_damping);
+    // Per tendon, then per joint.
+    for (const auto& [key, v] :
+         {std::pair{"tendon_stiffness", &c.tendon_stiffness}, {"tendon_damping", &c.tendon_damping}})
+      j[key] = to_json(*v);
+    for (const auto& [key, v] : {std::pair{"joint_inertia", &c.joint_inertia},
+                                 {"joint_damping", &c.joint_damping},
+                                 {"q_min", &c.q_min},
+                                 {"q_max", &c.q_max},
+                                 {"limit_stiffness", &c.limit_stiffness},
+                                 {"limit_damping", &c.limit_damping}})
+      j[key] = to_json(*v);
     j["surface"] = {{"enabled", c.surface.enabled},
                     {"normal", to_json(c.surface.normal)},
                     {"offset", c.surface.offset},

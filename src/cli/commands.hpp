@@ -39,6 +39,11 @@ FingerSpec finger_of(const std::string& name_or_path);
 /// Angles [rad] as "(a, b, ...)" in degrees.
 std::string degrees(const Eigen::VectorXd& q);
 
+/// Adds --finger NAME|FILE to a subcommand; `uses` says what of the file
+/// the command takes beyond the finger (empty: nothing more).
+CLI::Option* add_finger_option(CLI::App& cmd, std::string& finger, const std::string& uses = "");
+/// Adds --controller joint|tendon to a subcommand.
+CLI::Option* add_law_option(CLI::App& cmd, std::string& law);
 /// Adds --finger NAME | --map FILE (mutually exclusive) to a subcommand.
 void add_map_options(CLI::App& cmd, MapOptions& opts);
 /// The --gain-rule names (rule_name()) and their rules.

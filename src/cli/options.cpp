@@ -14,6 +14,20 @@ void add_map_options(CLI::App& cmd, MapOptions& opts) {
   m->excludes(f);
 }
 
+CLI::Option* add_finger_option(CLI::App& cmd, std::string& finger, const std::string& uses) {
+  return cmd
+      .add_option("--finger", finger,
+                  "r2-index (the default, built in) or a finger file (tendon-sim finger --help)" +
+                      (uses.empty() ? std::string() : "; " + uses))
+      ->capture_default_str();
+}
+
+CLI::Option* add_law_option(CLI::App& cmd, std::string& law) {
+  return cmd.add_option("--controller", law, "Control law: joint (30) or tendon (20)(21)")
+      ->check(CLI::IsMember(names_of(laws())))
+      ->capture_default_str();
+}
+
 std::map<std::string, Law> laws() {
   std::map<std::string, Law> m;
   for (Law l : {Law::joint_space, Law::tendon_space}) m[law_name(l)] = l;

@@ -142,6 +142,18 @@ void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s) {
 
 namespace experiments_detail {
 
+/// The fields every run's report shares, from its settings: the finger,
+/// the rate and the tension limits.
+template <class Report, class Settings>
+void describe_run(Report& rep, const Settings& st) {
+  rep.finger = st.finger.name;
+  rep.finger_source = st.finger.source;
+  rep.joints = st.finger.joints;
+  rep.rate_hz = st.rate_hz;
+  rep.f_min = st.f_min;
+  rep.f_max = st.f_max;
+}
+
 // What step_with() asks of its controller beyond update() and tda(), as
 // functions that other controller types (the processor-in-the-loop's
 // remote controller, pil.hpp) overload where they are declared.
@@ -189,9 +201,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
     r.margin = out.margin;
     run.rows.push_back(r);
   };
-  tendon::sim::LoopConfig lc;
-  lc.rate_hz = st.rate_hz;
-  lc.duration = st.duration;
+  const tendon::sim::LoopConfig lc{st.rate_hz, st.duration};
   StepReport& rep = run.report;
   if (st.realtime) {
     rep.wall_clock = true;
@@ -203,14 +213,9 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
   // Metrics per segment and joint, beside the analytic prediction.
   std::vector<double> t(run.rows.size());
   for (std::size_t k = 0; k < run.rows.size(); ++k) t[k] = run.rows[k].t;
+  describe_run(rep, st);
   rep.law = st.law;
-  rep.finger = st.finger.name;
-  rep.finger_source = st.finger.source;
-  rep.joints = st.finger.joints;
-  rep.rate_hz = st.rate_hz;
   rep.duration = st.duration;
-  rep.f_min = st.f_min;
-  rep.f_max = st.f_max;
   rep.floor = floor_of(controller);
   rep.plant = plant_name(st.plant);
   rep.planning_f_min = controller.tda().limits().f_min;
@@ -378,9 +383,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   // The finger first settles onto the surface at the preload (torque mode,
   // no torque), unrecorded, so that the trace starts from rest and shows
   // the ramp, not the settling.
-  tendon::sim::LoopConfig pre;
-  pre.rate_hz = st.rate_hz;
-  pre.duration = st.settle;
+  const tendon::sim::LoopConfig pre{st.rate_hz, st.settle};
   auto rest = [&](std::int64_t, double) {
     typename Controller::Reference ref;
     ref.mode = tendon::ControlMode::torque;
@@ -390,19 +393,11 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   auto unlogged = [](std::int64_t, double, const tendon::sim::Plant<N>&, const typename Controller::Input&,
                      const typename Controller::Output&, tendon::ControlStatus) {};
   if (st.settle > 0.0) tendon::sim::run_simulated(plant, controller, pre, rest, unlogged);
-  tendon::sim::LoopConfig lc;
-  lc.rate_hz = st.rate_hz;
-  lc.duration = st.duration;
-  tendon::sim::run_simulated(plant, controller, lc, reference, log);
+  tendon::sim::run_simulated(plant, controller, tendon::sim::LoopConfig{st.rate_hz, st.duration}, reference, log);
 
   RampReport& rep = run.report;
-  rep.finger = st.finger.name;
-  rep.finger_source = st.finger.source;
-  rep.joints = st.finger.joints;
+  experiments_detail::describe_run(rep, st);
   rep.joint = jr;
-  rep.rate_hz = st.rate_hz;
-  rep.f_min = st.f_min;
-  rep.f_max = st.f_max;
   rep.peak = peak;
   rep.model = s.model;
   rep.gain = joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp));

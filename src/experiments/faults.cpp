@@ -7,8 +7,7 @@
 
 namespace tendon::experiments {
 
-FaultSettings fault_settings(const FingerSpec& finger) {
-  FaultSettings s;
+FaultSettings fault_settings(const FingerSpec& finger, FaultSettings s) {
   s.finger = finger;
   s.target = finger.step_deg * (M_PI / 180.0);
   s.f_min = finger.f_min;

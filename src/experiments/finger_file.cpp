@@ -529,11 +529,7 @@ FingerSpec parse_json(const std::string& text, const std::string& source, const 
 ActuatorFacts actuator_facts(const FingerSpec& f) {
   ActuatorFacts a;
   const auto& m = f.actuators.front();
-  a.dc_gain = tendon::sim::dc_gain(m);
-  const auto poles = tendon::sim::actuator_poles(m);
-  a.mechanical_pole = std::abs(poles[0]);  // the natural frequency, should the pair be complex
-  a.electrical_pole = std::abs(poles[1]);
-  a.tendon_stiffness = f.tendon_stiffness(0);
+  static_cast<tendon::ActuatorModel<double>&>(a) = tendon::sim::actuator_model(m, f.tendon_stiffness(0));
   a.u_max = m.rated_voltage;
   a.stall_voltage = m.resistance * tendon::sim::transmission_ratio(m) / m.torque_constant;
   for (std::size_t i = 1; i < f.actuators.size(); ++i) {
@@ -563,10 +559,7 @@ DesignInput design_input(const FingerSpec& f, double rate_hz) {
   DesignInput in;
   in.R = f.R;
   in.stiffness = f.stiffness;
-  in.dc_gain = a.dc_gain;
-  in.mechanical_pole = a.mechanical_pole;
-  in.electrical_pole = a.electrical_pole;
-  in.tendon_stiffness = a.tendon_stiffness;
+  in.actuator = a;
   in.sample_rate = rate_hz;
   if (f.gains.given && !f.gains.explicit_gains) {
     in.joint_poles = f.gains.joint_poles;

@@ -289,35 +289,11 @@ tendon::pil::Config config_of(const SetupT<N>& s, Law law, double f_min, double 
     for (int i = 0; i < N + 1; ++i) c.r[j][i] = static_cast<float>(s.map.R()(j, i));
   c.f_min = static_cast<float>(f_min);
   c.f_max = static_cast<float>(f_max);
-  const auto& jc = s.joint_config;
-  const auto& tc = s.tendon_config;
-  for (int j = 0; j < N; ++j) {
-    c.joint_kp[j] = static_cast<float>(jc.gains.kp(j));
-    c.stiffness[j] = static_cast<float>(jc.stiffness.k(j));
+  if (law == Law::joint_space) {
+    tendon::pil::pack(s.joint_config, c);
+  } else {
+    tendon::pil::pack(s.tendon_config, c);
   }
-  c.joint_kp_internal = static_cast<float>(jc.gains.kp_internal);
-  c.joint_kd = static_cast<float>(jc.gains.kd);
-  c.tendon_kp = static_cast<float>(tc.gains.kp);
-  c.tendon_kd = static_cast<float>(tc.gains.kd);
-  const auto& k = law == Law::joint_space ? jc.stiffness : tc.stiffness;
-  const auto& sf = law == Law::joint_space ? jc.safety : tc.safety;
-  const auto& fl = law == Law::joint_space ? jc.floor : tc.floor;
-  c.ki = static_cast<float>(k.ki);
-  c.integrator_limit = static_cast<float>(k.integrator_limit);
-  c.u_max = static_cast<float>(sf.u_max);
-  c.saturation = sf.saturation == tendon::Saturation::scale ? 0 : 1;
-  c.drive_limit = static_cast<float>(sf.drive_limit);
-  c.back_emf = static_cast<float>(sf.back_emf);
-  c.max_tension_reading = static_cast<float>(sf.max_tension_reading);
-  c.max_velocity_reading = static_cast<float>(sf.max_velocity_reading);
-  c.max_angle_reading = static_cast<float>(sf.max_angle_reading);
-  c.fault_decay_time = static_cast<float>(sf.fault_decay_time);
-  c.lock_gain = static_cast<float>(sf.lock_gain);
-  c.slack_guard_gain = static_cast<float>(sf.slack_guard_gain);
-  c.floor_dc_gain = static_cast<float>(fl.motor_dc_gain);
-  c.floor_stall_voltage = static_cast<float>(fl.stall_voltage);
-  c.floor_offset = static_cast<float>(fl.offset);
-  c.dt = static_cast<float>(law == Law::joint_space ? jc.dt : tc.dt);
   return c;
 }
 
@@ -350,7 +326,8 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   session.qemu = &qemu;
   session.settings = &ps;
   session.progress = isatty(2) != 0;
-  session.u_max = static_cast<double>(cfg.u_max);
+  session.u_max = static_cast<double>(
+      static_cast<float>(st.law == Law::joint_space ? s.joint_config.safety.u_max : s.tendon_config.safety.u_max));
   session.fault_tick = static_cast<std::int64_t>(std::llround(ps.fault_at * st.rate_hz));
   {
     std::uint8_t p[tendon::pil::link::kMaxPayload];

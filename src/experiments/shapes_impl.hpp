@@ -144,11 +144,7 @@ DesignResult Shape<N>::design(const DesignInput& in) {
     out.status = "map refused";
     return out;
   }
-  tendon::ActuatorModel<double> act;
-  act.dc_gain = in.dc_gain;
-  act.mechanical_pole = in.mechanical_pole;
-  act.electrical_pole = in.electrical_pole;
-  act.tendon_stiffness = in.tendon_stiffness;
+  const tendon::ActuatorModel<double>& act = in.actuator;
   tendon::GainTargets<N, double> targets;
   targets.joint_poles = in.joint_poles;
   targets.internal_pole = in.internal_pole;

@@ -4,8 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include <tendon/sim.hpp>
-#include <tendon/sim/loop.hpp>
+#include <tendon/sim.hpp>  // the loop runner too
 #include <tendon/tendon.hpp>
 
 int main() {
@@ -25,9 +24,7 @@ int main() {
 
   const auto config = tendon::sim::r2_index_plant_config();
   tendon::sim::Plant<3> plant(config);
-  tendon::TensionDistribution3d::Result preload;
-  (void)tda->solve(Eigen::Vector3d::Zero(), preload);
-  plant.set_actuator_position(preload.f.cwiseQuotient(config.tendon_stiffness));
+  plant.set_actuator_position(ctl->preload_tensions().cwiseQuotient(config.tendon_stiffness));
 
   tendon::sim::LoopConfig loop;
   loop.duration = 0.5;

@@ -13,13 +13,9 @@ inline constexpr double kR[2][3] = {{0.0070000000000000001, -0.00600000000000000
 inline constexpr double kFMin = 5;  // [N]
 inline constexpr double kFMax = 120;  // [N]
 
-/// The joint-space controller (30), every field; S float on the target (the literals convert when compiled).
-template <class S = float>
-typename tendon::JointSpaceController<kJoints, S>::Config joint_space_config() noexcept {
-  typename tendon::JointSpaceController<kJoints, S>::Config c;
-  c.gains.kp << S(5330.8729601870627), S(10661.745920374125);  // [V/(N·m^2)]
-  c.gains.kp_internal = S(0.36790806551031036);  // [V/N]
-  c.gains.kd = S(319.85237761122374);  // [V·s/m]
+/// The fields both laws share: K of (22), the safety limits, the tension floor, the period.
+template <class S, class Config>
+void set_shared_settings(Config& c) noexcept {
   c.stiffness.k << S(0.59999999999999998), S(0.29999999999999999);  // [N·m/rad]
   c.stiffness.ki = S(0);  // [N·m/(rad·s)]
   c.stiffness.integrator_limit = S(0);  // [N·m]
@@ -37,6 +33,16 @@ typename tendon::JointSpaceController<kJoints, S>::Config joint_space_config() n
   c.floor.stall_voltage = S(0.006290709213118393);  // [V/N]
   c.floor.offset = S(0.60000000000000009);  // [N]
   c.dt = S(0.001);  // [s]
+}
+
+/// The joint-space controller (30), every field; S float on the target (the literals convert when compiled).
+template <class S = float>
+typename tendon::JointSpaceController<kJoints, S>::Config joint_space_config() noexcept {
+  typename tendon::JointSpaceController<kJoints, S>::Config c;
+  c.gains.kp << S(5330.8729601870627), S(10661.745920374125);  // [V/(N·m^2)]
+  c.gains.kp_internal = S(0.36790806551031036);  // [V/N]
+  c.gains.kd = S(319.85237761122374);  // [V·s/m]
+  set_shared_settings<S>(c);
   return c;
 }
 
@@ -46,23 +52,7 @@ typename tendon::TendonSpaceController<kJoints, S>::Config tendon_space_config()
   typename tendon::TendonSpaceController<kJoints, S>::Config c;
   c.gains.kp = S(0.36790806551031036);  // [V/N]
   c.gains.kd = S(319.85237761122374);  // [V·s/m]
-  c.stiffness.k << S(0.59999999999999998), S(0.29999999999999999);  // [N·m/rad]
-  c.stiffness.ki = S(0);  // [N·m/(rad·s)]
-  c.stiffness.integrator_limit = S(0);  // [N·m]
-  c.safety.u_max = S(24);  // [V]
-  c.safety.saturation = tendon::Saturation::scale;
-  c.safety.drive_limit = S(0);  // [V]
-  c.safety.back_emf = S(0);  // [V·s/m]
-  c.safety.max_tension_reading = S(1000);  // [N]
-  c.safety.max_velocity_reading = S(10);  // [m/s]
-  c.safety.max_angle_reading = S(10);  // [rad]
-  c.safety.fault_decay_time = S(0.02);  // [s]
-  c.safety.lock_gain = S(0);  // [V/m]
-  c.safety.slack_guard_gain = S(0);  // [V/N]
-  c.floor.motor_dc_gain = S(0.0031264422902476797);  // [m/(s·V)]
-  c.floor.stall_voltage = S(0.006290709213118393);  // [V/N]
-  c.floor.offset = S(0.60000000000000009);  // [N]
-  c.dt = S(0.001);  // [s]
+  set_shared_settings<S>(c);
   return c;
 }
 

@@ -185,15 +185,8 @@ class ControllerCore {
     bool limited[static_cast<std::size_t>(N) + 1] = {};
     if (scale && s.drive_limit > Scalar(0)) {
       // The largest c <= 1 with |c u_i - e_i| <= drive_limit for every
-      // motor that drives (current along u_i), e = back_emf * xdot: the
-      // current-limit analogue of alpha. The command is only scaled, never
-      // shifted by the modelled back-EMF, so an error in that model cannot
-      // feed velocity back positively. A motor back-driven so fast that
-      // even c = 0 leaves it beyond the limit (|e_i| > drive_limit against
-      // u_i) is not reachable by scaling and does not take part: the
-      // amplifier clamps its current, and the other motors keep their
-      // command. (Under Saturation::clamp the amplifier clamps every motor
-      // on its own, as without drive_limit.)
+      // motor that drives, e = back_emf * xdot (docs/api.md, "Saturation");
+      // a motor that even c = 0 leaves beyond the limit takes no part.
       Scalar factor = Scalar(1);
       for (int i = 0; i < N + 1; ++i) {
         const Scalar e = s.back_emf * in.actuator_velocity(i);

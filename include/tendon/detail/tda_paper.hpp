@@ -52,13 +52,7 @@ SolveStatus solve_paper(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Scal
   // Only a torque near the overflow threshold can make an iterate
   // non-finite; it gets the safe output rather than infinities.
   if (!all_finite(f)) return tb.invalid(out);
-  if (!inside) {
-    out.alpha = alpha;
-    out.t = t;
-    out.f = f;
-    out.iterations = iterations;
-    return SolveStatus::capped;
-  }
+  if (!inside) return tb.capped(alpha, t, f, iterations, out);
   return tb.accept(alpha, t, f, iterations, out);
 }
 

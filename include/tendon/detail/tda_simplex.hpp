@@ -180,13 +180,7 @@ SolveStatus solve_simplex(const TdaTables<N, Scalar>& tb, const Eigen::Matrix<Sc
   // (which, unlike the closed forms, can reach tens of ulps of |alpha v|):
   // accept() clamps it. Only the pivot bound, never reached in the tests,
   // leaves a solve unfinished.
-  if (!optimal) {
-    out.alpha = alpha;
-    out.t = t;
-    out.f = f;
-    out.iterations = pivots;
-    return SolveStatus::capped;
-  }
+  if (!optimal) return tb.capped(alpha, t, f, pivots, out);
   return tb.accept(alpha, t, f, pivots, out);
 }
 

@@ -124,6 +124,17 @@ struct TdaTables {
     out.iterations = iterations;
     return alpha < Scalar(1) ? SolveStatus::scaled : SolveStatus::ok;
   }
+
+  /// Stores the last iterate of a solver stopped by its bound, unclamped:
+  /// it may lie outside the limits, and the status says so.
+  static SolveStatus capped(Scalar alpha, Scalar t, const TendonVector& f, int iterations,
+                            TdaResult<N, Scalar>& out) noexcept {
+    out.alpha = alpha;
+    out.t = t;
+    out.f = f;
+    out.iterations = iterations;
+    return SolveStatus::capped;
+  }
 };
 
 }  // namespace tendon::detail

@@ -7,16 +7,92 @@
 
 #include <cstdint>
 #include <optional>
+#include <tuple>
+#include <type_traits>
+#include <utility>
 
 #include "tendon/controller.hpp"
 #include "tendon/joint_space_controller.hpp"
 #include "tendon/pil/protocol.hpp"
+#include "tendon/settings_schema.hpp"
 #include "tendon/status.hpp"
 #include "tendon/tendon_map.hpp"
 #include "tendon/tendon_space_controller.hpp"
 #include "tendon/tension_distribution.hpp"
 
 namespace tendon::pil {
+
+namespace detail {
+// The values a member of type T takes in Config::settings.
+template <class T>
+constexpr int values_of() noexcept {
+  if constexpr (std::is_enum_v<T> || std::is_arithmetic_v<T>) {
+    return 1;
+  } else {
+    return T::RowsAtCompileTime;
+  }
+}
+}  // namespace detail
+
+/// The values a law's configuration `Cfg` (a tendon::ControllerConfig)
+/// takes in Config::settings.
+template <class Cfg>
+constexpr int settings_values() noexcept {
+  return std::apply(
+      [](const auto&... f) {
+        return (0 + ... + detail::values_of<std::remove_reference_t<decltype(f.get(std::declval<Cfg&>()))>>());
+      },
+      kFields<Cfg>);
+}
+
+static_assert(settings_values<typename JointSpaceController<kMaxJoints, float>::Config>() <= kMaxSettings &&
+                  settings_values<typename TendonSpaceController<kMaxJoints, float>::Config>() <= kMaxSettings,
+              "Config::settings holds either law's configuration at kMaxJoints");
+
+/// Writes a law's configuration (either scalar type) into c.settings, the
+/// values of its table in the table's order, in float.
+template <class Cfg>
+void pack(const Cfg& k, Config& c) noexcept {
+  int at = 0;
+  tendon::for_each_field(k, [&](const FieldInfo&, const auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (std::is_enum_v<T>) {
+      c.settings[at++] = static_cast<float>(static_cast<int>(v));
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      c.settings[at++] = static_cast<float>(v);
+    } else {
+      for (Eigen::Index j = 0; j < v.size(); ++j) c.settings[at++] = static_cast<float>(v(j));
+    }
+  });
+  c.settings_count = static_cast<std::uint8_t>(at);
+  static_assert(settings_values<Cfg>() <= kMaxSettings, "the configuration fits Config::settings");
+}
+
+/// Reads a law's configuration from c.settings (pack()'s order); false
+/// unless c holds exactly this configuration's values and every choice is
+/// one of its enumerators.
+template <class Cfg>
+bool unpack(const Config& c, Cfg& k) noexcept {
+  if (c.settings_count != settings_values<Cfg>()) return false;
+  using Scalar = std::decay_t<decltype(k.dt)>;
+  int at = 0;
+  bool ok = true;
+  tendon::for_each_field(k, [&](const FieldInfo&, auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (std::is_enum_v<T>) {
+      const float x = c.settings[at++];
+      const bool small = x >= 0.0F && x < 256.0F;  // NaN fails too; the cast is then defined
+      const int e = small ? static_cast<int>(x) : 0;
+      v = static_cast<T>(e);
+      ok = ok && small && static_cast<float>(e) == x && !tendon::detail::same_name(to_string(v), "unknown");
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      v = static_cast<Scalar>(c.settings[at++]);
+    } else {
+      for (Eigen::Index j = 0; j < v.size(); ++j) v(j) = static_cast<Scalar>(c.settings[at++]);
+    }
+  });
+  return ok;
+}
 
 /// The controller a PIL image runs, built from a Config: the map, its
 /// exact TDA and the law, in float. The host's float reference run builds
@@ -63,17 +139,14 @@ class Controller {
     ControllerConfigStatus cs = ControllerConfigStatus::ok;
     if (c.law == 0) {
       typename Joint::Config jc;
-      for (int j = 0; j < N; ++j) jc.gains.kp(j) = c.joint_kp[j];
-      jc.gains.kp_internal = c.joint_kp_internal;
-      jc.gains.kd = c.joint_kd;
-      shared(c, jc);
+      if (!unpack(c, jc)) return ConfigStatus::bad_message;
       joint_ = Joint::create(*tda, jc, cs);
-    } else {
+    } else if (c.law == 1) {
       typename Tendon::Config tc;
-      tc.gains.kp = c.tendon_kp;
-      tc.gains.kd = c.tendon_kd;
-      shared(c, tc);
+      if (!unpack(c, tc)) return ConfigStatus::bad_message;
       tendon_ = Tendon::create(*tda, tc, cs);
+    } else {
+      return ConfigStatus::bad_message;
     }
     if (!joint_ && !tendon_) {
       detail = static_cast<std::uint8_t>(cs);
@@ -87,32 +160,17 @@ class Controller {
     return joint_ ? joint_->update(in, ref, out) : tendon_->update(in, ref, out);
   }
   const Tda& tda() const noexcept { return joint_ ? joint_->tda() : tendon_->tda(); }
+  /// The tensions [N] it asks for at rest (the law's preload_tensions()).
+  Eigen::Matrix<float, N + 1, 1> preload_tensions() const noexcept {
+    return joint_ ? joint_->preload_tensions() : tendon_->preload_tensions();
+  }
+  /// The law's control period [s].
+  float dt() const noexcept { return joint_ ? joint_->config().dt : tendon_->config().dt; }
   const FloorSettings<float>& floor() const noexcept {
     return joint_ ? joint_->config().floor : tendon_->config().floor;
   }
 
  private:
-  template <class Cfg>
-  static void shared(const Config& c, Cfg& k) noexcept {
-    for (int j = 0; j < N; ++j) k.stiffness.k(j) = c.stiffness[j];
-    k.stiffness.ki = c.ki;
-    k.stiffness.integrator_limit = c.integrator_limit;
-    k.safety.u_max = c.u_max;
-    k.safety.saturation = c.saturation == 0 ? Saturation::scale : Saturation::clamp;
-    k.safety.drive_limit = c.drive_limit;
-    k.safety.back_emf = c.back_emf;
-    k.safety.max_tension_reading = c.max_tension_reading;
-    k.safety.max_velocity_reading = c.max_velocity_reading;
-    k.safety.max_angle_reading = c.max_angle_reading;
-    k.safety.fault_decay_time = c.fault_decay_time;
-    k.safety.lock_gain = c.lock_gain;
-    k.safety.slack_guard_gain = c.slack_guard_gain;
-    k.floor.motor_dc_gain = c.floor_dc_gain;
-    k.floor.stall_voltage = c.floor_stall_voltage;
-    k.floor.offset = c.floor_offset;
-    k.dt = c.dt;
-  }
-
   std::optional<Joint> joint_;
   std::optional<Tendon> tendon_;
 };

@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 namespace tendon::pil::link {
 
@@ -178,6 +179,26 @@ class Writer {
     std::memcpy(&bits, &v, 4);
     u32(bits);
   }
+  /// The field calls of a message's layout (protocol.hpp): the same
+  /// layout function writes with a Writer and reads with a Reader.
+  void field(std::uint8_t v) noexcept { u8(v); }
+  void field(std::uint32_t v) noexcept { u32(v); }
+  void field(float v) noexcept { f32(v); }
+  template <class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+  void field(E v) noexcept {
+    u8(static_cast<std::uint8_t>(v));
+  }
+  template <class... T>
+  void fields(const T&... v) noexcept {
+    (field(v), ...);
+  }
+  template <class T>
+  void array(const T* v, int count) noexcept {
+    for (int i = 0; i < count; ++i) field(v[i]);
+  }
+  /// A layout met a value it cannot carry: what was written so far stays
+  /// (the reader refuses it).
+  void fail() noexcept {}
   /// Bytes written; more than kMaxPayload means the payload did not fit.
   std::size_t size() const noexcept { return n_; }
   bool ok() const noexcept { return n_ <= kMaxPayload; }
@@ -209,6 +230,24 @@ class Reader {
     std::memcpy(&v, &bits, 4);
     return v;
   }
+  void field(std::uint8_t& v) noexcept { v = u8(); }
+  void field(std::uint32_t& v) noexcept { v = u32(); }
+  void field(float& v) noexcept { v = f32(); }
+  template <class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+  void field(E& v) noexcept {
+    v = static_cast<E>(u8());
+  }
+  template <class... T>
+  void fields(T&... v) noexcept {
+    (field(v), ...);
+  }
+  template <class T>
+  void array(T* v, int count) noexcept {
+    for (int i = 0; i < count; ++i) field(v[i]);
+  }
+  /// A layout met a value it refuses (a joint count out of range): the
+  /// message is not read.
+  void fail() noexcept { ok_ = false; }
   bool ok() const noexcept { return ok_; }
   /// True when every byte was read and none was missing.
   bool done() const noexcept { return ok_ && r_ == n_; }

@@ -76,28 +76,31 @@ constexpr const char* to_string(ConfigStatus s) noexcept {
   return "unknown";
 }
 
-/// The controller's configuration, as the host sends it (SI units; the
-/// fields of tendon::ControllerConfig and the map's R, in float).
+/// Values a Config's settings hold at most: the law's table
+/// (tendon::ControllerConfig::fields()) with every per-joint field at
+/// kMaxJoints, for either law (controller.hpp checks the bound).
+inline constexpr int kMaxSettings = 32;
+
+/// The controller's configuration, as the host sends it (SI units, in
+/// float): the finger's map R and tension limits, and the law's
+/// configuration as the values of its settings table in the table's order
+/// (a scalar one value, a per-joint field n values, a choice the number of
+/// its enumerator). controller.hpp's pack() writes them and unpack() reads
+/// them, both walking the one table, so a field added to the table travels
+/// without an edit here.
 struct Config {
+  static constexpr Type type = Type::config;
   std::uint8_t n = 0;    ///< joints
   std::uint8_t law = 0;  ///< 0: joint space (30), 1: tendon space (20)(21)
   float r[kMaxJoints][kMaxJoints + 1] = {};
   float f_min = 0, f_max = 0;
-  float joint_kp[kMaxJoints] = {};
-  float joint_kp_internal = 0, joint_kd = 0, tendon_kp = 0, tendon_kd = 0;
-  float stiffness[kMaxJoints] = {};
-  float ki = 0, integrator_limit = 0;
-  float u_max = 0;
-  std::uint8_t saturation = 0;  ///< 0: scale, 1: clamp
-  float drive_limit = 0, back_emf = 0;
-  float max_tension_reading = 0, max_velocity_reading = 0, max_angle_reading = 0;
-  float fault_decay_time = 0, lock_gain = 0, slack_guard_gain = 0;
-  float floor_dc_gain = 0, floor_stall_voltage = 0, floor_offset = 0;
-  float dt = 0;
+  std::uint8_t settings_count = 0;  ///< values used in `settings`
+  float settings[kMaxSettings] = {};
 };
 
 /// The target's answer to a configuration.
 struct Ready {
+  static constexpr Type type = Type::ready;
   ConfigStatus status = ConfigStatus::ok;
   std::uint8_t detail = 0;  ///< the library's status code of the refusal (MapStatus, ...)
   std::uint8_t n = 0;
@@ -106,6 +109,7 @@ struct Ready {
 
 /// One tick's readings and reference.
 struct Data {
+  static constexpr Type type = Type::data;
   std::uint8_t n = 0;
   std::uint32_t seq = 0;  ///< the tick it belongs to
   std::uint8_t mode = 0;  ///< tendon::ControlMode: 0 stiffness (ref = q_d), 1 torque (ref = tau_d)
@@ -115,6 +119,7 @@ struct Data {
 
 /// The target's answer to a sync.
 struct Reply {
+  static constexpr Type type = Type::reply;
   std::uint8_t n = 0;
   std::uint32_t tick = 0;
   LinkState link = LinkState::fresh;
@@ -127,6 +132,7 @@ struct Reply {
 
 /// What the target counted over the run.
 struct End {
+  static constexpr Type type = Type::end;
   std::uint32_t stack_bytes = 0;  ///< main stack's high-water mark (painted at start)
   std::uint32_t ticks = 0, fresh = 0, lost = 0, holds = 0;
   std::uint32_t missing = 0, corrupt_frames = 0, late_frames = 0, out_of_sequence = 0;
@@ -138,118 +144,82 @@ struct End {
 
 namespace detail {
 inline bool joints_ok(int n) noexcept { return n >= 1 && n <= kMaxJoints; }
-}  // namespace detail
+template <Type>
+struct Type_ {};
 
-// Encoders write a payload (room for link::kMaxPayload) and return its
-// length; decoders return false unless the payload is exactly that message.
+// Each message's layout, after its type byte: one function that a
+// link::Writer walks to encode and a link::Reader to decode (M is the
+// message, const when written). Encoders write a payload (room for
+// link::kMaxPayload) and return its length (0 if it does not fit);
+// decoders return false unless the payload is exactly that message.
 
-inline std::size_t encode(const Config& c, std::uint8_t* p) noexcept {
+template <class Io, class M>
+void layout(Io& io, M& c, Type_<Type::config>) noexcept {
+  io.fields(c.n, c.law, c.settings_count);
+  if (!detail::joints_ok(c.n) || c.settings_count > kMaxSettings) return io.fail();
+  for (int j = 0; j < c.n; ++j) io.array(c.r[j], c.n + 1);
+  io.fields(c.f_min, c.f_max);
+  io.array(c.settings, c.settings_count);
+}
+
+template <class Io, class M>
+void layout(Io& io, M& m, Type_<Type::ready>) noexcept {
+  io.fields(m.status, m.detail, m.n, m.lost_limit);
+}
+
+template <class Io, class M>
+void layout(Io& io, M& m, Type_<Type::data>) noexcept {
+  io.fields(m.n, m.seq, m.mode);
+  if (!detail::joints_ok(m.n)) return io.fail();
+  io.array(m.tension, m.n + 1);
+  io.array(m.velocity, m.n + 1);
+  io.array(m.angle, m.n);
+  io.array(m.ref, m.n);
+}
+
+template <class Io, class M>
+void layout(Io& io, M& m, Type_<Type::reply>) noexcept {
+  io.fields(m.n, m.tick, m.link, m.lost, m.status);
+  if (m.n > kMaxJoints) return io.fail();  // 0: a target not configured
+  io.array(m.u, m.n + 1);
+  io.fields(m.alpha, m.margin, m.instructions);
+}
+
+template <class Io, class M>
+void layout(Io& io, M& m, Type_<Type::end>) noexcept {
+  io.fields(m.stack_bytes, m.ticks, m.fresh, m.lost, m.holds, m.missing, m.corrupt_frames, m.late_frames,
+            m.out_of_sequence, m.tick_instructions_max);
+}
+
+template <class M>
+std::size_t encode_as(const M& m, std::uint8_t* p) noexcept {
   link::Writer w(p);
-  w.u8(static_cast<std::uint8_t>(Type::config));
-  w.u8(c.n);
-  w.u8(c.law);
-  w.u8(c.saturation);
-  const int n = detail::joints_ok(c.n) ? c.n : 0;
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n + 1; ++i) w.f32(c.r[j][i]);
-  w.f32(c.f_min);
-  w.f32(c.f_max);
-  for (int j = 0; j < n; ++j) w.f32(c.joint_kp[j]);
-  for (int j = 0; j < n; ++j) w.f32(c.stiffness[j]);
-  for (float v :
-       {c.joint_kp_internal, c.joint_kd, c.tendon_kp, c.tendon_kd, c.ki, c.integrator_limit, c.u_max, c.drive_limit,
-        c.back_emf, c.max_tension_reading, c.max_velocity_reading, c.max_angle_reading, c.fault_decay_time, c.lock_gain,
-        c.slack_guard_gain, c.floor_dc_gain, c.floor_stall_voltage, c.floor_offset, c.dt})
-    w.f32(v);
+  w.u8(static_cast<std::uint8_t>(M::type));
+  layout(w, m, Type_<M::type>{});
   return w.ok() ? w.size() : 0;
 }
 
-inline bool decode(const std::uint8_t* p, std::size_t len, Config& c) noexcept {
+template <class M>
+bool decode_as(const std::uint8_t* p, std::size_t len, M& m) noexcept {
   link::Reader r(p, len);
-  if (r.u8() != static_cast<std::uint8_t>(Type::config)) return false;
-  c.n = r.u8();
-  c.law = r.u8();
-  c.saturation = r.u8();
-  if (!detail::joints_ok(c.n)) return false;
-  const int n = c.n;
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n + 1; ++i) c.r[j][i] = r.f32();
-  c.f_min = r.f32();
-  c.f_max = r.f32();
-  for (int j = 0; j < n; ++j) c.joint_kp[j] = r.f32();
-  for (int j = 0; j < n; ++j) c.stiffness[j] = r.f32();
-  float* const fields[] = {&c.joint_kp_internal,
-                           &c.joint_kd,
-                           &c.tendon_kp,
-                           &c.tendon_kd,
-                           &c.ki,
-                           &c.integrator_limit,
-                           &c.u_max,
-                           &c.drive_limit,
-                           &c.back_emf,
-                           &c.max_tension_reading,
-                           &c.max_velocity_reading,
-                           &c.max_angle_reading,
-                           &c.fault_decay_time,
-                           &c.lock_gain,
-                           &c.slack_guard_gain,
-                           &c.floor_dc_gain,
-                           &c.floor_stall_voltage,
-                           &c.floor_offset,
-                           &c.dt};
-  for (float* f : fields) *f = r.f32();
+  if (r.u8() != static_cast<std::uint8_t>(M::type)) return false;
+  layout(r, m, Type_<M::type>{});
   return r.done();
 }
+}  // namespace detail
 
-inline std::size_t encode(const Ready& m, std::uint8_t* p) noexcept {
-  link::Writer w(p);
-  w.u8(static_cast<std::uint8_t>(Type::ready));
-  w.u8(static_cast<std::uint8_t>(m.status));
-  w.u8(m.detail);
-  w.u8(m.n);
-  w.u8(m.lost_limit);
-  return w.size();
-}
+inline std::size_t encode(const Config& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
+inline bool decode(const std::uint8_t* p, std::size_t len, Config& m) noexcept { return detail::decode_as(p, len, m); }
+inline std::size_t encode(const Ready& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
+inline bool decode(const std::uint8_t* p, std::size_t len, Ready& m) noexcept { return detail::decode_as(p, len, m); }
+inline std::size_t encode(const Data& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
+inline bool decode(const std::uint8_t* p, std::size_t len, Data& m) noexcept { return detail::decode_as(p, len, m); }
+inline std::size_t encode(const Reply& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
+inline bool decode(const std::uint8_t* p, std::size_t len, Reply& m) noexcept { return detail::decode_as(p, len, m); }
+inline std::size_t encode(const End& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
+inline bool decode(const std::uint8_t* p, std::size_t len, End& m) noexcept { return detail::decode_as(p, len, m); }
 
-inline bool decode(const std::uint8_t* p, std::size_t len, Ready& m) noexcept {
-  link::Reader r(p, len);
-  if (r.u8() != static_cast<std::uint8_t>(Type::ready)) return false;
-  m.status = static_cast<ConfigStatus>(r.u8());
-  m.detail = r.u8();
-  m.n = r.u8();
-  m.lost_limit = r.u8();
-  return r.done();
-}
-
-inline std::size_t encode(const Data& m, std::uint8_t* p) noexcept {
-  link::Writer w(p);
-  w.u8(static_cast<std::uint8_t>(Type::data));
-  w.u8(m.n);
-  w.u32(m.seq);
-  w.u8(m.mode);
-  const int n = detail::joints_ok(m.n) ? m.n : 0;
-  for (int i = 0; i < n + 1; ++i) w.f32(m.tension[i]);
-  for (int i = 0; i < n + 1; ++i) w.f32(m.velocity[i]);
-  for (int j = 0; j < n; ++j) w.f32(m.angle[j]);
-  for (int j = 0; j < n; ++j) w.f32(m.ref[j]);
-  return w.size();
-}
-
-inline bool decode(const std::uint8_t* p, std::size_t len, Data& m) noexcept {
-  link::Reader r(p, len);
-  if (r.u8() != static_cast<std::uint8_t>(Type::data)) return false;
-  m.n = r.u8();
-  m.seq = r.u32();
-  m.mode = r.u8();
-  if (!detail::joints_ok(m.n)) return false;
-  const int n = m.n;
-  for (int i = 0; i < n + 1; ++i) m.tension[i] = r.f32();
-  for (int i = 0; i < n + 1; ++i) m.velocity[i] = r.f32();
-  for (int j = 0; j < n; ++j) m.angle[j] = r.f32();
-  for (int j = 0; j < n; ++j) m.ref[j] = r.f32();
-  return r.done();
-}
-
+/// The sync frame: the tick that is due.
 inline std::size_t encode_sync(std::uint32_t tick, std::uint8_t* p) noexcept {
   link::Writer w(p);
   w.u8(static_cast<std::uint8_t>(Type::sync));
@@ -264,62 +234,9 @@ inline bool decode_sync(const std::uint8_t* p, std::size_t len, std::uint32_t& t
   return r.done();
 }
 
-inline std::size_t encode(const Reply& m, std::uint8_t* p) noexcept {
-  link::Writer w(p);
-  w.u8(static_cast<std::uint8_t>(Type::reply));
-  w.u8(m.n);
-  w.u32(m.tick);
-  w.u8(static_cast<std::uint8_t>(m.link));
-  w.u8(static_cast<std::uint8_t>(m.lost));
-  w.u8(m.status);
-  const int n = detail::joints_ok(m.n) ? m.n : 0;
-  for (int i = 0; i < n + 1; ++i) w.f32(m.u[i]);
-  w.f32(m.alpha);
-  w.f32(m.margin);
-  w.u32(m.instructions);
-  return w.size();
-}
-
-inline bool decode(const std::uint8_t* p, std::size_t len, Reply& m) noexcept {
-  link::Reader r(p, len);
-  if (r.u8() != static_cast<std::uint8_t>(Type::reply)) return false;
-  m.n = r.u8();
-  m.tick = r.u32();
-  m.link = static_cast<LinkState>(r.u8());
-  m.lost = static_cast<Lost>(r.u8());
-  m.status = r.u8();
-  if (m.n > kMaxJoints) return false;  // 0: a target not configured
-  for (int i = 0; i < m.n + 1; ++i) m.u[i] = r.f32();
-  m.alpha = r.f32();
-  m.margin = r.f32();
-  m.instructions = r.u32();
-  return r.done();
-}
-
 inline std::size_t encode_quit(std::uint8_t* p) noexcept {
   p[0] = static_cast<std::uint8_t>(Type::quit);
   return 1;
-}
-
-inline std::size_t encode(const End& m, std::uint8_t* p) noexcept {
-  link::Writer w(p);
-  w.u8(static_cast<std::uint8_t>(Type::end));
-  for (std::uint32_t v : {m.stack_bytes, m.ticks, m.fresh, m.lost, m.holds, m.missing, m.corrupt_frames, m.late_frames,
-                          m.out_of_sequence, m.tick_instructions_max})
-    w.u32(v);
-  return w.size();
-}
-
-inline bool decode(const std::uint8_t* p, std::size_t len, End& m) noexcept {
-  link::Reader r(p, len);
-  if (r.u8() != static_cast<std::uint8_t>(Type::end)) return false;
-  std::uint32_t* const fields[] = {&m.stack_bytes,     &m.ticks,
-                                   &m.fresh,           &m.lost,
-                                   &m.holds,           &m.missing,
-                                   &m.corrupt_frames,  &m.late_frames,
-                                   &m.out_of_sequence, &m.tick_instructions_max};
-  for (std::uint32_t* f : fields) *f = r.u32();
-  return r.done();
 }
 
 }  // namespace tendon::pil

@@ -110,15 +110,14 @@ class Target {
       r.status = ConfigStatus::bad_message;
     } else {
       switch (c.n) {
-        case 1: build(s1_, c, r); break;
-        case 2: build(s2_, c, r); break;
-        case 3: build(s3_, c, r); break;
-        case 4: build(s4_, c, r); break;
+        case 1: build(s1_, c, r, dt_); break;
+        case 2: build(s2_, c, r, dt_); break;
+        case 3: build(s3_, c, r, dt_); break;
+        case 4: build(s4_, c, r, dt_); break;
         default: r.status = ConfigStatus::joints_not_supported;
       }
       if (r.status == ConfigStatus::ok) {
         n_ = c.n;
-        dt_ = c.dt;
       }
     }
     r.n = n_;
@@ -135,8 +134,9 @@ class Target {
   }
 
   template <int N>
-  static void build(Slot<N>& s, const Config& c, Ready& r) noexcept {
+  static void build(Slot<N>& s, const Config& c, Ready& r, float& dt) noexcept {
     r.status = s.c.configure(c, r.detail);
+    if (r.status == ConfigStatus::ok) dt = s.c.dt();
     s.out = typename Controller<N>::Output{};
     s.status = ControlStatus::ok;
   }

@@ -25,6 +25,9 @@
 #include <complex>
 #include <limits>
 
+#include "tendon/controller_types.hpp"
+#include "tendon/gain_design.hpp"
+
 namespace tendon::sim {
 
 /// pi, for the screw lead [m/rev] to [m/rad] conversion.
@@ -141,6 +144,26 @@ inline std::array<std::complex<double>, 2> actuator_poles(const MotorParams& m) 
   const std::complex<double> p1 = (-g.a1 + disc) / (2.0 * g.a2);
   const std::complex<double> p2 = (-g.a1 - disc) / (2.0 * g.a2);
   return {p1, p2};
+}
+
+/// The gain design's model of this actuator on a tendon of stiffness
+/// `tendon_stiffness` [N/m] (tendon::ActuatorModel): G(0), and the poles
+/// as positive rates (the magnitude of each, should the pair be complex).
+inline ActuatorModel<double> actuator_model(const MotorParams& m, double tendon_stiffness) noexcept {
+  const auto poles = actuator_poles(m);
+  ActuatorModel<double> a;
+  a.dc_gain = dc_gain(m);
+  a.mechanical_pole = std::abs(poles[0]);
+  a.electrical_pole = std::abs(poles[1]);
+  a.tendon_stiffness = tendon_stiffness;
+  return a;
+}
+
+/// The controller's tension floor for this motor (tendon::FloorSettings,
+/// off by default in the core): G(0), the stall voltage per newton
+/// R rho / K_t, and the floor's height `offset` above f_min [N].
+inline FloorSettings<double> floor_settings(const MotorParams& m, double offset) noexcept {
+  return {dc_gain(m), 1.0 / stall_tension_per_volt(m), offset};
 }
 
 }  // namespace tendon::sim

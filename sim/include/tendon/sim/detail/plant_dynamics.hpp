@@ -44,16 +44,10 @@ class PlantDynamics {
   using InputMatrix = Eigen::Matrix<double, kStateSize, kInputSize>;
 
   /// One actuator with its tendon, in the units of MotorParams.
-  struct Actuator {
+  /// The motor's parameters as given, and what follows from them.
+  struct Actuator : MotorParams {
     double transmission_ratio;  ///< rho [m/rad]
     double shaft_inertia;       ///< J [kg*m^2]
-    double resistance;          ///< [ohm]
-    double inductance;          ///< [H]
-    double torque_constant;     ///< Kt [N*m/A]
-    double back_emf_constant;   ///< Ke [V*s/rad]
-    double viscous_friction;    ///< b [N*m*s/rad]
-    double rated_voltage;       ///< the command saturates at +-this [V]
-    double current_limit;       ///< [A]
     double tendon_stiffness;    ///< k of (11) [N/m]
     double tendon_damping;      ///< c [N*s/m]
     double sheath_friction;     ///< mu theta (0: none)
@@ -69,15 +63,9 @@ class PlantDynamics {
     for (int k = 0; k < kTendons; ++k) {
       const MotorParams& m = config.motors[static_cast<std::size_t>(k)];
       Actuator& a = actuator_[k];
+      static_cast<MotorParams&>(a) = m;
       a.transmission_ratio = transmission_ratio(m);
       a.shaft_inertia = shaft_inertia(m);
-      a.resistance = m.resistance;
-      a.inductance = m.inductance;
-      a.torque_constant = m.torque_constant;
-      a.back_emf_constant = m.back_emf_constant;
-      a.viscous_friction = m.viscous_friction;
-      a.rated_voltage = m.rated_voltage;
-      a.current_limit = m.current_limit;
       a.tendon_stiffness = config.tendon_stiffness(k);
       a.tendon_damping = config.tendon_damping(k);
       a.sheath_friction = config.sheath_friction(k);

@@ -46,22 +46,14 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
 template <int N>
 void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s);
 /// Puts the plant at rest with the tensions `controller` asks for at rest
-/// (q = q_d = 0): the TDA's preload raised by the tension floor's margin,
-/// as if the controller had been holding the finger (a copy runs one tick).
+/// (its preload_tensions(): the TDA's preload raised by the tension
+/// floor's margin), as if it had been holding the finger.
 template <int N, class Controller>
-void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s, Controller controller) {
+void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s, const Controller& controller) {
   preload(plant, s);
-  typename Controller::Input in;
-  using Scalar = typename decltype(in.tension)::Scalar;
-  in.tension = plant.state().tension.template cast<Scalar>();
-  in.joint_angle = plant.state().q.template cast<Scalar>();
-  typename Controller::Reference ref;
-  ref.mode = tendon::ControlMode::stiffness;
-  ref.q_d.setZero();
-  typename Controller::Output out;
-  (void)controller.update(in, ref, out);
+  const auto f = controller.preload_tensions();
   Eigen::Matrix<double, N + 1, 1> x;
-  for (int i = 0; i < N + 1; ++i) x(i) = static_cast<double>(out.f_d(i)) / s.plant.tendon_stiffness(i);
+  for (int i = 0; i < N + 1; ++i) x(i) = static_cast<double>(f(i)) / s.plant.tendon_stiffness(i);
   plant.set_actuator_position(x);
 }
 /// Turns the tension floor off in both laws' configurations.

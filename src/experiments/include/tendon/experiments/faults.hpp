@@ -46,8 +46,9 @@ struct FaultSettings {
   double watchdog = 0.05;         // the drive's watchdog: no command for this long holds the actuators [s]; 0: off
 };
 
-/// The defaults of FaultSettings for `finger`: its step target and limits.
-FaultSettings fault_settings(const FingerSpec& finger);
+/// `s` (by default FaultSettings' defaults) on `finger`: the finger, its
+/// step target and its limits; the timeline and gains stay as `s` has them.
+FaultSettings fault_settings(const FingerSpec& finger, FaultSettings s = {});
 
 /// One controller tick of a fault run (plant values after the tick's period).
 struct FaultRow {

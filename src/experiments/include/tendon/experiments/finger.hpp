@@ -98,13 +98,9 @@ struct FingerSpec {
 /// The actuator model of the analysis ((23), (25)-(35)), from the first
 /// tendon's actuator and tendon: the analysis assumes them alike ((28)), so
 /// `identical` says whether they are (G(0) and k_t within 0.1%).
-struct ActuatorFacts {
-  double dc_gain = 0;           // G(0) [m/(s·V)]
-  double mechanical_pole = 0;   // slow pole of G(s), as a positive rate [rad/s]
-  double electrical_pole = 0;   // fast pole [rad/s]
-  double tendon_stiffness = 0;  // k_t [N/m]
-  double u_max = 0;             // rated voltage [V]
-  double stall_voltage = 0;     // the voltage that holds 1 N at stall, R rho / K_t [V/N]
+struct ActuatorFacts : tendon::ActuatorModel<double> {  // G(0), the poles, k_t
+  double u_max = 0;                                     // rated voltage [V]
+  double stall_voltage = 0;                             // the voltage that holds 1 N at stall, R rho / K_t [V/N]
   bool identical = true;
 };
 ActuatorFacts actuator_facts(const FingerSpec& f);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <tendon/gain_design.hpp>
 #include <tendon/status.hpp>
 #include <tendon/tda_types.hpp>
 
@@ -70,15 +71,12 @@ GridStats run_grid(const MapSource& src, double f_min, double f_max, tendon::Tda
 
 /// What tendon::design_gains returned for a finger (tune), as dynamic values.
 struct DesignInput {
-  Eigen::MatrixXd R;                     // [m]
-  Eigen::VectorXd stiffness;             // K of (22) [N·m/rad]
-  double dc_gain = 0.0;                  // G(0) [m/(s·V)]
-  double mechanical_pole = 0.0;          // [rad/s], positive
-  double electrical_pole = 0.0;          // [rad/s], positive
-  double tendon_stiffness = 0.0;         // k_t [N/m]
-  Eigen::VectorXd joint_poles;           // [rad/s]
-  double internal_pole = 0.0, kd = 0.0;  // 0: the defaults of tendon::GainTargets
-  double sample_rate = 1000.0;           // [Hz]
+  Eigen::MatrixXd R;                       // [m]
+  Eigen::VectorXd stiffness;               // K of (22) [N·m/rad]
+  tendon::ActuatorModel<double> actuator;  // G(0), the poles (positive rates), k_t
+  Eigen::VectorXd joint_poles;             // [rad/s]
+  double internal_pole = 0.0, kd = 0.0;    // 0: the defaults of tendon::GainTargets
+  double sample_rate = 1000.0;             // [Hz]
 };
 struct DesignResult {
   std::string status;  // "ok" or the tendon::GainDesignStatus that refused the input
