@@ -25,3 +25,7 @@ target_include_directories(tendon-sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 set_target_properties(tendon-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/src)
 target_link_libraries(tendon-sim PRIVATE tendon_experiments CLI11::CLI11 nlohmann_json::nlohmann_json tendon_warnings)
 install(TARGETS tendon-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The program's sources share their heavy headers (Eigen, nlohmann_json,
+# CLI11, the experiments library): compiled as two translation units of six
+# sources each, they are parsed twice instead of twelve times.
+set_target_properties(tendon-sim PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
