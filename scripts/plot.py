@@ -7,6 +7,7 @@
 #   /usr/bin/python3 scripts/plot.py plants out/plant_native.csv out/plant_mujoco.csv out/plant_mujoco-serial.csv out [JOINT,NAMES FINGER]
 import csv
 import math
+import re
 import sys
 
 import matplotlib
@@ -57,7 +58,13 @@ def compare(joint_csv, tendon_csv, outdir, names=None, finger="r2-index"):
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(outdir + "/step_proximal.png", dpi=120)
+    fig.savefig(outdir + "/step_%s.png" % file_stem(joints[k]), dpi=120)
+
+
+def file_stem(name):
+    """A joint's name as a file name: lower case, runs of other characters as one '_'
+    (tendon-sim names the figure the same way)."""
+    return re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_") or "joint"
 
 
 def torque_ramp(path, outdir, f_min, f_max, joint=1, finger="r2-index", joints=None):

@@ -116,6 +116,7 @@ endif()
 # fault scenarios: tendon_experiments (src/) is built whenever the tests are.
 tendon_add_test(test_closed_loop test_closed_loop.cpp)
 target_link_libraries(test_closed_loop PRIVATE tendon_experiments)
+target_compile_definitions(test_closed_loop PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 tendon_add_test(test_campaign test_campaign.cpp)
 target_link_libraries(test_campaign PRIVATE tendon_experiments)
 tendon_add_test(test_faults test_faults.cpp)

@@ -344,3 +344,42 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------- a hand
+
+// A hand of three fingers (two, three and four joints) in one loop: every
+// finger's run is the run of that finger alone, tick for tick.
+TEST(Hand, EachFingerRunsAsItWouldAlone) {
+  namespace te = tendon::experiments;
+  const std::string dir = std::string(TENDON_SOURCE_DIR) + "/fingers/";
+  te::HandSettings hand;
+  for (const std::string& f : {dir + "examples/two-joint.json", std::string("r2-index"), dir + "examples/thumb.json"}) {
+    te::StepSettings st;
+    st.finger = te::load_finger(f);
+    st.duration = 0.6;
+    hand.fingers.push_back(st);
+  }
+  hand.fingers[1].law = Law::tendon_space;  // the laws may differ from finger to finger
+  const te::HandRun run = te::run_hand(hand);
+  ASSERT_EQ(run.fingers.size(), 3u);
+  EXPECT_EQ(run.ticks, 600);
+  EXPECT_GT(run.tick_max_us, 0.0);
+  EXPECT_GE(run.tick_max_us, run.tick_p50_us);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const te::StepRun alone = te::run_step(hand.fingers[i]);
+    const te::StepRun& in_hand = run.fingers[i];
+    EXPECT_EQ(run.fault_ticks[i], 0) << i;
+    ASSERT_EQ(in_hand.rows.size(), alone.rows.size()) << i;
+    for (std::size_t k = 0; k < alone.rows.size(); ++k) {
+      ASSERT_EQ(in_hand.rows[k].q, alone.rows[k].q) << "finger " << i << " tick " << k;
+      ASSERT_EQ(in_hand.rows[k].f, alone.rows[k].f) << "finger " << i << " tick " << k;
+      ASSERT_EQ(in_hand.rows[k].u, alone.rows[k].u) << "finger " << i << " tick " << k;
+    }
+    EXPECT_EQ(in_hand.report.segments[0].joints.size(), alone.report.segments[0].joints.size());
+    EXPECT_EQ(in_hand.report.finger, alone.report.finger);
+  }
+  // One loop, one rate and one duration.
+  hand.fingers[2].duration = 0.5;
+  EXPECT_THROW((void)te::run_hand(hand), te::Error);
+  EXPECT_THROW((void)te::run_hand(te::HandSettings{}), te::Error);
+}

@@ -75,6 +75,36 @@ void expect_same_plant(const tendon::sim::PlantConfig<3>& got, const tendon::sim
   EXPECT_EQ(got.max_substep, want.max_substep);
 }
 
+// load_setup: one call from the file to what a C++ loop needs, checked
+// against the file read by hand and the gain design run by hand.
+TEST(FingerFile, LoadSetupGivesThePlantMapLimitsAndDesignedGainsInOneCall) {
+  const std::string path = std::string(TENDON_SOURCE_DIR) + "/fingers/examples/two-joint.json";
+  const auto s = tendon::experiments::load_setup<2>(path);
+  const FingerSpec f = tendon::experiments::load_finger(path);
+  EXPECT_TRUE(s.map.R().isApprox(Eigen::Matrix<double, 2, 3>(f.R)));
+  EXPECT_EQ(s.tda.limits().f_min, f.f_min);
+  EXPECT_EQ(s.tda.limits().f_max, f.f_max);
+  EXPECT_TRUE(s.plant.tendon_stiffness.isApprox(Eigen::Vector3d(f.tendon_stiffness)));
+  EXPECT_TRUE(s.joint_config.stiffness.k.isApprox(Eigen::Vector2d(f.stiffness)));
+  // The file's targets (every joint at 5 rad/s), designed as tune designs them.
+  const tendon::experiments::DesignResult d =
+      tendon::experiments::design_gains(tendon::experiments::design_input(f, 1000.0));
+  ASSERT_EQ(d.status, "ok");
+  EXPECT_TRUE(s.joint_config.gains.kp.isApprox(Eigen::Vector2d(d.joint_kp)));
+  EXPECT_DOUBLE_EQ(s.tendon_config.gains.kp, d.tendon_kp);
+  EXPECT_GT(s.joint_config.floor.motor_dc_gain, 0.0);  // the floor is on
+  EXPECT_EQ(s.tendon_config.floor.offset, s.joint_config.floor.offset);
+  // Both configurations are ones create() takes.
+  EXPECT_TRUE(tendon::JointSpaceController<2>::create(s.tda, s.joint_config));
+  EXPECT_TRUE(tendon::TendonSpaceController<2>::create(s.tda, s.tendon_config));
+  try {
+    (void)tendon::experiments::load_setup<3>(path);
+    ADD_FAILURE() << "a 2-joint finger was loaded as a 3-joint one";
+  } catch (const tendon::experiments::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("the finger has 2 joints"), std::string::npos) << e.what();
+  }
+}
+
 TEST(FingerFile, BuiltInIsTheSimulatedR2Finger) {
   const FingerSpec& f = tendon::experiments::builtin_finger();
   ASSERT_EQ(f.n(), 3);

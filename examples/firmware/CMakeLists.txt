@@ -57,8 +57,28 @@ endfunction()
 # fw_control at -O2 and -Os: the R2 index finger (r2_finger.hpp).
 tendon_fw_app(fw_control OPT -O2 SOURCES fw_control.cpp)
 tendon_fw_app(fw_control_os OPT -Os SOURCES fw_control.cpp)
-# fw_finger: finger_loop.hpp on fingers/two_joint.hpp, as tune emitted it.
-tendon_fw_app(fw_finger OPT -O2 SOURCES fw_finger.cpp)
+# tendon_fw_finger_app(<name> HEADER <file> [NAMESPACE <ns>]): fw_finger.cpp
+# (finger_loop.hpp) on the header `tendon-sim tune --emit-cpp` wrote, whose
+# constants are in namespace <ns> (tune's --emit-namespace; default
+# tendon_finger).
+function(tendon_fw_finger_app name)
+  cmake_parse_arguments(arg "" "HEADER;NAMESPACE" "" ${ARGN})
+  tendon_fw_app(${name} OPT -O2 SOURCES ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/fw_finger.cpp)
+  get_filename_component(header ${arg_HEADER} ABSOLUTE)
+  target_compile_definitions(${name} PRIVATE TENDON_FW_FINGER_HEADER="${header}")
+  if(arg_NAMESPACE AND NOT arg_NAMESPACE STREQUAL "tendon_finger")
+    target_compile_definitions(${name} PRIVATE TENDON_FW_FINGER_NAMESPACE=${arg_NAMESPACE})
+  endif()
+endfunction()
+
+# fw_finger: a finger of your own, from the header of
+#   tendon-sim tune --finger FILE --emit-cpp HEADER
+# given at configure time, without an edit here:
+#   cmake --preset firmware-m4 -DTENDON_FW_FINGER_HEADER=/path/HEADER
+set(TENDON_FW_FINGER_HEADER "${CMAKE_CURRENT_SOURCE_DIR}/fingers/two_joint.hpp" CACHE FILEPATH
+    "The header of tendon-sim tune --emit-cpp that fw_finger runs")
+set(TENDON_FW_FINGER_NAMESPACE "tendon_finger" CACHE STRING "Its namespace (tune's --emit-namespace)")
+tendon_fw_finger_app(fw_finger HEADER ${TENDON_FW_FINGER_HEADER} NAMESPACE ${TENDON_FW_FINGER_NAMESPACE})
 # fw_hand: two 3-joint fingers and a 4-joint thumb from one SysTick handler
 # (hand_loop.hpp; the thumb's constants in fingers/thumb.hpp, from tune).
 tendon_fw_app(fw_hand OPT -O2 SOURCES fw_hand.cpp)

@@ -27,7 +27,7 @@ class FingerLoop {
   bool init() noexcept {
     Eigen::Matrix<S, N, N + 1> r;
     for (int j = 0; j < N; ++j)
-      for (int i = 0; i < N + 1; ++i) r(j, i) = S(tendon_finger::kR[j][i]);
+      for (int i = 0; i < N + 1; ++i) r(j, i) = tendon_finger::kR_as<S>[j][i];
     controller_ = Controller::create(r, {S(tendon_finger::kFMin), S(tendon_finger::kFMax)},
                                      tendon_finger::joint_space_config<S>());
     return controller_.has_value();

@@ -90,7 +90,7 @@ class HandLoop {
   static constexpr Constants constants() noexcept {
     Constants c{};
     for (int j = 0; j < kThumb; ++j) {
-      for (int i = 0; i < kThumb + 1; ++i) c.r[j][i] = S(thumb_finger::kR[j][i]);
+      for (int i = 0; i < kThumb + 1; ++i) c.r[j][i] = thumb_finger::kR_as<S>[j][i];
       c.kp[j] = S(thumb_finger::kJointKp[j]);
       c.stiffness[j] = S(thumb_finger::kStiffness[j]);
     }

@@ -56,36 +56,6 @@ void print_summary(const CampaignSummary& s, const std::string& options, std::os
   }
 }
 
-// A progress bar on stderr: redrawn in place on a terminal, a line every
-// tenth otherwise.
-class Progress {
- public:
-  Progress() : tty_(isatty(2) != 0), start_(std::chrono::steady_clock::now()) {}
-  void operator()(std::int64_t done, std::int64_t total) {
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    const double eta = done > 0 ? s * static_cast<double>(total - done) / static_cast<double>(done) : 0.0;
-    const int width = 30;
-    const int filled = total > 0 ? static_cast<int>(width * done / total) : width;
-    if (tty_) {
-      std::fprintf(stderr, "\r  campaign [%s%s] %" PRId64 "/%" PRId64 " runs, %.1f s, %.0f s to go  ",
-                   std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                   std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total, s, eta);
-      if (done == total) std::fprintf(stderr, "\n");
-    } else {
-      const std::int64_t tenth = total > 0 ? done * 10 / total : 10;
-      if (tenth > last_) {
-        last_ = tenth;
-        std::fprintf(stderr, "  campaign: %" PRId64 "/%" PRId64 " runs, %.1f s\n", done, total, s);
-      }
-    }
-  }
-
- private:
-  bool tty_;
-  std::chrono::steady_clock::time_point start_;
-  std::int64_t last_ = 0;
-};
-
 void plot_campaign(const std::string& csv, const std::string& out, double f_min, const std::string& title) {
   if (plot({"campaign", csv, out, std::to_string(f_min), title}))
     std::cerr << "tendon-sim: wrote " << out << "/campaign.png\n";
@@ -211,8 +181,10 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    Progress progress;
-    const std::vector<CampaignRow> rows = run_campaign(a->s, std::ref(progress));
+    ProgressLine line("campaign", "runs", 0.0);
+    const std::vector<CampaignRow> rows = run_campaign(a->s, [&](std::int64_t done, std::int64_t total) {
+      line(static_cast<double>(done), static_cast<double>(total));
+    });
     CampaignSummary sum = summarize(rows);
     sum.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const bool sliced = a->s.shards > 1;

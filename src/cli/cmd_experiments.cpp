@@ -1,6 +1,8 @@
 // tendon-sim step | compare | torque-ramp: the experiments of section 8.
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -114,8 +116,34 @@ std::string cell(double v, int prec = 2, double horizon = 0.0) {
   return b;
 }
 
+// A joint's name as a file name, as scripts/plot.py makes it: lower case,
+// runs of other characters as one '_'.
+std::string file_stem(const std::string& name) {
+  std::string s;
+  for (char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (std::isalnum(u) != 0)
+      s += static_cast<char>(std::tolower(u));
+    else if (!s.empty() && s.back() != '_')
+      s += '_';
+  }
+  while (!s.empty() && s.back() == '_') s.pop_back();
+  return s.empty() ? "joint" : s;
+}
+
 // A settling time with its unit, or "never" (-1: not settled).
 std::string seconds(double v) { return v < 0 ? std::string("never") : cell(v) + " s"; }
+
+// Each joint's settling, wrong-way motion and overshoot, out and back.
+void print_segments(const StepReport& r) {
+  for (std::size_t sg = 0; sg < 2; ++sg)
+    for (std::size_t j = 0; j < r.segments[sg].joints.size(); ++j) {
+      const JointStepReport& m = r.segments[sg].joints[j];
+      std::printf("  %s %-8s settling %s (analytic %s), wrong-way %.2f deg, overshoot %.2f deg\n",
+                  sg == 0 ? "out " : "back", r.joints[j].c_str(), seconds(m.settling_time).c_str(),
+                  seconds(m.analytic_settling_time).c_str(), m.wrong_way_deg, m.overshoot_deg);
+    }
+}
 
 std::string tensions(const StepSegmentReport& sg) {
   return cell(sg.tension_min, 1) + " .. " + cell(sg.tension_max, 1) + " N";
@@ -159,6 +187,77 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
 }  // namespace
 
 void add_experiment_commands(CLI::App& app, int& exit_code) {
+  // ---- hand
+  {
+    struct Args {
+      StepSettings s;
+      std::vector<std::string> fingers;
+      std::string controller = law_name(Law::joint_space);
+      std::string out;
+      bool json = false;
+    };
+    auto a = std::make_shared<Args>();
+    auto* cmd = app.add_subcommand(
+        "hand",
+        "Several fingers in one 1 kHz loop, each with its own map, controller and plant: the step of `step` on "
+        "each (to its step_deg and back), with one status per finger and the cost of the hand's tick");
+    cmd->add_option("--finger", a->fingers, "A finger of the hand: r2-index or a finger file (repeat per finger)")
+        ->required();
+    add_law_option(*cmd, a->controller);
+    cmd->add_option("--duration", a->s.duration, "Run length [s]; the references return to zero at half of it")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    cmd->add_flag("--ideal-sensors", a->s.ideal_sensors, "No sensor noise or quantisation");
+    cmd->add_option("--out", a->out,
+                    "Folder for hand.json and one CSV per finger, hand_<i>_<name>.csv, with the columns of step --csv");
+    cmd->add_flag("--json", a->json, "Print the hand's report as JSON");
+    cmd->callback([a, &exit_code] {
+      HandSettings hs;
+      for (const std::string& f : a->fingers) {
+        StepSettings st = a->s;
+        st.finger = finger_of(f);
+        st.law = laws().at(a->controller);
+        hs.fingers.push_back(st);
+      }
+      ProgressLine line("hand", "simulated s");
+      hs.progress = std::ref(line);
+      const HandRun run = run_hand(hs);
+      nlohmann::json j = {{"ticks", run.ticks},
+                          {"tick_p50_us", run.tick_p50_us},
+                          {"tick_max_us", run.tick_max_us},
+                          {"fingers", nlohmann::json::array()}};
+      for (std::size_t i = 0; i < run.fingers.size(); ++i) {
+        nlohmann::json f = to_json(run.fingers[i].report);
+        f["fault_ticks"] = run.fault_ticks[i];
+        j["fingers"].push_back(f);
+      }
+      if (!a->out.empty()) {
+        std::filesystem::create_directories(a->out);
+        std::string files;
+        for (std::size_t i = 0; i < run.fingers.size(); ++i) {
+          const std::string name = "hand_" + std::to_string(i) + "_" + file_stem(run.fingers[i].report.finger) + ".csv";
+          write_step_csv(run.fingers[i], a->out + "/" + name);
+          files += ", " + name;
+        }
+        std::ofstream(a->out + "/hand.json") << j.dump(2) << "\n";
+        std::cerr << "tendon-sim: wrote " << a->out << "/hand.json" << files << "\n";
+      }
+      if (a->json) {
+        std::cout << j.dump(2) << "\n";
+      } else {
+        std::printf("hand of %zu fingers, %s-space law, %lld ticks; one tick of the hand p50 %.1f us, max %.0f us\n",
+                    run.fingers.size(), a->controller.c_str(), static_cast<long long>(run.ticks), run.tick_p50_us,
+                    run.tick_max_us);
+        for (std::size_t i = 0; i < run.fingers.size(); ++i) {
+          const StepReport& r = run.fingers[i].report;
+          std::printf("finger %zu '%s' (%zu joints): %lld fault ticks\n", i, r.finger.c_str(), r.joints.size(),
+                      static_cast<long long>(run.fault_ticks[i]));
+          print_segments(r);
+        }
+      }
+      exit_code = 0;
+    });
+  }
   // ---- step
   {
     struct Args {
@@ -166,7 +265,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       std::string target;
       std::string finger = "r2-index";
       std::string controller = law_name(Law::joint_space);
-      std::string csv;
+      std::string csv, out;
       bool json = false;
     };
     auto a = std::make_shared<Args>();
@@ -175,6 +274,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     add_law_option(*cmd, a->controller);
     add_step_options(*cmd, a->s, a->target, a->finger);
     cmd->add_option("--csv", a->csv, "Write one row per controller tick to FILE");
+    cmd->add_option("--out", a->out, "Folder for step.csv (one row per controller tick) and step.json (the report)");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--realtime", a->s.realtime, "Run on the wall clock at 1 kHz and report period lateness");
     add_mjcf_options(*cmd, a->s.plant.mjcf);
@@ -194,20 +294,23 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       a->s.target = parse_target(a->target, a->s.finger);
       a->s.law = laws().at(a->controller);
       if (a->s.realtime) std::cerr << "tendon-sim: running " << a->s.duration << " s on the wall clock...\n";
+      ProgressLine line("step", "simulated s");
+      if (!a->s.realtime) a->s.progress = std::ref(line);
+      a->s.notice = [](const std::string& s) { std::cerr << "warning: " << s << "\n"; };
       const StepRun run = run_step(a->s);
       if (!a->csv.empty()) write_step_csv(run, a->csv);
+      if (!a->out.empty()) {
+        std::filesystem::create_directories(a->out);
+        write_step_csv(run, a->out + "/step.csv");
+        std::ofstream(a->out + "/step.json") << to_json(run.report).dump(2) << "\n";
+        std::cerr << "tendon-sim: wrote " << a->out << "/step.csv, step.json\n";
+      }
       if (a->json) {
         std::cout << to_json(run.report).dump(2) << "\n";
       } else {
         std::cout << "finger '" << run.report.finger << "', " << law_name(run.report.law) << "-space law; "
                   << run.report.gain_rule << "\n";
-        for (std::size_t sg = 0; sg < 2; ++sg)
-          for (std::size_t j = 0; j < run.report.segments[sg].joints.size(); ++j) {
-            const JointStepReport& m = run.report.segments[sg].joints[j];
-            std::printf("  %s %-8s settling %s (analytic %s), wrong-way %.2f deg, overshoot %.2f deg\n",
-                        sg == 0 ? "out " : "back", run.report.joints[j].c_str(), seconds(m.settling_time).c_str(),
-                        seconds(m.analytic_settling_time).c_str(), m.wrong_way_deg, m.overshoot_deg);
-          }
+        print_segments(run.report);
         if (a->s.realtime) {
           const tendon::sim::LatenessStats& ls = run.report.timing;
           std::printf(
@@ -242,13 +345,15 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       a->s.finger = finger_of(a->finger);
       a->s.target = parse_target(a->target, a->s.finger);
       std::filesystem::create_directories(a->out);
-      std::cerr << "tendon-sim: simulating the joint-space law...\n";
+      std::cerr << "tendon-sim: simulating the joint-space law, then the tendon-space law...\n";
+      ProgressLine line("compare", "simulated s");
       StepSettings sj = a->s;
       sj.law = Law::joint_space;
+      sj.progress = [&](double done, double total) { line(done, 2.0 * total); };
       const StepRun js = run_step(sj);
-      std::cerr << "tendon-sim: simulating the tendon-space law...\n";
       StepSettings st = a->s;
       st.law = Law::tendon_space;
+      st.progress = [&](double done, double total) { line(total + done, 2.0 * total); };
       const StepRun ts = run_step(st);
       write_step_csv(js, a->out + "/step_joint.csv");
       write_step_csv(ts, a->out + "/step_tendon.csv");
@@ -266,8 +371,10 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       if (!a->no_plots)
         plotted =
             plot({"compare", a->out + "/step_joint.csv", a->out + "/step_tendon.csv", a->out, names, js.report.finger});
+      // The one-joint figure shows the second joint (the only one of a one-joint finger).
+      const std::string& shown = js.report.joints[js.report.joints.size() > 1 ? 1 : 0];
       std::cerr << "tendon-sim: wrote " << a->out << "/step_joint.csv, step_tendon.csv, compare.json"
-                << (plotted ? ", step_compare.png, step_proximal.png" : "") << "\n";
+                << (plotted ? ", step_compare.png, step_" + file_stem(shown) + ".png" : std::string()) << "\n";
       exit_code = 0;
     });
   }
@@ -313,6 +420,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       a->s.ideal_sensors = !a->sensors;
       if (!(a->s.plant.timestep > 0.0)) a->s.plant.timestep = 1e-3;
       std::filesystem::create_directories(a->out);
+      ProgressLine progress("compare-plants", "simulated s");
+      a->s.progress = std::ref(progress);
       const PlantComparison c = compare_plants(a->s, [](PlantKind k) {
         std::cerr << "tendon-sim: simulating the step on the " << plant_kind_name(k) << " plant...\n";
       });
@@ -423,6 +532,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       a->s.finger = finger_of(a->finger);
       if (!a->joint.empty()) a->s.joint = joint_index(a->s.finger, a->joint);
       std::filesystem::create_directories(a->out);
+      ProgressLine line("torque-ramp", "simulated s");
+      a->s.progress = std::ref(line);
       const RampRun run = run_torque_ramp(a->s);
       const std::string csv = a->csv.empty() ? a->out + "/torque_ramp.csv" : a->csv;
       write_ramp_csv(run, csv);

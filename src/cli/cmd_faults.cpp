@@ -30,7 +30,8 @@ void add_faults_command(CLI::App& app, int& exit_code) {
   add_finger_option(*cmd, a->finger, "its faults block picks the joint, the tendon and the impacts");
   cmd->add_flag("--json", a->json, "Print one JSON object instead of the table");
   cmd->add_option("--scenario", a->only, "Run only this scenario (repeatable)");
-  cmd->add_option("--csv-dir", a->csv_dir, "Write one CSV per scenario (one row per tick) into this folder");
+  cmd->add_option("--out,--csv-dir", a->csv_dir,
+                  "Folder for one CSV per scenario, one row per tick (--csv-dir: the 1.x spelling, kept through 2.x)");
   cmd->add_option("--fault-start", a->st.fault_start, "When the transient faults are set [s]")->capture_default_str();
   cmd->add_option("--fault-end", a->st.fault_end, "When they are cleared; recovery is judged from here [s]")
       ->capture_default_str();

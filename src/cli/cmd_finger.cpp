@@ -185,6 +185,15 @@ std::string emit_cpp(const FingerSpec& f, const DesignResult& d, const ActuatorF
      << "inline constexpr double kR[" << n << "][" << n + 1 << "] = {";
   for (int j = 0; j < n; ++j) os << (j ? ", " : "") << cpp_array(f.R.row(j).transpose());
   os << "};  // [m]\n"
+     << "/// kR in the scalar S, converted when compiled: a float image does no double arithmetic to read it.\n"
+     << "template <class S>\n"
+     << "inline constexpr S kR_as[" << n << "][" << n + 1 << "] = {";
+  for (int j = 0; j < n; ++j) {
+    os << (j ? ", " : "") << "{";
+    for (int i = 0; i < n + 1; ++i) os << (i ? ", " : "") << "S(kR[" << j << "][" << i << "])";
+    os << "}";
+  }
+  os << "};  // [m]\n"
      << "inline constexpr double kFMin = " << fmt(f.f_min, "%.17g") << ";  // [N]\n"
      << "inline constexpr double kFMax = " << fmt(f.f_max, "%.17g") << ";  // [N]\n\n"
      << "/// The fields both laws share: K of (22), the safety limits, the tension floor, the period.\n"
@@ -314,7 +323,8 @@ int run_tune(const TuneArgs& args) {
             << "  k_d  [V·s/m]                 " << fmt(d.joint_kd, "%.5g") << "\n"
             << "  poles of (35) [rad/s]        " << row(d.joint_space_poles, "%.4g") << "\n"
             << "  settling, 2% [s]             " << row(joint_settling, "%.3f") << "\n"
-            << "  torque loop (33) [rad/s]     " << row(d.torque_loop_poles, "%.4g") << "\n"
+            << "  torque loop (33), its modes, slowest first (not per joint) [rad/s]: "
+            << row(d.torque_loop_poles, "%.4g") << "\n"
             << "  internal tension [rad/s]     " << fmt(d.internal_pole, "%.4g") << "\n"
             << "tendon-space law (21)\n"
             << "  k_p  [V/N]                   " << fmt(d.tendon_kp, "%.5g") << "\n"

@@ -39,6 +39,26 @@ FingerSpec finger_of(const std::string& name_or_path);
 /// Angles [rad] as "(a, b, ...)" in degrees.
 std::string degrees(const Eigen::VectorXd& q);
 
+/// Progress of a long run on stderr, from its first report after
+/// `quiet` seconds of wall time (runs shorter than that print nothing):
+/// a bar redrawn in place with the time left on a terminal, a line every
+/// tenth otherwise. Call it as progress(done, total) in any unit.
+class ProgressLine {
+ public:
+  explicit ProgressLine(std::string label, std::string unit, double quiet = 2.0);
+  ~ProgressLine();
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+  void operator()(double done, double total);
+
+ private:
+  std::string label_, unit_;
+  double quiet_;
+  bool tty_, shown_ = false;
+  int tenth_ = -1;
+  double start_;
+};
+
 /// Adds --finger NAME|FILE to a subcommand; `uses` says what of the file
 /// the command takes beyond the finger (empty: nothing more).
 CLI::Option* add_finger_option(CLI::App& cmd, std::string& finger, const std::string& uses = "");

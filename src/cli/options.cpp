@@ -1,8 +1,45 @@
-// Command-line options more than one subcommand shares.
+// Command-line options more than one subcommand shares, and the progress line.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <utility>
+
 #include "commands.hpp"
 #include "tendon/experiments/common.hpp"
 
 namespace tendon_cli {
+
+namespace {
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+}  // namespace
+
+ProgressLine::ProgressLine(std::string label, std::string unit, double quiet)
+    : label_(std::move(label)), unit_(std::move(unit)), quiet_(quiet), tty_(isatty(2) != 0), start_(now_s()) {}
+
+ProgressLine::~ProgressLine() {
+  if (shown_ && tty_) std::fprintf(stderr, "\n");
+}
+
+void ProgressLine::operator()(double done, double total) {
+  const double s = now_s() - start_;
+  if (s < quiet_ || !(total > 0.0)) return;
+  const double frac = std::clamp(done / total, 0.0, 1.0);
+  const double left = frac > 0.0 ? s * (1.0 - frac) / frac : 0.0;
+  if (tty_) {
+    const int width = 30, filled = static_cast<int>(width * frac);
+    std::fprintf(stderr, "\r  %s [%s%s] %.4g/%.4g %s, %.1f s, about %.0f s left  ", label_.c_str(),
+                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                 std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total, unit_.c_str(), s,
+                 left);
+    shown_ = true;
+  } else if (static_cast<int>(10.0 * frac) > tenth_) {
+    tenth_ = static_cast<int>(10.0 * frac);
+    std::fprintf(stderr, "  %s: %.4g/%.4g %s, %.1f s, about %.0f s left\n", label_.c_str(), done, total, unit_.c_str(),
+                 s, left);
+  }
+}
 
 void add_map_options(CLI::App& cmd, MapOptions& opts) {
   auto* f = cmd.add_option("--finger", opts.finger,

@@ -1,6 +1,7 @@
 #include "tendon/experiments/experiments.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -45,6 +46,51 @@ StepRun run_step(const StepSettings& settings) {
                   kExperimentJointList + " joints only (CMake option TENDON_EXPERIMENT_JOINTS)");
     }
   });
+}
+
+HandRun run_hand(const HandSettings& settings) {
+  if (settings.fingers.empty()) throw Error("hand: no fingers");
+  std::vector<std::unique_ptr<HandFinger>> fingers;
+  const StepSettings& first = settings.fingers.front();
+  for (StepSettings st : settings.fingers) {
+    if (st.rate_hz != first.rate_hz || st.duration != first.duration)
+      throw Error("hand: every finger runs at one rate for one duration (" + st.finger.name + ": " +
+                  std::to_string(st.rate_hz) + " Hz, " + std::to_string(st.duration) + " s)");
+    if (st.realtime) throw Error("hand: runs in simulated time only");
+    resolve_step_settings(st, "hand");
+    st.progress = nullptr;
+    const int n = st.finger.n();
+    fingers.push_back(with_joints(n, [&](auto k) -> std::unique_ptr<HandFinger> {
+      constexpr int kN = decltype(k)::value;
+      if constexpr (kExperimentJoints[kN]) {
+        return hand_finger_n<kN>(st);
+      } else {
+        throw Error("hand: '" + st.finger.name + "' has " + std::to_string(kN) +
+                    " joints; this build compiles the step for " + kExperimentJointList + " joints only");
+      }
+    }));
+  }
+  HandRun run;
+  run.ticks = fingers.front()->ticks();
+  run.fault_ticks.assign(fingers.size(), 0);
+  std::vector<double> cost(static_cast<std::size_t>(run.ticks));
+  for (std::int64_t k = 0; k < run.ticks; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::size_t i = 0; i < fingers.size(); ++i) {
+      const tendon::ControlStatus st = fingers[i]->tick(k);
+      if (st != tendon::ControlStatus::ok && st != tendon::ControlStatus::scaled) ++run.fault_ticks[i];
+    }
+    cost[static_cast<std::size_t>(k)] =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    if (settings.progress && k % 100 == 0) settings.progress(static_cast<double>(k) / first.rate_hz, first.duration);
+  }
+  for (auto& f : fingers) run.fingers.push_back(f->finish());
+  if (!cost.empty()) {
+    run.tick_max_us = *std::max_element(cost.begin(), cost.end());
+    std::nth_element(cost.begin(), cost.begin() + static_cast<std::ptrdiff_t>(cost.size() / 2), cost.end());
+    run.tick_p50_us = cost[cost.size() / 2];
+  }
+  return run;
 }
 
 void write_step_csv(const StepRun& run, const std::string& path) {
@@ -96,10 +142,16 @@ void write_ramp_csv(const RampRun& run, const std::string& path) {
 PlantComparison compare_plants(const StepSettings& s, const std::function<void(PlantKind)>& on_plant) {
   if (!have_mujoco()) throw Error(without_mujoco("the plant comparison"));
   PlantComparison c;
-  for (PlantKind k : {PlantKind::native, PlantKind::mujoco, PlantKind::mujoco_serial}) {
+  const PlantKind kinds[] = {PlantKind::native, PlantKind::mujoco, PlantKind::mujoco_serial};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const PlantKind k = kinds[i];
     if (on_plant) on_plant(k);
     StepSettings st = s;
     st.plant.kind = k;
+    if (s.progress)  // the three runs as one
+      st.progress = [&s, i](double done, double total) {
+        s.progress(static_cast<double>(i) * total + done, 3.0 * total);
+      };
     PlantComparisonRow row;
     row.run = run_step(st);
     if (!c.plants.empty()) {

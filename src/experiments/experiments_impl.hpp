@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -169,46 +170,121 @@ tendon::FloorSettings<> floor_of(const Controller& c) {
   return {static_cast<double>(f.motor_dc_gain), static_cast<double>(f.stall_voltage), static_cast<double>(f.offset)};
 }
 
+/// One finger's step, tick by tick: the plant, the controller, the
+/// reference (the step, and back at half the run) and the rows it logs;
+/// finish() measures the run. step_with() runs one alone, run_hand() several
+/// in one loop, with the same numbers.
 template <int N, class Controller>
-StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller controller, const LawGain& gain,
-                  double kp_internal, const LoopModel& model) {
+class StepTicker {
+ public:
   using JointVector = Eigen::Matrix<double, N, 1>;
   using Scalar = typename decltype(std::declval<typename Controller::Output>().u)::Scalar;
-  tendon::sim::Plant<N> plant(s.plant);
-  preload(plant, s, preload_twin(controller));
-  StepRun run;
-  run.settings = st;
-  const JointVector target = st.target;
-  const JointVector zero = JointVector::Zero();
-  const double half = st.duration / 2.0;
-  const auto n = static_cast<std::size_t>(st.duration * st.rate_hz + 0.5);
-  run.rows.reserve(n);
-  auto reference = [&](std::int64_t, double t) {
+
+  StepTicker(const StepSettings& st, const SetupT<N>& s, Controller c, const LawGain& gain, double kp_internal,
+             const LoopModel& model)
+      : plant(s.plant), controller(std::move(c)), setup_(s), gain_(gain), kp_internal_(kp_internal), model_(model) {
+    preload(plant, s, preload_twin(controller));
+    // A stiff finger (or radii in millimetres) needs far smaller sub-steps
+    // than the integrator's own: say so before a run that will take long.
+    const double slowdown = s.plant.max_substep / plant.stable_substep();
+    if (st.notice && slowdown > 10.0) {
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "%s: the plant's fastest mode needs sub-steps of %.3g us (the integrator's own: %.3g us), so "
+                    "the run takes about %.0f times longer than usual; check R, the stiffness and the inertia",
+                    st.finger.source.c_str(), plant.stable_substep() * 1e6, s.plant.max_substep * 1e6, slowdown);
+      st.notice(line);
+    }
+    run_.settings = st;
+    target_ = st.target;
+    half_ = st.duration / 2.0;
+    ticks_ = static_cast<std::int64_t>(st.duration * st.rate_hz + 0.5);
+    run_.rows.reserve(static_cast<std::size_t>(ticks_));
+  }
+
+  std::int64_t ticks() const noexcept { return ticks_; }
+  const StepSettings& settings() const noexcept { return run_.settings; }
+
+  typename Controller::Reference reference(double t) const {
     typename Controller::Reference ref;
     ref.mode = tendon::ControlMode::stiffness;
-    ref.q_d = (t < half ? target : zero).template cast<Scalar>();
+    ref.q_d = (t < half_ ? target_ : JointVector::Zero()).template cast<Scalar>();
     return ref;
-  };
-  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input&,
-                 const typename Controller::Output& out, tendon::ControlStatus) {
+  }
+
+  void log(std::int64_t k, double t, const typename Controller::Output& out) {
+    const StepSettings& st = run_.settings;
+    if (st.progress && k % 100 == 0) st.progress(t, st.duration);
     StepRow r;
     r.t = t + 1.0 / st.rate_hz;  // the plant state after the tick's period
-    r.q = p.state().q;
-    r.q_ref = t < half ? target : zero;
-    r.f = p.state().tension;
+    r.q = plant.state().q;
+    r.q_ref = t < half_ ? target_ : JointVector::Zero();
+    r.f = plant.state().tension;
     r.u = out.u.template cast<double>();
     r.alpha = out.tda.alpha;
     r.margin = out.margin;
-    run.rows.push_back(r);
-  };
-  const tendon::sim::LoopConfig lc{st.rate_hz, st.duration};
-  StepReport& rep = run.report;
-  if (st.realtime) {
-    rep.wall_clock = true;
-    rep.timing = tendon::sim::run_wall_clock(plant, controller, lc, reference, log, true);
-  } else {
-    tendon::sim::run_simulated(plant, controller, lc, reference, log);
+    run_.rows.push_back(r);
   }
+
+  /// Tick k, as tendon::sim::run_simulated runs it.
+  tendon::ControlStatus tick(std::int64_t k) {
+    const double dt = 1.0 / run_.settings.rate_hz;
+    const double t = static_cast<double>(k) * dt;
+    const typename Controller::Reference ref = reference(t);
+    const tendon::ControlStatus status = tendon::sim::tick(plant, controller, in_, ref, out_, dt);
+    log(k, t, out_);
+    return status;
+  }
+
+  StepReport& report() noexcept { return run_.report; }
+  StepRun finish();
+
+  tendon::sim::Plant<N> plant;
+  Controller controller;
+
+ private:
+  const SetupT<N>& setup_;
+  LawGain gain_;
+  double kp_internal_;
+  LoopModel model_;
+  StepRun run_;
+  JointVector target_;
+  double half_ = 0;
+  std::int64_t ticks_ = 0;
+  typename Controller::Input in_;
+  typename Controller::Output out_;
+};
+
+template <int N, class Controller>
+StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller controller, const LawGain& gain,
+                  double kp_internal, const LoopModel& model) {
+  StepTicker<N, Controller> tk(st, s, std::move(controller), gain, kp_internal, model);
+  if (st.realtime) {
+    tk.report().wall_clock = true;
+    tk.report().timing = tendon::sim::run_wall_clock(
+        tk.plant, tk.controller, tendon::sim::LoopConfig{st.rate_hz, st.duration},
+        [&](std::int64_t, double t) { return tk.reference(t); },
+        [&](std::int64_t k, double t, const tendon::sim::Plant<N>&, const typename Controller::Input&,
+            const typename Controller::Output& out, tendon::ControlStatus) { tk.log(k, t, out); },
+        true);
+  } else {
+    for (std::int64_t k = 0; k < tk.ticks(); ++k) tk.tick(k);
+  }
+  return tk.finish();
+}
+
+template <int N, class Controller>
+StepRun StepTicker<N, Controller>::finish() {
+  const StepSettings& st = run_.settings;
+  const SetupT<N>& s = setup_;
+  const LawGain& gain = gain_;
+  const LoopModel& model = model_;
+  const double kp_internal = kp_internal_;
+  const double half = half_;
+  const JointVector target = target_;
+  const JointVector zero = JointVector::Zero();
+  StepRun& run = run_;
+  StepReport& rep = run.report;
 
   // Metrics per segment and joint, beside the analytic prediction.
   std::vector<double> t(run.rows.size());
@@ -276,7 +352,7 @@ StepRun step_with(const StepSettings& st, const SetupT<N>& s, Controller control
     js.tension_max = fmax;
   }
   rep.max_deviation_from_analytic_deg = worst_dev / kDeg;
-  return run;
+  return std::move(run_);
 }
 
 // The controller, or Error naming the setting it refused.
@@ -290,27 +366,65 @@ Controller controller_or_throw(const Tda& tda, const Config& config) {
 
 }  // namespace experiments_detail
 
-template <int N>
-StepRun run_step_n(const StepSettings& st) {
+namespace experiments_detail {
+
+/// The step's setup and controller for st: fn(setup, controller, gain,
+/// kp_internal, model) with the law's controller, gain and model.
+template <int N, class Fn>
+auto with_step_controller(const StepSettings& st, Fn&& fn) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
-  switch (st.law) {
-    case Law::joint_space: {
-      auto c = experiments_detail::controller_or_throw<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config);
-      return experiments_detail::step_with<N>(st, s, c, joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp)),
-                                              s.joint_config.gains.kp_internal, s.model);
-    }
-    case Law::tendon_space: {
-      auto c =
-          experiments_detail::controller_or_throw<tendon::TendonSpaceController<N, double>>(s.tda, s.tendon_config);
-      LoopModel m = s.model;
-      m.kd = s.tendon_config.gains.kd;
-      return experiments_detail::step_with<N>(st, s, c, tendon_space_gain(s.tendon_config.gains.kp), 0.0, m);
-    }
+  if (st.law == Law::tendon_space) {
+    auto c = controller_or_throw<tendon::TendonSpaceController<N, double>>(s.tda, s.tendon_config);
+    LoopModel m = s.model;
+    m.kd = s.tendon_config.gains.kd;
+    const LawGain gain = tendon_space_gain(s.tendon_config.gains.kp);
+    return fn(std::move(s), std::move(c), gain, 0.0, m);
   }
-  throw std::logic_error("run_step: unknown law");
+  auto c = controller_or_throw<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config);
+  const LawGain gain = joint_space_gain(Eigen::VectorXd(s.joint_config.gains.kp));
+  const double kp_internal = s.joint_config.gains.kp_internal;
+  const LoopModel m = s.model;
+  return fn(std::move(s), std::move(c), gain, kp_internal, m);
+}
+
+/// A finger of a hand: its setup and its step, tick by tick.
+template <int N, class Controller>
+class HandFingerT final : public HandFinger {
+ public:
+  HandFingerT(const StepSettings& st, SetupT<N> s, Controller c, const LawGain& gain, double kp_internal,
+              const LoopModel& model)
+      : setup_(std::move(s)), ticker_(st, setup_, std::move(c), gain, kp_internal, model) {}
+  std::int64_t ticks() const override { return ticker_.ticks(); }
+  tendon::ControlStatus tick(std::int64_t k) override { return ticker_.tick(k); }
+  StepRun finish() override { return ticker_.finish(); }
+
+ private:
+  SetupT<N> setup_;  // before ticker_, which keeps a reference to it
+  StepTicker<N, Controller> ticker_;
+};
+
+}  // namespace experiments_detail
+
+template <int N>
+StepRun run_step_n(const StepSettings& st) {
+  return experiments_detail::with_step_controller<N>(
+      st, [&](SetupT<N> s, auto c, const LawGain& gain, double kp_internal, const LoopModel& m) {
+        return experiments_detail::step_with<N>(st, s, std::move(c), gain, kp_internal, m);
+      });
+}
+
+template <int N>
+std::unique_ptr<HandFinger> hand_finger_n(const StepSettings& st) {
+  return experiments_detail::with_step_controller<N>(
+      st,
+      [&](SetupT<N> s, auto c, const LawGain& gain, double kp_internal,
+          const LoopModel& m) -> std::unique_ptr<HandFinger> {
+        return std::make_unique<experiments_detail::HandFingerT<N, decltype(c)>>(st, std::move(s), std::move(c), gain,
+                                                                                 kp_internal, m);
+      });
 }
 
 template <int N>
@@ -366,8 +480,9 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     return ref;
   };
   run.rows.reserve(static_cast<std::size_t>(st.duration * st.rate_hz + 0.5));
-  auto log = [&](std::int64_t, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input& in,
+  auto log = [&](std::int64_t k, double t, const tendon::sim::Plant<N>& p, const typename Controller::Input& in,
                  const typename Controller::Output& out, tendon::ControlStatus) {
+    if (st.progress && k % 100 == 0) st.progress(st.settle + t, st.settle + st.duration);
     RampRow r;
     r.f_true_min = p.state().tension.minCoeff();
     r.t = t;
@@ -390,8 +505,10 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     ref.tau_d.setZero();
     return ref;
   };
-  auto unlogged = [](std::int64_t, double, const tendon::sim::Plant<N>&, const typename Controller::Input&,
-                     const typename Controller::Output&, tendon::ControlStatus) {};
+  auto unlogged = [&](std::int64_t k, double t, const tendon::sim::Plant<N>&, const typename Controller::Input&,
+                      const typename Controller::Output&, tendon::ControlStatus) {
+    if (st.progress && k % 100 == 0) st.progress(t, st.settle + st.duration);
+  };
   if (st.settle > 0.0) tendon::sim::run_simulated(plant, controller, pre, rest, unlogged);
   tendon::sim::run_simulated(plant, controller, tendon::sim::LoopConfig{st.rate_hz, st.duration}, reference, log);
 

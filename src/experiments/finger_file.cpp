@@ -255,8 +255,18 @@ class Reader {
     };
     std::vector<std::string> known;
     for (const Field& fd : fields) known.push_back(fd.key);
+    known.push_back("spool_radius");
     check_keys(a, path, known);
+    // A spool of radius r after the gearhead travels r per output radian,
+    // as a screw of lead 2 pi r does.
+    const bool spool = a.contains("spool_radius");
+    if (spool) {
+      if (a.contains("screw_lead"))
+        fail(path + ".spool_radius", "give screw_lead (a ball screw) or spool_radius (a spool), not both");
+      p.screw_lead = 2.0 * tendon::sim::kPi * number(a["spool_radius"], path + ".spool_radius", Sign::positive);
+    }
     for (const Field& fd : fields) {
+      if (spool && fd.member == &tendon::sim::MotorParams::screw_lead) continue;
       if (a.contains(fd.key)) {
         p.*fd.member = number(a[fd.key], path + "." + fd.key, fd.sign);
       } else {
@@ -477,7 +487,12 @@ class Reader {
   // Valid but unlikely: say so, so that a unit slip does not pass unseen.
   void plausibility(FingerSpec& f) const {
     auto warn = [&](const std::string& s) { f.warnings.push_back(source_ + ": " + s); };
-    const double r_max = f.R.cwiseAbs().maxCoeff();
+    Eigen::Index jm = 0, im = 0;
+    const double r_max = f.R.cwiseAbs().maxCoeff(&jm, &im);
+    if (r_max > kMaxMomentArm)
+      fail("R[" + std::to_string(jm) + "][" + std::to_string(im) + "]",
+           str(r_max) + " m is not a finger's moment arm (the bound is " + str(kMaxMomentArm) +
+               " m); radii are in metres: are these millimetres?");
     if (r_max > 0.05)
       warn("the largest radius is " + str(r_max) + " m (" + str(r_max * 1000) +
            " mm); radii are in metres: are these millimetres?");
@@ -496,6 +511,24 @@ class Reader {
              " N (stall or current limit), below f_max = " + str(f.f_max) + " N");
     }
     if (f.f_max > 2000.0) warn("f_max = " + str(f.f_max) + " N is far above a finger tendon's");
+    // Degrees, where a key says _deg: a range or a step under 2 "degrees"
+    // is radians more likely than not.
+    for (int j = 0; j < f.n(); ++j) {
+      const std::string at = "[" + std::to_string(j) + "]";
+      const double lo = f.q_min_deg(j), hi = f.q_max_deg(j);
+      if (std::isfinite(lo) && std::isfinite(hi) && hi - lo < 2.0)
+        warn("finger.q_min_deg" + at + " .. finger.q_max_deg" + at + " span " + str(hi - lo) +
+             " deg; keys ending in _deg are in degrees: are these radians?");
+      const double step = f.step_deg(j);
+      if (step != 0.0 && std::abs(step) < 2.0 && f.step_deg.cwiseAbs().maxCoeff() < 2.0)
+        warn("step_deg" + at + " = " + str(step) + " deg; keys ending in _deg are in degrees: are these radians?");
+      if (std::isfinite(lo) && std::isfinite(hi) && (step < lo || step > hi))
+        warn("step_deg" + at + " = " + str(step) + " deg is outside joint " + std::to_string(j) + "'s range [" +
+             str(lo) + ", " + str(hi) + "] deg (finger.q_min_deg, finger.q_max_deg)");
+    }
+    if (!f.sensors.ideal && f.sensors.tension_full_scale < f.f_max)
+      warn("sensors.tension_full_scale = " + str(f.sensors.tension_full_scale) + " N is below f_max = " + str(f.f_max) +
+           " N: the load cells saturate before the tendons reach their limit");
   }
 
   // A key left out takes the default: noted, or refused for a file that must be complete.

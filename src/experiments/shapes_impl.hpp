@@ -2,6 +2,7 @@
 // The per-N work of shapes.hpp. Included only by the generated shapes_<N>.cpp,
 // each of which instantiates Shape<N> for its one N.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -168,9 +169,37 @@ DesignResult Shape<N>::design(const DesignInput& in) {
   out.torque_loop_poles = d.torque_loop_poles;
   out.internal_pole = d.internal_pole;
   out.tension_pole = d.tension_pole;
-  for (tendon::GainWarning w : {tendon::GainWarning::torque_loop_not_faster, tendon::GainWarning::near_mechanical_pole,
-                                tendon::GainWarning::near_electrical_pole, tendon::GainWarning::too_fast_for_sampling})
-    if ((d.warnings & static_cast<unsigned>(w)) != 0u) out.warnings.push_back(tendon::to_string(w));
+  // Each warning with the values it compared, as design_gains() compares them.
+  const double fastest_joint = d.joint_space_poles.maxCoeff(), fastest_tendon = d.tendon_space_poles(N - 1);
+  const double fastest_force = std::max({d.torque_loop_poles(N - 1), d.internal_pole, d.tension_pole});
+  const double fastest = std::max({fastest_force, fastest_joint, fastest_tendon});
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4g", v);
+    return std::string(b);
+  };
+  using W = tendon::GainWarning;
+  auto raised = [&](W w) { return (d.warnings & static_cast<unsigned>(w)) != 0u; };
+  if (raised(W::torque_loop_not_faster))
+    out.warnings.push_back(std::string(tendon::to_string(W::torque_loop_not_faster)) + ": slowest torque-loop pole " +
+                           num(d.torque_loop_poles(0)) + " rad/s against " + num(targets.loop_separation) + " x " +
+                           num(fastest_joint) + " rad/s (the fastest joint-space pole); tension loop " +
+                           num(d.tension_pole) + " rad/s against " + num(targets.loop_separation) + " x " +
+                           num(fastest_tendon) + " rad/s (the fastest tendon-space pole)");
+  if (raised(W::near_mechanical_pole))
+    out.warnings.push_back(std::string(tendon::to_string(W::near_mechanical_pole)) + ": fastest force loop " +
+                           num(fastest_force) + " rad/s > " + num(act.mechanical_pole) + " rad/s / " +
+                           num(targets.mechanical_margin) + " = " +
+                           num(act.mechanical_pole / targets.mechanical_margin) + " rad/s");
+  if (raised(W::near_electrical_pole))
+    out.warnings.push_back(std::string(tendon::to_string(W::near_electrical_pole)) + ": fastest force loop " +
+                           num(fastest_force) + " rad/s > " + num(act.electrical_pole) + " rad/s / " +
+                           num(targets.mechanical_margin) + " = " +
+                           num(act.electrical_pole / targets.mechanical_margin) + " rad/s");
+  if (raised(W::too_fast_for_sampling))
+    out.warnings.push_back(std::string(tendon::to_string(W::too_fast_for_sampling)) + ": fastest pole " + num(fastest) +
+                           " rad/s x dt " + num(1.0 / targets.sample_rate) +
+                           " s = " + num(fastest / targets.sample_rate) + " > " + num(targets.max_pole_dt));
   return out;
 }
 

@@ -65,6 +65,17 @@ if(CXX)
     fail("examples/firmware/fingers/two_joint.hpp is not what tune writes now (exit ${rc}): regenerate it with "
          "tendon-sim tune --finger fingers/examples/two-joint.json --emit-cpp examples/firmware/fingers/two_joint.hpp")
   endif()
+  # The 3-joint finger the firmware tree builds fw_finger_3 from (the R2 index finger).
+  set(r2_hdr ${WORK_DIR}/r2_fw.hpp)
+  file(REMOVE ${r2_hdr})
+  execute_process(COMMAND ${TENDON_SIM} tune --finger r2-index --emit-cpp ${r2_hdr}
+                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  file(READ ${r2_hdr} fresh)
+  file(READ ${FINGERS}/../examples/firmware/fingers/r2_index.hpp committed)
+  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
+    fail("examples/firmware/fingers/r2_index.hpp is not what tune writes now (exit ${rc}): regenerate it with "
+         "tendon-sim tune --finger r2-index --emit-cpp examples/firmware/fingers/r2_index.hpp")
+  endif()
   # And fw_hand's thumb (examples/firmware/fingers/thumb.hpp), in its own namespace.
   set(thumb_hdr ${WORK_DIR}/thumb_fw.hpp)
   file(REMOVE ${thumb_hdr})
@@ -179,15 +190,48 @@ expect_refusal(too_many_joints
   "{\"R\": [[1,0,0,0,0,0,0,0],[0,1,0,0,0,0,0,0],[0,0,1,0,0,0,0,0],[0,0,0,1,0,0,0,0],[0,0,0,0,1,0,0,0],[0,0,0,0,0,1,0,0],[0,0,0,0,0,0,1,0]], \"f_min\": 1, \"f_max\": 2, \"stiffness\": 1}"
   "R: 7 rows \\(joints\\); tendon-sim handles 1 to 6")
 
-# Radii in millimetres make a valid map but an absurd finger: a warning says so.
-file(WRITE ${WORK_DIR}/millimetres.json
-  "{\"R\": [[8, -8, 0.0], [0.0, 6, -6]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]}")
-execute_process(COMMAND ${TENDON_SIM} finger ${WORK_DIR}/millimetres.json RESULT_VARIABLE rc OUTPUT_VARIABLE out
-                ERROR_VARIABLE err)
-if(NOT rc EQUAL 0 OR NOT err MATCHES "warning: .*millimetres.json: the largest radius is 8 m .*are these millimetres")
-  fail("finger millimetres.json: exit ${rc}: stderr '${err}'")
-endif()
+# Radii in millimetres make a valid map but no finger: refused, with the hint;
+# the same command that ran ten minutes on them before now stops at once.
+expect_refusal(millimetres "{\"R\": [[8, -8, 0.0], [0.0, 6, -6]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]}"
+               "R\\[0\\]\\[0\\]: 8 m is not a finger's moment arm \\(the bound is 0\\.1 m\\); radii are in metres: are these millimetres\\?")
+expect_refusal(spool_and_screw "{${good}, \"actuators\": {\"spool_radius\": 0.006, \"screw_lead\": 0.001}}"
+               "actuators\\.spool_radius: give screw_lead \\(a ball screw\\) or spool_radius \\(a spool\\), not both")
 message(STATUS "tendon-sim refuses every malformed finger file with one line")
+
+# expect_warning(<name> <file text> <stderr pattern>): accepted (exit 0), and
+# stderr holds a warning that names the key.
+function(expect_warning name text pattern)
+  set(path ${WORK_DIR}/${name}.json)
+  file(WRITE ${path} "${text}")
+  execute_process(COMMAND ${TENDON_SIM} finger ${path} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT err MATCHES "warning: [^\n]*${name}\\.json: ${pattern}")
+    fail("finger ${name}.json: exit ${rc}, no warning matching '${pattern}' in stderr '${err}'")
+  endif()
+endfunction()
+expect_warning(radians_range "{${good}, \"finger\": {\"q_min_deg\": [-0.5, -0.2], \"q_max_deg\": [1.2, 90]}}"
+               "finger\\.q_min_deg\\[0\\] \\.\\. finger\\.q_max_deg\\[0\\] span 1\\.7 deg; keys ending in _deg are in degrees: are these radians\\?")
+expect_warning(radians_step "{${good}, \"step_deg\": [0.5, 0.8]}"
+               "step_deg\\[0\\] = 0\\.5 deg; keys ending in _deg are in degrees: are these radians\\?")
+expect_warning(step_outside "{${good}, \"step_deg\": [30, 120], \"finger\": {\"q_min_deg\": [-10, -10], \"q_max_deg\": [90, 90]}}"
+               "step_deg\\[1\\] = 120 deg is outside joint 1's range \\[-10, 90\\] deg")
+expect_warning(full_scale "{${good}, \"sensors\": {\"tension_full_scale\": 50}}"
+               "sensors\\.tension_full_scale = 50 N is below f_max = 100 N")
+# A spool of radius r is a screw of lead 2 pi r: the same actuator.
+file(WRITE ${WORK_DIR}/spool.json "{${good}, \"actuators\": {\"gear_ratio\": 20, \"spool_radius\": 0.006}}")
+file(WRITE ${WORK_DIR}/screw.json "{${good}, \"actuators\": {\"gear_ratio\": 20, \"screw_lead\": 0.037699111843077518}}")
+execute_process(COMMAND ${TENDON_SIM} tune --finger ${WORK_DIR}/spool.json --json RESULT_VARIABLE rc1 OUTPUT_VARIABLE spool_js
+                ERROR_QUIET)
+execute_process(COMMAND ${TENDON_SIM} tune --finger ${WORK_DIR}/screw.json --json RESULT_VARIABLE rc2 OUTPUT_VARIABLE screw_js
+                ERROR_QUIET)
+if(NOT rc1 EQUAL 0 OR NOT rc2 EQUAL 0)
+  fail("tune on spool.json / screw.json: exit ${rc1} / ${rc2}")
+endif()
+string(JSON g_spool GET "${spool_js}" actuator dc_gain)
+string(JSON g_screw GET "${screw_js}" actuator dc_gain)
+if(NOT g_spool STREQUAL g_screw)
+  fail("spool_radius 6 mm gives G(0) = ${g_spool}, the screw of lead 2 pi 6 mm ${g_screw}")
+endif()
+message(STATUS "tendon-sim warns of _deg keys in radians, a step outside the range, load cells below f_max; spools")
 
 # torque-ramp on a file's finger: the JSON names the finger and the joint
 # ramped; a joint the finger lacks is refused in one line.
@@ -220,4 +264,62 @@ string(JSON faults_target GET "${js}" settings target_deg 1)
 string(JSON faults_slack GET "${js}" scenarios 0 slack_ms)
 if(NOT faults_finger STREQUAL "two-joint" OR NOT faults_target MATCHES "^(59\\.99999|60)" OR NOT faults_slack EQUAL 0)
   fail("faults --finger two-joint.json: finger '${faults_finger}', target ${faults_target}, slack ${faults_slack}")
+endif()
+
+# compare names its one-joint figure after the finger's joint, not R2's.
+execute_process(COMMAND ${TENDON_SIM} compare --finger ${FINGERS}/examples/two-joint.json --duration 1
+                        --out ${WORK_DIR}/compare
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR err MATCHES "step_proximal")
+  fail("compare --finger two-joint.json: exit ${rc}: ${err}")
+endif()
+if(err MATCHES "step_compare.png" AND (NOT err MATCHES "step_distal.png" OR NOT EXISTS ${WORK_DIR}/compare/step_distal.png))
+  fail("compare --finger two-joint.json: no step_distal.png: ${err}")
+endif()
+
+# step --out DIR writes the CSV and the report.
+execute_process(COMMAND ${TENDON_SIM} step --finger ${FINGERS}/examples/two-joint.json --duration 0.5
+                        --out ${WORK_DIR}/step
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/step/step.csv OR NOT EXISTS ${WORK_DIR}/step/step.json)
+  fail("step --out: exit ${rc}: ${err}")
+endif()
+file(READ ${WORK_DIR}/step/step.json js)
+string(JSON step_finger GET "${js}" finger name)
+if(NOT step_finger STREQUAL "two-joint")
+  fail("step --out: step.json names '${step_finger}'")
+endif()
+
+# hand: two fingers in one loop; a CSV per finger with step's columns, and
+# the report of each as step gives it.
+execute_process(COMMAND ${TENDON_SIM} hand --finger r2-index --finger ${FINGERS}/examples/thumb.json
+                        --duration 0.4 --out ${WORK_DIR}/hand --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("hand: exit ${rc}: ${err}")
+endif()
+string(JSON hand_n LENGTH "${js}" fingers)
+string(JSON hand_1 GET "${js}" fingers 1 finger name)
+string(JSON hand_faults GET "${js}" fingers 0 fault_ticks)
+string(JSON hand_ticks GET "${js}" ticks)
+if(NOT hand_n EQUAL 2 OR NOT hand_1 STREQUAL "thumb" OR NOT hand_faults EQUAL 0 OR NOT hand_ticks EQUAL 400)
+  fail("hand: ${hand_n} fingers, the second '${hand_1}', ${hand_faults} fault ticks, ${hand_ticks} ticks")
+endif()
+file(STRINGS ${WORK_DIR}/hand/hand_1_thumb.csv header LIMIT_COUNT 1)
+if(NOT header MATCHES "^t,q0,q1,q2,q3,qref0,.*,u4,alpha$" OR NOT EXISTS ${WORK_DIR}/hand/hand_0_r2_index.csv)
+  fail("hand: the CSVs are not step's (${header})")
+endif()
+execute_process(COMMAND ${TENDON_SIM} hand --duration 0.4 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 2)
+  fail("hand without --finger: exit ${rc}: ${err}")
+endif()
+message(STATUS "tendon-sim compare, step --out and hand on a file's fingers")
+
+# A finger whose plant needs far smaller sub-steps than the integrator's own
+# says so before the run starts.
+file(WRITE ${WORK_DIR}/stiff.json "{\"R\": [[0.08, -0.08, 0.04], [0, 0.06, -0.06]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.5, 0.3], \"tendons\": {\"stiffness\": 7e6}, \"finger\": {\"inertia\": [1e-6, 1e-6]}}")
+execute_process(COMMAND ${TENDON_SIM} step --finger ${WORK_DIR}/stiff.json --duration 0.01
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT err MATCHES "warning: [^\n]*stiff.json: the plant's fastest mode needs sub-steps of 0\\.6[0-9]* us \\(the integrator's own: 25 us\\)")
+  fail("step on a stiff finger: exit ${rc}, no warning before the run: ${err}")
 endif()

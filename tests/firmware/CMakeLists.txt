@@ -5,6 +5,7 @@
 #   fw_selftest                   semihosting self-test against host-computed values,
 #                                 on the canned sensor log (control_loop.hpp, sensor_log.hpp)
 #   fw.finger.symbols, fw.finger  fw_finger's symbol table, and its controller under QEMU
+#   fw.finger_3/4.symbols         the same image on emitted 3- and 4-joint fingers
 #   fw.hand.*                     fw_hand's symbol table and size, its controllers under QEMU
 #   fw_canary                     links what fw_control must not, so the checks are seen to fail
 #   pil/                          the processor-in-the-loop image fw_pil and its runs
@@ -17,7 +18,7 @@ set(image_dir ${PROJECT_SOURCE_DIR}/examples/firmware)
 
 # The images a user copies link the real-time core alone: not tendon::pil,
 # not tendon::sim (their symbol checks below also look for their code).
-set(user_images fw_control fw_control_os fw_finger fw_hand)
+set(user_images fw_control fw_control_os fw_finger fw_finger_3 fw_finger_4 fw_hand)
 foreach(image IN LISTS user_images)
   get_target_property(libs ${image} LINK_LIBRARIES)
   foreach(lib IN LISTS libs)
@@ -114,6 +115,13 @@ set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "
 # fw_finger_check runs its controller, built from the emitted constants of
 # fingers/two_joint.hpp, on the target (semihosting).
 user_image_symbols(fw.finger.symbols fw_finger)
+# Any finger tune emits links as the two-joint one does (no double helper,
+# whatever N): the R2 index finger's header (three joints) and the thumb's
+# (four, in its own namespace), through the configure option's function.
+tendon_fw_finger_app(fw_finger_3 HEADER ${image_dir}/fingers/r2_index.hpp)
+tendon_fw_finger_app(fw_finger_4 HEADER ${image_dir}/fingers/thumb.hpp NAMESPACE thumb_finger)
+user_image_symbols(fw.finger_3.symbols fw_finger_3)
+user_image_symbols(fw.finger_4.symbols fw_finger_4)
 tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp semihosted.cpp)
 target_include_directories(fw_finger_check PRIVATE ${image_dir})
 add_test(NAME fw.finger COMMAND fw_finger_check)

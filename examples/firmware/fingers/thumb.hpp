@@ -10,6 +10,9 @@
 namespace thumb_finger {
 inline constexpr int kJoints = 4;
 inline constexpr double kR[4][5] = {{0.0060000000000000001, -0.0060000000000000001, 0.0040000000000000001, -0.0040000000000000001, 0}, {0.0070000000000000001, 0.0070000000000000001, -0.0050000000000000001, -0.0050000000000000001, -0.0040000000000000001}, {0, 0.0050000000000000001, 0.0050000000000000001, -0.0050000000000000001, -0.0050000000000000001}, {0, 0, 0.0040000000000000001, 0.0040000000000000001, -0.0060000000000000001}};  // [m]
+/// kR in the scalar S, converted when compiled: a float image does no double arithmetic to read it.
+template <class S>
+inline constexpr S kR_as[4][5] = {{S(kR[0][0]), S(kR[0][1]), S(kR[0][2]), S(kR[0][3]), S(kR[0][4])}, {S(kR[1][0]), S(kR[1][1]), S(kR[1][2]), S(kR[1][3]), S(kR[1][4])}, {S(kR[2][0]), S(kR[2][1]), S(kR[2][2]), S(kR[2][3]), S(kR[2][4])}, {S(kR[3][0]), S(kR[3][1]), S(kR[3][2]), S(kR[3][3]), S(kR[3][4])}};  // [m]
 inline constexpr double kFMin = 5;  // [N]
 inline constexpr double kFMax = 150;  // [N]
 

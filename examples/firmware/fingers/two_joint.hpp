@@ -10,6 +10,9 @@
 namespace tendon_finger {
 inline constexpr int kJoints = 2;
 inline constexpr double kR[2][3] = {{0.0070000000000000001, -0.0060000000000000001, -0.0060000000000000001}, {0.0050000000000000001, 0.0040000000000000001, -0.0060000000000000001}};  // [m]
+/// kR in the scalar S, converted when compiled: a float image does no double arithmetic to read it.
+template <class S>
+inline constexpr S kR_as[2][3] = {{S(kR[0][0]), S(kR[0][1]), S(kR[0][2])}, {S(kR[1][0]), S(kR[1][1]), S(kR[1][2])}};  // [m]
 inline constexpr double kFMin = 5;  // [N]
 inline constexpr double kFMax = 120;  // [N]
 

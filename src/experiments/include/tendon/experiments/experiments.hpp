@@ -4,7 +4,9 @@
 // built-in R2 index finger), and the torque ramp of section 8.3.
 
 #include <array>
+#include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -42,6 +44,21 @@ template <int N>
 SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule rule, double rule_value,
                      bool ideal_sensors);
 
+/// A finger file (or "r2-index") as everything a C++ program needs to run
+/// it, in one call: the plant's configuration, the map, the TDA on the
+/// file's limits, and both laws' configurations with the gains tune
+/// designs (the file's gains, else one k_p for every joint at 4 rad/s,
+/// the experiments' default) and the tension floor on. Error if the file
+/// is refused or its finger has another number of joints than N.
+template <int N>
+SetupT<N> load_setup(const std::string& name_or_path) {
+  const FingerSpec f = load_finger(name_or_path);
+  if (f.n() != N)
+    throw Error(f.source + ": the finger has " + std::to_string(f.n()) + " joints, load_setup<" + std::to_string(N) +
+                "> wants " + std::to_string(N));
+  return make_setup<N>(f, f.f_min, f.f_max, GainRule::fastest_pole, 4.0, false);
+}
+
 /// Puts the plant at rest with the TDA's zero-torque preload.
 template <int N>
 void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s);
@@ -77,6 +94,12 @@ extern template SetupT<3> make_setup<3>(const FingerSpec&, double, double, GainR
 extern template void preload<3>(tendon::sim::Plant<3>&, const SetupT<3>&);
 
 /// Settings of a step experiment.
+/// A run's progress: progress(done, total), in the run's own unit
+/// (simulated seconds, runs), every 0.1 s of simulated time or per run.
+using Progress = std::function<void(double, double)>;
+/// Something the user should read before a run starts (one line, no newline).
+using Notice = std::function<void(const std::string&)>;
+
 struct StepSettings {
   Law law = Law::joint_space;
   FingerSpec finger = builtin_finger();
@@ -92,6 +115,8 @@ struct StepSettings {
   bool floor = true;           // the tension floor's margin (tendon::FloorSettings); false: the law as written
   PlantChoice plant;           // --plant native | reference | mujoco | mujoco-serial, or --mjcf
   double friction = 0;         // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
+  Progress progress;           // called as the run goes, (simulated s, of s); empty: nothing
+  Notice notice;               // a line to show before the run starts (a plant much slower than usual); empty: nothing
 };
 
 /// One controller tick of a logged run.
@@ -162,6 +187,36 @@ StepRun run_step(const StepSettings& s);
 /// The step on a finger of N joints (experiments_impl.hpp; one source per N).
 template <int N>
 StepRun run_step_n(const StepSettings& s);
+/// A hand: several fingers, each with its own map, controller and plant,
+/// stepped in one loop at one rate, each through the step of run_step()
+/// (the same numbers as run alone).
+struct HandSettings {
+  std::vector<StepSettings> fingers;  // the same rate_hz and duration for all; realtime is not taken
+  Progress progress;                  // (simulated s, of s); empty: nothing
+};
+/// What each finger did (as run_step() gives it) and what the hand's ticks
+/// cost: the wall time of one tick of every finger, on this machine.
+struct HandRun {
+  std::vector<StepRun> fingers;
+  std::vector<std::int64_t> fault_ticks;  // per finger: ticks whose status was neither ok nor scaled
+  std::int64_t ticks = 0;
+  double tick_p50_us = 0, tick_max_us = 0;  // [us]
+};
+/// Runs the hand (Error for an empty hand, fingers at different rates or
+/// durations, or a finger run_step() refuses).
+HandRun run_hand(const HandSettings& s);
+
+/// One finger of a hand, its step tick by tick (experiments_impl.hpp).
+class HandFinger {
+ public:
+  virtual ~HandFinger() = default;
+  virtual std::int64_t ticks() const = 0;
+  virtual tendon::ControlStatus tick(std::int64_t k) = 0;
+  virtual StepRun finish() = 0;
+};
+template <int N>
+std::unique_ptr<HandFinger> hand_finger_n(const StepSettings& s);
+
 /// One row per tick: t, q0..q(N-1), qref0.., f0..fN, u0..uN, alpha (SI).
 void write_step_csv(const StepRun& run, const std::string& path);
 
@@ -188,6 +243,7 @@ PlantComparison compare_plants(const StepSettings& s, const std::function<void(P
 /// torque ramped up and back down, the others' held at zero.
 struct RampSettings {
   FingerSpec finger = builtin_finger();
+  Progress progress;  // (simulated s, of s), the settling included; empty: nothing
   // Negative: the finger file's torque_ramp, else what the finger gives
   // (RampSpec); on R2 the paper's: proximal, 3 in-lb, [4.4, 36] N.
   int joint = -1;          // the joint ramped; else the one with the largest surface normal

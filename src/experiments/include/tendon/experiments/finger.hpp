@@ -17,6 +17,11 @@
 
 namespace tendon::experiments {
 
+/// The largest moment arm a finger file may give [m]: 0.1 m is beyond any
+/// finger's pulley or guide; a file above it is refused with the hint that
+/// its radii may be in millimetres (docs/your-finger.md).
+inline constexpr double kMaxMomentArm = 0.1;
+
 /// How the finger's gains are chosen.
 struct GainSpec {
   /// The file has a "gains" block (else the experiments take --gain-rule).
