@@ -16,6 +16,13 @@ if(NOT CMAKE_CROSSCOMPILING_EMULATOR)
 endif()
 set(image_dir ${PROJECT_SOURCE_DIR}/examples/firmware)
 
+# fw_finger on emitted fingers of three and four joints: any finger tune
+# emits links as the two-joint one does (no double helper, whatever N): the
+# R2 index finger's header and the thumb's (in its own namespace), through
+# the function behind the configure option TENDON_FW_FINGER_HEADER.
+tendon_fw_finger_app(fw_finger_3 HEADER ${image_dir}/fingers/r2_index.hpp)
+tendon_fw_finger_app(fw_finger_4 HEADER ${image_dir}/fingers/thumb.hpp NAMESPACE thumb_finger)
+
 # The images a user copies link the real-time core alone: not tendon::pil,
 # not tendon::sim (their symbol checks below also look for their code).
 set(user_images fw_control fw_control_os fw_finger fw_finger_3 fw_finger_4 fw_hand)
@@ -115,11 +122,6 @@ set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "
 # fw_finger_check runs its controller, built from the emitted constants of
 # fingers/two_joint.hpp, on the target (semihosting).
 user_image_symbols(fw.finger.symbols fw_finger)
-# Any finger tune emits links as the two-joint one does (no double helper,
-# whatever N): the R2 index finger's header (three joints) and the thumb's
-# (four, in its own namespace), through the configure option's function.
-tendon_fw_finger_app(fw_finger_3 HEADER ${image_dir}/fingers/r2_index.hpp)
-tendon_fw_finger_app(fw_finger_4 HEADER ${image_dir}/fingers/thumb.hpp NAMESPACE thumb_finger)
 user_image_symbols(fw.finger_3.symbols fw_finger_3)
 user_image_symbols(fw.finger_4.symbols fw_finger_4)
 tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp semihosted.cpp)
