@@ -134,6 +134,18 @@ std::string file_stem(const std::string& name) {
 // A settling time with its unit, or "never" (-1: not settled).
 std::string seconds(double v) { return v < 0 ? std::string("never") : cell(v) + " s"; }
 
+// What the step's commands take: the step's settings, the target and the
+// finger as typed, the law, the outputs.
+struct StepArgs {
+  StepSettings s;
+  std::string target;
+  std::string finger = "r2-index";
+  std::string controller = law_name(Law::joint_space);
+  std::string out;
+  bool json = false;
+  bool no_plots = false;
+};
+
 // Each joint's settling, wrong-way motion and overshoot, out and back.
 void print_segments(const StepReport& r) {
   for (std::size_t sg = 0; sg < 2; ++sg)
@@ -260,13 +272,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
   }
   // ---- step
   {
-    struct Args {
-      StepSettings s;
-      std::string target;
-      std::string finger = "r2-index";
-      std::string controller = law_name(Law::joint_space);
-      std::string csv, out;
-      bool json = false;
+    struct Args : StepArgs {
+      std::string csv;
     };
     auto a = std::make_shared<Args>();
     auto* cmd = app.add_subcommand(
@@ -327,15 +334,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
   }
   // ---- compare
   {
-    struct Args {
-      StepSettings s;
-      std::string target;
-      std::string finger = "r2-index";
-      std::string out = "out";
-      bool json = false;
-      bool no_plots = false;
-    };
-    auto a = std::make_shared<Args>();
+    auto a = std::make_shared<StepArgs>();
+    a->out = "out";
     auto* cmd = app.add_subcommand("compare", "Both laws on the same step: a table, CSVs and plots (Fig. 9, Fig. 11)");
     add_step_options(*cmd, a->s, a->target, a->finger);
     cmd->add_option("--out", a->out, "Folder for the CSV, JSON and PNG files")->capture_default_str();
@@ -380,17 +380,11 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
   }
   // ---- compare-plants
   {
-    struct Args {
-      StepSettings s;
-      std::string target;
-      std::string finger = "r2-index";
-      std::string controller = law_name(Law::joint_space);
-      std::string out = "out";
+    struct Args : StepArgs {
       bool sensors = false;
-      bool json = false;
-      bool no_plots = false;
     };
     auto a = std::make_shared<Args>();
+    a->out = "out";
     auto* cmd = app.add_subcommand(
         "compare-plants",
         "The same step and controller on the native plant and on MuJoCo (the twin and the serial chain): "

@@ -65,17 +65,6 @@ if(CXX)
     fail("examples/firmware/fingers/two_joint.hpp is not what tune writes now (exit ${rc}): regenerate it with "
          "tendon-sim tune --finger fingers/examples/two-joint.json --emit-cpp examples/firmware/fingers/two_joint.hpp")
   endif()
-  # The 3-joint finger the firmware tree builds fw_finger_3 from (the R2 index finger).
-  set(r2_hdr ${WORK_DIR}/r2_fw.hpp)
-  file(REMOVE ${r2_hdr})
-  execute_process(COMMAND ${TENDON_SIM} tune --finger r2-index --emit-cpp ${r2_hdr}
-                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  file(READ ${r2_hdr} fresh)
-  file(READ ${FINGERS}/../examples/firmware/fingers/r2_index.hpp committed)
-  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
-    fail("examples/firmware/fingers/r2_index.hpp is not what tune writes now (exit ${rc}): regenerate it with "
-         "tendon-sim tune --finger r2-index --emit-cpp examples/firmware/fingers/r2_index.hpp")
-  endif()
   # And fw_hand's thumb (examples/firmware/fingers/thumb.hpp), in its own namespace.
   set(thumb_hdr ${WORK_DIR}/thumb_fw.hpp)
   file(REMOVE ${thumb_hdr})

@@ -18,14 +18,29 @@ set(image_dir ${PROJECT_SOURCE_DIR}/examples/firmware)
 
 # fw_finger on emitted fingers of three and four joints: any finger tune
 # emits links as the two-joint one does (no double helper, whatever N): the
-# R2 index finger's header and the thumb's (in its own namespace), through
-# the function behind the configure option TENDON_FW_FINGER_HEADER.
-tendon_fw_finger_app(fw_finger_3 HEADER ${image_dir}/fingers/r2_index.hpp)
+# thumb's header (four joints, in its own namespace) and the R2 index
+# finger's (three), which the host's tendon-sim (the release tree's, as for
+# the processor-in-the-loop runs) emits at build time, through the function
+# behind the configure option TENDON_FW_FINGER_HEADER.
+find_program(TENDON_SIM_EXECUTABLE tendon-sim PATHS ${PROJECT_SOURCE_DIR}/build/release/src NO_DEFAULT_PATH
+  DOC "The host's tendon-sim, for the processor-in-the-loop tests and the emitted 3-joint finger")
 tendon_fw_finger_app(fw_finger_4 HEADER ${image_dir}/fingers/thumb.hpp NAMESPACE thumb_finger)
+set(user_images fw_control fw_control_os fw_finger fw_finger_4 fw_hand)
+if(TENDON_SIM_EXECUTABLE)
+  set(r2_header ${CMAKE_CURRENT_BINARY_DIR}/fingers/r2_index.hpp)
+  add_custom_command(OUTPUT ${r2_header}
+    COMMAND ${TENDON_SIM_EXECUTABLE} tune --finger r2-index --emit-cpp ${r2_header} --force
+    DEPENDS ${TENDON_SIM_EXECUTABLE} COMMENT "tendon-sim tune --finger r2-index --emit-cpp (fw_finger_3)" VERBATIM)
+  add_custom_target(tendon_fw_r2_header DEPENDS ${r2_header})
+  tendon_fw_finger_app(fw_finger_3 HEADER ${r2_header})
+  add_dependencies(fw_finger_3 tendon_fw_r2_header)
+  list(APPEND user_images fw_finger_3)
+else()
+  message(STATUS "tendon: fw_finger_3 and fw.finger_3.symbols skipped: no host tendon-sim in build/release/src")
+endif()
 
 # The images a user copies link the real-time core alone: not tendon::pil,
 # not tendon::sim (their symbol checks below also look for their code).
-set(user_images fw_control fw_control_os fw_finger fw_finger_3 fw_finger_4 fw_hand)
 foreach(image IN LISTS user_images)
   get_target_property(libs ${image} LINK_LIBRARIES)
   foreach(lib IN LISTS libs)
@@ -122,7 +137,9 @@ set_tests_properties(fw.selftest PROPERTIES TIMEOUT 60 FAIL_REGULAR_EXPRESSION "
 # fw_finger_check runs its controller, built from the emitted constants of
 # fingers/two_joint.hpp, on the target (semihosting).
 user_image_symbols(fw.finger.symbols fw_finger)
-user_image_symbols(fw.finger_3.symbols fw_finger_3)
+if(TARGET fw_finger_3)
+  user_image_symbols(fw.finger_3.symbols fw_finger_3)
+endif()
 user_image_symbols(fw.finger_4.symbols fw_finger_4)
 tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp semihosted.cpp)
 target_include_directories(fw_finger_check PRIVATE ${image_dir})
