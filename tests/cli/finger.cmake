@@ -308,7 +308,39 @@ message(STATUS "tendon-sim compare, step --out and hand on a file's fingers")
 # says so before the run starts.
 file(WRITE ${WORK_DIR}/stiff.json "{\"R\": [[0.08, -0.08, 0.04], [0, 0.06, -0.06]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.5, 0.3], \"tendons\": {\"stiffness\": 7e6}, \"finger\": {\"inertia\": [1e-6, 1e-6]}}")
 execute_process(COMMAND ${TENDON_SIM} step --finger ${WORK_DIR}/stiff.json --duration 0.01
-                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+                RESULT_VARIABLE rc OUTPUT_VARIABLE step_out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT err MATCHES "warning: [^\n]*stiff.json: the plant's fastest mode needs sub-steps of 0\\.6[0-9]* us \\(the integrator's own: 25 us\\)")
   fail("step on a stiff finger: exit ${rc}, no warning before the run: ${err}")
 endif()
+# In 10 ms nothing settles: said as "never", with no unit after it.
+if(NOT step_out MATCHES "settling never \\(analytic [0-9.]+ s\\)" OR step_out MATCHES "never s")
+  fail("step on a stiff finger: the settling times read '${step_out}'")
+endif()
+
+# A block given in part names each key it took from R2.
+file(WRITE ${WORK_DIR}/partial.json "{${good}, \"actuators\": {\"rated_voltage\": 12}}")
+execute_process(COMMAND ${TENDON_SIM} finger ${WORK_DIR}/partial.json RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT err MATCHES "took the R2 index finger's values for: [^\n]*actuators\\.current_limit"
+   OR err MATCHES "actuators\\.rated_voltage")
+  fail("finger partial.json: exit ${rc}: ${err}")
+endif()
+
+# tune's warnings give the values they compared.
+execute_process(COMMAND ${TENDON_SIM} tune --finger ${FINGERS}/examples/two-joint.json --pole 20
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_QUIET)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "warning: force loop near the actuator's mechanical pole: fastest force loop 480\\.6 rad/s > 341\\.3 rad/s / 2 = 170\\.7 rad/s"
+   OR NOT out MATCHES "torque loop \\(33\\), its modes, slowest first \\(not per joint\\)")
+  fail("tune --pole 20: exit ${rc}: ${out}")
+endif()
+
+# faults --out DIR (and the 1.x --csv-dir) write one CSV per scenario.
+foreach(opt --out --csv-dir)
+  file(REMOVE_RECURSE ${WORK_DIR}/faults${opt})
+  execute_process(COMMAND ${TENDON_SIM} faults --scenario baseline --duration 4 --fault-start 1 --fault-end 2
+                          ${opt} ${WORK_DIR}/faults${opt}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/faults${opt}/faults_baseline.csv)
+    fail("faults ${opt} DIR: exit ${rc}: ${err}")
+  endif()
+endforeach()
+message(STATUS "tendon-sim names partial blocks' keys, tune's warnings carry their values, faults --out")
