@@ -13,6 +13,7 @@ option(TENDON_BUILD_FIRMWARE "Build the Cortex-M firmware images (needs an arm-n
 # Off in a plain configure: a user's own build and install must not fail on
 # a new compiler's new warning. The presets and CI turn it on.
 option(TENDON_WERROR "Treat warnings as errors in the project's own targets (the presets turn it on)" OFF)
+option(TENDON_BUILD_PYTHON "Build the Python package (needs pybind11; off with a message when it is missing)" ${PROJECT_IS_TOP_LEVEL})
 option(TENDON_BUILD_FUZZERS "Build the libFuzzer harnesses (clang only; the fuzz preset)" OFF)
 
 if(NOT TARGET Eigen3::Eigen)
@@ -122,6 +123,9 @@ if(TENDON_BUILD_TOOLS OR TENDON_BUILD_TESTS)
 endif()
 if(TENDON_BUILD_TESTS OR TENDON_BUILD_FIRMWARE)
   enable_testing()
+endif()
+if(TENDON_BUILD_PYTHON AND TARGET tendon_experiments)
+  add_subdirectory(python)
 endif()
 if(TENDON_BUILD_TESTS)
   add_subdirectory(tests)

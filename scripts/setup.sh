@@ -5,7 +5,8 @@
 # needs libqhull-dev and libgl-dev) the second plant, tendon::mujoco.
 set -euo pipefail
 pkgs=(cmake ninja-build g++ libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-      libglpk-dev python3-matplotlib clang-format clang libclang-rt-14-dev libmujoco-dev libqhull-dev libgl-dev)
+      libglpk-dev python3-matplotlib python3-numpy python3-scipy python3-pytest pybind11-dev python3-pybind11 python3-dev
+      clang-format clang libclang-rt-14-dev libmujoco-dev libqhull-dev libgl-dev)
 if [ "${TENDON_FIRMWARE:-1}" = 1 ]; then
   pkgs+=(gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 fi
