@@ -219,8 +219,8 @@ PYBIND11_MODULE(_tendon, m) {
       .def_property_readonly("P", &AnyMap::P, "[R; W], (n + 1, n + 1)")
       .def_property_readonly("P_inv", &AnyMap::P_inv, "P^-1, (n + 1, n + 1)")
       .def_property_readonly("R_pinv", &AnyMap::R_pinv, "R^+, (n + 1, n) [1/m]")
-      .def_property_readonly("controllable", [](const AnyMap&) { return true; },
-                             "always True: a refused map raises ValueError")
+      .def_property_readonly(
+          "controllable", [](const AnyMap&) { return true; }, "always True: a refused map raises ValueError")
       .def("min_f_max_ratio", &AnyMap::w_ratio, "the least f_max / f_min that condition (15) allows");
 
   py::class_<AnyTda, std::shared_ptr<AnyTda>>(m, "_TensionDistribution")
