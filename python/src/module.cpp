@@ -12,10 +12,12 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <tendon/tendon.hpp>
 
+#include "tendon/experiments/common.hpp"
 #include "tendon/experiments/experiments.hpp"
 #include "tendon/experiments/finger_file.hpp"
 
@@ -24,21 +26,13 @@ namespace tx = tendon::experiments;
 
 namespace {
 
-constexpr int kMaxJoints = 6;
-
-// Calls fn(std::integral_constant<int, N>) for the n given (1..6).
+// Calls fn(std::integral_constant<int, N>) for the n given (1..6), as the
+// experiments library dispatches; ValueError for another n.
 template <class Fn>
 auto dispatch(int n, Fn&& fn) {
-  switch (n) {
-    case 1: return fn(std::integral_constant<int, 1>{});
-    case 2: return fn(std::integral_constant<int, 2>{});
-    case 3: return fn(std::integral_constant<int, 3>{});
-    case 4: return fn(std::integral_constant<int, 4>{});
-    case 5: return fn(std::integral_constant<int, 5>{});
-    case 6: return fn(std::integral_constant<int, 6>{});
-    default: break;
-  }
-  throw py::value_error("a finger has 1 to " + std::to_string(kMaxJoints) + " joints, got " + std::to_string(n));
+  if (n < 1 || n > tx::kMaxJoints)
+    throw py::value_error("a finger has 1 to " + std::to_string(tx::kMaxJoints) + " joints, got " + std::to_string(n));
+  return tx::with_joints(n, std::forward<Fn>(fn));
 }
 
 // The map of any N behind one interface.
