@@ -141,6 +141,21 @@ TEST(GainDesignR2, EveryJointAtFourRadPerSecondGivesThePolesOfTheAnalysis) {
   EXPECT_NEAR(d.torque_loop_poles(2), 236.080, 1e-3);
 }
 
+// The poles the checks compare, as GainDesign reports them: the fastest
+// force loop and the fastest pole of all, against the poles themselves.
+TEST(GainDesignR2, ReportsThePolesItsChecksCompare) {
+  const auto d = design_r2(tendon::every_joint_at<3>(4.0));
+  const double force = std::max({d.torque_loop_poles.maxCoeff(), d.internal_pole, d.tension_pole});
+  EXPECT_EQ(d.fastest_force_pole, force);
+  EXPECT_EQ(d.fastest_pole, std::max({force, d.joint_space_poles.maxCoeff(), d.tendon_space_poles.maxCoeff()}));
+  EXPECT_NEAR(d.fastest_force_pole, 236.080, 1e-3);  // the medial torque loop, as above
+  // The mechanical check fires exactly where the reported pole passes its threshold.
+  const auto a = r2_actuator<double>();
+  const tendon::GainTargets<3, double> t = tendon::every_joint_at<3>(4.0);
+  EXPECT_EQ(has_warning(d.warnings, GainWarning::near_mechanical_pole),
+            d.fastest_force_pole > a.mechanical_pole / t.mechanical_margin);
+}
+
 TEST(GainDesignR2, PolesAgreeWithTheExperimentsAnalysis) {
   // src/experiments/analysis.cpp is a separate implementation of (27) and (35).
   const auto d = design_r2(tendon::every_joint_at<3>(4.0));

@@ -53,7 +53,11 @@ struct GainDesign {
   JointVector torque_loop_poles = JointVector::Zero();
   Scalar internal_pole = Scalar(0);  ///< joint law's internal-tension loop: k_t k_pi / (G(0)^-1 + k_d)
   Scalar tension_pole = Scalar(0);   ///< (25), tendon law: k_t k_p / (G(0)^-1 + k_d)
-  unsigned warnings = 0u;            ///< bitwise OR of GainWarning; 0: every assumption of the analysis holds
+  /// The fastest force loop (torque loop, internal tension, (25)): what the actuator checks compare [rad/s].
+  Scalar fastest_force_pole = Scalar(0);
+  /// The fastest pole of all: what the sampling check compares [rad/s].
+  Scalar fastest_pole = Scalar(0);
+  unsigned warnings = 0u;  ///< bitwise OR of GainWarning; 0: every assumption of the analysis holds
 };
 
 /// An assumption of the analysis that a design breaks, named by what fails
@@ -262,6 +266,8 @@ template <int N, class Scalar>
   if (fastest / targets.sample_rate > targets.max_pole_dt)
     w |= static_cast<unsigned>(GainWarning::too_fast_for_sampling);
   d.warnings = w;
+  d.fastest_force_pole = fastest_force;
+  d.fastest_pole = fastest;
 
   out = d;
   return GainDesignStatus::ok;

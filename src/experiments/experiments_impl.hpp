@@ -203,7 +203,6 @@ class StepTicker {
   }
 
   std::int64_t ticks() const noexcept { return ticks_; }
-  const StepSettings& settings() const noexcept { return run_.settings; }
 
   typename Controller::Reference reference(double t) const {
     typename Controller::Reference ref;

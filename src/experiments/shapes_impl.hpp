@@ -2,7 +2,6 @@
 // The per-N work of shapes.hpp. Included only by the generated shapes_<N>.cpp,
 // each of which instantiates Shape<N> for its one N.
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -171,8 +170,7 @@ DesignResult Shape<N>::design(const DesignInput& in) {
   out.tension_pole = d.tension_pole;
   // Each warning with the values it compared, as design_gains() compares them.
   const double fastest_joint = d.joint_space_poles.maxCoeff(), fastest_tendon = d.tendon_space_poles(N - 1);
-  const double fastest_force = std::max({d.torque_loop_poles(N - 1), d.internal_pole, d.tension_pole});
-  const double fastest = std::max({fastest_force, fastest_joint, fastest_tendon});
+  const double fastest_force = d.fastest_force_pole, fastest = d.fastest_pole;
   auto num = [](double v) {
     char b[32];
     std::snprintf(b, sizeof b, "%.4g", v);
