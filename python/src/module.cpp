@@ -1,7 +1,8 @@
 // The Python package's native part, tendon._tendon: the map and the tension
 // distribution for 1 to 6 joints (the fixed-size classes chosen by R's
 // shape at run time), batches solved in C++ without the GIL, finger files,
-// and the step experiment. The Python side (tendon/__init__.py) re-exports it.
+// and the step experiment; control.cpp binds the rest. The Python side
+// (tendon/__init__.py) re-exports it.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -17,6 +18,7 @@
 
 #include <tendon/tendon.hpp>
 
+#include "bindings.hpp"
 #include "tendon/experiments/common.hpp"
 #include "tendon/experiments/experiments.hpp"
 #include "tendon/experiments/finger_file.hpp"
@@ -24,43 +26,9 @@
 namespace py = pybind11;
 namespace tx = tendon::experiments;
 
+using namespace tendon_python;  // NOLINT: this file binds that namespace's types
+
 namespace {
-
-// Calls fn(std::integral_constant<int, N>) for the n given (1..6), as the
-// experiments library dispatches; ValueError for another n.
-template <class Fn>
-auto dispatch(int n, Fn&& fn) {
-  if (n < 1 || n > tx::kMaxJoints)
-    throw py::value_error("a finger has 1 to " + std::to_string(tx::kMaxJoints) + " joints, got " + std::to_string(n));
-  return tx::with_joints(n, std::forward<Fn>(fn));
-}
-
-// The map of any N behind one interface.
-class AnyMap {
- public:
-  virtual ~AnyMap() = default;
-  virtual int n() const = 0;
-  virtual Eigen::MatrixXd R() const = 0;
-  virtual Eigen::VectorXd W() const = 0;
-  virtual Eigen::MatrixXd P() const = 0;
-  virtual Eigen::MatrixXd P_inv() const = 0;
-  virtual Eigen::MatrixXd R_pinv() const = 0;
-  virtual double w_ratio() const = 0;
-};
-
-template <int N>
-class MapN final : public AnyMap {
- public:
-  explicit MapN(tendon::TendonMap<N, double> m) : map(std::move(m)) {}
-  int n() const override { return N; }
-  Eigen::MatrixXd R() const override { return map.R(); }
-  Eigen::VectorXd W() const override { return map.W().transpose(); }
-  Eigen::MatrixXd P() const override { return map.P(); }
-  Eigen::MatrixXd P_inv() const override { return map.P_inverse(); }
-  Eigen::MatrixXd R_pinv() const override { return map.pseudo_inverse(); }
-  double w_ratio() const override { return map.w_ratio(); }
-  tendon::TendonMap<N, double> map;
-};
 
 std::shared_ptr<AnyMap> make_map(const Eigen::MatrixXd& r) {
   if (r.cols() != r.rows() + 1)
@@ -83,6 +51,8 @@ class AnyTda {
   // tau: (M, n) row-major; f: (M, n + 1); alpha, status: (M,).
   virtual void solve(const double* tau, std::int64_t rows, double* f, double* alpha, int* status,
                      int threads) const = 0;
+  // One torque (n values) into f (n + 1 values), without threads.
+  virtual tendon::SolveStatus solve_one(const double* tau, double* f, double& alpha) const = 0;
 };
 
 template <int N>
@@ -90,6 +60,13 @@ class TdaN final : public AnyTda {
  public:
   explicit TdaN(tendon::TensionDistribution<N, double> t) : tda_(std::move(t)) {}
   int n() const override { return N; }
+  tendon::SolveStatus solve_one(const double* tau, double* f, double& alpha) const override {
+    typename tendon::TensionDistribution<N, double>::Result out;
+    const tendon::SolveStatus s = tda_.solve(Eigen::Map<const Eigen::Matrix<double, N, 1>>(tau), out);
+    for (int i = 0; i < N + 1; ++i) f[i] = out.f(i);
+    alpha = out.alpha;
+    return s;
+  }
   void solve(const double* tau, std::int64_t rows, double* f, double* alpha, int* status, int threads) const override {
     auto range = [&](std::int64_t from, std::int64_t to) {
       typename tendon::TensionDistribution<N, double>::Result out;
@@ -123,7 +100,7 @@ std::shared_ptr<AnyTda> make_tda(const AnyMap& map, double f_min, double f_max, 
   s.max_iterations = max_iterations;
   return dispatch(map.n(), [&](auto k) -> std::shared_ptr<AnyTda> {
     constexpr int N = decltype(k)::value;
-    const auto& m = static_cast<const MapN<N>&>(map).map;
+    const auto& m = map_of<N>(map);
     tendon::LimitsStatus status = tendon::LimitsStatus::ok;
     auto t = tendon::TensionDistribution<N, double>::create(m, {f_min, f_max}, s, &status);
     if (!t) throw py::value_error(std::string("limits refused: ") + tendon::to_string(status));
@@ -196,6 +173,7 @@ py::dict step_run(const tx::StepRun& run) {
 PYBIND11_MODULE(_tendon, m) {
   m.doc() = "tendon: the tendon map, tension distribution and experiments of tendon-driven fingers (SI units)";
   py::register_exception<tx::Error>(m, "FingerError", PyExc_ValueError);
+  bind_control(m);
 
   py::enum_<tendon::SolveStatus>(m, "TdaStatus", "The outcome of one solve (tendon::SolveStatus)")
       .value("ok", tendon::SolveStatus::ok)
@@ -239,7 +217,13 @@ PYBIND11_MODULE(_tendon, m) {
             }
             return py::make_tuple(f, alpha, status);
           },
-          py::arg("tau"), py::arg("threads") = 1);
+          py::arg("tau"), py::arg("threads") = 1)
+      .def("_solve_one", [](const AnyTda& tda, py::array_t<double, py::array::c_style | py::array::forcecast> tau) {
+        py::array_t<double> f(tda.n() + 1);
+        double alpha = 0.0;
+        const tendon::SolveStatus s = tda.solve_one(tau.data(), f.mutable_data(), alpha);
+        return py::make_tuple(f, alpha, s);
+      });
 
   m.def(
       "_load_finger",

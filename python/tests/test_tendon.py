@@ -94,7 +94,7 @@ def test_finger_files_load_and_refuse_with_the_programs_line():
 def test_step_gives_the_numbers_of_tendon_sim_step_csv():
     run = tendon.step(finger="r2-index", duration=1.0)
     assert run["q"].shape == (1000, 3) and run["f"].shape == (1000, 4) and run["t"].shape == (1000,)
-    sim = os.path.join(SRC, "build", "release", "src", "tendon-sim")
+    sim = os.environ.get("TENDON_SIM", os.path.join(SRC, "build", "release", "src", "tendon-sim"))
     if not os.path.exists(sim):
         pytest.skip("no tendon-sim in build/release")
     with tempfile.TemporaryDirectory() as d:
