@@ -30,7 +30,14 @@ using namespace tendon_python;  // NOLINT: this file binds that namespace's type
 
 namespace {
 
-std::shared_ptr<AnyMap> make_map(const Eigen::MatrixXd& r) {
+std::shared_ptr<AnyMap> make_map(const py::object& given) {
+  using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  const Array a = Array::ensure(given);  // empty for text, a ragged list, an object that is no array
+  if (!a || a.ndim() != 2)
+    throw py::value_error("R: expected an array of numbers of shape (n, n + 1) [m], got " +
+                          std::string(py::str(py::repr(given))).substr(0, 80));
+  const Eigen::MatrixXd r = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      a.data(), a.shape(0), a.shape(1));
   if (r.cols() != r.rows() + 1)
     throw py::value_error("R: expected shape (n, n + 1), got (" + std::to_string(r.rows()) + ", " +
                           std::to_string(r.cols()) + ")");
@@ -168,6 +175,49 @@ py::dict step_run(const tx::StepRun& run) {
   return out;
 }
 
+// rows[k].*member (a vector of `cols` values each) as a (rows, cols) array.
+template <class Row>
+py::array_t<double> columns(const std::vector<Row>& rows, Eigen::VectorXd Row::*member, py::ssize_t cols) {
+  py::array_t<double> a({static_cast<py::ssize_t>(rows.size()), cols});
+  auto v = a.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    for (py::ssize_t j = 0; j < cols; ++j) v(static_cast<py::ssize_t>(k), j) = (rows[k].*member)(j);
+  return a;
+}
+
+py::dict ramp_run(const tx::RampRun& run) {
+  const auto n = static_cast<py::ssize_t>(run.report.joints.size());
+  py::array_t<double> t(static_cast<py::ssize_t>(run.rows.size())), alpha(static_cast<py::ssize_t>(run.rows.size()));
+  for (std::size_t k = 0; k < run.rows.size(); ++k) {
+    t.mutable_at(static_cast<py::ssize_t>(k)) = run.rows[k].t;
+    alpha.mutable_at(static_cast<py::ssize_t>(k)) = run.rows[k].alpha;
+  }
+  const tx::RampReport& r = run.report;
+  py::dict report;
+  report["finger"] = r.finger;
+  report["joints"] = r.joints;
+  report["joint"] = r.joint;
+  report["f_min"] = r.f_min;
+  report["f_max"] = r.f_max;
+  report["peak"] = r.peak;
+  report["planning_f_min"] = r.planning_f_min;
+  report["saturation_reference_torque"] = r.saturation_reference_torque;
+  report["saturation_reference_torque_predicted"] = r.saturation_reference_torque_predicted;
+  report["tension_min"] = r.tension_min;
+  report["tension_max"] = r.tension_max;
+  report["true_tension_min"] = r.true_tension_min;
+  report["max_abs_torque"] = r.max_abs_torque;
+  py::dict out;
+  out["t"] = t;
+  out["tauref"] = columns(run.rows, &tx::RampRow::tau_ref, n);
+  out["tau"] = columns(run.rows, &tx::RampRow::tau, n);
+  out["f"] = columns(run.rows, &tx::RampRow::f, n + 1);
+  out["f_d"] = columns(run.rows, &tx::RampRow::f_d, n + 1);
+  out["alpha"] = alpha;
+  out["report"] = report;
+  return out;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_tendon, m) {
@@ -262,4 +312,21 @@ PYBIND11_MODULE(_tendon, m) {
       },
       py::arg("finger") = "r2-index", py::arg("controller") = "joint", py::arg("duration") = 8.0,
       py::arg("ideal_sensors") = false);
+
+  m.def(
+      "_torque_ramp",
+      [](const std::string& finger, double duration, bool ideal_sensors, bool floor) {
+        tx::RampSettings s;
+        s.finger = tx::load_finger(finger);
+        s.duration = duration;
+        s.ideal_sensors = ideal_sensors;
+        s.floor = floor;
+        tx::RampRun run;
+        {
+          py::gil_scoped_release release;
+          run = tx::run_torque_ramp(s);
+        }
+        return ramp_run(run);
+      },
+      py::arg("finger"), py::arg("duration"), py::arg("ideal_sensors"), py::arg("floor"));
 }

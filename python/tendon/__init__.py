@@ -10,10 +10,10 @@ import numpy as _np
 
 from ._tendon import ControlOutput, ControlStatus, FingerError, Map, TdaStatus
 from ._tendon import _TensionDistribution, _controller_from_finger, _controller_from_map, _design_gains
-from ._tendon import _field_paths, _load_finger, _step
+from ._tendon import _field_paths, _load_finger, _step, _torque_ramp
 
 __all__ = ["Map", "TensionDistribution", "TdaResult", "TdaStatus", "Finger", "FingerError", "Controller",
-           "ControlOutput", "ControlStatus", "design_gains", "step", "sim"]
+           "ControlOutput", "ControlStatus", "design_gains", "step", "torque_ramp", "sim"]
 
 
 def _vector(name, value, size):
@@ -28,6 +28,16 @@ def _vector(name, value, size):
     if a.shape != (size,):
         raise ValueError("%s: expected shape (%d,), got %s" % (name, size, a.shape))
     return a
+
+
+def _number(name, value):
+    """value as a float; ValueError (TypeError) naming the argument otherwise."""
+    try:
+        return float(value)
+    except ValueError:
+        raise ValueError("%s: expected a number, got %r" % (name, value)) from None
+    except TypeError:
+        raise TypeError("%s: expected a number, got %s" % (name, type(value).__name__)) from None
 
 
 class TdaResult:
@@ -50,8 +60,13 @@ class TensionDistribution:
     refused (condition (15))."""
 
     def __init__(self, map, f_min, f_max, algorithm="exact", max_iterations=3):
+        if not isinstance(map, Map):
+            raise TypeError("map: expected a tendon.Map, got %s" % type(map).__name__)
+        if not isinstance(algorithm, str):
+            raise TypeError("algorithm: expected 'exact', 'paper' or 'simplex', got %r" % (algorithm,))
         self.map = map
-        self._tda = _TensionDistribution(map, float(f_min), float(f_max), algorithm, int(max_iterations))
+        self._tda = _TensionDistribution(map, _number("f_min", f_min), _number("f_max", f_max), algorithm,
+                                         int(_number("max_iterations", max_iterations)))
 
     def solve(self, tau, threads=1):
         """tau [N*m]: one torque, shape (n,), or a batch, shape (M, n). A
@@ -59,7 +74,13 @@ class TensionDistribution:
         is not finite gets TdaStatus.invalid_input and leaves the others
         alone."""
         n = self.map.n
-        a = _np.asarray(tau, dtype=float)
+        try:
+            a = _np.asarray(tau, dtype=float)
+        except ValueError:
+            raise ValueError("tau: expected numbers of shape (%d,) or (M, %d), got %r" % (n, n, tau)) from None
+        except TypeError:
+            raise TypeError("tau: expected numbers of shape (%d,) or (M, %d), got %s" % (n, n, type(tau).__name__)) \
+                from None
         if a.shape == (n,):
             return TdaResult(*self._tda._solve_one(a))
         if a.ndim == 2 and a.shape[1] == n:
@@ -103,7 +124,19 @@ def step(finger="r2-index", controller="joint", duration=8.0, ideal_sensors=Fals
     the CSV's columns, t (T,), q and qref (T, n) [rad], f and u (T, n + 1)
     [N], [V], alpha (T,), and the report as a dict. The same settings give
     the numbers of `tendon-sim step --csv`."""
-    return _step(str(finger), controller, float(duration), bool(ideal_sensors))
+    return _step(_finger_path(finger), controller, float(duration), bool(ideal_sensors))
+
+
+def torque_ramp(finger="r2-index", duration=10.0, ideal_sensors=False, floor=True):
+    """The torque ramp of section 8.3 (`tendon-sim torque-ramp`): the
+    joint-space law in torque mode presses the finger against a surface with
+    a reference torque ramped on one joint (the file's torque_ramp block,
+    else what the finger gives; on R2 the paper's proximal joint, 3 in-lb,
+    [4.4, 36] N), up for half the run and down for half. A dict of numpy
+    arrays named as the CSV's columns: t (T,), tauref and tau (T, n)
+    [N*m], f (measured) and f_d (requested) (T, n + 1) [N], alpha (T,),
+    and the report as a dict."""
+    return _torque_ramp(_finger_path(finger), float(duration), bool(ideal_sensors), bool(floor))
 
 
 def _finger_path(finger):

@@ -42,8 +42,9 @@ def test_a_refused_map_and_a_wrong_shape_raise_value_error():
         tendon.Map(np.zeros((2, 2)))
 
 
-def lp_reference(m, f_min, f_max, tau):
-    """max alpha, then min t, by two LPs over f (scipy, HiGHS)."""
+def lp_reference(m, f_min, f_max, tau, tensions=False):
+    """Problem 1 by two LPs (scipy, HiGHS): the largest alpha, then at that
+    alpha the least internal tension W . f; alpha, or (alpha, f)."""
     n = m.n
     # variables f (n + 1), alpha: R f = alpha tau, f_min <= f <= f_max, 0 <= alpha <= 1
     a_eq = np.hstack([m.R, -tau.reshape(n, 1)])
@@ -52,7 +53,77 @@ def lp_reference(m, f_min, f_max, tau):
     c[-1] = -1.0
     first = linprog(c, A_eq=a_eq, b_eq=np.zeros(n), bounds=bounds, method="highs")
     alpha = -first.fun
-    return alpha
+    if not tensions:
+        return alpha
+    second = linprog(m.W, A_eq=m.R, b_eq=alpha * tau, bounds=[(f_min, f_max)] * (n + 1), method="highs")
+    return alpha, second.x
+
+
+def random_map(rng, n):
+    """A random controllable map: rows orthogonal to a positive w."""
+    while True:
+        w = rng.uniform(0.5, 1.5, n + 1)
+        r = rng.normal(size=(n, n + 1)) * 0.01
+        r -= np.outer(r @ w, w) / (w @ w)
+        try:
+            return tendon.Map(r)
+        except ValueError:
+            continue
+
+
+def test_the_exact_and_simplex_solvers_match_an_lp_on_random_maps_never_seen_before():
+    seed = int(np.random.SeedSequence().entropy % 2**32)  # new maps every run; the seed is in the message
+    rng = np.random.default_rng(seed)
+    for n in range(1, 7):
+        m = random_map(rng, n)
+        f_min = 5.0
+        f_max = f_min * m.min_f_max_ratio() * rng.uniform(1.5, 6.0)
+        torques = rng.normal(size=(40, n)) * 0.01 * f_max
+        for algorithm in ("exact", "simplex"):
+            tda = tendon.TensionDistribution(m, f_min, f_max, algorithm=algorithm)
+            got = tda.solve(torques)
+            for k, tau in enumerate(torques):
+                alpha, f = lp_reference(m, f_min, f_max, tau, tensions=True)
+                where = "seed %d, n %d, %s, torque %d" % (seed, n, algorithm, k)
+                assert abs(got.alpha[k] - alpha) < 1e-6, where
+                np.testing.assert_allclose(got.f[k], f, rtol=0, atol=1e-6 * f_max, err_msg=where)
+        paper = tendon.TensionDistribution(m, f_min, f_max, algorithm="paper").solve(torques)
+        for k, tau in enumerate(torques):
+            if paper.status[k] != int(tendon.TdaStatus.capped):
+                assert paper.alpha[k] <= lp_reference(m, f_min, f_max, tau) + 1e-6
+                assert (paper.f[k] >= f_min - 1e-6).all() and (paper.f[k] <= f_max + 1e-6).all()
+                np.testing.assert_allclose(m.R @ paper.f[k], paper.alpha[k] * tau, atol=1e-9)
+
+
+def test_bad_input_to_the_map_and_the_tension_distribution_is_refused_in_one_line():
+    m = tendon.Map(R2)
+    for bad, kind, text in [
+        ([["a", "b", "c", "d"]] * 3, ValueError, "R: expected an array of numbers"),
+        ([[0.01, 0.01], [0.01]], ValueError, "R: expected an array of numbers"),
+        (np.full((3, 4), np.nan), ValueError, "R refused: not_finite"),
+        (np.zeros((3, 3)), ValueError, r"R: expected shape \(n, n \+ 1\), got \(3, 3\)"),
+        (np.zeros((7, 8)), ValueError, "1 to 6 joints, got 7"),
+    ]:
+        with pytest.raises(kind, match=text):
+            tendon.Map(bad)
+    for args, kind, text in [
+        ((m, float("nan"), 178.0), ValueError, "limits refused: not_finite"),
+        ((m, 50.0, 50.0), ValueError, "limits refused"),
+        ((m, "low", 178.0), ValueError, "f_min: expected a number"),
+        ((m, 8.9, None), TypeError, "f_max: expected a number"),
+        ((R2, 8.9, 178.0), TypeError, "map: expected a tendon.Map"),
+    ]:
+        with pytest.raises(kind, match=text):
+            tendon.TensionDistribution(*args)
+    with pytest.raises(ValueError, match="algorithm: expected 'exact', 'paper' or 'simplex', got 'lp'"):
+        tendon.TensionDistribution(m, 8.9, 178.0, algorithm="lp")
+    tda = tendon.TensionDistribution(m, 8.9, 178.0)
+    with pytest.raises(ValueError, match=r"tau: expected numbers of shape \(3,\)"):
+        tda.solve(["x", 1, 2])
+    with pytest.raises(ValueError, match=r"tau: expected numbers of shape \(3,\)"):
+        tda.solve([[1, 2, 3], [1, 2]])
+    with pytest.raises(ValueError, match=r"tau: expected shape \(3,\) or \(M, 3\), got \(2, 4\)"):
+        tda.solve(np.zeros((2, 4)))
 
 
 def test_tension_distribution_matches_an_lp_and_batches_match_single_solves():
@@ -103,3 +174,25 @@ def test_step_gives_the_numbers_of_tendon_sim_step_csv():
         data = np.genfromtxt(csv, delimiter=",", names=True)
     np.testing.assert_allclose(run["q"][:, 1], data["q1"], rtol=0, atol=1e-8)
     np.testing.assert_allclose(run["f"][:, 3], data["f3"], rtol=0, atol=1e-6)
+
+
+def test_torque_ramp_gives_the_numbers_of_tendon_sim_torque_ramp_csv():
+    run = tendon.torque_ramp(finger="r2-index", duration=2.0)
+    assert run["tau"].shape == (2000, 3) and run["f"].shape == (2000, 4) and run["alpha"].shape == (2000,)
+    assert run["report"]["joints"][run["report"]["joint"]] == "proximal"
+    # The ramp goes up to its peak at half the run and back.
+    ramped = run["tauref"][:, run["report"]["joint"]]
+    assert abs(ramped.max() - run["report"]["peak"]) < 1e-3 * run["report"]["peak"]
+    sim = os.environ.get("TENDON_SIM", os.path.join(SRC, "build", "release", "src", "tendon-sim"))
+    if not os.path.exists(sim):
+        pytest.skip("no tendon-sim to compare with")
+    with tempfile.TemporaryDirectory() as d:
+        csv = os.path.join(d, "ramp.csv")
+        subprocess.run([sim, "torque-ramp", "--duration", "2", "--csv", csv, "--out", d, "--no-plots"], check=True,
+                       capture_output=True)
+        data = np.genfromtxt(csv, delimiter=",", names=True)
+    np.testing.assert_allclose(run["t"], data["t"], rtol=0, atol=1e-9)
+    for i in range(4):
+        np.testing.assert_allclose(run["f"][:, i], data["f%d" % i], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(run["tau"][:, 1], data["tau1"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(run["alpha"], data["alpha"], rtol=0, atol=1e-9)
