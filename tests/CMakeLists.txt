@@ -112,6 +112,9 @@ if(TENDON_TEST_CONSUMER)
   set_tests_properties(consumer.find_package consumer.add_subdirectory consumer.source_install PROPERTIES TIMEOUT 300)
 endif()
 
+# Moment arms that change with the pose, and the controller that follows them.
+tendon_add_test(test_pose_map test_pose_map.cpp)
+
 # The experiments of section 8, against the analytic closed loops, and the
 # fault scenarios: tendon_experiments (src/) is built whenever the tests are.
 tendon_add_test(test_closed_loop test_closed_loop.cpp)

@@ -13,9 +13,10 @@
 namespace fw {
 
 /// True for the statuses of a tick in which the controller did not run its
-/// law (it held: sensor_fault, reference_fault).
+/// law (it held: sensor_fault, reference_fault, pose_fault).
 inline bool is_fault(tendon::ControlStatus s) noexcept {
-  return s == tendon::ControlStatus::sensor_fault || s == tendon::ControlStatus::reference_fault;
+  return s == tendon::ControlStatus::sensor_fault || s == tendon::ControlStatus::reference_fault ||
+         s == tendon::ControlStatus::pose_fault;
 }
 
 /// Finger `finger`'s readings. A failed read leaves NaN in its values,

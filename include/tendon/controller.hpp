@@ -6,10 +6,12 @@
 /// readings, reference and output are in controller_types.hpp.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <optional>
 
 #include "tendon/controller_types.hpp"
 #include "tendon/detail/controller_core.hpp"
+#include "tendon/pose_map.hpp"
 #include "tendon/settings_schema.hpp"
 #include "tendon/status.hpp"
 #include "tendon/tension_distribution.hpp"
@@ -139,6 +141,43 @@ class Controller {
     out.margin = floor_.raise(in.actuator_velocity, tda_.limits(), out.f_d);
     out.u = Law::command(config_.gains, tda_.map(), in.tension, out, solve);
     return core_.finish(config_, in, ref, f_min_, solve, tick, out);
+  }
+
+  /// Moves the controller onto `map` (the moment arms at the current pose),
+  /// its tension limits, solver settings and state kept: the TDA's tables
+  /// and the tension floor are rebuilt for it. Leaves the controller as it
+  /// was and returns why if the limits are refused on that map ((15) at
+  /// this pose), ok otherwise. Constant time, no allocation.
+  [[nodiscard]] LimitsStatus set_map(const Map& map) noexcept {
+    const TensionLimits<Scalar> limits{f_min_, tda_.limits().f_max};
+    LimitsStatus s = LimitsStatus::ok;
+    const std::optional<Tda> base = Tda::create(map, limits, tda_.settings(), &s);
+    if (!base) return s;
+    const std::optional<Tda> planned = planning_tda(*base, config_.floor);
+    if (!planned) return LimitsStatus::breaks_condition_15;  // f_min + offset breaks (15) at this pose
+    tda_ = *planned;
+    floor_ = Floor(tda_.map(), config_.floor, config_.gains.kd, Law::tension_compliance(config_.gains, tda_.map()));
+    return LimitsStatus::ok;
+  }
+
+  /// One tick with moment arms that change with the pose: the map at the
+  /// measured joint angles (set_map), then the law as update() runs it. A
+  /// reading update() would refuse keeps the last map (update() holds);
+  /// a pose where the map or the limits are refused holds with
+  /// ControlStatus::pose_fault (the decaying last command, as for a sensor
+  /// fault; docs/faults.md).
+  template <int Order>
+  [[nodiscard]] ControlStatus update(const PoseMap<kJoints, Scalar, Order>& arms, const Input& reading,
+                                     const Reference& ref, Output& out) noexcept {
+    bool sane = true;
+    for (int j = 0; j < kJoints; ++j)
+      sane = sane && std::isfinite(reading.joint_angle(j)) &&
+             std::abs(reading.joint_angle(j)) <= config_.safety.max_angle_reading;
+    if (sane) {
+      const std::optional<Map> map = arms.at(reading.joint_angle);
+      if (!map || set_map(*map) != LimitsStatus::ok) return core_.hold_tick(ControlStatus::pose_fault, out);
+    }
+    return update(reading, ref, out);
   }
 
   /// Clears the integrator and the fault hold.

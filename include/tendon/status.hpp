@@ -76,6 +76,7 @@ enum class ControlStatus {
   capped,           ///< the paper TDA hit its cap: the law drives to its last iterate clamped into [f_min, f_max]
   sensor_fault,     ///< a reading was not finite or out of range: fault hold (docs/faults.md)
   reference_fault,  ///< the reference was not finite or out of range, or the TDA refused tau_d: fault hold
+  pose_fault,       ///< the moment arms at the measured pose are refused (not controllable, or (15) fails): fault hold
 };
 
 /// Name of a status (static storage, never null).
@@ -157,6 +158,7 @@ constexpr const char* to_string(ControlStatus s) noexcept {
     case ControlStatus::capped: return "capped";
     case ControlStatus::sensor_fault: return "sensor_fault";
     case ControlStatus::reference_fault: return "reference_fault";
+    case ControlStatus::pose_fault: return "pose_fault";
   }
   return "unknown";
 }

@@ -5,6 +5,7 @@
 
 #include "tendon/status.hpp"
 #include "tendon/tendon_map.hpp"
+#include "tendon/pose_map.hpp"
 #include "tendon/presets.hpp"
 #include "tendon/tension_distribution.hpp"
 #include "tendon/stiffness_law.hpp"

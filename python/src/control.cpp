@@ -310,7 +310,8 @@ void bind_control(py::module_& m) {
       .value("scaled", tendon::ControlStatus::scaled)
       .value("capped", tendon::ControlStatus::capped)
       .value("sensor_fault", tendon::ControlStatus::sensor_fault)
-      .value("reference_fault", tendon::ControlStatus::reference_fault);
+      .value("reference_fault", tendon::ControlStatus::reference_fault)
+      .value("pose_fault", tendon::ControlStatus::pose_fault);
 
   py::class_<TickOutput>(m, "ControlOutput", "What one tick computes")
       .def_readonly("u", &TickOutput::u, "motor voltages, (n + 1,) [V]")

@@ -295,7 +295,8 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     // The per-tick counts count ticks that ran (none during a stall).
     if (ran > 0) {
       if (!o.u.allFinite()) ++r.nonfinite_commands;
-      if (status == tendon::ControlStatus::sensor_fault || status == tendon::ControlStatus::reference_fault)
+      if (status == tendon::ControlStatus::sensor_fault || status == tendon::ControlStatus::reference_fault ||
+          status == tendon::ControlStatus::pose_fault)
         ++r.fault_ticks;
       if (o.saturated > 0) ++r.saturated_ticks;
       if ((o.u.cwiseAbs().array() > u_plant).any()) ++r.plant_saturated_ticks;

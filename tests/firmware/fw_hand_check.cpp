@@ -90,7 +90,8 @@ int main() {
     counts[2][k] = counter.count([](void*) { t.status[2] = hand.thumb_tick(t); }, nullptr);
     counts[3][k] = counts[0][k] + counts[1][k] + counts[2][k];
     for (int f = 0; f < 3; ++f)
-      if (t.status[f] == tendon::ControlStatus::sensor_fault || t.status[f] == tendon::ControlStatus::reference_fault)
+      if (t.status[f] == tendon::ControlStatus::sensor_fault || t.status[f] == tendon::ControlStatus::reference_fault ||
+          t.status[f] == tendon::ControlStatus::pose_fault)
         return fail("a fault status", k, f);
     if (!sane(t.index_out, 4, S(24), S(8.9f), S(178)) || !sane(t.middle_out, 4, S(24), S(8.9f), S(178)))
       return fail("an R2 finger's command or tension outside its limits", k, 0.0);

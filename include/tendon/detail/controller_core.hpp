@@ -133,6 +133,16 @@ class ControllerCore {
     return Tick::held;
   }
 
+  /// A tick held from outside the readings' checks (the map at the pose
+  /// refused): the decaying last command, with `status`.
+  ControlStatus hold_tick(ControlStatus status, Output& out) noexcept {
+    out.saturated = 0;
+    locked_ = false;
+    hold(out.u);
+    fault_status_ = status;
+    return status;
+  }
+
   /// The status of a tick that accept() did not pass as normal.
   ControlStatus fault_status() const noexcept { return fault_status_; }
 

@@ -1,0 +1,243 @@
+// Moment arms that change with the pose (tendon::PoseMap) and the
+// controller that follows them: R(q) against the polynomial summed term by
+// term, the tendon's length change against a numerical integral along a path,
+// the map at a pose against a TendonMap built there, the range check's
+// refusal at the first pose that loses controllability, and a controller on
+// the moment arms at a pose against one built there from the start.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include <tendon/tendon.hpp>
+
+#include "alloc_probe.hpp"
+
+namespace {
+
+using PoseMap2 = tendon::PoseMap<2, double, 3>;
+using Vec2 = Eigen::Vector2d;
+
+// A two-joint finger whose arms change with the pose, within about 30% of
+// the constant ones over [-0.3, 1.5] rad.
+PoseMap2::Coefficients two_joint_arms() {
+  PoseMap2::Coefficients c;
+  c[0] << 0.009, -0.009, 0.0, 0.0, 0.007, -0.007;
+  c[1] << -0.002, 0.001, 0.0, 0.0, 0.0015, 0.0005;
+  c[2] << 0.0006, 0.0, 0.0, 0.0, -0.0004, 0.0;
+  c[3] << 0.0, 0.0001, 0.0, 0.0, 0.0, -0.0001;
+  // The third tendon crosses both joints.
+  c[0](0, 2) = 0.004;
+  c[1](0, 2) = 0.0005;
+  return c;
+}
+
+const Vec2 kMin(-0.3, -0.3), kMax(1.5, 1.5);
+
+TEST(PoseMap, RIsThePolynomialOfEachJointsAngle) {
+  const auto pm = PoseMap2::create(two_joint_arms(), kMin, kMax);
+  ASSERT_TRUE(pm.has_value());
+  const auto c = two_joint_arms();
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-0.3, 1.5);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Vec2 q(u(rng), u(rng));
+    const auto r = pm->R(q);
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 3; ++i) {
+        double sum = 0.0;
+        for (int k = 0; k <= 3; ++k) sum += c[static_cast<std::size_t>(k)](j, i) * std::pow(q(j), k);
+        EXPECT_NEAR(r(j, i), sum, 1e-15) << j << "," << i;
+      }
+  }
+}
+
+TEST(PoseMap, LengthChangeIsTheIntegralOfTheArmsAlongAnyPath) {
+  const auto pm = PoseMap2::create(two_joint_arms(), kMin, kMax);
+  ASSERT_TRUE(pm.has_value());
+  const Vec2 q(1.2, -0.25);
+  // Two paths from 0 to q: the straight line, and joint 1 first then joint
+  // 0 (two straight pieces); composite Simpson's rule over dl = R(q(s))^T dq
+  // on each piece.
+  auto piece = [&](const Vec2& from, const Vec2& to) {
+    const int n = 2000;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int k = 0; k <= n; ++k) {
+      const double s = static_cast<double>(k) / n;
+      const double w = (k == 0 || k == n) ? 1.0 : (k % 2 == 1 ? 4.0 : 2.0);
+      sum += w * (pm->R(from + s * (to - from)).transpose() * (to - from));
+    }
+    return Eigen::Vector3d(sum / (3.0 * n));
+  };
+  const Eigen::Vector3d straight = piece(Vec2::Zero(), q);
+  const Eigen::Vector3d bent = piece(Vec2::Zero(), Vec2(0.0, q(1))) + piece(Vec2(0.0, q(1)), q);
+  const Eigen::Vector3d closed = pm->length_change(q);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(closed(i), straight(i), 1e-12) << i;
+    EXPECT_NEAR(closed(i), bent(i), 1e-12) << i;
+  }
+}
+
+TEST(PoseMap, ConstantArmsAreTheConstantMap) {
+  PoseMap2::Coefficients c{};
+  for (auto& m : c) m.setZero();
+  c[0] << 0.009, -0.009, 0.004, 0.0, 0.007, -0.007;
+  const auto pm = PoseMap2::create(c, kMin, kMax);
+  ASSERT_TRUE(pm.has_value());
+  EXPECT_TRUE(pm->constant());
+  EXPECT_FALSE(PoseMap2::create(two_joint_arms(), kMin, kMax)->constant());
+  const auto fixed = tendon::TendonMap<2, double>::create(c[0]);
+  ASSERT_TRUE(fixed.has_value());
+  const Vec2 q(0.7, -0.2);
+  const auto at = pm->at(q);
+  ASSERT_TRUE(at.has_value());
+  EXPECT_EQ(at->W(), fixed->W());
+  EXPECT_EQ(at->P_inverse(), fixed->P_inverse());
+  EXPECT_NEAR((pm->length_change(q) - c[0].transpose() * q).norm(), 0.0, 1e-17);
+  EXPECT_DOUBLE_EQ(pm->max_w_ratio(), fixed->w_ratio());
+}
+
+TEST(PoseMap, TheMapAtAPoseIsTheMapOfRThere) {
+  const auto pm = PoseMap2::create(two_joint_arms(), kMin, kMax);
+  ASSERT_TRUE(pm.has_value());
+  const Vec2 q(0.4, 1.1);
+  const auto a = pm->at(q);
+  const auto b = tendon::TendonMap<2, double>::create(pm->R(q));
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->R(), b->R());
+  EXPECT_EQ(a->W(), b->W());
+  EXPECT_NEAR((a->R() * a->W().transpose()).norm(), 0.0, 1e-15);
+  // (15) over the range: the largest w ratio of the grid.
+  double worst = 0.0;
+  constexpr int g = PoseMap2::grid_points();
+  for (int x = 0; x < g; ++x)
+    for (int y = 0; y < g; ++y) {
+      const Vec2 p = kMin + (kMax - kMin).cwiseProduct(Vec2(x, y) / (g - 1));
+      worst = std::max(worst, pm->at(p)->w_ratio());
+    }
+  EXPECT_DOUBLE_EQ(pm->max_w_ratio(), worst);
+  EXPECT_EQ(pm->check_limits({5.0, 5.0 * worst * 1.01}), tendon::LimitsStatus::ok);
+  EXPECT_EQ(pm->check_limits({5.0, 5.0 * worst * 0.99}), tendon::LimitsStatus::breaks_condition_15);
+  EXPECT_EQ(pm->check_limits({5.0, 4.0}), tendon::LimitsStatus::f_min_not_below_f_max);
+}
+
+TEST(PoseMap, CreateRefusesAtTheFirstPoseThatLosesControllability) {
+  // One joint: controllable while the two arms have opposite signs; the
+  // first arm 0.01 - 0.02 q changes sign at q = 0.5.
+  using PoseMap1 = tendon::PoseMap<1, double, 1>;
+  PoseMap1::Coefficients c;
+  c[0] << 0.01, -0.01;
+  c[1] << -0.02, 0.0;
+  const Eigen::Matrix<double, 1, 1> lo(0.0), hi(1.0), half(0.45);
+  PoseMap1::Check check;
+  EXPECT_FALSE(PoseMap1::create(c, lo, hi, &check).has_value());
+  EXPECT_EQ(check.status, tendon::MapStatus::not_tendon_controllable);
+  constexpr int g = PoseMap1::grid_points();
+  EXPECT_GE(check.pose(0), 0.5 - 1e-12);  // at 0.5 itself the first arm is 0: W is not all positive
+  EXPECT_LE(check.pose(0), 0.5 + 1.0 / (g - 1));
+  EXPECT_TRUE(PoseMap1::create(c, lo, half, &check).has_value());
+  EXPECT_EQ(check.status, tendon::MapStatus::ok);
+  EXPECT_EQ(check.poses, g);
+  // Bad input: a coefficient that is not finite, an empty range.
+  c[1](0, 1) = std::nan("");
+  EXPECT_FALSE(PoseMap1::create(c, lo, half, &check).has_value());
+  EXPECT_EQ(check.status, tendon::MapStatus::not_finite);
+  c[1](0, 1) = 0.0;
+  EXPECT_FALSE(PoseMap1::create(c, hi, lo, &check).has_value());
+  EXPECT_EQ(check.status, tendon::MapStatus::out_of_range);
+}
+
+template <class C>
+typename C::Config config_for() {
+  typename C::Config cfg;
+  if constexpr (std::is_same_v<typename C::Gains, tendon::JointSpaceGains<2, double>>) {
+    cfg.gains.kp = Vec2(9000.0, 12000.0);
+    cfg.gains.kp_internal = 0.3;
+  } else {
+    cfg.gains.kp = 0.3;
+  }
+  cfg.gains.kd = 300.0;
+  cfg.stiffness.k = Vec2(0.2, 0.12);
+  cfg.safety.u_max = 24.0;
+  cfg.floor.motor_dc_gain = 3e-3;
+  cfg.floor.stall_voltage = 6e-3;
+  cfg.floor.offset = 0.5;
+  return cfg;
+}
+
+template <class C>
+void follows_the_pose() {
+  const auto pm = PoseMap2::create(two_joint_arms(), kMin, kMax);
+  ASSERT_TRUE(pm.has_value());
+  const tendon::TensionLimits<double> limits{5.0, 120.0};
+  ASSERT_EQ(pm->check_limits(limits), tendon::LimitsStatus::ok);
+  const auto cfg = config_for<C>();
+  auto moving = C::create(*pm->at(Vec2::Zero()), limits, cfg);
+  ASSERT_TRUE(moving.has_value());
+  typename C::Input in;
+  in.tension << 20.0, 30.0, 25.0;
+  in.actuator_velocity << 1e-3, -2e-3, 5e-4;
+  typename C::Reference ref;
+  ref.q_d = Vec2(0.5, 0.9);
+  // Ticks at poses along a path, each against a controller built at that pose
+  // from the start: the same command, as long as both start afresh.
+  for (double s : {0.1, 0.4, 0.8, 1.0}) {
+    in.joint_angle = Vec2(1.4 * s, -0.2 + 1.6 * s);
+    auto fresh = C::create(*pm->at(in.joint_angle), limits, cfg);
+    ASSERT_TRUE(fresh.has_value());
+    moving->reset();
+    typename C::Output a, b;
+    tendon::ControlStatus sa = tendon::ControlStatus::ok;
+    TENDON_EXPECT_NO_ALLOCATION(sa = moving->update(*pm, in, ref, a));
+    const tendon::ControlStatus sb = fresh->update(in, ref, b);
+    EXPECT_EQ(sa, sb);
+    EXPECT_LT((a.u - b.u).norm(), 1e-12 * (1.0 + b.u.norm())) << s;
+    EXPECT_LT((a.f_d - b.f_d).norm(), 1e-9) << s;
+    // The torque the tensions make is the one asked for, at this pose.
+    EXPECT_LT((pm->R(in.joint_angle) * a.f_d - a.tda.alpha * a.tau_d).norm(), 1e-9) << s;
+  }
+}
+
+TEST(PoseController, EitherLawOnTheArmsAtTheMeasuredPoseIsTheControllerBuiltThere) {
+  follows_the_pose<tendon::JointSpaceController<2, double>>();
+  follows_the_pose<tendon::TendonSpaceController<2, double>>();
+}
+
+TEST(PoseController, APoseWhereTheMapIsRefusedHoldsWithPoseFault) {
+  using C = tendon::JointSpaceController<1, double>;
+  using PoseMap1 = tendon::PoseMap<1, double, 1>;
+  PoseMap1::Coefficients c;
+  c[0] << 0.01, -0.01;
+  c[1] << -0.02, 0.0;
+  const Eigen::Matrix<double, 1, 1> lo(0.0), hi(0.45);
+  const auto pm = PoseMap1::create(c, lo, hi);
+  ASSERT_TRUE(pm.has_value());
+  C::Config cfg;
+  cfg.gains.kp << 9000.0;
+  cfg.gains.kp_internal = 0.3;
+  cfg.gains.kd = 300.0;
+  cfg.stiffness.k << 0.2;
+  cfg.safety.u_max = 24.0;
+  auto ctl = C::create(*pm->at(lo), {5.0, 200.0}, cfg);
+  ASSERT_TRUE(ctl.has_value());
+  C::Input in;
+  in.tension << 20.0, 20.0;
+  C::Reference ref;
+  ref.q_d << 0.3;
+  C::Output out;
+  in.joint_angle << 0.2;
+  ASSERT_EQ(ctl->update(*pm, in, ref, out), tendon::ControlStatus::ok);
+  const Eigen::Vector2d last = out.u;
+  in.joint_angle << 0.6;  // beyond 0.5 both arms pull the same way
+  EXPECT_EQ(ctl->update(*pm, in, ref, out), tendon::ControlStatus::pose_fault);
+  const double decay = std::exp(-cfg.dt / cfg.safety.fault_decay_time);
+  EXPECT_LT((out.u - decay * last).norm(), 1e-12);
+  in.joint_angle << 0.3;  // back where it can pull both ways
+  EXPECT_NE(ctl->update(*pm, in, ref, out), tendon::ControlStatus::pose_fault);
+  // A bad angle reading is the readings' fault, not the pose's.
+  in.joint_angle << std::nan("");
+  EXPECT_EQ(ctl->update(*pm, in, ref, out), tendon::ControlStatus::sensor_fault);
+  EXPECT_STREQ(tendon::to_string(tendon::ControlStatus::pose_fault), "pose_fault");
+}
+
+}  // namespace
