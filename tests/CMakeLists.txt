@@ -114,6 +114,8 @@ endif()
 
 # Moment arms that change with the pose, and the controller that follows them.
 tendon_add_test(test_pose_map test_pose_map.cpp)
+target_link_libraries(test_pose_map PRIVATE tendon_experiments)
+target_compile_definitions(test_pose_map PRIVATE TENDON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The experiments of section 8, against the analytic closed loops, and the
 # fault scenarios: tendon_experiments (src/) is built whenever the tests are.

@@ -9,9 +9,12 @@
 #include <cmath>
 #include <random>
 
+#include <tendon/sim.hpp>
 #include <tendon/tendon.hpp>
 
 #include "alloc_probe.hpp"
+#include "tendon/experiments/experiments.hpp"
+#include "tendon/experiments/finger_file.hpp"
 
 namespace {
 
@@ -238,6 +241,113 @@ TEST(PoseController, APoseWhereTheMapIsRefusedHoldsWithPoseFault) {
   in.joint_angle << std::nan("");
   EXPECT_EQ(ctl->update(*pm, in, ref, out), tendon::ControlStatus::sensor_fault);
   EXPECT_STREQ(tendon::to_string(tendon::ControlStatus::pose_fault), "pose_fault");
+}
+
+// ------------------------------------------------------------------ plant
+
+// The two-joint plant with the arms above, every joint within its range.
+tendon::sim::PlantConfig<2> pose_plant() {
+  tendon::sim::PlantConfig<2> c;
+  const auto arms = two_joint_arms();
+  c.R = arms[0];
+  for (int k = 0; k < 3; ++k) c.arm_terms[static_cast<std::size_t>(k)] = arms[static_cast<std::size_t>(k) + 1];
+  c.q_min = kMin;
+  c.q_max = kMax;
+  c.joint_inertia = Vec2(1.2e-4, 3.0e-5);
+  return c;
+}
+
+// The stored energy of the held, undamped plant from its state alone: the
+// joints' kinetic energy and the tendons' elastic energy, the stretch from
+// a numerical integral of the arms (Simpson, not the plant's closed form).
+double held_energy(const tendon::sim::PlantConfig<2>& c, const tendon::sim::PlantState<2>& s, bool constant = false) {
+  auto arms = two_joint_arms();
+  if (constant)
+    for (int p = 1; p <= 3; ++p) arms[static_cast<std::size_t>(p)].setZero();
+  double e = 0.5 * (c.joint_inertia.array() * s.qdot.array().square()).sum();
+  for (int i = 0; i < 3; ++i) {
+    double length = 0.0;
+    for (int j = 0; j < 2; ++j) {
+      const int n = 200;
+      for (int k = 0; k <= n; ++k) {
+        const double q = s.q(j) * k / n;
+        double r = 0.0;
+        for (int p = 3; p >= 0; --p) r = r * q + arms[static_cast<std::size_t>(p)](j, i);
+        length += (k == 0 || k == n ? 1.0 : (k % 2 ? 4.0 : 2.0)) * r * s.q(j) / (3.0 * n);
+      }
+    }
+    const double stretch = s.x(i) - length;
+    if (stretch > 0.0) e += 0.5 * c.tendon_stiffness(i) * stretch * stretch;
+  }
+  return e;
+}
+
+TEST(PosePlant, TheTendonsForcesAreTheGradientOfTheirEnergy) {
+  // Held actuators, no damping: the finger swings on its tendons and keeps
+  // its energy only if the torques R(q) f are the gradient of the stretch's
+  // energy, that is if the arms the forces use and the length change agree.
+  auto c = pose_plant();
+  c.tendon_damping.setZero();
+  c.joint_damping.setZero();
+  c.limit_stiffness.setZero();
+  c.limit_damping.setZero();
+  tendon::sim::Plant<2> plant(c);
+  tendon::sim::PlantState<2> s;
+  s.x << 1.0e-3, 1.2e-3, 1.4e-3;
+  s.q = Vec2(0.6, 0.4);
+  s.qdot = Vec2(2.0, -3.0);
+  plant.set_state(s);
+  plant.set_hold(true);
+  const double e0 = held_energy(c, plant.state());
+  const double e0_constant = held_energy(c, plant.state(), true);
+  double worst = 0.0, worst_constant = 0.0, q_span = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    plant.step(Eigen::Vector3d::Zero(), 1e-3);
+    worst = std::max(worst, std::abs(held_energy(c, plant.state()) - e0) / e0);
+    worst_constant = std::max(worst_constant, std::abs(held_energy(c, plant.state(), true) - e0_constant) / e0);
+    q_span = std::max(q_span, std::abs(plant.state().q(0) - 0.6));
+  }
+  EXPECT_LT(worst, 1e-5);  // the Runge-Kutta integrator's own drift
+  // The energy of the arms at q = 0 is not what the plant keeps: the check can tell.
+  EXPECT_GT(worst_constant, 1e-2);
+  EXPECT_GT(q_span, 0.1) << "the finger must move through poses where the arms differ";
+  // The plant's own stretch is the closed form of PoseMap::length_change.
+  const auto pm = PoseMap2::create(two_joint_arms(), kMin, kMax);
+  const auto& st = plant.state();
+  EXPECT_NEAR((st.stretch - (st.x - pm->length_change(st.q))).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((st.tendon_torque - pm->R(st.q) * st.tension).norm(), 0.0, 1e-12);
+}
+
+// The step of the pose-dependent example finger, the joint-space law with
+// (22) at the stiffness of the file: the controller that follows the arms
+// holds the target where the stiffness law puts it, one that keeps the
+// arms at q = 0 misses it by the torque its stale map gets wrong.
+TEST(PoseController, FollowingTheArmsHoldsTheStepWhereConstantArmsMissIt) {
+  namespace tx = tendon::experiments;
+  const tx::FingerSpec f = tx::load_finger(TENDON_SOURCE_DIR "/fingers/examples/pose-dependent.json");
+  ASSERT_TRUE(f.pose_dependent());
+  const tx::SetupT<2> s = tx::make_setup<2>(f, f.f_min, f.f_max, tx::GainRule::fastest_pole, 4.0, true);
+  ASSERT_TRUE(s.arms.has_value());
+  const Vec2 target = f.step_deg * (M_PI / 180.0);
+  auto run = [&](bool follow) {
+    tendon::sim::Plant<2> plant(s.plant);
+    auto c = tendon::JointSpaceController<2, double>::create(s.tda, s.joint_config);
+    tx::preload(plant, s, *c);
+    tendon::JointSpaceController<2, double>::Input in;
+    tendon::JointSpaceController<2, double>::Reference ref;
+    tendon::JointSpaceController<2, double>::Output out;
+    ref.q_d = target;
+    for (int k = 0; k < 4000; ++k) {
+      tendon::sim::read_sensors(plant.sensors(), in);
+      const auto st = follow ? c->update(*s.arms, in, ref, out) : c->update(in, ref, out);
+      EXPECT_TRUE(st == tendon::ControlStatus::ok || st == tendon::ControlStatus::scaled);
+      plant.step(out.u, 1e-3);
+    }
+    return Vec2(plant.state().q - target);
+  };
+  const Vec2 followed = run(true), stale = run(false);
+  EXPECT_LT(followed.cwiseAbs().maxCoeff(), 0.2 * M_PI / 180.0) << followed.transpose();
+  EXPECT_GT(stale.cwiseAbs().maxCoeff(), 5.0 * followed.cwiseAbs().maxCoeff()) << stale.transpose();
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 #include <tendon/sim/loop.hpp>
@@ -129,7 +130,17 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
   jc.floor.stall_voltage = ff.stall_voltage;
   jc.floor.offset = ff.offset;
   tc.floor = jc.floor;
-  return SetupT<N>{cfg, *map, *tda, m, choice, jc, tc};
+  SetupT<N> out{cfg, *map, *tda, m, choice, jc, tc, std::nullopt};
+  if (f.pose_dependent()) {
+    out.arms = pose_map<N>(f);
+    if (!out.arms) throw Error(f.source + ": R: the moment arms are refused within the joint range");
+    const tendon::LimitsStatus pl = out.arms->check_limits({f_min, f_max});
+    if (pl != tendon::LimitsStatus::ok)
+      throw Error("tension limits [" + std::to_string(f_min) + ", " + std::to_string(f_max) +
+                  "] N refused over the joint range: " + tendon::to_string(pl) + " (f_max must be at least " +
+                  std::to_string(f_min * out.arms->max_w_ratio()) + " N)");
+  }
+  return out;
 }
 
 template <int N>
@@ -158,6 +169,30 @@ void describe_run(Report& rep, const Settings& st) {
 // What step_with() asks of its controller beyond update() and tda(), as
 // functions that other controller types (the processor-in-the-loop's
 // remote controller, pil.hpp) overload where they are declared.
+/// One tick of `controller` on the moment arms at the measured pose when
+/// the finger's arms change with it (the library's controllers), else as
+/// the controller runs (tendon::sim::tick).
+template <class C, class A, class = void>
+struct follows_pose : std::false_type {};
+template <class C, class A>
+struct follows_pose<C, A,
+                    std::void_t<decltype(std::declval<C&>().update(
+                        std::declval<const A&>(), std::declval<const typename C::Input&>(),
+                        std::declval<const typename C::Reference&>(), std::declval<typename C::Output&>()))>>
+    : std::true_type {};
+
+template <class Controller, class Arms>
+tendon::ControlStatus update_at_pose(Controller& controller, const Arms& arms, const typename Controller::Input& in,
+                                     const typename Controller::Reference& ref, typename Controller::Output& out) {
+  if (arms) {
+    if constexpr (follows_pose<Controller, typename Arms::value_type>::value) {
+      return controller.update(*arms, in, ref, out);
+    } else {
+      throw Error("this controller runs constant moment arms; the finger's change with the pose");
+    }
+  }
+  return controller.update(in, ref, out);
+}
 /// The controller that preload() runs a copy of: the controller itself.
 template <class Controller>
 const Controller& preload_twin(const Controller& c) {
@@ -230,7 +265,9 @@ class StepTicker {
     const double dt = 1.0 / run_.settings.rate_hz;
     const double t = static_cast<double>(k) * dt;
     const typename Controller::Reference ref = reference(t);
-    const tendon::ControlStatus status = tendon::sim::tick(plant, controller, in_, ref, out_, dt);
+    tendon::sim::read_sensors(plant.sensors(), in_);
+    const tendon::ControlStatus status = update_at_pose(controller, setup_.arms, in_, ref, out_);
+    plant.step(out_.u.template cast<double>(), dt);
     log(k, t, out_);
     return status;
   }

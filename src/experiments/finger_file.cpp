@@ -79,6 +79,7 @@ class Reader {
     read_actuators(top, f);
     read_tendons(top, f);
     read_links(top, f);
+    check_pose_map(f);
     read_surface(top, f);
     read_sensors(top, f);
     read_gains(top, f);
@@ -194,15 +195,64 @@ class Reader {
     if (n > kMaxJoints)
       fail("R", std::to_string(n) + " rows (joints); tendon-sim handles 1 to " + std::to_string(kMaxJoints));
     f.R.resize(n, n + 1);
+    // An entry is a number (a constant arm [m]) or the coefficients of a
+    // polynomial in its joint's angle, lowest power first ([m/rad^c]).
+    std::vector<std::vector<std::vector<double>>> terms(static_cast<std::size_t>(n));
+    std::size_t order = 0;
     for (int i = 0; i < n; ++i) {
       const json& row = r[static_cast<std::size_t>(i)];
       const std::string path = "R[" + std::to_string(i) + "]";
       if (!row.is_array() || static_cast<int>(row.size()) != n + 1)
         fail(path, "expected " + std::to_string(n + 1) + " radii (N+1 tendons for N = " + std::to_string(n) +
                        " joints), got " + (row.is_array() ? std::to_string(row.size()) + " values" : type_name(row)));
-      for (int k = 0; k < n + 1; ++k)
-        f.R(i, k) = number(row[static_cast<std::size_t>(k)], path + "[" + std::to_string(k) + "]");
+      for (int k = 0; k < n + 1; ++k) {
+        const json& e = row[static_cast<std::size_t>(k)];
+        const std::string at = path + "[" + std::to_string(k) + "]";
+        std::vector<double> c;
+        if (e.is_array()) {
+          if (e.empty() || e.size() > static_cast<std::size_t>(kMaxArmOrder) + 1)
+            fail(at, "expected a number [m] or 1 to " + std::to_string(kMaxArmOrder + 1) +
+                         " polynomial coefficients in the joint's angle [m/rad^c], lowest power first, got " +
+                         std::to_string(e.size()));
+          for (std::size_t p = 0; p < e.size(); ++p) c.push_back(number(e[p], at + "[" + std::to_string(p) + "]"));
+        } else {
+          c.push_back(number(e, at));
+        }
+        while (c.size() > 1 && c.back() == 0.0) c.pop_back();
+        order = std::max(order, c.size() - 1);
+        f.R(i, k) = c[0];
+        terms[static_cast<std::size_t>(i)].push_back(c);
+      }
     }
+    f.R_terms.assign(order, Eigen::MatrixXd::Zero(n, n + 1));
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < n + 1; ++k) {
+        const std::vector<double>& c = terms[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
+        for (std::size_t p = 1; p < c.size(); ++p) f.R_terms[p - 1](i, k) = c[p];
+      }
+  }
+
+  // Arms that change with the pose: the map over the joint range, and (15)
+  // at its worst pose.
+  void check_pose_map(const FingerSpec& f) const {
+    if (!f.pose_dependent()) return;
+    with_joints(f.n(), [&](auto k) {
+      constexpr int N = decltype(k)::value;
+      typename tendon::PoseMap<N, double, kMaxArmOrder>::Check check;
+      const auto pm = pose_map<N>(f, &check);
+      if (!pm) {
+        std::string pose;
+        for (int j = 0; j < N; ++j) pose += (j ? ", " : "") + str(check.pose(j) * 180.0 / tendon::sim::kPi);
+        fail("R", std::string("the moment arms at q = (") + pose + ") deg are refused (" +
+                      tendon::to_string(check.status) +
+                      ") within the joint range (finger.q_min_deg .. finger.q_max_deg); a finger must be "
+                      "tendon-controllable at every pose it can reach");
+      }
+      if (f.f_max < f.f_min * pm->max_w_ratio())
+        fail("f_max", "condition (15) over the joint range needs f_max / f_min >= " + str(pm->max_w_ratio()) +
+                          " (the largest max w_i / w_j of the moment arms over the range), so f_max >= " +
+                          str(f.f_min * pm->max_w_ratio()) + " N; got " + str(f.f_max));
+    });
   }
 
   void read_actuators(const json& top, FingerSpec& f) {
@@ -738,6 +788,17 @@ std::string finger_template(int n) {
         "  \"gains\": {\"pole\": 4.0}\n"
         "}\n";
   return os.str();
+}
+
+}  // namespace tendon::experiments
+
+namespace tendon::experiments {
+
+Eigen::MatrixXd FingerSpec::R_at(const Eigen::VectorXd& q) const {
+  // R + q (C_1 + q (C_2 + q C_3)), row j by q_j.
+  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(R.rows(), R.cols());
+  for (std::size_t k = R_terms.size(); k >= 1; --k) r = q.asDiagonal() * (r + R_terms[k - 1]);
+  return r + R;
 }
 
 }  // namespace tendon::experiments

@@ -40,6 +40,10 @@ void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::Pl
     case PlantKind::mujoco_serial:
     case PlantKind::mjcf:
       if (!have_mujoco()) throw Error(without_mujoco(std::string("--plant ") + plant_kind_name(p.kind)));
+      if (finger.pose_dependent())
+        throw Error(finger.source + ": --plant " + plant_kind_name(p.kind) +
+                    " builds fixed tendons of constant moment arms; this finger's change with the pose (run it on "
+                    "the native or reference plant)");
       c.engine = mujoco_engine<N>(p, finger);
       return;
   }

@@ -90,12 +90,14 @@ class Plant {
     const double lambda = detail::eigenvalue_bound(config_);
     stable_substep_ = lambda > 0.0 ? 1.0 / lambda : std::numeric_limits<double>::infinity();
     substep_ = std::min(config_.max_substep, stable_substep_);
-    // Sheath friction switches with every reversal of a tendon's sliding:
-    // the fast integrator's linear model does not hold, Runge-Kutta runs.
+    // Sheath friction switches with every reversal of a tendon's sliding, and
+    // arms that change with the pose make the tendons' forces nonlinear in
+    // q: the fast integrator's linear model does not hold, Runge-Kutta runs.
     if (config_.engine) {
       engine_ = detail::EngineHandle<N>(config_.engine(config_));
       if (!engine_) throw std::invalid_argument("tendon::sim::Plant: the engine factory returned no engine");
-    } else if (config_.integrator == PlantIntegrator::fast && !dynamics_.any_sheath_friction()) {
+    } else if (config_.integrator == PlantIntegrator::fast && !dynamics_.any_sheath_friction() &&
+               !dynamics_.pose_dependent()) {
       fast_.build(dynamics_, config_.fast_segment, detail::finger_mode_bound(config_), substep_);
     }
     reset();
@@ -321,7 +323,7 @@ class Plant {
       state_.finger_tension(k) = dynamics_.tension(k, state_.stretch(k), dynamics_.stretch_rate(y_, k));
       state_.tension(k) = dynamics_.any_sheath_friction() ? state_.finger_tension(k) * dynamics_.sheath_factor(y_, k)
                                                           : state_.finger_tension(k);
-      for (int j = 0; j < N; ++j) state_.tendon_torque(j) += dynamics_.moment_arm(k, j) * state_.finger_tension(k);
+      for (int j = 0; j < N; ++j) state_.tendon_torque(j) += dynamics_.moment_arm(y_, k, j) * state_.finger_tension(k);
       state_.current_limited[static_cast<std::size_t>(k)] =
           std::abs(y_[kFirstCurrent + k]) >= dynamics_.actuator(k).current_limit;
     }

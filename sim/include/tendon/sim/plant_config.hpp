@@ -155,7 +155,15 @@ struct PlantConfig {
   using RMatrix = Eigen::Matrix<double, N, N + 1>;
 
   /// Tendon map R of (1) [m]: joint torques tau = R f, tendon excursion R^T q.
+  /// With arm_terms, the moment arms at q = 0.
   RMatrix R = RMatrix::Zero();
+  /// Moment arms that change with the pose (tendon::PoseMap's model):
+  /// arm_terms[c - 1](j, i) multiplies q_j^c in R_ji(q_j) [m/rad^c], c = 1..3;
+  /// all zero (the default): R is constant. The tendons then stretch by
+  /// x_i - sum_j integral_0^{q_j} R_ji and pull with R(q) f; the joint
+  /// limits must be finite, and the plant runs its Runge-Kutta integrator
+  /// (the fast one assumes constant arms).
+  std::array<RMatrix, 3> arm_terms = {RMatrix::Zero(), RMatrix::Zero(), RMatrix::Zero()};
   /// One actuator per tendon; they may differ.
   std::array<MotorParams, static_cast<std::size_t>(N) + 1> motors{};
   /// Tendon stiffness k_i of (9) [N/m]; 7e4 N/m is the 700 N/cm of section 4.
@@ -220,6 +228,13 @@ std::string validate(const PlantConfig<N>& c) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   auto nonnegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
   if (!c.R.allFinite()) why << "R has a non-finite entry; ";
+  bool arms_change = false;
+  for (const auto& t : c.arm_terms) {
+    if (!t.allFinite()) why << "arm_terms has a non-finite entry; ";
+    arms_change = arms_change || !t.isZero(0.0);
+  }
+  if (arms_change && !(c.q_min.allFinite() && c.q_max.allFinite()))
+    why << "moment arms that change with the pose need finite joint limits q_min, q_max; ";
   for (int i = 0; i < N + 1; ++i) {
     const MotorParams& m = c.motors[static_cast<std::size_t>(i)];
     const char* bad = nullptr;

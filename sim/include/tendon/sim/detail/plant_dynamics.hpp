@@ -70,7 +70,13 @@ class PlantDynamics {
       a.tendon_damping = config.tendon_damping(k);
       a.sheath_friction = config.sheath_friction(k);
       if (a.sheath_friction > 0.0) any_sheath_friction_ = true;
-      for (int j = 0; j < N; ++j) moment_arm_[k][j] = config.R(j, k);
+      for (int j = 0; j < N; ++j) {
+        moment_arm_[k][j] = config.R(j, k);
+        for (int c = 0; c < kArmTerms; ++c) {
+          arm_term_[c][k][j] = config.arm_terms[static_cast<std::size_t>(c)](j, k);
+          if (arm_term_[c][k][j] != 0.0) pose_dependent_ = true;
+        }
+      }
     }
     for (int j = 0; j < N; ++j) {
       Joint& b = joint_[j];
@@ -86,22 +92,42 @@ class PlantDynamics {
 
   const Actuator& actuator(int k) const noexcept { return actuator_[k]; }
   const Joint& joint(int j) const noexcept { return joint_[j]; }
-  /// R(j, k) of (1) [m].
+  /// R(j, k) of (1) [m] (at q = 0 when the arms change with the pose).
   double moment_arm(int k, int j) const noexcept { return moment_arm_[k][j]; }
+  /// R(j, k) at state y [m]: R_jk(q_j).
+  double moment_arm(const double* y, int k, int j) const noexcept {
+    if (!pose_dependent_) return moment_arm_[k][j];
+    const double q = y[kFirstAngle + j];
+    double r = 0.0;
+    for (int c = kArmTerms - 1; c >= 0; --c) r = (r + arm_term_[c][k][j]) * q;
+    return r + moment_arm_[k][j];
+  }
+  /// Whether the moment arms change with the pose (PlantConfig::arm_terms).
+  bool pose_dependent() const noexcept { return pose_dependent_; }
   /// Whether any tendon has sheath friction (then nothing is linear).
   bool any_sheath_friction() const noexcept { return any_sheath_friction_; }
   const SurfaceConfig<N>& surface() const noexcept { return surface_; }
 
-  /// Stretch x_k - (R^T q)_k of tendon k [m]; negative when slack.
+  /// Stretch x_k - (R^T q)_k of tendon k [m]; negative when slack. With
+  /// arms that change with the pose, x_k - sum_j integral_0^{q_j} R_jk.
   double stretch(const double* y, int k) const noexcept {
     double rq = 0.0;
-    for (int j = 0; j < N; ++j) rq += moment_arm_[k][j] * y[kFirstAngle + j];
+    if (!pose_dependent_) {
+      for (int j = 0; j < N; ++j) rq += moment_arm_[k][j] * y[kFirstAngle + j];
+      return y[kFirstPosition + k] - rq;
+    }
+    for (int j = 0; j < N; ++j) {
+      const double q = y[kFirstAngle + j];
+      double l = 0.0;  // integral_0^q sum_c C_c q^c = q (C_0 + q (C_1 / 2 + q (C_2 / 3 + q C_3 / 4)))
+      for (int c = kArmTerms - 1; c >= 0; --c) l = (l + arm_term_[c][k][j] / (c + 2)) * q;
+      rq += (l + moment_arm_[k][j]) * q;
+    }
     return y[kFirstPosition + k] - rq;
   }
   /// Its time derivative [m/s].
   double stretch_rate(const double* y, int k) const noexcept {
     double rqd = 0.0;
-    for (int j = 0; j < N; ++j) rqd += moment_arm_[k][j] * y[kFirstAngleRate + j];
+    for (int j = 0; j < N; ++j) rqd += moment_arm(y, k, j) * y[kFirstAngleRate + j];
     return y[kFirstVelocity + k] - rqd;
   }
 
@@ -156,7 +182,7 @@ class PlantDynamics {
     for (int k = 0; k < kTendons; ++k) {
       const Actuator& a = actuator_[k];
       const double f_tendon = tension(k, stretch(y, k), stretch_rate(y, k));
-      for (int j = 0; j < N; ++j) tau[j] += moment_arm_[k][j] * f_tendon;
+      for (int j = 0; j < N; ++j) tau[j] += moment_arm(y, k, j) * f_tendon;
       const double f = any_sheath_friction_ ? f_tendon * sheath_factor(y, k) : f_tendon;  // on the actuator
       const double i = y[kFirstCurrent + k];
       const double v = y[kFirstVelocity + k];
@@ -265,7 +291,10 @@ class PlantDynamics {
  private:
   Actuator actuator_[array_size(kTendons)] = {};
   Joint joint_[array_size(N)] = {};
-  double moment_arm_[array_size(kTendons)][array_size(N)] = {};  // R transposed: moment_arm_[k][j] = R(j, k)
+  static constexpr int kArmTerms = 3;                                     // PlantConfig::arm_terms
+  double moment_arm_[array_size(kTendons)][array_size(N)] = {};           // R transposed: moment_arm_[k][j] = R(j, k)
+  double arm_term_[kArmTerms][array_size(kTendons)][array_size(N)] = {};  // arm_terms[c](j, k) at [c][k][j]
+  bool pose_dependent_ = false;
   SurfaceConfig<N> surface_;
   double stick_velocity_ = 0.0;
   bool any_sheath_friction_ = false;

@@ -27,13 +27,37 @@ double joint_mode_bound(const PlantConfig<N>& c, const Eigen::Matrix<double, N, 
   return dn + std::sqrt(kn);
 }
 
+/// The moment arms the bounds use: R when it is constant; else, entry by
+/// entry, the largest |R_ji(q_j)| over 65 points of the joint's range (the
+/// ends included), so that |R K R^T| stays below the bound's.
+template <int N>
+Eigen::Matrix<double, N, N + 1> bound_arms(const PlantConfig<N>& c) {
+  bool constant = true;
+  for (const auto& t : c.arm_terms) constant = constant && t.isZero(0.0);
+  if (constant) return c.R;
+  Eigen::Matrix<double, N, N + 1> e = Eigen::Matrix<double, N, N + 1>::Zero();
+  for (int j = 0; j < N; ++j) {
+    for (int p = 0; p <= 64; ++p) {
+      const double q = c.q_min(j) + (c.q_max(j) - c.q_min(j)) * (p / 64.0);
+      for (int i = 0; i < N + 1; ++i) {
+        double r = 0.0;
+        for (int k = static_cast<int>(c.arm_terms.size()); k >= 1; --k)
+          r = (r + c.arm_terms[static_cast<std::size_t>(k - 1)](j, i)) * q;
+        e(j, i) = std::max(e(j, i), std::abs(r + c.R(j, i)));
+      }
+    }
+  }
+  return e;
+}
+
 /// Bound on the finger's mechanical modes with every tendon taut and no
 /// contact [rad/s] (omega_f, which sets the fast integrator's segment).
 template <int N>
 double finger_mode_bound(const PlantConfig<N>& c) {
   using JointMatrix = Eigen::Matrix<double, N, N>;
-  const JointMatrix kq = c.R * c.tendon_stiffness.asDiagonal() * c.R.transpose();
-  JointMatrix dq = c.R * c.tendon_damping.asDiagonal() * c.R.transpose();
+  const Eigen::Matrix<double, N, N + 1> r = bound_arms(c);
+  const JointMatrix kq = r * c.tendon_stiffness.asDiagonal() * r.transpose();
+  JointMatrix dq = r * c.tendon_damping.asDiagonal() * r.transpose();
   dq.diagonal() += c.joint_damping;
   return joint_mode_bound(c, kq, dq);
 }
@@ -63,8 +87,9 @@ double eigenvalue_bound(const PlantConfig<N>& c) {
     lambda = std::max(lambda, std::max(std::abs(poles[0]), std::abs(poles[1])) + spring + sheath);
   }
   using JointMatrix = Eigen::Matrix<double, N, N>;
-  JointMatrix kq = c.R * c.tendon_stiffness.asDiagonal() * c.R.transpose();
-  JointMatrix dq = c.R * c.tendon_damping.asDiagonal() * c.R.transpose();
+  const Eigen::Matrix<double, N, N + 1> r = bound_arms(c);
+  JointMatrix kq = r * c.tendon_stiffness.asDiagonal() * r.transpose();
+  JointMatrix dq = r * c.tendon_damping.asDiagonal() * r.transpose();
   dq.diagonal() += c.joint_damping;
   for (int j = 0; j < N; ++j) {
     if (std::isfinite(c.q_min(j)) || std::isfinite(c.q_max(j))) {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,10 @@ struct SetupT {
   GainChoice choice;
   typename tendon::JointSpaceController<N, double>::Config joint_config;
   typename tendon::TendonSpaceController<N, double>::Config tendon_config;
+  /// The moment arms over the joint range when they change with the pose
+  /// (FingerSpec::R_terms): the controllers follow them tick by tick; `map`
+  /// and `tda` are those at q = 0.
+  std::optional<tendon::PoseMap<N, double, kMaxArmOrder>> arms;
 };
 
 /// The finger's plant (its sensors unless ideal_sensors), the limits

@@ -5,11 +5,13 @@
 // from JSON (finger_file.hpp); the experiments turn it into the plant and
 // controller configurations of its N.
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include <tendon/pose_map.hpp>
 #include <tendon/sim/plant_config.hpp>
 
 #include "tendon/experiments/common.hpp"
@@ -21,6 +23,11 @@ namespace tendon::experiments {
 /// finger's pulley or guide; a file above it is refused with the hint that
 /// its radii may be in millimetres (docs/your-finger.md).
 inline constexpr double kMaxMomentArm = 0.1;
+
+/// The highest power of q_j a moment arm's polynomial may have in a finger
+/// file (`"R": [[[0.009, -0.002, 0.0006], ...]]`): the experiments run
+/// tendon::PoseMap<N, double, kMaxArmOrder>.
+inline constexpr int kMaxArmOrder = 3;
 
 /// How the finger's gains are chosen.
 struct GainSpec {
@@ -73,7 +80,10 @@ struct FingerSpec {
   std::string name;    // "name", or the file's name
   std::string source;  // the file path, or "built-in"
   std::vector<std::string> joints;
-  Eigen::MatrixXd R;                                 // N x (N+1) [m]
+  Eigen::MatrixXd R;  // N x (N+1) [m]; the arms at q = 0 when they change
+  // Moment arms that change with the pose: R_terms[c - 1](j, i) multiplies
+  // q_j^c in R_ji [m/rad^c], c = 1..; empty: R is constant.
+  std::vector<Eigen::MatrixXd> R_terms;
   double f_min = 0.0, f_max = 0.0;                   // [N]
   Eigen::VectorXd stiffness;                         // diagonal of K of (22) [N·m/rad]
   Eigen::VectorXd step_deg;                          // the step experiment's target [deg]
@@ -98,6 +108,10 @@ struct FingerSpec {
   std::vector<std::string> warnings;
 
   int n() const { return static_cast<int>(R.rows()); }
+  /// Whether the moment arms change with the pose.
+  bool pose_dependent() const { return !R_terms.empty(); }
+  /// R at pose q [rad] (R itself when constant).
+  Eigen::MatrixXd R_at(const Eigen::VectorXd& q) const;
 };
 
 /// The actuator model of the analysis ((23), (25)-(35)), from the first
@@ -133,6 +147,26 @@ DesignInput design_input(const FingerSpec& f, double rate_hz);
 /// The map part of a finger, for the commands that take a map.
 MapSource map_source(const FingerSpec& f);
 
+/// The finger's moment arms as tendon::PoseMap's coefficients (f.n() == N).
+template <int N>
+typename tendon::PoseMap<N, double, kMaxArmOrder>::Coefficients arm_coefficients(const FingerSpec& f) {
+  typename tendon::PoseMap<N, double, kMaxArmOrder>::Coefficients c;
+  for (auto& m : c) m.setZero();
+  c[0] = f.R;
+  for (std::size_t k = 0; k < f.R_terms.size(); ++k) c[k + 1] = f.R_terms[k];
+  return c;
+}
+
+/// The finger's moment arms over its joint range (finger.q_min_deg ..
+/// q_max_deg); nothing, and `check` says where, if create() refuses them.
+template <int N>
+std::optional<tendon::PoseMap<N, double, kMaxArmOrder>> pose_map(
+    const FingerSpec& f, typename tendon::PoseMap<N, double, kMaxArmOrder>::Check* check = nullptr) {
+  constexpr double kDeg = tendon::sim::kPi / 180.0;
+  const Eigen::Matrix<double, N, 1> lo = f.q_min_deg * kDeg, hi = f.q_max_deg * kDeg;
+  return tendon::PoseMap<N, double, kMaxArmOrder>::create(arm_coefficients<N>(f), lo, hi, check);
+}
+
 /// The simulated plant of the finger (sensors as the finger says, or
 /// ideal), for its N (f.n() == N).
 template <int N>
@@ -140,6 +174,7 @@ tendon::sim::PlantConfig<N> plant_config(const FingerSpec& f, bool ideal_sensors
   tendon::sim::PlantConfig<N> c;
   for (int j = 0; j < N; ++j)
     for (int i = 0; i < N + 1; ++i) c.R(j, i) = f.R(j, i);
+  for (std::size_t k = 0; k < f.R_terms.size(); ++k) c.arm_terms[k] = f.R_terms[k];
   for (int i = 0; i < N + 1; ++i) {
     c.motors[static_cast<std::size_t>(i)] = f.actuators[static_cast<std::size_t>(i)];
     c.tendon_stiffness(i) = f.tendon_stiffness(i);
