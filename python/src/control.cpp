@@ -89,8 +89,9 @@ template <class Controller>
 class ControllerN final : public AnyController {
  public:
   static constexpr int N = Controller::kJoints;
-  ControllerN(Controller c, std::string law, tendon::TensionLimits<double> limits)
-      : c_(std::move(c)), law_(std::move(law)), limits_(limits) {}
+  using Arms = std::optional<tendon::PoseMap<N, double, tx::kMaxArmOrder>>;
+  ControllerN(Controller c, std::string law, tendon::TensionLimits<double> limits, Arms arms)
+      : c_(std::move(c)), law_(std::move(law)), limits_(limits), arms_(std::move(arms)) {}
   int n() const override { return N; }
   std::string law() const override { return law_; }
   double f_min() const override { return limits_.f_min; }
@@ -105,7 +106,7 @@ class ControllerN final : public AnyController {
     ref_.q_d = q_d;
     ref_.tau_d = tau_d;
     TickOutput o;
-    o.status = c_.update(in_, ref_, out_);
+    o.status = arms_ ? c_.update(*arms_, in_, ref_, out_) : c_.update(in_, ref_, out_);
     o.u = out_.u;
     o.f_d = out_.f_d;
     o.tau_d = out_.tau_d;
@@ -122,6 +123,7 @@ class ControllerN final : public AnyController {
   Controller c_;
   std::string law_;
   tendon::TensionLimits<double> limits_;  // as given: the controller's own TDA plans at the floor
+  Arms arms_;                             // a finger whose moment arms change with the pose: followed each tick
   typename Controller::Input in_;
   typename Controller::Reference ref_;
   typename Controller::Output out_;
@@ -130,8 +132,9 @@ class ControllerN final : public AnyController {
 // Reads the user's settings into the configuration, then builds the
 // controller; ValueError naming the field create() refuses.
 template <class Controller, class Tda>
-std::shared_ptr<AnyController> build(const Tda& tda, typename Controller::Config config, const std::string& settings,
-                                     const std::string& law) {
+std::shared_ptr<AnyController> build(
+    const Tda& tda, typename Controller::Config config, const std::string& settings, const std::string& law,
+    std::optional<tendon::PoseMap<Controller::kJoints, double, tx::kMaxArmOrder>> arms) {
   if (!settings.empty()) tx::read_settings(nlohmann::json::parse(settings), config, "settings");
   tendon::ControllerConfigStatus status = tendon::ControllerConfigStatus::ok;
   std::optional<Controller> c = Controller::create(tda, config, status);
@@ -140,7 +143,7 @@ std::shared_ptr<AnyController> build(const Tda& tda, typename Controller::Config
     throw py::value_error("settings refused: " + std::string(tendon::to_string(status)) +
                           (field.empty() ? std::string() : " (" + field + ")"));
   }
-  return std::make_shared<ControllerN<Controller>>(std::move(*c), law, tda.limits());
+  return std::make_shared<ControllerN<Controller>>(std::move(*c), law, tda.limits(), std::move(arms));
 }
 
 bool tendon_law(const std::string& law) {
@@ -159,8 +162,9 @@ std::shared_ptr<AnyController> controller_from_finger(const std::string& finger,
     constexpr int N = decltype(k)::value;
     tx::SetupT<N> s = tx::make_setup<N>(f, f_min, f_max, tx::GainRule::fastest_pole, 4.0, false);
     if (!floor) tx::without_floor(s);
-    if (tendon_space) return build<tendon::TendonSpaceController<N, double>>(s.tda, s.tendon_config, settings, law);
-    return build<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config, settings, law);
+    if (tendon_space)
+      return build<tendon::TendonSpaceController<N, double>>(s.tda, s.tendon_config, settings, law, s.arms);
+    return build<tendon::JointSpaceController<N, double>>(s.tda, s.joint_config, settings, law, s.arms);
   });
 }
 
@@ -173,8 +177,8 @@ std::shared_ptr<AnyController> controller_from_map(const AnyMap& map, const std:
     tendon::LimitsStatus ls = tendon::LimitsStatus::ok;
     auto tda = tendon::TensionDistribution<N, double>::create(m, {f_min, f_max}, {}, &ls);
     if (!tda) throw py::value_error(std::string("limits refused: ") + tendon::to_string(ls));
-    if (tendon_space) return build<tendon::TendonSpaceController<N, double>>(*tda, {}, settings, law);
-    return build<tendon::JointSpaceController<N, double>>(*tda, {}, settings, law);
+    if (tendon_space) return build<tendon::TendonSpaceController<N, double>>(*tda, {}, settings, law, std::nullopt);
+    return build<tendon::JointSpaceController<N, double>>(*tda, {}, settings, law, std::nullopt);
   });
 }
 

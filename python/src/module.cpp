@@ -231,7 +231,7 @@ PYBIND11_MODULE(_tendon, m) {
       .value("capped", tendon::SolveStatus::capped)
       .value("invalid_input", tendon::SolveStatus::invalid_input);
 
-  py::class_<AnyMap, std::shared_ptr<AnyMap>>(m, "Map",
+  py::class_<AnyMap, std::shared_ptr<AnyMap>>(m, "_Map",
                                               "The tendon map of a finger of n joints (1 to 6): R of shape (n, n + 1) "
                                               "[m]; ValueError with the library's reason if R is refused")
       .def(py::init(&make_map), py::arg("R"))
@@ -284,6 +284,7 @@ PYBIND11_MODULE(_tendon, m) {
         d["source"] = f.source;
         d["joints"] = f.joints;
         d["R"] = f.R;
+        d["R_terms"] = f.R_terms;  // the arms' polynomial terms, q_j^1.. (empty: constant)
         d["f_min"] = f.f_min;
         d["f_max"] = f.f_max;
         d["stiffness"] = f.stiffness;

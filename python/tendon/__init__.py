@@ -8,7 +8,7 @@ import json as _json
 
 import numpy as _np
 
-from ._tendon import ControlOutput, ControlStatus, FingerError, Map, TdaStatus
+from ._tendon import ControlOutput, ControlStatus, FingerError, TdaStatus, _Map
 from ._tendon import _TensionDistribution, _controller_from_finger, _controller_from_map, _design_gains
 from ._tendon import _field_paths, _load_finger, _step, _torque_ramp
 
@@ -40,6 +40,53 @@ def _number(name, value):
         raise TypeError("%s: expected a number, got %s" % (name, type(value).__name__)) from None
 
 
+class Map(_Map):
+    """The tendon map of a finger of n joints (1 to 6): R, W, P, P_inv,
+    R_pinv [m, 1, 1/m] and min_f_max_ratio(); ValueError with the library's
+    reason if R is refused.
+
+    R: shape (n, n + 1) [m]; or moment arms that change with the pose, a
+    Finger whose file gives them or their coefficients, shape (K + 1, n,
+    n + 1), coefficients[c][j][i] multiplying q_j^c in R_ji [m/rad^c]. The
+    map is then the one at q = 0, and at(q) gives the one at pose q."""
+
+    def __init__(self, R):
+        terms = []
+        if isinstance(R, Finger):
+            base, terms = R.R, list(R.R_terms)
+        else:
+            base = R
+            try:
+                a = _np.asarray(R, dtype=float)
+            except (ValueError, TypeError):
+                a = None
+            if a is not None and a.ndim == 3:
+                base, terms = a[0], [t for t in a[1:]]
+        _Map.__init__(self, base)
+        self._terms = [_np.asarray(t, dtype=float) for t in terms]
+        for t in self._terms:
+            if t.shape != (self.n, self.n + 1) or not _np.isfinite(t).all():
+                raise ValueError("R: every coefficient must be a finite array of shape (%d, %d)" % (self.n, self.n + 1))
+
+    @property
+    def pose_dependent(self):
+        """Whether the moment arms change with the pose."""
+        return bool(self._terms)
+
+    def R_at(self, q):
+        """R at pose q [rad], shape (n,): (n, n + 1) [m]."""
+        q = _vector("q", q, self.n)
+        r = _np.zeros((self.n, self.n + 1))
+        for t in reversed(self._terms):
+            r = q[:, None] * (r + t)
+        return r + self.R
+
+    def at(self, q):
+        """The Map at pose q [rad], shape (n,) (this map itself when the arms
+        are constant); ValueError where the arms there are refused."""
+        return Map(self.R_at(q)) if self._terms else self
+
+
 class TdaResult:
     """What solve() returns: f, tensions [N], shape (n + 1,) or (M, n + 1);
     alpha, the torque scale in [0, 1], a float or shape (M,); status, a
@@ -60,7 +107,7 @@ class TensionDistribution:
     refused (condition (15))."""
 
     def __init__(self, map, f_min, f_max, algorithm="exact", max_iterations=3):
-        if not isinstance(map, Map):
+        if not isinstance(map, _Map):
             raise TypeError("map: expected a tendon.Map, got %s" % type(map).__name__)
         if not isinstance(algorithm, str):
             raise TypeError("algorithm: expected 'exact', 'paper' or 'simplex', got %r" % (algorithm,))
@@ -99,6 +146,7 @@ class Finger:
         self.source = spec["source"]
         self.joints = list(spec["joints"])
         self.R = _np.asarray(spec["R"])
+        self.R_terms = [_np.asarray(t) for t in spec["R_terms"]]  # q_j^1, q_j^2, ... terms of R_ji [m/rad^c]
         self.f_min = spec["f_min"]
         self.f_max = spec["f_max"]
         self.stiffness = _np.asarray(spec["stiffness"])
@@ -114,8 +162,8 @@ class Finger:
         return len(self.joints)
 
     def map(self):
-        """The finger's Map."""
-        return Map(self.R)
+        """The finger's Map (at(q) for the map at a pose when its arms change with it)."""
+        return Map(self)
 
 
 def step(finger="r2-index", controller="joint", duration=8.0, ideal_sensors=False):
@@ -173,7 +221,10 @@ class Controller:
     def __init__(self, source, law="joint", f_min=None, f_max=None, settings=None, floor=True, **fields):
         tree = _settings_tree(law, settings, fields)
         text = _json.dumps(tree, default=_json_default) if tree else ""
-        if isinstance(source, Map):
+        if isinstance(source, _Map):
+            if getattr(source, "pose_dependent", False):
+                raise ValueError("source: a Map whose moment arms change with the pose; build the controller from "
+                                 "its Finger, which follows them tick by tick")
             if f_min is None or f_max is None:
                 raise ValueError("f_min, f_max: a controller from a Map needs both tension limits [N]")
             self._c = _controller_from_map(source, law, float(f_min), float(f_max), text)

@@ -15,6 +15,7 @@ from tendon.sim import Plant
 
 SRC = os.environ.get("TENDON_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 TWO_JOINT = os.path.join(SRC, "fingers", "examples", "two-joint.json")
+POSE = os.path.join(SRC, "fingers", "examples", "pose-dependent.json")
 
 
 def python_loop(finger, law, duration):
@@ -36,7 +37,8 @@ def python_loop(finger, law, duration):
     return q, u
 
 
-@pytest.mark.parametrize("finger,law", [("r2-index", "joint"), ("r2-index", "tendon"), (TWO_JOINT, "joint")])
+@pytest.mark.parametrize("finger,law", [("r2-index", "joint"), ("r2-index", "tendon"), (TWO_JOINT, "joint"),
+                                        (POSE, "joint"), (POSE, "tendon")])
 def test_a_loop_written_in_python_repeats_the_programs_step(finger, law):
     q, u = python_loop(finger, law, 2.0)
     run = tendon.step(finger=finger, controller=law, duration=2.0)
@@ -156,3 +158,28 @@ def test_the_gain_design_places_the_poles_it_is_asked_for_as_tune_does():
     assert d["gains"]["tendon"]["kp"] == pytest.approx(tune["gains"]["tendon"]["kp"], rel=1e-12)
     assert d["gains"]["joint"]["kd"] == pytest.approx(tune["gains"]["joint"]["kd"], rel=1e-12)
     assert d["warnings"] == tune["warnings"]
+
+
+def test_the_map_of_arms_that_change_with_the_pose_is_the_map_of_r_at_that_pose():
+    finger = tendon.Finger.load(POSE)
+    m = finger.map()
+    assert m.pose_dependent and len(finger.R_terms) == 2
+    q = np.array([0.9, 1.3])
+    # R_ji(q_j) summed term by term from the file's coefficients.
+    coeffs = [finger.R] + finger.R_terms
+    r = sum(c * (q[:, None] ** k) for k, c in enumerate(coeffs))
+    at = m.at(q)
+    np.testing.assert_allclose(at.R, r, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(at.R @ at.W, 0.0, atol=1e-14)
+    assert (at.W > 0).all() and not at.pose_dependent
+    np.testing.assert_array_equal(m.at(np.zeros(2)).R, finger.R)
+    # The coefficients as one array give the same map.
+    stacked = tendon.Map(np.stack(coeffs))
+    np.testing.assert_array_equal(stacked.at(q).R, at.R)
+    # A constant map is its own map at every pose.
+    two = tendon.Finger.load(TWO_JOINT).map()
+    assert not two.pose_dependent and two.at(q) is two
+    with pytest.raises(ValueError, match="q: expected shape"):
+        m.at([0.1])
+    with pytest.raises(ValueError, match="build the controller from its Finger"):
+        tendon.Controller(m, f_min=5.0, f_max=120.0, settings={})

@@ -1,6 +1,9 @@
 // tendon-sim map: prints a tendon map and what follows from it.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include <Eigen/SVD>
 
@@ -25,7 +28,24 @@ struct MapArgs {
   MjcfBinding mjcf;
   bool json = false;
   double f_min = -1.0;
+  std::vector<double> pose_deg;  // --pose-deg: the pose of a finger whose arms change with it
 };
+
+// The map of a finger file at a pose [deg] (its arms as the file gives
+// them: a polynomial per entry, or constant).
+MapSource map_at_pose(const FingerSpec& f, const std::vector<double>& pose_deg) {
+  if (static_cast<int>(pose_deg.size()) != f.n())
+    throw UsageError("map: --pose-deg takes " + std::to_string(f.n()) + " angles (one per joint of " + f.source +
+                     "), got " + std::to_string(pose_deg.size()));
+  Eigen::VectorXd q(f.n());
+  for (int j = 0; j < f.n(); ++j) q(j) = pose_deg[static_cast<std::size_t>(j)] * M_PI / 180.0;
+  const Eigen::MatrixXd r = f.R_at(q);
+  MapSource src = map_source(f);
+  src.name = f.source + " at q = " + degrees(q) + " deg";
+  for (int i = 0; i < f.n(); ++i)
+    for (int k = 0; k < f.n() + 1; ++k) src.rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)] = r(i, k);
+  return src;
+}
 
 int run_map(const MapArgs& args, const MapSource& src) {
   const MapFacts map = map_facts(src);
@@ -48,6 +68,7 @@ int run_map(const MapArgs& args, const MapSource& src) {
     if (args.f_min >= 0.0) j["min_f_max"] = {{"f_min", args.f_min}, {"f_max", min_f_max}};
     j["controllable"] = true;
     j["status"] = tendon::to_string(tendon::MapStatus::ok);
+    if (!args.pose_deg.empty()) j["pose_deg"] = args.pose_deg;
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -78,6 +99,10 @@ void add_map_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--fmin", args->f_min, "Also print the smallest f_max that (15) allows for this f_min [N]")
       ->check(CLI::NonNegativeNumber);
   add_mjcf_options(*cmd, args->mjcf);
+  cmd->add_option("--pose-deg", args->pose_deg,
+                  "The map at this pose, one angle per joint [deg], for a finger whose moment arms change with the "
+                  "pose (docs/your-finger.md, section 7; default: q = 0)")
+      ->delimiter(',');
   cmd->callback([args, cmd, &exit_code] {
     if (!args->mjcf.file.empty() && (cmd->count("--finger") || cmd->count("--map")))
       throw UsageError("map: --mjcf reads the map from the model; --finger and --map are not taken with it");
@@ -91,8 +116,15 @@ void add_map_command(CLI::App& app, int& exit_code) {
         src.rows.push_back(row);
         src.lines.push_back(0);
       }
+    } else if (!args->pose_deg.empty()) {
+      if (args->map.finger.empty()) throw UsageError("map: --pose-deg needs --finger (the file's moment arms)");
+      src = map_at_pose(finger_of(args->map.finger), args->pose_deg);
     } else {
       src = load_map_option(args->map.finger, args->map.file);
+      if (!args->map.finger.empty() && load_finger(args->map.finger).pose_dependent())
+        std::cerr << "map: " << args->map.finger
+                  << "'s moment arms change with the pose; this is the map at q = 0 (--pose-deg A,B,... for "
+                     "another)\n";
     }
     exit_code = run_map(*args, src);
   });

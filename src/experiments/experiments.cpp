@@ -37,6 +37,7 @@ StepRun run_step(const StepSettings& settings) {
   const FingerSpec& f = st.finger;
   const int n = f.n();
   resolve_step_settings(st, "step");
+  if (st.realtime) require_constant_arms(f, "step --realtime");
   return with_joints(n, [&](auto k) -> StepRun {
     constexpr int kN = decltype(k)::value;
     if constexpr (kExperimentJoints[kN]) {
@@ -103,6 +104,7 @@ void write_step_csv(const StepRun& run, const std::string& path) {
 RampRun run_torque_ramp(const RampSettings& settings) {
   RampSettings st = settings;
   const FingerSpec& f = st.finger;
+  require_constant_arms(f, "torque-ramp");
   const RampSpec& spec = f.torque_ramp;
   const int n = f.n();
   if (st.joint < 0 && !spec.joint.empty())

@@ -794,6 +794,13 @@ std::string finger_template(int n) {
 
 namespace tendon::experiments {
 
+void require_constant_arms(const FingerSpec& f, const std::string& what) {
+  if (f.pose_dependent())
+    throw Error(f.source + ": " + what +
+                " runs constant moment arms, and this finger's change with the pose (step and hand follow them; "
+                "docs/your-finger.md, section 7)");
+}
+
 Eigen::MatrixXd FingerSpec::R_at(const Eigen::VectorXd& q) const {
   // R + q (C_1 + q (C_2 + q C_3)), row j by q_j.
   Eigen::MatrixXd r = Eigen::MatrixXd::Zero(R.rows(), R.cols());

@@ -368,6 +368,7 @@ PilResult run_pil(const PilSettings& settings) {
   StepSettings& st = ps.step;
   const FingerSpec& f = st.finger;
   const int n = f.n();
+  require_constant_arms(f, "pil");
   if (ps.image.empty()) {
     ps.image = "build/firmware-m4/tests/firmware/pil/fw_pil.elf";
     if (access(ps.image.c_str(), R_OK) != 0)

@@ -344,3 +344,54 @@ foreach(opt --out --csv-dir)
   endif()
 endforeach()
 message(STATUS "tendon-sim names partial blocks' keys, tune's warnings carry their values, faults --out")
+
+# Moment arms that change with the pose: a polynomial entry is read, a map
+# refused within the joint range names the pose, (15) is checked at the
+# worst pose, map --pose-deg prints the map there, the commands that run
+# constant arms refuse such a finger in one line.
+set(pose_good "\"R\": [[[0.008, -0.002], -0.008, 0.0], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]")
+expect_refusal(pose_uncontrollable
+  "{\"R\": [[[0.008, -0.02], -0.008, 0.0], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12], \"finger\": {\"q_min_deg\": -5, \"q_max_deg\": 90}}"
+  "R: the moment arms at q = \\(2[0-9.]+, -5\\) deg are refused \\(not_tendon_controllable\\) within the joint range")
+expect_refusal(pose_condition_15
+  "{\"R\": [[[0.008, -0.006], -0.008, 0.0], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 20, \"stiffness\": [0.2, 0.12], \"finger\": {\"q_min_deg\": -5, \"q_max_deg\": 70}}"
+  "f_max: condition \\(15\\) over the joint range needs f_max / f_min >= ")
+expect_refusal(pose_too_many "{\"R\": [[[0.008, 0, 0, 0, 1e-4], -0.008, 0.0], [0.0, 0.006, -0.006]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.2, 0.12]}"
+  "R\\[0\\]\\[0\\]: expected a number \\[m\\] or 1 to 4 polynomial coefficients")
+set(pose_file ${FINGERS}/examples/pose-dependent.json)
+execute_process(COMMAND ${TENDON_SIM} map --finger ${pose_file} --pose-deg 60,30 --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("map --pose-deg 60,30: exit ${rc}: ${err}")
+endif()
+# R_00 = 0.007 + 0.0015 q_0, q_0 = 60 deg; R_12 = -0.006 + 0.0012 q_1 - 0.0004 q_1^2, q_1 = 30 deg.
+string(JSON r00 GET "${js}" R 0 0)
+string(JSON r12 GET "${js}" R 1 2)
+if(NOT r00 MATCHES "^0\\.008570796" OR NOT r12 MATCHES "^-0\\.005481")
+  fail("map --pose-deg 60,30: R[0][0] = ${r00} (expected 0.0085708), R[1][2] = ${r12} (expected -0.0054812)")
+endif()
+execute_process(COMMAND ${TENDON_SIM} map --finger ${pose_file} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT err MATCHES "change with the pose; this is the map at q = 0")
+  fail("map of a pose-dependent finger without --pose-deg: exit ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${TENDON_SIM} map --finger ${pose_file} --pose-deg 60 RESULT_VARIABLE rc OUTPUT_QUIET
+                ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--pose-deg takes 2 angles")
+  fail("map --pose-deg with one angle for two joints: exit ${rc}: ${err}")
+endif()
+foreach(cmd torque-ramp faults campaign)
+  execute_process(COMMAND ${TENDON_SIM} ${cmd} --finger ${pose_file} --out ${WORK_DIR}/pose_${cmd}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  # After the line naming what the file took from R2, one line: the refusal.
+  string(REGEX REPLACE "\n$" "" err "${err}")
+  string(REGEX REPLACE "^.*\n" "" line "${err}")
+  if(NOT rc EQUAL 2 OR NOT line MATCHES "^tendon-sim: .*pose-dependent.json: ${cmd} runs constant moment arms, and this finger's change with the pose")
+    fail("${cmd} on a pose-dependent finger: exit ${rc}, expected 2 and the refusal last: ${err}")
+  endif()
+endforeach()
+execute_process(COMMAND ${TENDON_SIM} step --finger ${pose_file} --duration 2 --out ${WORK_DIR}/pose_step
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/pose_step/step.csv)
+  fail("step on a pose-dependent finger: exit ${rc}: ${err}")
+endif()
+message(STATUS "tendon-sim reads, checks and runs moment arms that change with the pose")

@@ -147,6 +147,10 @@ DesignInput design_input(const FingerSpec& f, double rate_hz);
 /// The map part of a finger, for the commands that take a map.
 MapSource map_source(const FingerSpec& f);
 
+/// Throws Error (naming `what`, the command) if the finger's moment arms
+/// change with the pose: for the experiments that run constant arms.
+void require_constant_arms(const FingerSpec& f, const std::string& what);
+
 /// The finger's moment arms as tendon::PoseMap's coefficients (f.n() == N).
 template <int N>
 typename tendon::PoseMap<N, double, kMaxArmOrder>::Coefficients arm_coefficients(const FingerSpec& f) {
