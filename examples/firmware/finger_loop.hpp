@@ -5,6 +5,8 @@
 /// `tendon-sim tune --finger FILE --emit-cpp HEADER` writes (namespace
 /// tendon_finger; fingers/two_joint.hpp is fingers/examples/two-joint.json's).
 /// Include that header before this one. Host and target code; no I/O, no heap.
+/// A finger whose moment arms change with the pose (kArmOrder > 0) runs the
+/// controller on them: each tick the map at the measured joint angles.
 
 #include <optional>
 
@@ -21,6 +23,8 @@ class FingerLoop {
   using Input = typename Controller::Input;
   using Output = typename Controller::Output;
   using Reference = typename Controller::Reference;
+  using Arms = tendon::PoseMap<N, S, tendon_finger::kArmOrder>;
+  static constexpr bool kFollowsPose = tendon_finger::kArmOrder > 0;
 
   /// Builds map, tension distribution and controller from the header's R,
   /// limits and configuration (every field); false if any was refused.
@@ -30,6 +34,15 @@ class FingerLoop {
       for (int i = 0; i < N + 1; ++i) r(j, i) = tendon_finger::kR_as<S>[j][i];
     controller_ = Controller::create(r, {S(tendon_finger::kFMin), S(tendon_finger::kFMax)},
                                      tendon_finger::joint_space_config<S>());
+    if constexpr (kFollowsPose) {
+      typename Arms::JointVector lo, hi;
+      for (int j = 0; j < N; ++j) {
+        lo(j) = tendon_finger::kQMin_as<S>[j];
+        hi(j) = tendon_finger::kQMax_as<S>[j];
+      }
+      arms_ = Arms::create(tendon_finger::arm_coefficients<S>(), lo, hi);
+      if (!arms_) return false;
+    }
     return controller_.has_value();
   }
 
@@ -39,14 +52,22 @@ class FingerLoop {
       out = Output{};
       return tendon::ControlStatus::reference_fault;
     }
-    return controller_->update(in, ref, out);
+    if constexpr (kFollowsPose) {
+      return controller_->update(*arms_, in, ref, out);
+    } else {
+      return controller_->update(in, ref, out);
+    }
   }
+
+  /// The moment arms the controller follows (kFollowsPose only).
+  const Arms& arms() const noexcept { return *arms_; }
 
   const Controller& controller() const noexcept { return *controller_; }
   Controller& controller() noexcept { return *controller_; }
 
  private:
   std::optional<Controller> controller_;
+  std::optional<Arms> arms_;  // kFollowsPose only
 };
 
 }  // namespace fw

@@ -178,7 +178,8 @@ std::string emit_cpp(const FingerSpec& f, const DesignResult& d, const ActuatorF
      << ": the finger's map, limits and both controllers'\n// configurations, every field of "
         "tendon::ControllerConfig (docs/api.md), for firmware:\n"
         "// build the tendon::TendonMap from kR (docs/your-finger.md). Units: SI.\n\n"
-        "#include <tendon/joint_space_controller.hpp>\n#include <tendon/tendon_space_controller.hpp>\n\n"
+        "#include <tendon/joint_space_controller.hpp>\n#include <tendon/pose_map.hpp>\n"
+        "#include <tendon/tendon_space_controller.hpp>\n\n"
         "// clang-format off\nnamespace "
      << ns << " {\n"
      << "inline constexpr int kJoints = " << n << ";\n"
@@ -193,8 +194,36 @@ std::string emit_cpp(const FingerSpec& f, const DesignResult& d, const ActuatorF
     for (int i = 0; i < n + 1; ++i) os << (i ? ", " : "") << "S(kR[" << j << "][" << i << "])";
     os << "}";
   }
-  os << "};  // [m]\n"
-     << "inline constexpr double kFMin = " << fmt(f.f_min, "%.17g") << ";  // [N]\n"
+  os << "};  // [m]\n";
+  // Moment arms that change with the pose: the polynomials' coefficients and
+  // the joint range they were checked over (tendon::PoseMap; order 0: kR).
+  const int order = static_cast<int>(f.R_terms.size());
+  constexpr double kDeg = M_PI / 180.0;
+  os << "/// The degree of the moment arms' polynomials in their joints' angles (0: kR is constant).\n"
+     << "inline constexpr int kArmOrder = " << order << ";\n"
+     << "/// The joint range [rad] the moment arms were checked over (finger.q_min_deg, q_max_deg).\n"
+     << "inline constexpr double kQMin[" << n << "] = " << cpp_array(f.q_min_deg * kDeg) << ";\n"
+     << "inline constexpr double kQMax[" << n << "] = " << cpp_array(f.q_max_deg * kDeg) << ";\n"
+     << "template <class S>\ninline constexpr S kQMin_as[" << n << "] = {";
+  for (int j = 0; j < n; ++j) os << (j ? ", " : "") << "S(kQMin[" << j << "])";
+  os << "};\ntemplate <class S>\ninline constexpr S kQMax_as[" << n << "] = {";
+  for (int j = 0; j < n; ++j) os << (j ? ", " : "") << "S(kQMax[" << j << "])";
+  os << "};\n"
+     << "/// The moment arms as tendon::PoseMap's coefficients: c[k](j, i) multiplies q_j^k in R_ji [m/rad^k].\n"
+     << "template <class S>\n"
+     << "typename tendon::PoseMap<kJoints, S, kArmOrder>::Coefficients arm_coefficients() noexcept {\n"
+     << "  typename tendon::PoseMap<kJoints, S, kArmOrder>::Coefficients c;\n"
+     << "  for (int j = 0; j < kJoints; ++j)\n"
+     << "    for (int i = 0; i < kJoints + 1; ++i) c[0](j, i) = kR_as<S>[j][i];\n";
+  for (int c = 0; c < order; ++c) {
+    os << "  c[" << c + 1 << "] << ";
+    const Eigen::MatrixXd& t = f.R_terms[static_cast<std::size_t>(c)];
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n + 1; ++i) os << (j || i ? ", " : "") << "S(" << fmt(t(j, i), "%.17g") << ")";
+    os << ";  // [m/rad^" << c + 1 << "]\n";
+  }
+  os << "  return c;\n}\n";
+  os << "inline constexpr double kFMin = " << fmt(f.f_min, "%.17g") << ";  // [N]\n"
      << "inline constexpr double kFMax = " << fmt(f.f_max, "%.17g") << ";  // [N]\n\n"
      << "/// The fields both laws share: K of (22), the safety limits, the tension floor, the period.\n"
      << "template <class S, class Config>\n"

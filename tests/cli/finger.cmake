@@ -78,6 +78,19 @@ if(CXX)
          "tendon-sim tune --finger fingers/examples/thumb.json --emit-cpp examples/firmware/fingers/thumb.hpp "
          "--emit-namespace thumb_finger")
   endif()
+  # And fw_finger_pose's finger, whose moment arms change with the pose.
+  set(pose_hdr ${WORK_DIR}/pose_fw.hpp)
+  file(REMOVE ${pose_hdr})
+  execute_process(COMMAND ${TENDON_SIM} tune --finger fingers/examples/pose-dependent.json --emit-cpp ${pose_hdr}
+                          --emit-namespace pose_finger
+                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  file(READ ${pose_hdr} fresh)
+  file(READ ${FINGERS}/../examples/firmware/fingers/pose_dependent.hpp committed)
+  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
+    fail("examples/firmware/fingers/pose_dependent.hpp is not what tune writes now (exit ${rc}): regenerate it with "
+         "tendon-sim tune --finger fingers/examples/pose-dependent.json --emit-cpp "
+         "examples/firmware/fingers/pose_dependent.hpp --emit-namespace pose_finger")
+  endif()
   execute_process(COMMAND ${TENDON_SIM} tune --finger ${FINGERS}/examples/thumb.json --emit-cpp ${WORK_DIR}/x.hpp
                           --emit-namespace 9lives
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)

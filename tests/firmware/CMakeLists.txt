@@ -25,7 +25,9 @@ set(image_dir ${PROJECT_SOURCE_DIR}/examples/firmware)
 find_program(TENDON_SIM_EXECUTABLE tendon-sim PATHS ${PROJECT_SOURCE_DIR}/build/release/src NO_DEFAULT_PATH
   DOC "The host's tendon-sim, for the processor-in-the-loop tests and the emitted 3-joint finger")
 tendon_fw_finger_app(fw_finger_4 HEADER ${image_dir}/fingers/thumb.hpp NAMESPACE thumb_finger)
-set(user_images fw_control fw_control_os fw_finger fw_finger_4 fw_hand)
+# A finger whose moment arms change with the pose: fw_finger on its header.
+tendon_fw_finger_app(fw_finger_pose HEADER ${image_dir}/fingers/pose_dependent.hpp NAMESPACE pose_finger)
+set(user_images fw_control fw_control_os fw_finger fw_finger_4 fw_finger_pose fw_hand)
 if(TENDON_SIM_EXECUTABLE)
   set(r2_header ${CMAKE_CURRENT_BINARY_DIR}/fingers/r2_index.hpp)
   add_custom_command(OUTPUT ${r2_header}
@@ -141,6 +143,15 @@ if(TARGET fw_finger_3)
   user_image_symbols(fw.finger_3.symbols fw_finger_3)
 endif()
 user_image_symbols(fw.finger_4.symbols fw_finger_4)
+user_image_symbols(fw.finger_pose.symbols fw_finger_pose)
+add_test(NAME fw.finger_pose.size COMMAND ${TENDON_ARM_SIZE} $<TARGET_FILE:fw_finger_pose>)
+set_tests_properties(fw.finger_pose.size PROPERTIES PASS_REGULAR_EXPRESSION "fw_finger_pose")
+# fw_pose_check runs that finger's controller on the target, along a path of poses.
+tendon_fw_image(fw_pose_check SEMIHOSTING SOURCES fw_pose_check.cpp semihosted.cpp icount.cpp)
+target_include_directories(fw_pose_check PRIVATE ${image_dir})
+add_test(NAME fw.finger_pose COMMAND fw_pose_check)
+set_tests_properties(fw.finger_pose PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "1000 ticks on the arms at the measured pose ok"
+  FAIL_REGULAR_EXPRESSION "FAIL")
 tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp semihosted.cpp)
 target_include_directories(fw_finger_check PRIVATE ${image_dir})
 add_test(NAME fw.finger COMMAND fw_finger_check)

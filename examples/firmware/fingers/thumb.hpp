@@ -4,6 +4,7 @@
 // build the tendon::TendonMap from kR (docs/your-finger.md). Units: SI.
 
 #include <tendon/joint_space_controller.hpp>
+#include <tendon/pose_map.hpp>
 #include <tendon/tendon_space_controller.hpp>
 
 // clang-format off
@@ -13,6 +14,23 @@ inline constexpr double kR[4][5] = {{0.0060000000000000001, -0.00600000000000000
 /// kR in the scalar S, converted when compiled: a float image does no double arithmetic to read it.
 template <class S>
 inline constexpr S kR_as[4][5] = {{S(kR[0][0]), S(kR[0][1]), S(kR[0][2]), S(kR[0][3]), S(kR[0][4])}, {S(kR[1][0]), S(kR[1][1]), S(kR[1][2]), S(kR[1][3]), S(kR[1][4])}, {S(kR[2][0]), S(kR[2][1]), S(kR[2][2]), S(kR[2][3]), S(kR[2][4])}, {S(kR[3][0]), S(kR[3][1]), S(kR[3][2]), S(kR[3][3]), S(kR[3][4])}};  // [m]
+/// The degree of the moment arms' polynomials in their joints' angles (0: kR is constant).
+inline constexpr int kArmOrder = 0;
+/// The joint range [rad] the moment arms were checked over (finger.q_min_deg, q_max_deg).
+inline constexpr double kQMin[4] = {-0.52359877559829882, -0.17453292519943295, -0.17453292519943295, -0.17453292519943295};
+inline constexpr double kQMax[4] = {0.52359877559829882, 1.0471975511965976, 1.3962634015954636, 1.5707963267948966};
+template <class S>
+inline constexpr S kQMin_as[4] = {S(kQMin[0]), S(kQMin[1]), S(kQMin[2]), S(kQMin[3])};
+template <class S>
+inline constexpr S kQMax_as[4] = {S(kQMax[0]), S(kQMax[1]), S(kQMax[2]), S(kQMax[3])};
+/// The moment arms as tendon::PoseMap's coefficients: c[k](j, i) multiplies q_j^k in R_ji [m/rad^k].
+template <class S>
+typename tendon::PoseMap<kJoints, S, kArmOrder>::Coefficients arm_coefficients() noexcept {
+  typename tendon::PoseMap<kJoints, S, kArmOrder>::Coefficients c;
+  for (int j = 0; j < kJoints; ++j)
+    for (int i = 0; i < kJoints + 1; ++i) c[0](j, i) = kR_as<S>[j][i];
+  return c;
+}
 inline constexpr double kFMin = 5;  // [N]
 inline constexpr double kFMax = 150;  // [N]
 

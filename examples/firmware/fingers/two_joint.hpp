@@ -4,6 +4,7 @@
 // build the tendon::TendonMap from kR (docs/your-finger.md). Units: SI.
 
 #include <tendon/joint_space_controller.hpp>
+#include <tendon/pose_map.hpp>
 #include <tendon/tendon_space_controller.hpp>
 
 // clang-format off
@@ -13,6 +14,23 @@ inline constexpr double kR[2][3] = {{0.0070000000000000001, -0.00600000000000000
 /// kR in the scalar S, converted when compiled: a float image does no double arithmetic to read it.
 template <class S>
 inline constexpr S kR_as[2][3] = {{S(kR[0][0]), S(kR[0][1]), S(kR[0][2])}, {S(kR[1][0]), S(kR[1][1]), S(kR[1][2])}};  // [m]
+/// The degree of the moment arms' polynomials in their joints' angles (0: kR is constant).
+inline constexpr int kArmOrder = 0;
+/// The joint range [rad] the moment arms were checked over (finger.q_min_deg, q_max_deg).
+inline constexpr double kQMin[2] = {-0.17453292519943295, -0.087266462599716474};
+inline constexpr double kQMax[2] = {1.6580627893946132, 1.7453292519943295};
+template <class S>
+inline constexpr S kQMin_as[2] = {S(kQMin[0]), S(kQMin[1])};
+template <class S>
+inline constexpr S kQMax_as[2] = {S(kQMax[0]), S(kQMax[1])};
+/// The moment arms as tendon::PoseMap's coefficients: c[k](j, i) multiplies q_j^k in R_ji [m/rad^k].
+template <class S>
+typename tendon::PoseMap<kJoints, S, kArmOrder>::Coefficients arm_coefficients() noexcept {
+  typename tendon::PoseMap<kJoints, S, kArmOrder>::Coefficients c;
+  for (int j = 0; j < kJoints; ++j)
+    for (int i = 0; i < kJoints + 1; ++i) c[0](j, i) = kR_as<S>[j][i];
+  return c;
+}
 inline constexpr double kFMin = 5;  // [N]
 inline constexpr double kFMax = 120;  // [N]
 
