@@ -5,6 +5,7 @@
 #   /usr/bin/python3 scripts/plot.py campaign out/campaign/runs.csv out/campaign 8.9 TITLE
 #   /usr/bin/python3 scripts/plot.py pil out/pil.csv out/pil_host.csv out/pil_ticks.csv out [JOINT,NAMES FINGER]
 #   /usr/bin/python3 scripts/plot.py plants out/plant_native.csv out/plant_mujoco.csv out/plant_mujoco-serial.csv out [JOINT,NAMES FINGER]
+#   /usr/bin/python3 scripts/plot.py workspace out/workspace/workspace.csv out/workspace JOINT,NAMES FINGER
 import csv
 import math
 import re
@@ -228,6 +229,49 @@ def plants(native_csv, twin_csv, serial_csv, outdir, names=None, finger="r2-inde
     fig.savefig(outdir + "/plants.png", dpi=120)
 
 
+def workspace(path, outdir, names, finger):
+    """The largest torque of each joint in each direction over the workspace:
+    a line for one joint, a heat map over the first two joints for more (the
+    other joints at their grid point nearest zero); poses where the map or
+    (15) is refused are left blank."""
+    d = read(path)
+    names = names.split(",")
+    n = len(names)
+    rows = len(d["q0_deg"])
+    keep = list(range(rows))
+    for j in range(2, n):  # the slice: the other joints nearest zero
+        near = min(set(d["q%d_deg" % j]), key=abs)
+        keep = [k for k in keep if d["q%d_deg" % j][k] == near]
+    fig, axes = plt.subplots(2, n, figsize=(4.2 * n, 6.4), squeeze=False)
+    for j in range(n):
+        for row, (key, word) in enumerate((("max_pos", "flexing (+)"), ("max_neg", "extending (-)"))):
+            ax = axes[row][j]
+            v = [abs(d[key + str(j)][k]) if d["condition_15"][k] > 0 else float("nan") for k in keep]
+            if n == 1:
+                ax.plot([d["q0_deg"][k] for k in keep], v)
+                ax.set_xlabel("%s [deg]" % names[0])
+                ax.set_ylabel("largest torque [N*m]")
+            else:
+                xs = sorted(set(d["q0_deg"][k] for k in keep))
+                ys = sorted(set(d["q1_deg"][k] for k in keep))
+                grid = [[float("nan")] * len(xs) for _ in ys]
+                for k, val in zip(keep, v):
+                    grid[ys.index(d["q1_deg"][k])][xs.index(d["q0_deg"][k])] = val
+                im = ax.imshow(grid, origin="lower", aspect="auto", extent=[xs[0], xs[-1], ys[0], ys[-1]])
+                fig.colorbar(im, ax=ax, label="N*m")
+                ax.set_xlabel("%s [deg]" % names[0])
+                ax.set_ylabel("%s [deg]" % names[1])
+            finite = [x for x in v if x == x]
+            span = "%.3f .. %.3f N*m" % (min(finite), max(finite)) if finite else "none"
+            ax.set_title("%s %s: %s" % (names[j], word, span), fontsize=9)
+    refused = sum(1 for k in range(rows) if d["condition_15"][k] == 0)
+    where = "" if n <= 2 else " (slice: the other joints nearest 0)"
+    fig.suptitle("%s: the largest torque of each joint alone, f in its limits%s; %d of %d poses refused"
+                 % (finger, where, refused, rows))
+    fig.tight_layout()
+    fig.savefig(outdir + "/workspace.png", dpi=110)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "compare":
         compare(sys.argv[2], sys.argv[3], sys.argv[4], *sys.argv[5:7])
@@ -243,5 +287,7 @@ if __name__ == "__main__":
         pil(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], *sys.argv[6:8])
     elif sys.argv[1] == "plants":
         plants(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], *sys.argv[6:8])
+    elif sys.argv[1] == "workspace":
+        workspace(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])
     else:
         sys.exit("unknown plot " + sys.argv[1])

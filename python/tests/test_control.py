@@ -183,3 +183,28 @@ def test_the_map_of_arms_that_change_with_the_pose_is_the_map_of_r_at_that_pose(
         m.at([0.1])
     with pytest.raises(ValueError, match="build the controller from its Finger"):
         tendon.Controller(m, f_min=5.0, f_max=120.0, settings={})
+
+
+def test_the_workspace_commands_largest_torques_are_an_lps_at_each_pose():
+    sim = os.environ.get("TENDON_SIM", os.path.join(SRC, "build", "release", "src", "tendon-sim"))
+    if not os.path.exists(sim):
+        pytest.skip("no tendon-sim to run")
+    from scipy.optimize import linprog
+    import tempfile
+    finger = tendon.Finger.load(POSE)
+    m = finger.map()
+    with tempfile.TemporaryDirectory() as d:
+        subprocess.run([sim, "workspace", "--finger", POSE, "--grid-deg", "20", "--no-plots", "--out", d], check=True,
+                       capture_output=True)
+        data = np.genfromtxt(os.path.join(d, "workspace.csv"), delimiter=",", names=True)
+    assert len(data) == 7 * 7  # 105 deg of range per joint: 7 points 17.5 deg apart (at most 20), the ends included
+    for row in data[::5]:
+        q = np.radians([row["q0_deg"], row["q1_deg"]])
+        r = m.R_at(q)
+        for j in range(2):
+            others = [k for k in range(2) if k != j]
+            for sign, key in ((1.0, "max_pos%d" % j), (-1.0, "max_neg%d" % j)):
+                lp = linprog(-sign * r[j], A_eq=r[others], b_eq=np.zeros(len(others)),
+                             bounds=[(finger.f_min, finger.f_max)] * 3, method="highs")
+                assert lp.status == 0
+                assert abs(row[key] - sign * -lp.fun) < 1e-6 * abs(lp.fun) + 1e-9, (q, j, sign)

@@ -309,11 +309,11 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       if (!a->out.empty()) {
         std::filesystem::create_directories(a->out);
         write_step_csv(run, a->out + "/step.csv");
-        std::ofstream(a->out + "/step.json") << to_json(run.report).dump(2) << "\n";
+        std::ofstream(a->out + "/step.json") << to_json(run).dump(2) << "\n";
         std::cerr << "tendon-sim: wrote " << a->out << "/step.csv, step.json\n";
       }
       if (a->json) {
-        std::cout << to_json(run.report).dump(2) << "\n";
+        std::cout << to_json(run).dump(2) << "\n";
       } else {
         std::cout << "finger '" << run.report.finger << "', " << law_name(run.report.law) << "-space law; "
                   << run.report.gain_rule << "\n";
@@ -357,8 +357,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       const StepRun ts = run_step(st);
       write_step_csv(js, a->out + "/step_joint.csv");
       write_step_csv(ts, a->out + "/step_tendon.csv");
-      const nlohmann::json both = {{law_name(Law::joint_space), to_json(js.report)},
-                                   {law_name(Law::tendon_space), to_json(ts.report)}};
+      const nlohmann::json both = {{law_name(Law::joint_space), to_json(js)},
+                                   {law_name(Law::tendon_space), to_json(ts)}};
       std::ofstream(a->out + "/compare.json") << both.dump(2) << "\n";
       if (a->json) {
         std::cout << both.dump(2) << "\n";

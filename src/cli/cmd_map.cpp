@@ -1,6 +1,7 @@
 // tendon-sim map: prints a tendon map and what follows from it.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -12,6 +13,8 @@
 #include "tendon/experiments/finger_file.hpp"
 #include "json.hpp"
 #include "tendon/experiments/shapes.hpp"
+#include "tendon/experiments/workspace.hpp"
+#include "plot.hpp"
 
 namespace tendon_cli {
 
@@ -128,6 +131,82 @@ void add_map_command(CLI::App& app, int& exit_code) {
     }
     exit_code = run_map(*args, src);
   });
+}
+
+namespace {
+
+struct WorkspaceArgs {
+  std::string finger = "r2-index";
+  double grid_deg = 0.0;  // 0: default_workspace_grid
+  bool json = false;
+  bool no_plots = false;
+  std::string out = "out/workspace";
+};
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const std::string& x : v) s += (s.empty() ? "" : ",") + x;
+  return s;
+}
+
+int run_workspace(const WorkspaceArgs& a) {
+  const FingerSpec f = finger_of(a.finger);
+  const double grid = a.grid_deg > 0.0 ? a.grid_deg : default_workspace_grid(f.n());
+  const WorkspaceReport r = workspace(f, grid);
+  std::filesystem::create_directories(a.out);
+  const std::string csv = a.out + "/workspace.csv";
+  write_workspace_csv(r, csv);
+  const bool plotted = !a.no_plots && plot({"workspace", csv, a.out, joined(r.joints), r.finger});
+  const auto total = static_cast<long long>(r.poses.size());
+  if (a.json) {
+    nlohmann::json j;
+    j["finger"] = {{"name", r.finger}, {"source", r.source}, {"joints", r.joints}};
+    j["limits"] = {{"f_min", r.f_min}, {"f_max", r.f_max}};
+    j["grid_deg"] = r.grid_deg;
+    j["points"] = r.points;
+    j["poses"] = total;
+    j["controllable"] = r.controllable;
+    j["condition_15"] = r.condition_15;
+    j["weakest_positive"] = to_json(r.weakest_positive);
+    j["weakest_negative"] = to_json(r.weakest_negative);
+    j["strongest_positive"] = to_json(r.strongest_positive);
+    j["strongest_negative"] = to_json(r.strongest_negative);
+    j["units"] = {{"grid_deg", "deg"}, {"torques", "N*m, each joint alone, every tension in [f_min, f_max]"}};
+    j["csv"] = csv;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf("workspace of '%s' (%s): %lld poses, a %.3g deg grid over the joint range\n", r.finger.c_str(),
+                r.source.c_str(), total, r.grid_deg);
+    std::printf("  tendon-controllable at %lld, (15) holds at %lld (f in [%g, %g] N)\n", r.controllable, r.condition_15,
+                r.f_min, r.f_max);
+    std::printf("  the largest torque of each joint alone [N*m], weakest .. strongest pose:\n");
+    for (std::size_t j = 0; j < r.joints.size(); ++j) {
+      const auto i = static_cast<Eigen::Index>(j);
+      std::printf("    %-10s +%.4f .. +%.4f   -%.4f .. -%.4f\n", r.joints[j].c_str(), r.weakest_positive(i),
+                  r.strongest_positive(i), r.weakest_negative(i), r.strongest_negative(i));
+    }
+  }
+  std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a.out + "/workspace.png" : std::string()) << "\n";
+  return r.condition_15 == total ? 0 : 1;
+}
+
+}  // namespace
+
+void add_workspace_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<WorkspaceArgs>();
+  auto* cmd = app.add_subcommand(
+      "workspace",
+      "Over a grid of poses of the finger's joint range: whether the map is tendon-controllable and (15) holds, and "
+      "the largest torque each joint can get in each direction with every tension in [f_min, f_max]; a CSV row per "
+      "pose and a plot (a heat map for two joints, slices for more). Exit 1 if (15) fails at some pose");
+  add_finger_option(*cmd, a->finger, "its moment arms (constant, or changing with the pose) and joint range");
+  cmd->add_option("--grid-deg", a->grid_deg,
+                  "The grid's step [deg] (default: 2 for one joint, 5 for two, 10 for three, 15 beyond)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
+  cmd->add_option("--out", a->out, "Folder for workspace.csv and workspace.png")->capture_default_str();
+  cmd->add_flag("--no-plots", a->no_plots, "Skip the PNG plot");
+  cmd->callback([a, &exit_code] { exit_code = run_workspace(*a); });
 }
 
 }  // namespace tendon_cli

@@ -86,6 +86,7 @@ std::vector<std::string> names_of(const std::map<std::string, T>& m) {
 }
 
 void add_map_command(CLI::App& app, int& exit_code);
+void add_workspace_command(CLI::App& app, int& exit_code);
 void add_experiment_commands(CLI::App& app, int& exit_code);
 void add_plant_command(CLI::App& app, int& exit_code);
 void add_tda_command(CLI::App& app, int& exit_code);

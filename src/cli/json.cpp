@@ -66,6 +66,32 @@ nlohmann::json timing_json(const StepReport& r) {
 
 }  // namespace
 
+nlohmann::json to_json(const StepRun& run) {
+  nlohmann::json rep = to_json(run.report);
+  const FingerSpec& f = run.settings.finger;
+  if (f.pose_dependent()) {
+    // model.R is the map at the start pose (q = 0); the arms as the file has them.
+    nlohmann::json rows = nlohmann::json::array();
+    for (int j = 0; j < f.n(); ++j) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int i = 0; i < f.n() + 1; ++i) {
+        std::vector<double> c{f.R(j, i)};
+        for (const Eigen::MatrixXd& t : f.R_terms) c.push_back(t(j, i));
+        while (c.size() > 1 && c.back() == 0.0) c.pop_back();
+        if (c.size() == 1) {
+          row.push_back(c[0]);
+        } else {
+          row.push_back(c);
+        }
+      }
+      rows.push_back(row);
+    }
+    rep["model"]["R_polynomial"] = rows;
+    rep["model"]["units"]["R_polynomial"] = "m/rad^c, lowest power of the joint's angle first";
+  }
+  return rep;
+}
+
 nlohmann::json to_json(const StepReport& r) {
   nlohmann::json rep;
   rep["controller"] = law_name(r.law);

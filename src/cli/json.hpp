@@ -29,6 +29,8 @@ nlohmann::json to_json(const Eigen::MatrixBase<Derived>& m) {
 }
 
 nlohmann::json to_json(const StepReport& r);
+/// The step's report, and a pose-dependent finger's arms as its file has them (model.R_polynomial).
+nlohmann::json to_json(const StepRun& run);
 nlohmann::json to_json(const RampReport& r);
 nlohmann::json to_json(const FaultResult& r);
 nlohmann::json to_json(const FaultSettings& s);

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "Print the help of every subcommand");
   int exit_code = 0;
   tendon_cli::add_map_command(app, exit_code);
+  tendon_cli::add_workspace_command(app, exit_code);
   tendon_cli::add_experiment_commands(app, exit_code);
   tendon_cli::add_plant_command(app, exit_code);
   tendon_cli::add_tda_command(app, exit_code);

@@ -17,7 +17,8 @@ add_library(tendon_experiments STATIC
   latency.cpp
   pil.cpp
   plants.cpp
-  shapes.cpp)
+  shapes.cpp
+  workspace.cpp)
 # The MuJoCo plants (tendon::mujoco) when MuJoCo is found, else their refusal.
 if(TENDON_HAVE_MUJOCO)
   target_sources(tendon_experiments PRIVATE mujoco_plants.cpp)

@@ -708,7 +708,7 @@ MapSource load_map_option(const std::string& finger, const std::string& csv_file
   return map_source(f);
 }
 
-std::string finger_template(int n) {
+std::string finger_template(int n, bool pose_dependent) {
   if (n < 1 || n > kMaxJoints)
     throw Error("--template: a finger has 1 to " + std::to_string(kMaxJoints) + " joints, got " + std::to_string(n));
   // n flexors, one per joint, and one extensor across every joint: W is
@@ -739,14 +739,21 @@ std::string finger_template(int n) {
   os << "],\n"
         "  // Tendon map R of (1): one row per joint, one column per tendon, signed pulley\n"
         "  // radii in metres (positive: pulling the tendon turns the joint positively).\n"
-        "  // Here: tendon j flexes joint j, the last tendon extends every joint.\n"
-        "  \"R\": [\n";
+        "  // Here: tendon j flexes joint j, the last tendon extends every joint.\n";
+  if (pose_dependent)
+    os << "  // The arms change with the pose: an entry [a, b, c] is a + b q + c q^2 m, q the\n"
+          "  // joint's angle in radians. Here each flexor's arm grows by 15% per radian of\n"
+          "  // flexion and the extensor's shrinks by 10%.\n";
+  os << "  \"R\": [\n";
   for (int j = 0; j < n; ++j) {
     os << "    [";
     for (int i = 0; i < n + 1; ++i) {
       const double r = i == j ? radius(j) : (i == n ? -radius(j) : 0.0);
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%s%.4f", i ? ", " : "", r);
+      char buf[64];
+      if (pose_dependent && r != 0.0)
+        std::snprintf(buf, sizeof buf, "%s[%.4f, %.6f]", i ? ", " : "", r, (r > 0.0 ? 0.15 : 0.1) * std::abs(r));
+      else
+        std::snprintf(buf, sizeof buf, "%s%.4f", i ? ", " : "", r);
       os << buf;
     }
     os << "]" << (j + 1 < n ? "," : "") << "\n";

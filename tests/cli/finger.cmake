@@ -408,3 +408,36 @@ if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/pose_step/step.csv)
   fail("step on a pose-dependent finger: exit ${rc}: ${err}")
 endif()
 message(STATUS "tendon-sim reads, checks and runs moment arms that change with the pose")
+
+# The workspace of the pose-dependent finger, and templates whose arms change with the pose.
+execute_process(COMMAND ${TENDON_SIM} workspace --finger ${pose_file} --json --no-plots --out ${WORK_DIR}/ws
+                RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("workspace --finger pose-dependent.json: exit ${rc}: ${err}")
+endif()
+string(JSON poses GET "${js}" poses)
+string(JSON ok GET "${js}" condition_15)
+if(NOT poses EQUAL 484 OR NOT ok EQUAL 484 OR NOT EXISTS ${WORK_DIR}/ws/workspace.csv)
+  fail("workspace: ${poses} poses (expected 22 x 22 = 484 on 5 deg), (15) at ${ok}:\n${js}")
+endif()
+foreach(n RANGE 1 6)
+  set(path ${WORK_DIR}/pose_template${n}.json)
+  file(REMOVE ${path})
+  execute_process(COMMAND ${TENDON_SIM} finger --template ${n} --pose-dependent --out ${path} RESULT_VARIABLE rc
+                  ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    fail("finger --template ${n} --pose-dependent: exit ${rc}: ${err}")
+  endif()
+  execute_process(COMMAND ${TENDON_SIM} map --finger ${path} --pose-deg 0 RESULT_VARIABLE rc OUTPUT_QUIET
+                  ERROR_VARIABLE err)
+  # --pose-deg takes one angle per joint: 0 is one angle, right for n = 1 only.
+  if(n EQUAL 1 AND NOT rc EQUAL 0)
+    fail("map --pose-deg 0 on the 1-joint pose-dependent template: exit ${rc}: ${err}")
+  endif()
+  execute_process(COMMAND ${TENDON_SIM} step --finger ${path} --duration 1 --out ${WORK_DIR}/pose_template_step${n}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    fail("step on the ${n}-joint pose-dependent template: exit ${rc}: ${err}")
+  endif()
+endforeach()
+message(STATUS "tendon-sim workspace, and pose-dependent templates of 1 to 6 joints")

@@ -25,8 +25,10 @@ FingerSpec load_finger(const std::string& name_or_path);
 /// True if the --finger value names a file rather than a preset.
 bool is_finger_file(const std::string& name_or_path);
 
-/// A commented finger file for n joints (1..kMaxJoints) that runs as it is.
-std::string finger_template(int n);
+/// A commented finger file for n joints (1..kMaxJoints) that runs as it is;
+/// with pose_dependent, its moment arms change with the pose (polynomial
+/// entries, docs/your-finger.md section 7).
+std::string finger_template(int n, bool pose_dependent = false);
 
 /// One line: which keys took the R2 defaults (empty if none did).
 std::string describe_defaults(const FingerSpec& f);
