@@ -2,6 +2,7 @@
 // template. tendon-sim tune: the gains of both laws for a finger, with the
 // closed loop they predict and the checks of the analysis behind them.
 #include <cctype>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -292,6 +293,36 @@ int run_tune(const TuneArgs& args) {
         qd(j) != 0.0 ? analytic_settling_time(m, tendon_space_gain(d.tendon_kp), q0, qd, j) : std::nan("");
   }
 
+  // Arms that change with the pose: the closed loops these gains give over
+  // the joint range (the poles of (35) do not depend on R, those of (27) do).
+  struct PoleRange {
+    double lo = INFINITY, hi = 0.0;
+    void add(const Eigen::VectorXd& p) {
+      lo = std::min(lo, p.minCoeff());
+      hi = std::max(hi, p.maxCoeff());
+    }
+  } joint_range, tendon_range;
+  long long range_poses = 0;
+  if (f.pose_dependent()) {
+    const int g = n <= 3 ? 9 : (n == 4 ? 5 : 3);
+    long long total = 1;
+    for (int j = 0; j < n; ++j) total *= g;
+    for (long long k = 0; k < total; ++k) {
+      Eigen::VectorXd q(n);
+      long long rest = k;
+      for (int j = 0; j < n; ++j) {
+        const double t = static_cast<double>(rest % g) / (g - 1);
+        rest /= g;
+        q(j) = (f.q_min_deg(j) + t * (f.q_max_deg(j) - f.q_min_deg(j))) * kDeg;
+      }
+      LoopModel mq = m;
+      mq.R = f.R_at(q);
+      joint_range.add(analytic_poles(mq, joint_space_gain(d.joint_kp)));
+      tendon_range.add(analytic_poles(mq, tendon_space_gain(d.tendon_kp)));
+      ++range_poses;
+    }
+  }
+
   if (!args.emit_cpp.empty()) {
     write_new_file(args.emit_cpp, emit_cpp(f, d, a, args.rate_hz, f.source, args.emit_namespace), args.force);
     std::cerr << "tune: wrote " << args.emit_cpp << "\n";
@@ -326,6 +357,11 @@ int run_tune(const TuneArgs& args) {
                    {"mechanical_margin", d.mechanical_margin},
                    {"max_pole_dt", d.max_pole_dt}};
     j["warnings"] = d.warnings;
+    if (range_poses > 0)
+      j["over_joint_range"] = {{"poses", range_poses},
+                               {"joint_space_poles", {joint_range.lo, joint_range.hi}},
+                               {"tendon_space_poles", {tendon_range.lo, tendon_range.hi}},
+                               {"designed_at", "q = 0"}};
     const TunedSettings settings = tuned_settings(f, d, a, args.rate_hz);
     j["settings"] = {{"joint_space", settings.joint_json}, {"tendon_space", settings.tendon_json}};
     const FloorFacts ff = floor_facts(f, f.f_min, f.f_max);
@@ -363,6 +399,11 @@ int run_tune(const TuneArgs& args) {
             << "  settling of the step, 2% [s] " << row(tendon_settling, "%.3f") << "  (step to "
             << row(f.step_deg, "%.4g") << " deg; nan: joint not stepped)\n"
             << "  tension loop (25) [rad/s]    " << fmt(d.tension_pole, "%.4g") << "\n\n";
+  if (range_poses > 0)
+    std::cout << "moment arms that change with the pose: designed at q = 0; over the joint range (" << range_poses
+              << " poses) these gains give poles of (35) in " << fmt(joint_range.lo, "%.4g") << " .. "
+              << fmt(joint_range.hi, "%.4g") << " rad/s and of (27) in " << fmt(tendon_range.lo, "%.4g") << " .. "
+              << fmt(tendon_range.hi, "%.4g") << " rad/s\n\n";
   std::cout << "checks (torque loop >= " << fmt(d.loop_separation) << "x the position loop, force loops <= mechanical "
             << "pole / " << fmt(d.mechanical_margin) << ", every pole x dt <= " << fmt(d.max_pole_dt) << "): ";
   if (d.warnings.empty()) {

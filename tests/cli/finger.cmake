@@ -441,3 +441,16 @@ foreach(n RANGE 1 6)
   endif()
 endforeach()
 message(STATUS "tendon-sim workspace, and pose-dependent templates of 1 to 6 joints")
+
+# tune over the joint range: the poles of (35) do not depend on R (every
+# joint at the file's 5 rad/s at every pose), those of (27) do.
+execute_process(COMMAND ${TENDON_SIM} tune --finger ${pose_file} --json RESULT_VARIABLE rc OUTPUT_VARIABLE js
+                ERROR_QUIET)
+string(JSON jlo GET "${js}" over_joint_range joint_space_poles 0)
+string(JSON jhi GET "${js}" over_joint_range joint_space_poles 1)
+string(JSON tlo GET "${js}" over_joint_range tendon_space_poles 0)
+string(JSON thi GET "${js}" over_joint_range tendon_space_poles 1)
+if(NOT rc EQUAL 0 OR NOT jlo MATCHES "^(5|4\\.99999)" OR NOT jhi MATCHES "^(5|5\\.00000)" OR NOT tlo MATCHES "^1\\."
+   OR NOT thi MATCHES "^8\\.")
+  fail("tune over the joint range: exit ${rc}; (35) ${jlo} .. ${jhi} (expected 5 .. 5), (27) ${tlo} .. ${thi}")
+endif()
