@@ -78,7 +78,11 @@ def torque_ramp(path, outdir, f_min, f_max, joint=1, finger="r2-index", joints=N
     a1.axhline(f_min, color="k", linestyle=":", label="f_min")
     a1.axhline(f_max, color="k", linestyle="--", label="f_max")
     a1.set_ylabel("tension [N]")
-    a1.set_title("%s: %s torque ramp, tensions stay in [f_min, f_max]" % (finger, ramped))
+    low = min(min(d["f%d" % i]) for i in range(len(joints) + 1))
+    high = max(max(d["f%d" % i]) for i in range(len(joints) + 1))
+    inside = f_min - 1e-9 <= low and high <= f_max + 1e-9
+    a1.set_title("%s: %s torque ramp; tensions measured in [%.2f, %.2f] N, %s [f_min, f_max] = [%g, %g] N"
+                 % (finger, ramped, low, high, "inside" if inside else "NOT inside", f_min, f_max), fontsize=9)
     a1.grid(True, alpha=0.3)
     a1.legend(ncol=3, fontsize=8)
     ref = d["tauref%d" % joint]
