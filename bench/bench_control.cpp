@@ -1,4 +1,5 @@
-// One controller tick (TDA + law) for both laws, in double and float, and
+// One controller tick (TDA + law) for both laws, in double and float, the
+// joint-space tick on moment arms that change with the pose, and
 // the R2 step out and back in the 1 kHz loop with the simulated plant, on
 // both integrators, in simulated seconds per wall second (the
 // "sim_s_per_wall_s" counter).
@@ -63,7 +64,37 @@ void controller_tick(benchmark::State& state) {
     k = (k + 1) & 4095;
   }
 }
+// The same tick on moment arms that change with the pose: R2's arms with a
+// linear and a quadratic term of a tenth of them (Controller::update(arms,
+// ...): the map at the measured pose, the TDA's tables and the floor
+// rebuilt, then the law), on the same readings.
+template <class Controller, class Scalar>
+void controller_tick_pose(benchmark::State& state) {
+  using Arms = tendon::PoseMap<3, Scalar, 2>;
+  typename Arms::Coefficients c;
+  c[0] = tendon::presets::r2_index_radii<Scalar>();
+  c[1] = Scalar(0.1) * c[0];
+  c[2] = Scalar(-0.03) * c[0];
+  const auto arms = *Arms::create(c, Eigen::Matrix<Scalar, 3, 1>::Constant(Scalar(-0.3)),
+                                  Eigen::Matrix<Scalar, 3, 1>::Constant(Scalar(1.7)));
+  const auto tda = *tendon::TensionDistribution<3, Scalar>::create(*arms.at(Eigen::Matrix<Scalar, 3, 1>::Zero()),
+                                                                   {Scalar(8.9), Scalar(178)});
+  auto ctl = *Controller::create(tda, config<Controller>());
+  const auto pool = input_pool<Scalar>();
+  typename Controller::Reference ref;
+  ref.q_d << Scalar(0), Scalar(0.785), Scalar(1.571);
+  typename Controller::Output out;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ctl.update(arms, pool[k], ref, out));
+    benchmark::DoNotOptimize(out.u.data());
+    k = (k + 1) & 4095;
+  }
+}
 BENCHMARK_TEMPLATE(controller_tick, tendon::JointSpaceController<3, double>, double)->Name("tick/joint/double");
+BENCHMARK_TEMPLATE(controller_tick_pose, tendon::JointSpaceController<3, double>, double)
+    ->Name("tick/joint/double/pose");
+BENCHMARK_TEMPLATE(controller_tick_pose, tendon::JointSpaceController<3, float>, float)->Name("tick/joint/float/pose");
 BENCHMARK_TEMPLATE(controller_tick, tendon::TendonSpaceController<3, double>, double)->Name("tick/tendon/double");
 BENCHMARK_TEMPLATE(controller_tick, tendon::JointSpaceController<3, float>, float)->Name("tick/joint/float");
 BENCHMARK_TEMPLATE(controller_tick, tendon::TendonSpaceController<3, float>, float)->Name("tick/tendon/float");
