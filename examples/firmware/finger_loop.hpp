@@ -9,14 +9,27 @@
 /// controller on them: each tick the map at the measured joint angles.
 
 #include <optional>
+#include <type_traits>
 
 #include <tendon/tendon.hpp>
 
 namespace fw {
 
+namespace detail {
+/// The arms a FingerLoop follows: nothing for constant arms (the empty base
+/// costs no RAM), the checked tendon::PoseMap otherwise.
+template <class Arms, bool follows>
+struct ArmsOf {};
+template <class Arms>
+struct ArmsOf<Arms, true> {
+  std::optional<Arms> arms_;
+};
+}  // namespace detail
+
 /// The finger's map, tension distribution and joint-space controller.
 template <class S>
-class FingerLoop {
+class FingerLoop : private detail::ArmsOf<tendon::PoseMap<tendon_finger::kJoints, S, tendon_finger::kArmOrder>,
+                                          (tendon_finger::kArmOrder > 0)> {
  public:
   static constexpr int N = tendon_finger::kJoints;
   using Controller = tendon::JointSpaceController<N, S>;
@@ -40,8 +53,8 @@ class FingerLoop {
         lo(j) = tendon_finger::kQMin_as<S>[j];
         hi(j) = tendon_finger::kQMax_as<S>[j];
       }
-      arms_ = Arms::create(tendon_finger::arm_coefficients<S>(), lo, hi);
-      if (!arms_) return false;
+      this->arms_ = Arms::create(tendon_finger::arm_coefficients<S>(), lo, hi);
+      if (!this->arms_) return false;
     }
     return controller_.has_value();
   }
@@ -53,21 +66,23 @@ class FingerLoop {
       return tendon::ControlStatus::reference_fault;
     }
     if constexpr (kFollowsPose) {
-      return controller_->update(*arms_, in, ref, out);
+      return controller_->update(*this->arms_, in, ref, out);
     } else {
       return controller_->update(in, ref, out);
     }
   }
 
   /// The moment arms the controller follows (kFollowsPose only).
-  const Arms& arms() const noexcept { return *arms_; }
+  template <bool F = kFollowsPose, class = std::enable_if_t<F>>
+  const Arms& arms() const noexcept {
+    return *this->arms_;
+  }
 
   const Controller& controller() const noexcept { return *controller_; }
   Controller& controller() noexcept { return *controller_; }
 
  private:
   std::optional<Controller> controller_;
-  std::optional<Arms> arms_;  // kFollowsPose only
 };
 
 }  // namespace fw
