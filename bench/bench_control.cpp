@@ -48,22 +48,30 @@ std::vector<tendon::ControllerInput<3, Scalar>> input_pool() {
   return pool;
 }
 
-template <class Controller, class Scalar>
-void controller_tick(benchmark::State& state) {
-  const auto map = *tendon::presets::r2_index<Scalar>();
-  const auto tda = *tendon::TensionDistribution<3, Scalar>::create(map, {Scalar(8.9), Scalar(178)});
-  auto ctl = *Controller::create(tda, config<Controller>());
+// Ticks `tick(reading, ref, out)` on the pool of readings towards the step's target.
+template <class Controller, class Scalar, class Tick>
+void tick_loop(benchmark::State& state, Tick&& tick) {
   const auto pool = input_pool<Scalar>();
   typename Controller::Reference ref;
   ref.q_d << Scalar(0), Scalar(0.785), Scalar(1.571);
   typename Controller::Output out;
   std::size_t k = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(ctl.update(pool[k], ref, out));
+    benchmark::DoNotOptimize(tick(pool[k], ref, out));
     benchmark::DoNotOptimize(out.u.data());
     k = (k + 1) & 4095;
   }
 }
+
+template <class Controller, class Scalar>
+void controller_tick(benchmark::State& state) {
+  const auto map = *tendon::presets::r2_index<Scalar>();
+  const auto tda = *tendon::TensionDistribution<3, Scalar>::create(map, {Scalar(8.9), Scalar(178)});
+  auto ctl = *Controller::create(tda, config<Controller>());
+  tick_loop<Controller, Scalar>(state,
+                                [&](const auto& in, const auto& ref, auto& out) { return ctl.update(in, ref, out); });
+}
+
 // The same tick on moment arms that change with the pose: R2's arms with a
 // linear and a quadratic term of a tenth of them (Controller::update(arms,
 // ...): the map at the measured pose, the TDA's tables and the floor
@@ -80,16 +88,8 @@ void controller_tick_pose(benchmark::State& state) {
   const auto tda = *tendon::TensionDistribution<3, Scalar>::create(*arms.at(Eigen::Matrix<Scalar, 3, 1>::Zero()),
                                                                    {Scalar(8.9), Scalar(178)});
   auto ctl = *Controller::create(tda, config<Controller>());
-  const auto pool = input_pool<Scalar>();
-  typename Controller::Reference ref;
-  ref.q_d << Scalar(0), Scalar(0.785), Scalar(1.571);
-  typename Controller::Output out;
-  std::size_t k = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(ctl.update(arms, pool[k], ref, out));
-    benchmark::DoNotOptimize(out.u.data());
-    k = (k + 1) & 4095;
-  }
+  tick_loop<Controller, Scalar>(
+      state, [&](const auto& in, const auto& ref, auto& out) { return ctl.update(arms, in, ref, out); });
 }
 BENCHMARK_TEMPLATE(controller_tick, tendon::JointSpaceController<3, double>, double)->Name("tick/joint/double");
 BENCHMARK_TEMPLATE(controller_tick_pose, tendon::JointSpaceController<3, double>, double)

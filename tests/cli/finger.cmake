@@ -53,44 +53,31 @@ if(CXX)
   if(NOT rc EQUAL 0 OR NOT EXISTS ${hdr})
     fail("tune --emit-cpp: exit ${rc}: ${err}")
   endif()
-  # The firmware example's copy (examples/firmware/fingers/two_joint.hpp) is
-  # what tune writes today, from the same file named the same way.
-  set(fw_hdr ${WORK_DIR}/two_joint_fw.hpp)
-  file(REMOVE ${fw_hdr})
-  execute_process(COMMAND ${TENDON_SIM} tune --finger fingers/examples/two-joint.json --emit-cpp ${fw_hdr}
-                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  file(READ ${fw_hdr} fresh)
-  file(READ ${FINGERS}/../examples/firmware/fingers/two_joint.hpp committed)
-  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
-    fail("examples/firmware/fingers/two_joint.hpp is not what tune writes now (exit ${rc}): regenerate it with "
-         "tendon-sim tune --finger fingers/examples/two-joint.json --emit-cpp examples/firmware/fingers/two_joint.hpp")
-  endif()
-  # And fw_hand's thumb (examples/firmware/fingers/thumb.hpp), in its own namespace.
-  set(thumb_hdr ${WORK_DIR}/thumb_fw.hpp)
-  file(REMOVE ${thumb_hdr})
-  execute_process(COMMAND ${TENDON_SIM} tune --finger fingers/examples/thumb.json --emit-cpp ${thumb_hdr}
-                          --emit-namespace thumb_finger
-                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  file(READ ${thumb_hdr} fresh)
-  file(READ ${FINGERS}/../examples/firmware/fingers/thumb.hpp committed)
-  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
-    fail("examples/firmware/fingers/thumb.hpp is not what tune writes now (exit ${rc}): regenerate it with "
-         "tendon-sim tune --finger fingers/examples/thumb.json --emit-cpp examples/firmware/fingers/thumb.hpp "
-         "--emit-namespace thumb_finger")
-  endif()
-  # And fw_finger_pose's finger, whose moment arms change with the pose.
-  set(pose_hdr ${WORK_DIR}/pose_fw.hpp)
-  file(REMOVE ${pose_hdr})
-  execute_process(COMMAND ${TENDON_SIM} tune --finger fingers/examples/pose-dependent.json --emit-cpp ${pose_hdr}
-                          --emit-namespace pose_finger
-                  WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  file(READ ${pose_hdr} fresh)
-  file(READ ${FINGERS}/../examples/firmware/fingers/pose_dependent.hpp committed)
-  if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
-    fail("examples/firmware/fingers/pose_dependent.hpp is not what tune writes now (exit ${rc}): regenerate it with "
-         "tendon-sim tune --finger fingers/examples/pose-dependent.json --emit-cpp "
-         "examples/firmware/fingers/pose_dependent.hpp --emit-namespace pose_finger")
-  endif()
+  # The firmware examples' copies (examples/firmware/fingers/) are what tune
+  # writes today, from the same file named the same way: two_joint.hpp
+  # (fw_finger), fw_hand's thumb in its own namespace, and fw_finger_pose's
+  # finger, whose moment arms change with the pose.
+  function(expect_committed_header finger header namespace)
+    set(fresh_hdr ${WORK_DIR}/fresh_${header})
+    file(REMOVE ${fresh_hdr})
+    set(ns_args "")
+    set(ns_hint "")
+    if(namespace)
+      set(ns_args --emit-namespace ${namespace})
+      set(ns_hint " --emit-namespace ${namespace}")
+    endif()
+    execute_process(COMMAND ${TENDON_SIM} tune --finger fingers/examples/${finger} --emit-cpp ${fresh_hdr} ${ns_args}
+                    WORKING_DIRECTORY ${FINGERS}/.. RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+    file(READ ${fresh_hdr} fresh)
+    file(READ ${FINGERS}/../examples/firmware/fingers/${header} committed)
+    if(NOT rc EQUAL 0 OR NOT fresh STREQUAL committed)
+      fail("examples/firmware/fingers/${header} is not what tune writes now (exit ${rc}): regenerate it with "
+           "tendon-sim tune --finger fingers/examples/${finger} --emit-cpp examples/firmware/fingers/${header}${ns_hint}")
+    endif()
+  endfunction()
+  expect_committed_header(two-joint.json two_joint.hpp "")
+  expect_committed_header(thumb.json thumb.hpp thumb_finger)
+  expect_committed_header(pose-dependent.json pose_dependent.hpp pose_finger)
   execute_process(COMMAND ${TENDON_SIM} tune --finger ${FINGERS}/examples/thumb.json --emit-cpp ${WORK_DIR}/x.hpp
                           --emit-namespace 9lives
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
