@@ -6,7 +6,6 @@
 /// readings, reference and output are in controller_types.hpp.
 
 #include <Eigen/Core>
-#include <cmath>
 #include <optional>
 
 #include "tendon/controller_types.hpp"
@@ -149,12 +148,11 @@ class Controller {
   /// was and returns why if the limits are refused on that map ((15) at
   /// this pose), ok otherwise. Constant time, no allocation.
   [[nodiscard]] LimitsStatus set_map(const Map& map) noexcept {
-    const TensionLimits<Scalar> limits{f_min_, tda_.limits().f_max};
+    // One TDA, at the planning floor: (15) there implies (15) at f_min itself.
     LimitsStatus s = LimitsStatus::ok;
-    const std::optional<Tda> base = Tda::create(map, limits, tda_.settings(), &s);
-    if (!base) return s;
-    const std::optional<Tda> planned = planning_tda(*base, config_.floor);
-    if (!planned) return LimitsStatus::breaks_condition_15;  // f_min + offset breaks (15) at this pose
+    const std::optional<Tda> planned =
+        Tda::create(map, planning_limits({f_min_, tda_.limits().f_max}, config_.floor), tda_.settings(), &s);
+    if (!planned) return s;
     tda_ = *planned;
     floor_ = Floor(tda_.map(), config_.floor, config_.gains.kd, Law::tension_compliance(config_.gains, tda_.map()));
     return LimitsStatus::ok;
@@ -171,8 +169,7 @@ class Controller {
                                      const Reference& ref, Output& out) noexcept {
     bool sane = true;
     for (int j = 0; j < kJoints; ++j)
-      sane = sane && std::isfinite(reading.joint_angle(j)) &&
-             std::abs(reading.joint_angle(j)) <= config_.safety.max_angle_reading;
+      sane = sane && Core::within(reading.joint_angle(j), config_.safety.max_angle_reading);
     if (sane) {
       const std::optional<Map> map = arms.at(reading.joint_angle);
       if (!map || set_map(*map) != LimitsStatus::ok) return core_.hold_tick(ControlStatus::pose_fault, out);
@@ -192,11 +189,16 @@ class Controller {
   using Core = detail::ControllerCore<kJoints, Scalar>;
   using Floor = detail::TensionFloor<kJoints, Scalar>;
 
+  // The limits the controller plans with: f_min raised by the floor's offset when the floor is on.
+  static TensionLimits<Scalar> planning_limits(TensionLimits<Scalar> limits,
+                                               const FloorSettings<Scalar>& floor) noexcept {
+    if (floor.motor_dc_gain > Scalar(0) && floor.offset > Scalar(0)) limits.f_min += floor.offset;
+    return limits;
+  }
+
   static std::optional<Tda> planning_tda(const Tda& tda, const FloorSettings<Scalar>& floor) noexcept {
     if (!(floor.motor_dc_gain > Scalar(0)) || !(floor.offset > Scalar(0))) return tda;
-    TensionLimits<Scalar> limits = tda.limits();
-    limits.f_min += floor.offset;
-    return Tda::create(tda.map(), limits, tda.settings());
+    return Tda::create(tda.map(), planning_limits(tda.limits(), floor), tda.settings());
   }
 
   // `tda` plans at the tension floor; f_min is the limit it was built from.

@@ -65,11 +65,13 @@ std::string first_refused_field(const Config& config) {
   tendon::for_each_field(config, [&](const tendon::FieldInfo& f, const auto& v) {
     using T = std::decay_t<decltype(v)>;
     if (!found.empty()) return;
+    // The field's own rule, as create() checks it (tendon::detail::FieldCheck).
     auto bad = [&](double x) {
-      return !std::isfinite(x) || (f.rule == tendon::FieldRule::non_negative && !(x >= 0.0)) ||
-             (f.rule == tendon::FieldRule::positive && !(x > 0.0));
+      tendon::detail::FieldCheck<double> one;
+      one.value(f, x);
+      return one.result() != tendon::ControllerConfigStatus::ok;
     };
-    const std::string name = *f.block != '\0' ? std::string(f.block) + "." + f.name : std::string(f.name);
+    const std::string name = tx::settings_detail::path(f);
     auto shown = [](double x) {
       char buf[32];
       std::snprintf(buf, sizeof buf, "%g", x);

@@ -143,6 +143,9 @@ class ControllerCore {
     return status;
   }
 
+  /// Whether a reading lies within +-limit (false for NaN too).
+  static bool within(Scalar v, Scalar limit) noexcept { return std::abs(v) <= limit; }
+
   /// The status of a tick that accept() did not pass as normal.
   ControlStatus fault_status() const noexcept { return fault_status_; }
 
@@ -274,8 +277,6 @@ class ControllerCore {
     if (scale) v *= bound / peak;
     v = v.cwiseMax(-bound).cwiseMin(bound);
   }
-
-  static bool within(Scalar v, Scalar limit) noexcept { return std::abs(v) <= limit; }  // false for NaN too
 
   Scalar hold_decay_;  // exp(-dt / fault_decay_time)
   Scalar step_;        // this tick's period: ControllerInput::interval, else dt [s]
