@@ -19,6 +19,12 @@ target_link_libraries(_tendon PRIVATE tendon_experiments)
 # erase, inlined), not in this code.
 target_compile_options(_tendon PRIVATE $<TARGET_PROPERTY:tendon_warnings,INTERFACE_COMPILE_OPTIONS>
   $<$<CXX_COMPILER_ID:GNU>:-Wno-null-dereference>)
+# The controller and plant wrappers instantiate both laws and the plant for
+# 1..6 joints: at -O2 this one file took 214 s of the test command's build, at
+# -O1 102 s. Its speed is the binding's (a tick from Python costs ~11 us, almost
+# all of it crossing into Python); the batch TDA (module.cpp) keeps -O2.
+set_source_files_properties(src/control.cpp PROPERTIES COMPILE_OPTIONS
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<NOT:$<CONFIG:Debug>>>:-O1>)
 set_target_properties(tendon_experiments PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The package beside the module in the build tree, so that the tests import it from there.
 set(pkg ${CMAKE_CURRENT_BINARY_DIR}/tendon)

@@ -188,8 +188,20 @@ TEST(StepTensions, StayWithinTheLimitsUnderEitherLaw) {
       ASSERT_GE(row.f.minCoeff(), r->settings.f_min) << law << ", t = " << row.t;
       ASSERT_LE(row.f.maxCoeff(), r->settings.f_max) << law << ", t = " << row.t;
     }
-    EXPECT_GT(r->report.segments[0].margin_max, 0.0) << law;
     EXPECT_GT(r->report.planning_f_min, r->settings.f_min) << law;
+  }
+  // The floor's margin answers the tension loop's predicted error: with the
+  // experiments' feedforward of r f_d the load term is gone, without it the
+  // margin rises as the finger moves.
+  for (Law law : {Law::joint_space, Law::tendon_space}) {
+    tendon::experiments::StepSettings s;
+    s.law = law;
+    s.ideal_sensors = true;
+    s.feedforward = false;
+    const tendon::experiments::StepRun r = tendon::experiments::run_step(s);
+    EXPECT_GT(r.report.segments[0].margin_max, 0.3) << static_cast<int>(law);
+    for (const auto& row : r.rows)
+      ASSERT_GE(row.f.minCoeff(), r.settings.f_min) << static_cast<int>(law) << ", t = " << row.t;
   }
 }
 

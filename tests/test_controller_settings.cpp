@@ -161,8 +161,8 @@ TEST(ControllerSettings, NamesAreUniqueAndEveryNumberHasAUnit) {
       EXPECT_EQ(r.unit.empty(), r.shape.rfind("choice", 0) == 0) << r.field;
     }
   }
-  EXPECT_EQ(rows<tendon::JointSpaceController3d>("j").size(), 20u);
-  EXPECT_EQ(rows<tendon::TendonSpaceController3d>("t").size(), 19u);
+  EXPECT_EQ(rows<tendon::JointSpaceController3d>("j").size(), 23u);
+  EXPECT_EQ(rows<tendon::TendonSpaceController3d>("t").size(), 22u);
 }
 
 // A Gains with a member its table leaves out.
@@ -177,7 +177,8 @@ TEST(ControllerSettings, AMemberMissingFromTheTableIsCaughtByTheCount) {
   static_assert(member_count<tendon::StiffnessSettings<3, double>>() == 3);
   static_assert(member_count<tendon::SafetySettings<float>>() == 10);
   static_assert(member_count<tendon::JointSpaceGains<3, float>>() == 3);
-  static_assert(member_count<tendon::ControllerConfig<tendon::TendonSpaceGains<>, 3>>() == 5);
+  static_assert(member_count<tendon::ControllerConfig<tendon::TendonSpaceGains<>, 3>>() == 6);
+  static_assert(member_count<tendon::TensionLoopSettings<double>>() == 3);
   static_assert(member_count<GainsWithAnUnlistedMember>() == 3);
   static_assert(table_complete<tendon::JointSpaceGains<3, double>, 3, double>());
   static_assert(table_complete<tendon::TendonSpaceGains<float>, 5, float>());
@@ -297,7 +298,8 @@ TEST(ControllerSettings, JsonWritesEveryFieldByItsNameAndReadsItBack) {
   EXPECT_EQ(j["gains"]["kp"].size(), 3u);
   EXPECT_EQ(j["dt"], 0.001);
   EXPECT_EQ(j["units"]["floor"]["stall_voltage"], "V/N");
-  EXPECT_EQ(j.size(), 6u);  // gains, stiffness, safety, floor, dt, units
+  EXPECT_EQ(j["units"]["tension"]["feedforward"], "V/N");
+  EXPECT_EQ(j.size(), 7u);  // gains, stiffness, safety, floor, tension, dt, units
 }
 
 TEST(ControllerSettings, JsonReaderRefusesAnUnknownKeyAWrongLengthOrAnUnknownChoice) {

@@ -138,6 +138,7 @@ class Controller {
     const SolveStatus solve = tda_.solve(out.tau_d, out.tda);
     out.f_d = Core::requested_tensions(out.tda, solve, tda_.limits());
     out.margin = floor_.raise(in.actuator_velocity, tda_.limits(), out.f_d);
+    out.margin += floor_.add(ref.internal_tension, tda_.limits(), out.f_d);
     out.u = Law::command(config_.gains, tda_.map(), in.tension, out, solve);
     return core_.finish(config_, in, ref, f_min_, solve, tick, out);
   }
@@ -154,7 +155,8 @@ class Controller {
         Tda::create(map, planning_limits({f_min_, tda_.limits().f_max}, config_.floor), tda_.settings(), &s);
     if (!planned) return s;
     tda_ = *planned;
-    floor_ = Floor(tda_.map(), config_.floor, config_.gains.kd, Law::tension_compliance(config_.gains, tda_.map()));
+    floor_ = Floor(tda_.map(), config_.floor, config_.gains.kd, Law::tension_compliance(config_.gains, tda_.map()),
+                   config_.tension.feedforward);
     return LimitsStatus::ok;
   }
 
@@ -206,7 +208,8 @@ class Controller {
       : tda_(tda),
         config_(config),
         core_(config),
-        floor_(tda.map(), config.floor, config.gains.kd, Law::tension_compliance(config.gains, tda.map())),
+        floor_(tda.map(), config.floor, config.gains.kd, Law::tension_compliance(config.gains, tda.map()),
+               config.tension.feedforward),
         f_min_(f_min) {}
 
   Tda tda_;

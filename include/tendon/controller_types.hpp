@@ -107,6 +107,27 @@ struct FloorSettings {
   Scalar offset = Scalar(0);
 };
 
+/// What the tension loop adds to the law: a feedforward of the voltage that
+/// holds each desired tension at stall, and integral action on the tension
+/// error. The laws as the paper writes them are proportional in tension:
+/// holding f takes about r f volts (r the stall voltage per newton), which a
+/// proportional loop makes only from an error of about r f / k_p, so the
+/// true tensions sag below f_d, the most on the most loaded tendon
+/// (docs/api.md, "The tension loop"). Both are off by default: the law as
+/// written.
+template <class Scalar = double>
+struct TensionLoopSettings {
+  /// r_ff, added to each motor's command as r_ff f_d_i [V/N]: the actuator's
+  /// stall voltage per newton (FloorSettings::stall_voltage) cancels the load
+  /// error; 0 turns it off.
+  Scalar feedforward = Scalar(0);
+  /// Integral gain on f_d_i - f_i, per tendon [V/(N·s)]; 0 turns it off. It
+  /// advances on normal ticks only, while no command saturates and the TDA
+  /// solves (as the stiffness integrator), and holds its value through a fault.
+  Scalar ki = Scalar(0);
+  Scalar integral_limit = Scalar(0);  ///< bound on each tendon's integral voltage [V]
+};
+
 /// Everything a controller is configured with: its law's gains, the shared
 /// blocks and the period.
 template <class Gains, int N, class Scalar = double>
@@ -114,8 +135,9 @@ struct ControllerConfig {
   Gains gains{};                             ///< the law's gains (their type fixes their units)
   StiffnessSettings<N, Scalar> stiffness{};  ///< (22)
   SafetySettings<Scalar> safety{};
-  FloorSettings<Scalar> floor{};  ///< the margin above f_min (off by default)
-  Scalar dt = Scalar(0.001);      ///< controller period [s]
+  FloorSettings<Scalar> floor{};          ///< the margin above f_min (off by default)
+  TensionLoopSettings<Scalar> tension{};  ///< feedforward and integral on the tension error (off by default)
+  Scalar dt = Scalar(0.001);              ///< controller period [s]
 
   /// The table of every field: the law's (Gains::fields()) and then the
   /// shared blocks' (shared_fields()). for_each_field() walks it; create()
@@ -145,6 +167,9 @@ struct ControllerConfig {
         field("floor", "motor_dc_gain", "m/(s·V)", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.floor.motor_dc_gain; }),
         field("floor", "stall_voltage", "V/N", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.floor.stall_voltage; }),
         field("floor", "offset", "N", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.floor.offset; }),
+        field("tension", "feedforward", "V/N", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.tension.feedforward; }),
+        field("tension", "ki", "V/(N·s)", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.tension.ki; }),
+        field("tension", "integral_limit", "V", R::non_negative, S::bad_fault_limits, [](auto& c) -> auto& { return c.tension.integral_limit; }),
         field("", "dt", "s", R::positive, S::bad_period, [](auto& c) -> auto& { return c.dt; }));
     // clang-format on
   }
@@ -159,11 +184,13 @@ template <class Gains, int N, class Scalar>
 constexpr bool table_complete() noexcept {
   using Config = ControllerConfig<Gains, N, Scalar>;
   constexpr auto table = Config::fields();
-  constexpr std::size_t kBlocks = 4;  // gains, stiffness, safety, floor; the other members are top-level fields
+  constexpr std::size_t kBlocks =
+      5;  // gains, stiffness, safety, floor, tension; the other members are top-level fields
   return member_count<Gains>() == rows_in(table, "gains") &&
          member_count<StiffnessSettings<N, Scalar>>() == rows_in(table, "stiffness") &&
          member_count<SafetySettings<Scalar>>() == rows_in(table, "safety") &&
          member_count<FloorSettings<Scalar>>() == rows_in(table, "floor") &&
+         member_count<TensionLoopSettings<Scalar>>() == rows_in(table, "tension") &&
          member_count<Config>() == kBlocks + rows_in(table, "");
 }
 
@@ -188,6 +215,11 @@ struct ControllerReference {
   ControlMode mode = ControlMode::stiffness;
   Eigen::Matrix<Scalar, N, 1> q_d = Eigen::Matrix<Scalar, N, 1>::Zero();    ///< stiffness mode [rad]
   Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< torque mode [N·m]
+  /// Tension added along w on top of the TDA's (and the floor's margin), in
+  /// either mode [N]: co-contraction, which stiffens the tendons and changes
+  /// no joint torque; what f_max leaves room for (out.margin includes it).
+  /// Negative or not finite: a reference fault.
+  Scalar internal_tension = Scalar(0);
 };
 
 /// What one tick computes; its ControlStatus is update()'s return value.
@@ -198,7 +230,7 @@ struct ControllerOutput {
       Eigen::Matrix<Scalar, N + 1, 1>::Zero();  ///< desired tensions, within [f_min, f_max], the margin included [N]
   Eigen::Matrix<Scalar, N, 1> tau_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< requested torque before the TDA [N·m]
   TdaResult<N, Scalar> tda{};                                               ///< the TDA's solution for tau_d
-  /// The floor's margin along w this tick: f_d = the requested tensions
+  /// The floor's margin along w this tick, and the reference's internal_tension: f_d = the requested tensions
   /// (tda.f, or a capped paper iterate clamped into the limits) + margin w
   /// (FloorSettings) [N]; left as it was on a held tick.
   Scalar margin = Scalar(0);

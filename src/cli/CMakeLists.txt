@@ -13,7 +13,8 @@ add_executable(tendon-sim
   cmd_tda_grid.cpp
   cmd_faults.cpp
   cmd_campaign.cpp
-  cmd_finger.cpp)
+  cmd_finger.cpp
+  cmd_identify.cpp)
 
 # The plotting script travels inside the program (it is fed to python3 on
 # stdin), so an installed tendon-sim needs no data files.
@@ -26,6 +27,6 @@ set_target_properties(tendon-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_B
 target_link_libraries(tendon-sim PRIVATE tendon_experiments CLI11::CLI11 nlohmann_json::nlohmann_json tendon_warnings)
 install(TARGETS tendon-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The program's sources share their heavy headers (Eigen, nlohmann_json,
-# CLI11, the experiments library): compiled as two translation units of six
-# sources each, they are parsed twice instead of twelve times.
-set_target_properties(tendon-sim PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+# CLI11, the experiments library): compiled as two translation units of seven
+# sources (and six), they are parsed twice instead of thirteen times.
+set_target_properties(tendon-sim PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)

@@ -7,10 +7,13 @@
 #include <iostream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
 #include "tendon/experiments/common.hpp"
 #include "tendon/experiments/experiments.hpp"
 #include "tendon/experiments/finger_file.hpp"
+#include "tendon/experiments/identify.hpp"
 #include "json.hpp"
 #include "tendon/experiments/pil.hpp"
 #include "plot.hpp"
@@ -94,6 +97,10 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::
   cmd.add_flag_callback(
       "--no-floor", [&s] { s.floor = false; },
       "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
+  cmd.add_flag_callback(
+      "--no-feedforward", [&s] { s.feedforward = false; },
+      "No feedforward of the stall voltage r f_d in the tension loop (tendon::TensionLoopSettings): the "
+      "proportional loop as the paper wrote it, whose tensions sag by about r f / k_p");
   add_plant_option(cmd, s.plant);
   cmd.add_option("--friction", s.friction,
                  "Sheath friction mu theta on every tendon (0: none): the tension reaching the finger is "
@@ -196,6 +203,49 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
         " * for a joint that is not stepped: its largest excursion)\n";
 }
 
+// step --reference: the plan's run, its log, and whether the true tensions
+// stayed within the limits (exit status 1 if not, as for the other runs).
+int run_reference(StepSettings st, const std::string& plan_file, const std::string& csv, const std::string& out,
+                  bool json) {
+  const ReferencePlan plan = read_plan(plan_file, st.finger.n());
+  st.duration = plan.duration();
+  ProgressLine line("step --reference", "simulated s");
+  st.progress = std::ref(line);
+  const PlanRun run = run_plan(st, plan);
+  if (!csv.empty()) write_plan_log(run, csv);
+  if (!out.empty()) {
+    std::filesystem::create_directories(out);
+    write_plan_log(run, out + "/step.csv");
+  }
+  const bool within = run.true_tension_min >= run.f_min && run.true_tension_max <= run.f_max;
+  if (json) {
+    nlohmann::json j;
+    j["finger"] = st.finger.name;
+    j["plan"] = plan_file;
+    j["duration"] = plan.duration();
+    j["ticks"] = run.rows.size();
+    j["fault_ticks"] = run.fault_ticks;
+    j["f_min"] = run.f_min;
+    j["f_max"] = run.f_max;
+    j["true_tension_min"] = run.true_tension_min;
+    j["true_tension_max"] = run.true_tension_max;
+    j["tensions_within_limits"] = within;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf(
+        "finger '%s' on the plan %s: %zu ticks (%.1f s), %d fault ticks; true tensions %.2f .. %.2f N in "
+        "[%.2f, %.2f]%s\n",
+        st.finger.name.c_str(), plan_file.c_str(), run.rows.size(), plan.duration(), run.fault_ticks,
+        run.true_tension_min, run.true_tension_max, run.f_min, run.f_max, within ? "" : ": NOT within");
+  }
+  if (!csv.empty()) std::cerr << "tendon-sim: wrote " << csv << "\n";
+  if (!out.empty()) std::cerr << "tendon-sim: wrote " << out << "/step.csv\n";
+  if (!within)
+    std::cerr << "tendon-sim: the true tensions left [f_min, f_max] (" << run.true_tension_min << " .. "
+              << run.true_tension_max << " N): exit status 1\n";
+  return within ? 0 : 1;
+}
+
 }  // namespace
 
 void add_experiment_commands(CLI::App& app, int& exit_code) {
@@ -273,7 +323,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
   // ---- step
   {
     struct Args : StepArgs {
-      std::string csv;
+      std::string csv, reference;
     };
     auto a = std::make_shared<Args>();
     auto* cmd = app.add_subcommand(
@@ -281,6 +331,11 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     add_law_option(*cmd, a->controller);
     add_step_options(*cmd, a->s, a->target, a->finger);
     cmd->add_option("--csv", a->csv, "Write one row per controller tick to FILE");
+    cmd->add_option("--reference", a->reference,
+                    "Follow this plan instead of the step: CSV t, q0..q{n-1} [rad] and optionally tension (internal "
+                    "tension along w [N]), as excite writes it; --csv then writes the log identify reads (readings "
+                    "of q, x and f, true tensions, u)")
+        ->check(CLI::ExistingFile);
     cmd->add_option("--out", a->out, "Folder for step.csv (one row per controller tick) and step.json (the report)");
     cmd->add_flag("--json", a->json, "Print the report as JSON");
     cmd->add_flag("--realtime", a->s.realtime, "Run on the wall clock at 1 kHz and report period lateness");
@@ -304,6 +359,10 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       ProgressLine line("step", "simulated s");
       if (!a->s.realtime) a->s.progress = std::ref(line);
       a->s.notice = [](const std::string& s) { std::cerr << "warning: " << s << "\n"; };
+      if (!a->reference.empty()) {
+        exit_code = run_reference(a->s, a->reference, a->csv, a->out, a->json);
+        return;
+      }
       const StepRun run = run_step(a->s);
       if (!a->csv.empty()) write_step_csv(run, a->csv);
       if (!a->out.empty()) {
@@ -514,6 +573,9 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_flag_callback(
         "--no-floor", [a] { a->s.floor = false; },
         "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
+    cmd->add_flag_callback(
+        "--no-feedforward", [a] { a->s.feedforward = false; },
+        "No feedforward of the stall voltage r f_d in the tension loop (see step --help)");
     add_plant_option(*cmd, a->s.plant);
     cmd->add_option("--friction", a->s.friction,
                     "Sheath friction mu theta on every tendon (0: none; see step --help); with it the ramp also "

@@ -58,6 +58,9 @@ void add_faults_command(CLI::App& app, int& exit_code) {
   cmd->add_flag_callback(
       "--no-floor", [a] { a->st.floor = false; },
       "Plan at f_min itself: no tension-floor margin (tendon::FloorSettings), the law as the paper wrote it");
+  cmd->add_flag_callback(
+      "--no-feedforward", [a] { a->st.feedforward = false; },
+      "No feedforward of the stall voltage r f_d in the tension loop (see step --help)");
   add_plant_option(*cmd, a->st.plant);
   cmd->add_option("--slack-guard", a->st.slack_guard,
                   "Slack guard gain [V/N]: extra pull on a tendon read below f_min (0: the law as written)")

@@ -156,12 +156,14 @@ TunedSettings tuned_settings(const FingerSpec& f, const DesignResult& d, const A
     jc.floor.motor_dc_gain = ff.motor_dc_gain;
     jc.floor.stall_voltage = ff.stall_voltage;
     jc.floor.offset = ff.offset;
+    jc.tension.feedforward = ff.stall_voltage;  // as the experiments run it (experiments_impl.hpp)
     typename tendon::TendonSpaceController<N, double>::Config tc;
     tc.gains.kp = d.tendon_kp;
     tc.gains.kd = d.tendon_kd;
     tc.stiffness = jc.stiffness;
     tc.safety = jc.safety;
     tc.floor = jc.floor;
+    tc.tension = jc.tension;
     tc.dt = jc.dt;
     const std::string indent = "  ", joint_cpp = settings_cpp(jc, "c", "S", indent);
     return TunedSettings{settings_json(jc), settings_json(tc), gain_lines(joint_cpp, indent, true),
@@ -417,6 +419,9 @@ int run_tune(const TuneArgs& args) {
             << " V/N, offset " << fmt(ff.offset, "%.2f") << " N (3x the load-cell noise): plans at "
             << fmt(f.f_min + ff.offset, "%.2f") << " N, at most " << fmt(100.0 * ff.torque_cost, "%.1f")
             << "% less torque than at f_min\n";
+  std::cout << "tension loop (tendon::TensionLoopSettings): feedforward r f_d with r = "
+            << fmt(ff.stall_voltage, "%.4g")
+            << " V/N, the stall voltage per newton (without it each tension sags by about r f / k_p)\n";
   return 0;
 }
 

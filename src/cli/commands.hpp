@@ -94,4 +94,6 @@ void add_tda_grid_command(CLI::App& app, int& exit_code);
 void add_faults_command(CLI::App& app, int& exit_code);
 void add_campaign_command(CLI::App& app, int& exit_code);
 void add_finger_commands(CLI::App& app, int& exit_code);
+void add_identify_command(CLI::App& app, int& exit_code);
+void add_excite_command(CLI::App& app, int& exit_code);
 }  // namespace tendon_cli

@@ -25,6 +25,16 @@ nlohmann::json floor_json(const tendon::FloorSettings<>& f, double planning_f_mi
   return j;
 }
 
+// The tension loop's feedforward and integral as the controller ran (tendon::TensionLoopSettings).
+nlohmann::json tension_loop_json(const tendon::TensionLoopSettings<>& t) {
+  tendon::TendonSpaceController<1, double>::Config c;  // only its tension block is read
+  c.tension = t;
+  const nlohmann::json settings = settings_json(c);
+  nlohmann::json j = settings["tension"];
+  j["units"] = settings["units"]["tension"];
+  return j;
+}
+
 nlohmann::json model_json(const LoopModel& m, const LawGain& gain, double kp_internal) {
   nlohmann::json j;
   j["R"] = to_json(m.R);
@@ -130,6 +140,7 @@ nlohmann::json to_json(const StepReport& r) {
   }
   rep["max_deviation_from_analytic_deg"] = r.max_deviation_from_analytic_deg;
   rep["tension_floor"] = floor_json(r.floor, r.planning_f_min);
+  rep["tension_loop"] = tension_loop_json(r.tension_loop);
   return rep;
 }
 
@@ -150,6 +161,7 @@ nlohmann::json to_json(const RampReport& r) {
   rep["saturation_reference_torque_predicted"] = r.saturation_reference_torque_predicted;
   rep["saturation_reference_torque_planned"] = r.saturation_reference_torque_planned;
   rep["tension_floor"] = floor;
+  rep["tension_loop"] = tension_loop_json(r.tension_loop);
   rep["tension_min"] = r.tension_min;
   rep["tension_max"] = r.tension_max;
   rep["true_tension_min"] = r.true_tension_min;
@@ -202,6 +214,7 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"slack_guard_gain", s.slack_guard},
           {"lock_pole", s.lock_pole},
           {"tension_floor", s.floor},
+          {"feedforward", s.feedforward},
           {"plant", plant_name(s.plant)},
           {"watchdog", s.watchdog},
           {"latency", s.latency.total() > 0 ? s.latency.source : builtin_latency().source},

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   tendon_cli::add_faults_command(app, exit_code);
   tendon_cli::add_campaign_command(app, exit_code);
   tendon_cli::add_finger_commands(app, exit_code);
+  tendon_cli::add_excite_command(app, exit_code);
+  tendon_cli::add_identify_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

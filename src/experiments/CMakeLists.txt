@@ -14,8 +14,10 @@ add_library(tendon_experiments STATIC
   experiments.cpp
   faults.cpp
   finger_file.cpp
+  identify.cpp
   latency.cpp
   pil.cpp
+  plan.cpp
   plants.cpp
   shapes.cpp
   workspace.cpp)

@@ -130,6 +130,11 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
   jc.floor.stall_voltage = ff.stall_voltage;
   jc.floor.offset = ff.offset;
   tc.floor = jc.floor;
+  // The tension loop's feedforward of r f_d (tendon::TensionLoopSettings),
+  // r the first actuator's stall voltage: without it each tension sags by
+  // about r f / k_p (docs/api.md, "The tension loop"); callers turn it off on request.
+  jc.tension.feedforward = ff.stall_voltage;
+  tc.tension.feedforward = ff.stall_voltage;
   SetupT<N> out{cfg, *map, *tda, m, choice, jc, tc, std::nullopt};
   if (f.pose_dependent()) {
     out.arms = pose_map<N>(f);
@@ -203,6 +208,12 @@ template <class Controller>
 tendon::FloorSettings<> floor_of(const Controller& c) {
   const auto& f = c.config().floor;
   return {static_cast<double>(f.motor_dc_gain), static_cast<double>(f.stall_voltage), static_cast<double>(f.offset)};
+}
+/// Its tension loop's settings, in double.
+template <class Controller>
+tendon::TensionLoopSettings<> tension_loop_of(const Controller& c) {
+  const auto& t = c.config().tension;
+  return {static_cast<double>(t.feedforward), static_cast<double>(t.ki), static_cast<double>(t.integral_limit)};
 }
 
 /// One finger's step, tick by tick: the plant, the controller, the
@@ -329,6 +340,7 @@ StepRun StepTicker<N, Controller>::finish() {
   rep.law = st.law;
   rep.duration = st.duration;
   rep.floor = floor_of(controller);
+  rep.tension_loop = tension_loop_of(controller);
   rep.plant = plant_name(st.plant);
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.model = model;
@@ -410,6 +422,7 @@ template <int N, class Fn>
 auto with_step_controller(const StepSettings& st, Fn&& fn) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
+  if (!st.feedforward) without_feedforward(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   if (st.law == Law::tendon_space) {
@@ -469,6 +482,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   using Controller = tendon::JointSpaceController<N, double>;
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
+  if (!st.feedforward) without_feedforward(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   const int jr = st.joint;
@@ -573,6 +587,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   rep.saturation_reference_torque_planned = onset(peak, controller.tda());
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.floor = controller.config().floor;
+  rep.tension_loop = controller.config().tension;
   rep.plant = plant_name(st.plant);
   rep.tension_min = fmin;
   rep.tension_max = fmax;

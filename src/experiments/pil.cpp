@@ -28,6 +28,11 @@ tendon::FloorSettings<> floor_of(const Controller<N>& c) {
   const auto& f = c.floor();
   return {static_cast<double>(f.motor_dc_gain), static_cast<double>(f.stall_voltage), static_cast<double>(f.offset)};
 }
+template <int N>
+tendon::TensionLoopSettings<> tension_loop_of(const Controller<N>& c) {
+  const auto& t = c.tension();
+  return {static_cast<double>(t.feedforward), static_cast<double>(t.ki), static_cast<double>(t.integral_limit)};
+}
 }  // namespace tendon::pil
 
 namespace tendon::experiments {
@@ -276,6 +281,10 @@ template <int N>
 tendon::FloorSettings<> floor_of(const RemoteController<N>& c) {
   return tendon::pil::floor_of(c.twin());
 }
+template <int N>
+tendon::TensionLoopSettings<> tension_loop_of(const RemoteController<N>& c) {
+  return tendon::pil::tension_loop_of(c.twin());
+}
 
 namespace {
 
@@ -303,6 +312,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   res.settings = ps;
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
+  if (!st.feedforward) without_feedforward(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   const tendon::pil::Config cfg = config_of<N>(s, st.law, st.f_min, st.f_max);

@@ -54,6 +54,9 @@ void set_shared_settings(Config& c) noexcept {
   c.floor.motor_dc_gain = S(0.0031264422902476797);  // [m/(s·V)]
   c.floor.stall_voltage = S(0.006290709213118393);  // [V/N]
   c.floor.offset = S(0.60000000000000009);  // [N]
+  c.tension.feedforward = S(0.006290709213118393);  // [V/N]
+  c.tension.ki = S(0);  // [V/(N·s)]
+  c.tension.integral_limit = S(0);  // [V]
   c.dt = S(0.001);  // [s]
 }
 

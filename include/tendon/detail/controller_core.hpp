@@ -43,6 +43,7 @@ class ControllerCore {
 
   void reset() noexcept {
     integral_.setZero();
+    tension_integral_.setZero();
     last_u_.setZero();
     last_tau_d_.setZero();
     last_tension_.setZero();
@@ -105,6 +106,7 @@ class ControllerCore {
     } else {
       ref_ok = all_finite(ref.tau_d);
     }
+    ref_ok = ref_ok && ref.internal_tension >= Scalar(0) && ref.internal_tension <= s.max_tension_reading;
     const bool sane = bad_tensions == 0 && !bad_velocity && !bad_angle;
     if (sane && ref_ok) {
       primed_ = true;
@@ -183,6 +185,10 @@ class ControllerCore {
                        Tick tick, Output& out) noexcept {
     const auto& s = c.safety;
     out.u -= c.gains.kd * in.actuator_velocity;
+    // The tension loop (TensionLoopSettings): r_ff f_d and the integral of
+    // f_d - f so far; both zero when off.
+    if (c.tension.feedforward > Scalar(0)) out.u += c.tension.feedforward * out.f_d;
+    out.u += tension_integral_;
     if (s.slack_guard_gain > Scalar(0)) {
       for (int i = 0; i < N + 1; ++i) out.u(i) += s.slack_guard_gain * std::max(Scalar(0), f_min - in.tension(i));
     }
@@ -223,6 +229,11 @@ class ControllerCore {
       integral_ += c.stiffness.ki * (step_ * (ref.q_d - in.joint_angle));
       const Scalar lim = c.stiffness.integrator_limit;
       integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
+    }
+    if (c.tension.ki > Scalar(0) && out.saturated == 0 && solve == SolveStatus::ok) {
+      const Scalar lim = c.tension.integral_limit;
+      tension_integral_ += c.tension.ki * (step_ * (out.f_d - in.tension));
+      tension_integral_ = tension_integral_.cwiseMax(-lim).cwiseMin(lim);
     }
     switch (solve) {
       case SolveStatus::ok: return ControlStatus::ok;
@@ -282,6 +293,7 @@ class ControllerCore {
   Scalar step_;        // this tick's period: ControllerInput::interval, else dt [s]
   Scalar decay_;       // exp(-step_ / fault_decay_time)
   JointVector integral_ = JointVector::Zero();
+  TendonVector tension_integral_ = TendonVector::Zero();  // the tension loop's integral [V]
   TendonVector last_u_ = TendonVector::Zero();
   JointVector last_tau_d_ = JointVector::Zero();
   TendonVector last_tension_ = TendonVector::Zero();
@@ -294,7 +306,7 @@ class ControllerCore {
 
 /// The tension floor's margin (FloorSettings in controller.hpp): the
 /// predicted tracking error e = C xdot + S f_d, C = (G(0)^-1 + k_d) M
-/// (I - w w^T) and S = r M, formed once here; a tick costs two
+/// (I - w w^T) and S = (r - r_ff) M, formed once here; a tick costs two
 /// (N+1)x(N+1) products.
 template <int N, class Scalar>
 class TensionFloor {
@@ -306,17 +318,19 @@ class TensionFloor {
   /// loops, not Eigen products: this runs once, and on a microcontroller
   /// the unrolled products cost a kilobyte of flash.
   TensionFloor(const TendonMap<N, Scalar>& map, const FloorSettings<Scalar>& s, Scalar kd,
-               const TendonMatrix& compliance) noexcept
+               const TendonMatrix& compliance, Scalar feedforward = Scalar(0)) noexcept
       : w_(map.w()), on_(s.motor_dc_gain > Scalar(0)) {
     if (!on_) return;
-    // C = a M (I - w w^T) = a (M - (M w) w^T), a = G(0)^-1 + k_d; S = r M.
+    // C = a M (I - w w^T) = a (M - (M w) w^T), a = G(0)^-1 + k_d; S = r M,
+    // r the stall voltage the feedforward leaves (negative if it gives more).
     const Scalar a = Scalar(1) / s.motor_dc_gain + kd;
+    const Scalar r = s.stall_voltage - feedforward;
     for (int i = 0; i < N + 1; ++i) {
       Scalar mw = Scalar(0);
       for (int k = 0; k < N + 1; ++k) mw += compliance(i, k) * w_(k);
       for (int j = 0; j < N + 1; ++j) {
         velocity_(i, j) = a * (compliance(i, j) - mw * w_(j));
-        load_(i, j) = s.stall_voltage * compliance(i, j);
+        load_(i, j) = r * compliance(i, j);
       }
       w_inverse_(i) = Scalar(1) / w_(i);
     }
@@ -339,6 +353,18 @@ class TensionFloor {
     if (!(m > Scalar(0))) return Scalar(0);
     f_d = (f_d + m * w_).cwiseMin(limits.f_max);
     return m;
+  }
+
+  /// Adds `extra` along w to f_d, or what f_max leaves room for; returns
+  /// what it added (ControllerReference::internal_tension). Whether or not
+  /// the floor is on.
+  Scalar add(Scalar extra, const TensionLimits<Scalar>& limits, TendonVector& f_d) const noexcept {
+    if (!(extra > Scalar(0))) return Scalar(0);
+    Scalar room = extra;
+    for (int i = 0; i < N + 1; ++i) room = std::min(room, (limits.f_max - f_d(i)) / w_(i));
+    if (!(room > Scalar(0))) return Scalar(0);
+    f_d = (f_d + room * w_).cwiseMin(limits.f_max);
+    return room;
   }
 
  private:

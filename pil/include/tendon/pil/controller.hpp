@@ -169,6 +169,9 @@ class Controller {
   const FloorSettings<float>& floor() const noexcept {
     return joint_ ? joint_->config().floor : tendon_->config().floor;
   }
+  const TensionLoopSettings<float>& tension() const noexcept {
+    return joint_ ? joint_->config().tension : tendon_->config().tension;
+  }
 
  private:
   std::optional<Joint> joint_;

@@ -78,6 +78,13 @@ void preload(tendon::sim::Plant<N>& plant, const SetupT<N>& s, const Controller&
   for (int i = 0; i < N + 1; ++i) x(i) = static_cast<double>(f(i)) / s.plant.tendon_stiffness(i);
   plant.set_actuator_position(x);
 }
+/// Turns the tension loop's feedforward off in both laws' configurations:
+/// the tension loop as the paper wrote it.
+template <int N>
+void without_feedforward(SetupT<N>& s) {
+  s.joint_config.tension.feedforward = 0;
+  s.tendon_config.tension.feedforward = 0;
+}
 /// Turns the tension floor off in both laws' configurations.
 template <int N>
 void without_floor(SetupT<N>& s) {
@@ -118,6 +125,7 @@ struct StepSettings {
   bool realtime = false;       // run on the wall clock
   bool ideal_sensors = false;  // no noise or quantisation
   bool floor = true;           // the tension floor's margin (tendon::FloorSettings); false: the law as written
+  bool feedforward = true;     // the tension loop's feedforward r f_d (tendon::TensionLoopSettings); false: none
   PlantChoice plant;           // --plant native | reference | mujoco | mujoco-serial, or --mjcf
   double friction = 0;         // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
   Progress progress;           // called as the run goes, (simulated s, of s); empty: nothing
@@ -172,9 +180,10 @@ struct StepReport {
   tendon::sim::LatenessStats timing;
   std::array<StepSegmentReport, 2> segments;  // out, back
   double max_deviation_from_analytic_deg = 0;
-  tendon::FloorSettings<> floor;  // the tension floor as the controller ran
-  std::string plant = "native";   // the plant (plant_name)
-  double planning_f_min = 0;      // the controller's TDA's f_min: f_min + floor.offset when on [N]
+  tendon::FloorSettings<> floor;               // the tension floor as the controller ran
+  tendon::TensionLoopSettings<> tension_loop;  // its feedforward and integral as the controller ran
+  std::string plant = "native";                // the plant (plant_name)
+  double planning_f_min = 0;                   // the controller's TDA's f_min: f_min + floor.offset when on [N]
 };
 
 /// A finished step run.
@@ -260,10 +269,11 @@ struct RampSettings {
   GainRule rule = GainRule::fastest_pole;  // as for the step
   double rule_value = 4.0;
   bool ideal_sensors = false;
-  bool floor = true;    // as for the step
-  PlantChoice plant;    // as for the step
-  double friction = 0;  // as for the step
-  double settle = 2.0;  // [s] on the surface at the preload before the ramp, not recorded
+  bool floor = true;        // as for the step
+  bool feedforward = true;  // as for the step
+  PlantChoice plant;        // as for the step
+  double friction = 0;      // as for the step
+  double settle = 2.0;      // [s] on the surface at the preload before the ramp, not recorded
 };
 
 struct RampRow {
@@ -295,6 +305,7 @@ struct RampReport {
   double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first, at f_min [N·m]
   double saturation_reference_torque_planned = -1;    // the same at the controller's planning floor [N·m]
   tendon::FloorSettings<> floor;                      // the tension floor as the controller ran
+  tendon::TensionLoopSettings<> tension_loop;         // its feedforward and integral as the controller ran
   std::string plant = "native";                       // the plant (plant_name)
   double planning_f_min = 0;                          // f_min + floor.offset when on [N]
   double tension_min = 0, tension_max = 0;            // measured [N]

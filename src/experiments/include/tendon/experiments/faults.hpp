@@ -38,6 +38,7 @@ struct FaultSettings {
   double slack_guard = 2.0;       // SafetySettings::slack_guard_gain of the joint-space law [V/N]
   double lock_pole = 100.0;       // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
   bool floor = true;              // the tension floor's margin (tendon::FloorSettings); false: the law as written
+  bool feedforward = true;        // the tension loop's feedforward (tendon::TensionLoopSettings); false: none
   PlantChoice plant;              // --plant native | reference | mujoco | mujoco-serial
   bool baseline = true;           // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
   LatencyHistogram latency;       // the jitter scenario's wake-up latency; empty: builtin_latency()
