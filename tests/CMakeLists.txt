@@ -173,6 +173,9 @@ if(TARGET tendon-sim)
     COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-map
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/map.cmake)
   # Finger files: the template of every N, one-line errors for bad files.
+  add_test(NAME cli.identify
+    COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DFINGERS=${PROJECT_SOURCE_DIR}/fingers
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-identify -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/identify.cmake)
   add_test(NAME cli.finger
     COMMAND ${CMAKE_COMMAND} -DTENDON_SIM=$<TARGET_FILE:tendon-sim> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli-finger
       -DFINGERS=${PROJECT_SOURCE_DIR}/fingers -DCXX=${CMAKE_CXX_COMPILER} -DTENDON_INCLUDE=${PROJECT_SOURCE_DIR}/include

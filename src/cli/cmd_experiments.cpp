@@ -1,4 +1,5 @@
 // tendon-sim step | compare | torque-ramp: the experiments of section 8.
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
@@ -203,6 +204,29 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
         " * for a joint that is not stepped: its largest excursion)\n";
 }
 
+// Whether a run's true tensions stayed within [f_min, f_max], widened by
+// what the load cells cannot resolve (`unseen`); if not, one line on
+// stderr, and the run's exit status is 1 (docs/api.md, "The tension loop").
+int tension_limits_status(const std::string& what, double lowest, double highest, double f_min, double f_max,
+                          double unseen) {
+  if (lowest >= f_min - unseen && highest <= f_max + unseen) return 0;
+  std::fprintf(stderr,
+               "tendon-sim: %s: the true tensions left [f_min, f_max] = [%.2f, %.2f] N (by more than the load cells' "
+               "%.2f N of noise): %.2f .. %.2f N; exit status 1\n",
+               what.c_str(), f_min, f_max, unseen, lowest, highest);
+  return 1;
+}
+
+// The true tensions' extremes over both segments of a step.
+std::pair<double, double> step_tension_range(const StepRun& r) {
+  double lo = 1e300, hi = -1e300;
+  for (const StepSegmentReport& s : r.report.segments) {
+    lo = std::min(lo, s.tension_min);
+    hi = std::max(hi, s.tension_max);
+  }
+  return {lo, hi};
+}
+
 // step --reference: the plan's run, its log, and whether the true tensions
 // stayed within the limits (exit status 1 if not, as for the other runs).
 int run_reference(StepSettings st, const std::string& plan_file, const std::string& csv, const std::string& out,
@@ -217,7 +241,8 @@ int run_reference(StepSettings st, const std::string& plan_file, const std::stri
     std::filesystem::create_directories(out);
     write_plan_log(run, out + "/step.csv");
   }
-  const bool within = run.true_tension_min >= run.f_min && run.true_tension_max <= run.f_max;
+  const double unseen = unseen_tension(st.finger, st.ideal_sensors);
+  const bool within = run.true_tension_min >= run.f_min - unseen && run.true_tension_max <= run.f_max + unseen;
   if (json) {
     nlohmann::json j;
     j["finger"] = st.finger.name;
@@ -240,10 +265,8 @@ int run_reference(StepSettings st, const std::string& plan_file, const std::stri
   }
   if (!csv.empty()) std::cerr << "tendon-sim: wrote " << csv << "\n";
   if (!out.empty()) std::cerr << "tendon-sim: wrote " << out << "/step.csv\n";
-  if (!within)
-    std::cerr << "tendon-sim: the true tensions left [f_min, f_max] (" << run.true_tension_min << " .. "
-              << run.true_tension_max << " N): exit status 1\n";
-  return within ? 0 : 1;
+  return tension_limits_status("step --reference", run.true_tension_min, run.true_tension_max, run.f_min, run.f_max,
+                               unseen);
 }
 
 }  // namespace
@@ -388,7 +411,9 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
               ls.tick_max * 1e6, ls.fifo ? "granted" : "refused", ls.locked ? "granted" : "refused");
         }
       }
-      exit_code = 0;
+      const auto [lo, hi] = step_tension_range(run);
+      exit_code =
+          tension_limits_status("step", lo, hi, run.settings.f_min, run.settings.f_max, run.report.tension_tolerance);
     });
   }
   // ---- compare
@@ -434,7 +459,12 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       const std::string& shown = js.report.joints[js.report.joints.size() > 1 ? 1 : 0];
       std::cerr << "tendon-sim: wrote " << a->out << "/step_joint.csv, step_tendon.csv, compare.json"
                 << (plotted ? ", step_compare.png, step_" + file_stem(shown) + ".png" : std::string()) << "\n";
-      exit_code = 0;
+      const auto [jlo, jhi] = step_tension_range(js);
+      const auto [tlo, thi] = step_tension_range(ts);
+      const double unseen = js.report.tension_tolerance;
+      exit_code = std::max(
+          tension_limits_status("compare, joint space", jlo, jhi, js.settings.f_min, js.settings.f_max, unseen),
+          tension_limits_status("compare, tendon space", tlo, thi, ts.settings.f_min, ts.settings.f_max, unseen));
     });
   }
   // ---- compare-plants
@@ -636,7 +666,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       }
       std::cerr << "tendon-sim: wrote " << csv << (plotted ? ", " + a->out + "/torque_ramp.png" : std::string())
                 << "\n";
-      exit_code = 0;
+      exit_code = tension_limits_status("torque-ramp", r.true_tension_min, r.true_tension_max, r.f_min, r.f_max,
+                                        r.tension_tolerance);
     });
   }
   // ---- pil

@@ -97,8 +97,9 @@ HandRun run_hand(const HandSettings& settings) {
 void write_step_csv(const StepRun& run, const std::string& path) {
   const int n = static_cast<int>(run.settings.target.size());
   CsvWriter csv(path, 9);
-  csv.row("t", indexed("q", n), indexed("qref", n), indexed("f", n + 1), indexed("u", n + 1), "alpha");
-  for (const StepRow& r : run.rows) csv.row(r.t, r.q, r.q_ref, r.f, r.u, r.alpha);
+  csv.row("t", indexed("q", n), indexed("qref", n), indexed("f", n + 1), indexed("u", n + 1), "alpha",
+          indexed("x", n + 1));
+  for (const StepRow& r : run.rows) csv.row(r.t, r.q, r.q_ref, r.f, r.u, r.alpha, r.x);
 }
 
 RampRun run_torque_ramp(const RampSettings& settings) {
@@ -137,8 +138,8 @@ void write_ramp_csv(const RampRun& run, const std::string& path) {
   const int n = run.settings.finger.n();
   CsvWriter csv(path, 9);
   csv.row("t", indexed("tauref", n), indexed("tau", n), indexed("f", n + 1), "alpha", indexed("fd", n + 1),
-          indexed("ffinger", n + 1));
-  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha, r.f_d, r.f_finger);
+          indexed("ffinger", n + 1), indexed("x", n + 1), indexed("q", n));
+  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha, r.f_d, r.f_finger, r.x, r.q);
 }
 
 PlantComparison compare_plants(const StepSettings& s, const std::function<void(PlantKind)>& on_plant) {

@@ -265,6 +265,7 @@ class StepTicker {
     r.q = plant.state().q;
     r.q_ref = t < half_ ? target_ : JointVector::Zero();
     r.f = plant.state().tension;
+    r.x = plant.sensors().actuator_position;
     r.u = out.u.template cast<double>();
     r.alpha = out.tda.alpha;
     r.margin = out.margin;
@@ -341,6 +342,7 @@ StepRun StepTicker<N, Controller>::finish() {
   rep.duration = st.duration;
   rep.floor = floor_of(controller);
   rep.tension_loop = tension_loop_of(controller);
+  rep.tension_tolerance = unseen_tension(st.finger, st.ideal_sensors);
   rep.plant = plant_name(st.plant);
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.model = model;
@@ -535,6 +537,9 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     if (st.progress && k % 100 == 0) st.progress(st.settle + t, st.settle + st.duration);
     RampRow r;
     r.f_true_min = p.state().tension.minCoeff();
+    r.f_true_max = p.state().tension.maxCoeff();
+    r.x = p.sensors().actuator_position;
+    r.q = p.state().q;
     r.t = t;
     r.tau_ref = ref_torque(t);
     r.f = in.tension;  // measured, as the controller saw it
@@ -572,6 +577,8 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   rep.gain_rule = s.choice.rule;
   double sat_ref = -1.0, fmin = 1e300, fmax = -1e300, track = 0.0;
   rep.true_tension_min = 1e300;
+  rep.true_tension_max = -1e300;
+  rep.tension_tolerance = unseen_tension(st.finger, st.ideal_sensors);
   Eigen::VectorXd most = Eigen::VectorXd::Zero(N);
   for (const RampRow& r : run.rows) {
     if (sat_ref < 0 && r.alpha < 1.0) sat_ref = r.tau_ref(jr);
@@ -579,6 +586,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     fmax = std::max(fmax, r.f.maxCoeff());
     rep.margin_max = std::max(rep.margin_max, r.margin);
     rep.true_tension_min = std::min(rep.true_tension_min, r.f_true_min);
+    rep.true_tension_max = std::max(rep.true_tension_max, r.f_true_max);
     most = most.cwiseMax(r.tau.cwiseAbs());
     track = std::max(track, std::abs(r.tau(jr) - r.alpha * r.tau_ref(jr)));
   }

@@ -53,10 +53,10 @@ void write_fault_csv(const FaultRun& run, const std::string& path) {
   const int n = run.rows.empty() ? 0 : static_cast<int>(run.rows.front().q.size());
   CsvWriter csv(path, 9);
   csv.row("t", indexed("q", n), indexed("qd", n), indexed("f", n + 1), indexed("fread", n + 1), indexed("fd", n + 1),
-          indexed("u", n + 1), "surface", "status", "fault");
+          indexed("u", n + 1), "surface", "status", "fault", indexed("x", n + 1));
   for (const FaultRow& r : run.rows)
     csv.row(r.t, r.q, r.q_d, r.f, r.f_read, r.f_d, r.u, r.surface_force, tendon::to_string(r.status),
-            r.fault_active ? 1 : 0);
+            r.fault_active ? 1 : 0, r.x);
 }
 
 }  // namespace tendon::experiments

@@ -275,6 +275,7 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     row.q_d = ref.q_d;
     row.f = plant.state().tension;
     row.f_read = in.tension;
+    row.x = plant.sensors().actuator_position;
     row.f_d = o.f_d;
     row.u = o.u;
     row.surface_force = plant.state().surface_force;

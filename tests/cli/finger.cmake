@@ -295,7 +295,7 @@ if(NOT hand_n EQUAL 2 OR NOT hand_1 STREQUAL "thumb" OR NOT hand_faults EQUAL 0 
   fail("hand: ${hand_n} fingers, the second '${hand_1}', ${hand_faults} fault ticks, ${hand_ticks} ticks")
 endif()
 file(STRINGS ${WORK_DIR}/hand/hand_1_thumb.csv header LIMIT_COUNT 1)
-if(NOT header MATCHES "^t,q0,q1,q2,q3,qref0,.*,u4,alpha$" OR NOT EXISTS ${WORK_DIR}/hand/hand_0_r2_index.csv)
+if(NOT header MATCHES "^t,q0,q1,q2,q3,qref0,.*,u4,alpha,x0,x1,x2,x3,x4$" OR NOT EXISTS ${WORK_DIR}/hand/hand_0_r2_index.csv)
   fail("hand: the CSVs are not step's (${header})")
 endif()
 execute_process(COMMAND ${TENDON_SIM} hand --duration 0.4 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
@@ -309,7 +309,9 @@ message(STATUS "tendon-sim compare, step --out and hand on a file's fingers")
 file(WRITE ${WORK_DIR}/stiff.json "{\"R\": [[0.08, -0.08, 0.04], [0, 0.06, -0.06]], \"f_min\": 5, \"f_max\": 100, \"stiffness\": [0.5, 0.3], \"tendons\": {\"stiffness\": 7e6}, \"finger\": {\"inertia\": [1e-6, 1e-6]}}")
 execute_process(COMMAND ${TENDON_SIM} step --finger ${WORK_DIR}/stiff.json --duration 0.01
                 RESULT_VARIABLE rc OUTPUT_VARIABLE step_out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0 OR NOT err MATCHES "warning: [^\n]*stiff.json: the plant's fastest mode needs sub-steps of 0\\.6[0-9]* us \\(the integrator's own: 25 us\\)")
+# (Exit 1: the run's tensions leave the limits, which this finger's are
+# free to do; what matters here is the warning.)
+if(rc GREATER 1 OR NOT err MATCHES "warning: [^\n]*stiff.json: the plant's fastest mode needs sub-steps of 0\\.6[0-9]* us \\(the integrator's own: 25 us\\)")
   fail("step on a stiff finger: exit ${rc}, no warning before the run: ${err}")
 endif()
 # In 10 ms nothing settles: said as "never", with no unit after it.

@@ -40,7 +40,15 @@ endif()
 # The controllers on the model.
 execute_process(COMMAND ${TENDON_SIM} step --mjcf ${model} ${bind} --finger ${SOURCE}/fingers/examples/two-joint.json
                         --duration 2 --json RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
+# Exit 1 says the run finished with its true tensions outside the limits
+# (the model's actuators dip below f_min at the jump back, by 0.8 N): then
+# the report must say so too.
+if(rc EQUAL 1 AND err MATCHES "the true tensions left")
+  string(JSON within GET "${js}" tensions_within_limits)
+  if(within)
+    fail("step --mjcf: exit 1 for tensions outside the limits, but the report says they stayed within")
+  endif()
+elseif(NOT rc EQUAL 0)
   fail("step --mjcf: exit ${rc}: ${err}")
 endif()
 string(JSON name GET "${js}" plant)

@@ -137,6 +137,7 @@ struct StepRow {
   double t;
   Eigen::VectorXd q, q_ref;  // [rad], one per joint
   Eigen::VectorXd f, u;      // [N], [V], one per tendon
+  Eigen::VectorXd x;         // actuator travel, as the motor encoders read it [m], one per tendon (identify's log)
   double alpha;
   double margin = 0;  // the tension floor's margin along w [N]
 };
@@ -184,6 +185,7 @@ struct StepReport {
   tendon::TensionLoopSettings<> tension_loop;  // its feedforward and integral as the controller ran
   std::string plant = "native";                // the plant (plant_name)
   double planning_f_min = 0;                   // the controller's TDA's f_min: f_min + floor.offset when on [N]
+  double tension_tolerance = 0;                // unseen_tension(): the limits' tolerance [N]
 };
 
 /// A finished step run.
@@ -283,6 +285,9 @@ struct RampRow {
   Eigen::VectorXd f_d;           // [N], one per tendon, requested
   Eigen::VectorXd f_finger;      // [N], one per tendon, true, where it reaches the finger (after the sheath)
   double f_true_min = 0;         // the least true tension [N]
+  double f_true_max = 0;         // the largest true tension [N]
+  Eigen::VectorXd x;             // actuator travel, as the motor encoders read it [m], one per tendon
+  Eigen::VectorXd q;             // joint angles [rad], true
   double alpha;
   double margin = 0;  // the tension floor's margin along w [N]
 };
@@ -310,6 +315,8 @@ struct RampReport {
   double planning_f_min = 0;                          // f_min + floor.offset when on [N]
   double tension_min = 0, tension_max = 0;            // measured [N]
   double true_tension_min = 0;                        // the plant's own [N]
+  double true_tension_max = 0;                        // the plant's own [N]
+  double tension_tolerance = 0;                       // unseen_tension(): the limits' tolerance [N]
   double margin_max = 0;                              // the tension floor's largest margin along w [N]
   Eigen::VectorXd max_abs_torque;                     // per joint, from measured tensions (4) [N·m]
   double max_abs_unramped_torque = 0;                 // the largest of max_abs_torque over the joints not ramped [N·m]

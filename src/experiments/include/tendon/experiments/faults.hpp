@@ -59,6 +59,7 @@ struct FaultRow {
   Eigen::VectorXd f_read;    // tension readings the controller got [N]
   Eigen::VectorXd f_d;       // commanded tensions (TDA) [N]
   Eigen::VectorXd u;         // motor commands [V]
+  Eigen::VectorXd x;         // actuator travel, as the motor encoders read it [m]
   double surface_force = 0;  // [N]
   tendon::ControlStatus status = tendon::ControlStatus::ok;
   bool fault_active = false;  // inside the scenario's fault window

@@ -124,6 +124,13 @@ struct ActuatorFacts : tendon::ActuatorModel<double> {  // G(0), the poles, k_t
 };
 ActuatorFacts actuator_facts(const FingerSpec& f);
 
+/// What the tension loop cannot see: three standard deviations of the
+/// finger's load-cell noise (0 with ideal sensors) [N]. A run's true
+/// tensions count as within [f_min, f_max] when within this of them.
+inline double unseen_tension(const FingerSpec& f, bool ideal_sensors) {
+  return ideal_sensors || f.sensors.ideal ? 0.0 : 3.0 * f.sensors.tension_noise;
+}
+
 /// The tension floor the experiments and `tune --emit-cpp` configure
 /// (tendon::FloorSettings): G(0) and the stall voltage of the first
 /// actuator, and an offset of three standard deviations of the load-cell
