@@ -6,6 +6,7 @@
 #   /usr/bin/python3 scripts/plot.py pil out/pil.csv out/pil_host.csv out/pil_ticks.csv out [JOINT,NAMES FINGER]
 #   /usr/bin/python3 scripts/plot.py plants out/plant_native.csv out/plant_mujoco.csv out/plant_mujoco-serial.csv out [JOINT,NAMES FINGER]
 #   /usr/bin/python3 scripts/plot.py workspace out/workspace/workspace.csv out/workspace JOINT,NAMES FINGER
+#   /usr/bin/python3 scripts/plot.py identify out/identify_arms.csv out/identify_residuals.csv out JOINT,NAMES LOG
 import csv
 import math
 import re
@@ -276,6 +277,48 @@ def workspace(path, outdir, names, finger):
     fig.savefig(outdir + "/workspace.png", dpi=110)
 
 
+def identify(arms_csv, residuals_csv, outdir, names, source):
+    """The fitted moment arms of each joint over the logged range, each
+    tendon's with its 2-sigma band and the prior's dashed; and the residual
+    of each tendon's kinematics over the log (gaps: left out as slack)."""
+    d = read(arms_csv)
+    names = names.split(",")
+    n = len(names)
+    m = n + 1
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 3.8), squeeze=False)
+    for j in range(n):
+        ax = axes[0][j]
+        rows = [k for k in range(len(d["joint"])) if int(d["joint"][k]) == j]
+        q = [d["q_deg"][k] for k in rows]
+        for i in range(m):
+            fit = [1e3 * d["fit%d" % i][k] for k in rows]
+            band = [2e3 * d["se%d" % i][k] for k in rows]
+            line, = ax.plot(q, fit, label="tendon %d" % i)
+            ax.fill_between(q, [a - b for a, b in zip(fit, band)], [a + b for a, b in zip(fit, band)],
+                            color=line.get_color(), alpha=0.25)
+            prior = [1e3 * d["prior%d" % i][k] for k in rows]
+            if all(p == p for p in prior):
+                ax.plot(q, prior, "--", color=line.get_color(), linewidth=0.8)
+        ax.axhline(0.0, color="k", linewidth=0.5)
+        ax.set_xlabel("%s [deg]" % names[j])
+        ax.set_ylabel("moment arm about %s [mm]" % names[j])
+        ax.legend(fontsize=7)
+    fig.suptitle("fitted moment arms over the logged range (bands: 2 sigma; dashed: the prior), %s" % source,
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(outdir + "/identify_arms.png", dpi=110)
+    r = read(residuals_csv)
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    for i in range(m):
+        ax.plot(r["t"], [1e6 * v for v in r["r%d" % i]], linewidth=0.6, label="tendon %d" % i)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("residual of x [um]")
+    ax.legend(fontsize=7)
+    ax.set_title("the kinematics' residual per tendon (gaps: samples left out as slack)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(outdir + "/identify_residuals.png", dpi=110)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "compare":
         compare(sys.argv[2], sys.argv[3], sys.argv[4], *sys.argv[5:7])
@@ -293,5 +336,7 @@ if __name__ == "__main__":
         plants(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], *sys.argv[6:8])
     elif sys.argv[1] == "workspace":
         workspace(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])
+    elif sys.argv[1] == "identify":
+        identify(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], sys.argv[6])
     else:
         sys.exit("unknown plot " + sys.argv[1])

@@ -3,6 +3,7 @@
 // the finger file every command runs (docs/identify.md).
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -12,6 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "plot.hpp"
+#include "tendon/experiments/csv.hpp"
 #include "tendon/experiments/finger_file.hpp"
 #include "tendon/experiments/identify.hpp"
 
@@ -20,7 +23,7 @@ namespace tendon_cli {
 namespace {
 
 struct IdentifyArgs {
-  std::string log, prior, out;
+  std::string log, prior, out, plot;
   int order = kMaxArmOrder;
   double slack_below = -1;
   bool json = false, force = false;
@@ -126,6 +129,50 @@ nlohmann::json fitted_file(const IdentifyResult& r, const IdentifyArgs& a, const
   return file;
 }
 
+// --plot DIR: the fitted arms over the logged range with their 2-sigma
+// bands (and the prior's), and each tendon's residual over the log.
+void write_plots(const IdentifyResult& r, const IdentifyLog& log, const IdentifySettings& st,
+                 const std::vector<std::string>& joints, const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  const int m = r.n + 1;
+  {
+    CsvWriter csv(dir + "/identify_arms.csv", 9);
+    std::vector<std::string> head{"joint", "q_deg"};
+    for (int i = 0; i < m; ++i)
+      for (const char* k : {"fit", "se", "prior"}) head.push_back(std::string(k) + std::to_string(i));
+    csv.row(head);
+    for (int j = 0; j < r.n; ++j)
+      for (int s = 0; s <= 60; ++s) {
+        const double q = r.q_min(j) + (r.q_max(j) - r.q_min(j)) * s / 60.0;
+        std::vector<double> v{static_cast<double>(j), q * 180.0 / M_PI};
+        Eigen::VectorXd qv = Eigen::VectorXd::Zero(r.n);
+        qv(j) = q;
+        const Eigen::MatrixXd prior = st.prior ? st.prior->R_at(qv) : Eigen::MatrixXd();
+        for (int i = 0; i < m; ++i) {
+          const ArmFit& arm = r.tendons[static_cast<std::size_t>(i)].arms[static_cast<std::size_t>(j)];
+          v.push_back(arm.value(q));
+          v.push_back(arm.std_error(q));
+          v.push_back(st.prior ? prior(j, i) : std::nan(""));
+        }
+        csv.row(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+      }
+  }
+  {
+    CsvWriter csv(dir + "/identify_residuals.csv", 9);
+    csv.row("t", indexed("r", m));
+    const Eigen::Index step = std::max<Eigen::Index>(1, log.t.size() / 20000);  // at most 20000 rows
+    for (Eigen::Index k = 0; k < log.t.size(); k += step) {
+      Eigen::VectorXd v(m);
+      for (int i = 0; i < m; ++i) v(i) = r.tendons[static_cast<std::size_t>(i)].residual(k);
+      csv.row(log.t(k), v);
+    }
+  }
+  std::string names;
+  for (const std::string& j : joints) names += (names.empty() ? "" : ",") + j;
+  if (plot({"identify", dir + "/identify_arms.csv", dir + "/identify_residuals.csv", dir, names, log.source}))
+    std::cerr << "identify: wrote " << dir << "/identify_arms.png, identify_residuals.png (and their CSVs)\n";
+}
+
 int run_identify(const IdentifyArgs& a) {
   IdentifySettings st;
   st.max_order = a.order;
@@ -151,6 +198,7 @@ int run_identify(const IdentifyArgs& a) {
     if (!out) throw UsageError(a.out + ": cannot write");
     out << text;
   }
+  if (!a.plot.empty()) write_plots(r, log, st, joints, a.plot);
   if (a.json) {
     std::cout << fit.dump(2) << "\n";
   } else {
@@ -239,6 +287,9 @@ void add_identify_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", args->out, "Write the fitted finger file here (not overwritten without --force)");
   cmd->add_flag("--force", args->force, "Overwrite the --out file");
   cmd->add_flag("--json", args->json, "Print the fit as one JSON object");
+  cmd->add_option("--plot", args->plot,
+                  "Folder for identify_arms.png (the fitted moment arms over the logged range, 2-sigma bands, the "
+                  "prior's dashed) and identify_residuals.png");
   cmd->callback([args, &exit_code] { exit_code = run_identify(*args); });
 }
 

@@ -50,6 +50,7 @@ int count_columns(const std::map<std::string, int>& at, const std::string& prefi
 // sigma^2 (A^T A)^-1, the residual rms and the condition of the scaled A.
 struct Lsq {
   Eigen::VectorXd beta, se;
+  Eigen::MatrixXd covariance;
   double rms = 0, condition = 0;
   bool ok = false;
 };
@@ -79,13 +80,10 @@ Lsq solve(const Eigen::MatrixXd& A, const Eigen::VectorXd& y) {
   out.rms = std::sqrt(r.squaredNorm() / static_cast<double>(m));
   // (As^T As)^-1 = V S^-2 V^T.
   const Eigen::MatrixXd V = svd.matrixV();
-  Eigen::VectorXd var(p);
-  for (Eigen::Index c = 0; c < p; ++c) {
-    double sum = 0;
-    for (Eigen::Index k = 0; k < p; ++k) sum += V(c, k) * V(c, k) / (s(k) * s(k));
-    var(c) = sigma2 * sum / (scale(c) * scale(c));
-  }
-  out.se = var.cwiseSqrt();
+  const Eigen::MatrixXd Vs = V * s.cwiseInverse().asDiagonal();
+  const Eigen::VectorXd inverse_scale = scale.cwiseInverse();
+  out.covariance = sigma2 * (inverse_scale.asDiagonal() * (Vs * Vs.transpose()) * inverse_scale.asDiagonal());
+  out.se = out.covariance.diagonal().cwiseSqrt();
   out.ok = true;
   return out;
 }
@@ -227,6 +225,20 @@ IdentifyLog read_identify_log(const std::string& path, int n) {
   return log;
 }
 
+double ArmFit::value(double q) const {
+  double v = 0;
+  for (std::size_t p = coefficients.size(); p-- > 0;) v = v * q + coefficients[p];
+  return v;
+}
+
+double ArmFit::std_error(double q) const {
+  if (coefficients.empty()) return 0.0;
+  Eigen::VectorXd powers(static_cast<Eigen::Index>(coefficients.size()));
+  double x = 1.0;
+  for (Eigen::Index p = 0; p < powers.size(); ++p, x *= q) powers(p) = x;
+  return std::sqrt(std::max(0.0, powers.dot(covariance * powers)));
+}
+
 Eigen::MatrixXd IdentifyResult::R_at(const Eigen::VectorXd& q) const {
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, n + 1);
   for (int i = 0; i < n + 1; ++i)
@@ -361,6 +373,11 @@ IdentifyResult identify(const IdentifyLog& log, const IdentifySettings& st) {
     fit.samples = static_cast<int>(rows.size());
     fit.residual_rms = lsq.rms;
     fit.condition = lsq.condition;
+    {
+      const Eigen::VectorXd r = column(log.x, i, rows) - design(log, i, rows, terms) * lsq.beta;
+      fit.residual = Eigen::VectorXd::Constant(m, std::numeric_limits<double>::quiet_NaN());
+      for (std::size_t k = 0; k < rows.size(); ++k) fit.residual(rows[k]) = r(static_cast<Eigen::Index>(k));
+    }
     fit.offset = lsq.beta(0);
     fit.offset_se = lsq.se(0);
     if (!(lsq.beta(1) > 0))
@@ -378,6 +395,7 @@ IdentifyResult identify(const IdentifyLog& log, const IdentifySettings& st) {
         return true;
       }();
       if (terms.active[static_cast<std::size_t>(j)]) {
+        a.covariance = lsq.covariance.block(c, c, order + 1, order + 1);
         for (int p = 0; p <= order; ++p, ++c) {
           a.coefficients.push_back(lsq.beta(c));
           a.standard_error.push_back(lsq.se(c));

@@ -188,7 +188,7 @@ class ControllerCore {
     // The tension loop (TensionLoopSettings): r_ff f_d and the integral of
     // f_d - f so far; both zero when off.
     if (c.tension.feedforward > Scalar(0)) out.u += c.tension.feedforward * out.f_d;
-    out.u += tension_integral_;
+    if (c.tension.ki > Scalar(0)) out.u += tension_integral_;
     if (s.slack_guard_gain > Scalar(0)) {
       for (int i = 0; i < N + 1; ++i) out.u(i) += s.slack_guard_gain * std::max(Scalar(0), f_min - in.tension(i));
     }

@@ -51,7 +51,10 @@ struct IdentifySettings {
 struct ArmFit {
   std::vector<double> coefficients;    // lowest power first; empty: zero (the prior's zero, or not told from zero)
   std::vector<double> standard_error;  // of each coefficient
+  Eigen::MatrixXd covariance;          // of the coefficients
   bool zero_in_prior = false;
+  double value(double q) const;      // R_ji(q) [m]
+  double std_error(double q) const;  // its standard error at q, from the covariance [m]
 };
 
 /// One tendon's fit.
@@ -65,6 +68,7 @@ struct TendonFit {
   double condition = 0;                    // of the regression (columns scaled to unit norm)
   int samples = 0;                         // taut samples used
   int slack_samples = 0;                   // excluded as slack
+  Eigen::VectorXd residual;                // x_i minus the fit, per log sample; NaN where left out [m]
   // With u columns: u_i = r_i f_i + xdot_i / G_i(0) + m_i xddot_i, on the taut samples.
   bool actuator_fitted = false;
   double stall_voltage = 0, stall_voltage_se = 0;  // r_i [V/N]
