@@ -81,9 +81,16 @@ def torque_ramp(path, outdir, f_min, f_max, joint=1, finger="r2-index", joints=N
     a1.set_ylabel("tension [N]")
     low = min(min(d["f%d" % i]) for i in range(len(joints) + 1))
     high = max(max(d["f%d" % i]) for i in range(len(joints) + 1))
+    # The title states the plant's true tensions where the CSV has them
+    # (ftrue0..); the readings shown carry the load cells' noise.
+    true = "ftrue0" in d
+    if true:
+        low = min(min(d["ftrue%d" % i]) for i in range(len(joints) + 1))
+        high = max(max(d["ftrue%d" % i]) for i in range(len(joints) + 1))
     inside = f_min - 1e-9 <= low and high <= f_max + 1e-9
-    a1.set_title("%s: %s torque ramp; tensions measured in [%.2f, %.2f] N, %s [f_min, f_max] = [%g, %g] N"
-                 % (finger, ramped, low, high, "inside" if inside else "NOT inside", f_min, f_max), fontsize=9)
+    a1.set_title("%s: %s torque ramp (tensions as measured); %s tensions in [%.2f, %.2f] N, %s [f_min, f_max] = "
+                 "[%g, %g] N" % (finger, ramped, "true" if true else "measured", low, high,
+                                 "inside" if inside else "NOT inside", f_min, f_max), fontsize=9)
     a1.grid(True, alpha=0.3)
     a1.legend(ncol=3, fontsize=8)
     ref = d["tauref%d" % joint]

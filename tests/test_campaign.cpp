@@ -232,3 +232,32 @@ TEST(Campaign, EverySlackRunIsClassified) {
 }
 
 }  // namespace
+
+// The summary counts what a reader of it needs: the runs that dipped below
+// f_min without slackening (a user's campaign had 19 the summary did not
+// mention), and the final error's quantiles.
+TEST(CampaignSummary, CountsTheDipsBelowFminThatDidNotSlackenAndTheFinalError) {
+  std::vector<tendon::experiments::CampaignRow> rows(5);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    rows[i].run = static_cast<std::int64_t>(i);
+    rows[i].lowest_tension = 9.5;
+    rows[i].final_error_deg = static_cast<double>(i);
+  }
+  rows[1].lowest_tension = 3.59;  // below f_min, taut: counted
+  rows[2].lowest_tension = 7.0;   // counted
+  rows[3].lowest_tension = 0.0;   // slack: counted as slack, not as a dip
+  rows[3].slack_ms = 12;
+  rows[3].slack_class = "shortfall";
+  const auto s = tendon::experiments::summarize(rows, 10, 8.9);
+  EXPECT_EQ(s.dipped_runs, 2);
+  EXPECT_DOUBLE_EQ(s.dipped_lowest, 3.59);
+  EXPECT_EQ(s.shortfall, 1);
+  EXPECT_DOUBLE_EQ(s.final_error_max, 4.0);
+  EXPECT_NEAR(s.final_error_p50, 2.0, 1e-12);
+  const nlohmann::json j = tendon::experiments::campaign_summary_json(s, "");
+  EXPECT_EQ(j["below_f_min_without_slack"]["runs"], 2);
+  EXPECT_EQ(j["controller_shortfalls"], 1);
+  EXPECT_EQ(j["final_error_deg"]["max"], 4.0);
+  // Without f_min nothing is counted as a dip.
+  EXPECT_EQ(tendon::experiments::summarize(rows).dipped_runs, 0);
+}

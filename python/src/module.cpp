@@ -115,6 +115,16 @@ std::shared_ptr<AnyTda> make_tda(const AnyMap& map, double f_min, double f_max, 
   });
 }
 
+// rows[k].*member (a vector of `cols` values each) as a (rows, cols) array.
+template <class Row>
+py::array_t<double> columns(const std::vector<Row>& rows, Eigen::VectorXd Row::*member, py::ssize_t cols) {
+  py::array_t<double> a({static_cast<py::ssize_t>(rows.size()), cols});
+  auto v = a.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    for (py::ssize_t j = 0; j < cols; ++j) v(static_cast<py::ssize_t>(k), j) = (rows[k].*member)(j);
+  return a;
+}
+
 py::dict step_run(const tx::StepRun& run) {
   const std::size_t rows = run.rows.size();
   const auto n = static_cast<py::ssize_t>(run.settings.target.size());
@@ -170,19 +180,10 @@ py::dict step_run(const tx::StepRun& run) {
   out["qref"] = qref;
   out["f"] = f;
   out["u"] = u;
+  out["x"] = columns(run.rows, &tx::StepRow::x, n + 1);
   out["alpha"] = alpha;
   out["report"] = report;
   return out;
-}
-
-// rows[k].*member (a vector of `cols` values each) as a (rows, cols) array.
-template <class Row>
-py::array_t<double> columns(const std::vector<Row>& rows, Eigen::VectorXd Row::*member, py::ssize_t cols) {
-  py::array_t<double> a({static_cast<py::ssize_t>(rows.size()), cols});
-  auto v = a.mutable_unchecked<2>();
-  for (std::size_t k = 0; k < rows.size(); ++k)
-    for (py::ssize_t j = 0; j < cols; ++j) v(static_cast<py::ssize_t>(k), j) = (rows[k].*member)(j);
-  return a;
 }
 
 py::dict ramp_run(const tx::RampRun& run) {
@@ -206,6 +207,9 @@ py::dict ramp_run(const tx::RampRun& run) {
   report["tension_min"] = r.tension_min;
   report["tension_max"] = r.tension_max;
   report["true_tension_min"] = r.true_tension_min;
+  report["true_tension_max"] = r.true_tension_max;
+  report["tensions_within_limits"] =
+      r.true_tension_min >= r.f_min - r.tension_tolerance && r.true_tension_max <= r.f_max + r.tension_tolerance;
   report["max_abs_torque"] = r.max_abs_torque;
   py::dict out;
   out["t"] = t;
@@ -213,6 +217,8 @@ py::dict ramp_run(const tx::RampRun& run) {
   out["tau"] = columns(run.rows, &tx::RampRow::tau, n);
   out["f"] = columns(run.rows, &tx::RampRow::f, n + 1);
   out["f_d"] = columns(run.rows, &tx::RampRow::f_d, n + 1);
+  out["f_true"] = columns(run.rows, &tx::RampRow::f_true, n + 1);
+  out["x"] = columns(run.rows, &tx::RampRow::x, n + 1);
   out["alpha"] = alpha;
   out["report"] = report;
   return out;

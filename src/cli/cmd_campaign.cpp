@@ -25,17 +25,23 @@ namespace tendon_cli {
 namespace {
 
 void print_summary(const CampaignSummary& s, const std::string& options, std::ostream& os) {
-  char b[512];
+  char b[1024];
   std::snprintf(b, sizeof b,
                 "%" PRId64 " runs: %" PRId64 " with a non-finite command, %" PRId64
                 " with a request outside [f_min, f_max]\n"
                 "slack in %" PRId64 " runs (%" PRId64 " unavoidable, %" PRId64 " controller shortfalls, %" PRId64
                 " unclassified); slack p50 %.0f ms, p99 %.0f ms, max %.0f ms\n"
-                "lowest true tension %.2f N; rms tracking error p50 %.2f deg, p99 %.2f deg, max %.2f deg\n"
-                "recovered %.1f%% of the runs",
+                "lowest true tension %.2f N; %" PRId64
+                " runs below f_min = %.2f N without slackening, down to %.2f N\n"
+                "final error p50 %.2f deg, p99 %.2f deg, max %.2f deg; rms tracking error (the designed response to "
+                "each move included) p50 %.2f deg, p99 %.2f deg, max %.2f deg\n"
+                "recovered %.1f%% of the runs (every joint within max(1 deg, 2%% of the largest move) of the "
+                "reference over the last 0.5 s)",
                 s.runs, s.nonfinite_commands, s.requests_outside_limits, s.slack_runs, s.unavoidable, s.shortfall,
-                s.unclassified, s.slack_ms_p50, s.slack_ms_p99, s.slack_ms_max, s.lowest_tension, s.tracking_rms_p50,
-                s.tracking_rms_p99, s.tracking_rms_max, 100.0 * s.recovered_fraction);
+                s.unclassified, s.slack_ms_p50, s.slack_ms_p99, s.slack_ms_max, s.lowest_tension, s.dipped_runs,
+                s.f_min, s.dipped_runs > 0 ? s.dipped_lowest : s.f_min, s.final_error_p50, s.final_error_p99,
+                s.final_error_max, s.tracking_rms_p50, s.tracking_rms_p99, s.tracking_rms_max,
+                100.0 * s.recovered_fraction);
   os << b;
   if (s.elapsed_s >= 0) {
     std::snprintf(b, sizeof b, "; %.1f s of wall-clock time (%.1f s in the runs)\n", s.elapsed_s, s.wall_s);
@@ -127,7 +133,7 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   merge->callback([a, &exit_code] {
     CampaignMerge m = merge_campaign(a->dirs);
     const std::string options = replay_options(m.record);
-    const CampaignSummary sum = summarize(m.rows);
+    const CampaignSummary sum = summarize(m.rows, 10, m.record.f_min);
     std::filesystem::create_directories(a->out);
     write_campaign_csv(m.rows, a->out + "/runs.csv");
     nlohmann::json j = campaign_summary_json(sum, options);
@@ -185,7 +191,7 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
     const std::vector<CampaignRow> rows = run_campaign(a->s, [&](std::int64_t done, std::int64_t total) {
       line(static_cast<double>(done), static_cast<double>(total));
     });
-    CampaignSummary sum = summarize(rows);
+    CampaignSummary sum = summarize(rows, 10, record.f_min);
     sum.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const bool sliced = a->s.shards > 1;
     const std::string tag = sliced ? "-" + std::to_string(a->s.shard) + "-of-" + std::to_string(a->s.shards) : "";

@@ -73,13 +73,15 @@ double quantile(std::vector<double> v, double p) {
 }
 }  // namespace
 
-CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t worst) {
+CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t worst, double f_min) {
   std::vector<CampaignRow> rows = input;
   std::sort(rows.begin(), rows.end(), [](const CampaignRow& a, const CampaignRow& b) { return a.run < b.run; });
   CampaignSummary s;
   s.runs = static_cast<std::int64_t>(rows.size());
   s.lowest_tension = rows.empty() ? 0.0 : 1e300;
-  std::vector<double> slack, tracking;
+  std::vector<double> slack, tracking, final_error;
+  s.f_min = std::max(0.0, f_min);
+  s.dipped_lowest = f_min;
   std::int64_t recovered = 0;
   for (const CampaignRow& r : rows) {
     if (r.nonfinite_commands > 0) ++s.nonfinite_commands;
@@ -96,6 +98,11 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
     }
     s.lowest_tension = std::min(s.lowest_tension, r.lowest_tension);
     tracking.push_back(r.tracking_rms_deg);
+    final_error.push_back(r.final_error_deg);
+    if (f_min > 0 && r.slack_ms <= 0 && r.lowest_tension < f_min) {
+      ++s.dipped_runs;
+      s.dipped_lowest = std::min(s.dipped_lowest, r.lowest_tension);
+    }
     if (r.recovered) ++recovered;
     s.wall_s += r.wall_ms * 1e-3;
   }
@@ -105,6 +112,9 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
   s.tracking_rms_p50 = quantile(tracking, 0.5);
   s.tracking_rms_p99 = quantile(tracking, 0.99);
   s.tracking_rms_max = tracking.empty() ? 0.0 : *std::max_element(tracking.begin(), tracking.end());
+  s.final_error_p50 = quantile(final_error, 0.5);
+  s.final_error_p99 = quantile(final_error, 0.99);
+  s.final_error_max = final_error.empty() ? 0.0 : *std::max_element(final_error.begin(), final_error.end());
   s.recovered_fraction = rows.empty() ? 0.0 : static_cast<double>(recovered) / static_cast<double>(rows.size());
   // The worst: the controller's shortfalls first, then unrecovered runs,
   // then the longest slack, then the lowest tension; ties by run index.

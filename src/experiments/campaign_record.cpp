@@ -79,7 +79,13 @@ nlohmann::json campaign_summary_json(const CampaignSummary& s, const std::string
       {"slack_ms", {{"p50", s.slack_ms_p50}, {"p99", s.slack_ms_p99}, {"max", s.slack_ms_max}}},
       {"lowest_tension_N", s.lowest_tension},
       {"tracking_rms_deg", {{"p50", s.tracking_rms_p50}, {"p99", s.tracking_rms_p99}, {"max", s.tracking_rms_max}}},
+      {"final_error_deg", {{"p50", s.final_error_p50}, {"p99", s.final_error_p99}, {"max", s.final_error_max}}},
+      {"below_f_min_without_slack", {{"runs", s.dipped_runs}, {"lowest_N", s.dipped_lowest}, {"f_min", s.f_min}}},
+      {"controller_shortfalls", s.shortfall},
       {"recovered_fraction", s.recovered_fraction},
+      {"recovered_means",
+       "every joint within max(1 deg, 2% of the run's largest move) of the reference over the "
+       "last 0.5 s (fails on a steady offset too)"},
       {"wall_s", s.elapsed_s >= 0 ? s.elapsed_s : s.wall_s},
       {"cpu_s_of_runs", s.wall_s}};
   j["worst"] = nlohmann::json::array();

@@ -1,6 +1,7 @@
 #include "tendon/experiments/csv.hpp"
 
 #include <iomanip>
+#include <sstream>
 
 #include "tendon/experiments/common.hpp"
 
@@ -17,6 +18,19 @@ std::vector<std::string> indexed(const std::string& prefix, int n) {
   std::vector<std::string> names;
   for (int i = 0; i < n; ++i) names.push_back(prefix + std::to_string(i));
   return names;
+}
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) {
+    const auto b = cell.find_first_not_of(" \t\r");
+    const auto e = cell.find_last_not_of(" \t\r");
+    out.push_back(b == std::string::npos ? std::string() : cell.substr(b, e - b + 1));
+  }
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
 }
 
 }  // namespace tendon::experiments

@@ -138,8 +138,8 @@ void write_ramp_csv(const RampRun& run, const std::string& path) {
   const int n = run.settings.finger.n();
   CsvWriter csv(path, 9);
   csv.row("t", indexed("tauref", n), indexed("tau", n), indexed("f", n + 1), "alpha", indexed("fd", n + 1),
-          indexed("ffinger", n + 1), indexed("x", n + 1), indexed("q", n));
-  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha, r.f_d, r.f_finger, r.x, r.q);
+          indexed("ffinger", n + 1), indexed("x", n + 1), indexed("q", n), indexed("ftrue", n + 1));
+  for (const RampRow& r : run.rows) csv.row(r.t, r.tau_ref, r.tau, r.f, r.alpha, r.f_d, r.f_finger, r.x, r.q, r.f_true);
 }
 
 PlantComparison compare_plants(const StepSettings& s, const std::function<void(PlantKind)>& on_plant) {

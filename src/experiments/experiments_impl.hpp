@@ -538,6 +538,7 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     RampRow r;
     r.f_true_min = p.state().tension.minCoeff();
     r.f_true_max = p.state().tension.maxCoeff();
+    r.f_true = p.state().tension;
     r.x = p.sensors().actuator_position;
     r.q = p.state().q;
     r.t = t;

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "tendon/experiments/csv.hpp"
 #include "tendon/experiments/error.hpp"
 
 namespace tendon::experiments {
@@ -16,19 +17,6 @@ namespace tendon::experiments {
 namespace {
 
 constexpr double kDegree = M_PI / 180.0;
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) {
-    const auto b = cell.find_first_not_of(" \t\r");
-    const auto e = cell.find_last_not_of(" \t\r");
-    out.push_back(b == std::string::npos ? std::string() : cell.substr(b, e - b + 1));
-  }
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
 
 // A field as a number; NaN for an empty or non-numeric one.
 double number(const std::string& s) {
@@ -145,7 +133,7 @@ IdentifyLog read_identify_log(const std::string& path, int n) {
   if (!in) throw Error(path + ": cannot read the log");
   std::string line;
   if (!std::getline(in, line)) throw Error(path + ": empty (a CSV log with a header: t, q0.., x0.., f0..)");
-  const std::vector<std::string> header = split(line);
+  const std::vector<std::string> header = split_csv_line(line);
   std::map<std::string, int> at;
   for (std::size_t c = 0; c < header.size(); ++c) at[header[c]] = static_cast<int>(c);
   if (at.count("t") == 0) throw Error(path + ": no column t (time [s]) in the header");
@@ -180,7 +168,7 @@ IdentifyLog read_identify_log(const std::string& path, int n) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     ++log.rows_read;
-    const std::vector<std::string> cells = split(line);
+    const std::vector<std::string> cells = split_csv_line(line);
     auto value = [&](const std::string& name) {
       const int c = at[name];
       return c < static_cast<int>(cells.size()) ? number(cells[static_cast<std::size_t>(c)])

@@ -27,18 +27,6 @@ std::pair<Eigen::Index, double> locate(const Eigen::VectorXd& t, double time) {
   return {k, span > 0 ? (time - t(k)) / span : 0.0};
 }
 
-std::vector<std::string> cells_of(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) {
-    const auto b = cell.find_first_not_of(" \t\r");
-    const auto e = cell.find_last_not_of(" \t\r");
-    out.push_back(b == std::string::npos ? std::string() : cell.substr(b, e - b + 1));
-  }
-  return out;
-}
-
 }  // namespace
 
 Eigen::VectorXd ReferencePlan::q_at(double time) const {
@@ -58,7 +46,7 @@ ReferencePlan read_plan(const std::string& path, int n) {
   if (!in) throw Error(path + ": cannot read the reference plan");
   std::string line;
   if (!std::getline(in, line)) throw Error(path + ": empty (a CSV plan with a header: t, q0.., tension)");
-  const std::vector<std::string> header = cells_of(line);
+  const std::vector<std::string> header = split_csv_line(line);
   std::map<std::string, std::size_t> at;
   for (std::size_t c = 0; c < header.size(); ++c) at[header[c]] = c;
   std::vector<std::string> need{"t"};
@@ -73,7 +61,7 @@ ReferencePlan read_plan(const std::string& path, int n) {
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::vector<std::string> cells = cells_of(line);
+    const std::vector<std::string> cells = split_csv_line(line);
     std::vector<double> v;
     auto read = [&](const std::string& name) {
       const std::size_t c = at[name];

@@ -95,13 +95,24 @@ struct CampaignSummary {
   std::int64_t unavoidable = 0, shortfall = 0, unclassified = 0;  // of the slack runs
   double slack_ms_p50 = 0, slack_ms_p99 = 0, slack_ms_max = 0;    // over the slack runs
   double lowest_tension = 0;
-  double tracking_rms_p50 = 0, tracking_rms_p99 = 0, tracking_rms_max = 0;  // [deg]
+  double tracking_rms_p50 = 0, tracking_rms_p99 = 0, tracking_rms_max = 0;  // the designed response included [deg]
+  double final_error_p50 = 0, final_error_p99 = 0, final_error_max = 0;     // the largest joint error at the end [deg]
+  /// Runs whose true tension went below f_min without slackening (f_min / 2),
+  /// and the lowest tension among them [N]; with summarize()'s f_min only.
+  std::int64_t dipped_runs = 0;
+  double dipped_lowest = 0;
+  double f_min = 0;  // [N]
+  /// Runs that ended with every joint within max(1 deg, 2% of the run's
+  /// largest move) of the reference over their last 0.5 s: after a fault
+  /// this is recovery, but it also fails on the steady offset model error
+  /// leaves under the stiffness law (tau_err / K).
   double recovered_fraction = 0;
   double wall_s = 0;               // the sum of the runs' wall-clock times
   double elapsed_s = -1;           // the campaign's own wall-clock time (-1: merged)
   std::vector<CampaignRow> worst;  // the worst runs: shortfalls, unrecovered, slack, then by slack and lowest tension
 };
-CampaignSummary summarize(const std::vector<CampaignRow>& rows, std::size_t worst = 10);
+/// `f_min` > 0: also count the runs that dipped below it without slackening.
+CampaignSummary summarize(const std::vector<CampaignRow>& rows, std::size_t worst = 10, double f_min = -1);
 
 void write_campaign_csv(const std::vector<CampaignRow>& rows, const std::string& path);
 /// Reads rows written by write_campaign_csv (Error naming the file

@@ -68,4 +68,9 @@ class CsvWriter {
 /// The column names prefix0, prefix1, ..., prefix{n-1}.
 std::vector<std::string> indexed(const std::string& prefix, int n);
 
+/// The fields of one CSV line, each with its surrounding blanks removed (a
+/// trailing comma gives an empty last field); for the readers of logs and
+/// plans (identify.hpp).
+std::vector<std::string> split_csv_line(const std::string& line);
+
 }  // namespace tendon::experiments

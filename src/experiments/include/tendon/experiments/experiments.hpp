@@ -286,6 +286,7 @@ struct RampRow {
   Eigen::VectorXd f_finger;      // [N], one per tendon, true, where it reaches the finger (after the sheath)
   double f_true_min = 0;         // the least true tension [N]
   double f_true_max = 0;         // the largest true tension [N]
+  Eigen::VectorXd f_true;        // [N], one per tendon, true, at the actuator
   Eigen::VectorXd x;             // actuator travel, as the motor encoders read it [m], one per tendon
   Eigen::VectorXd q;             // joint angles [rad], true
   double alpha;
