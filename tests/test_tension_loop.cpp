@@ -177,6 +177,35 @@ TEST(TensionLoop, TheIntegralIsBoundedFrozenInAFaultAndTheTickAllocatesNothing) 
   EXPECT_LT((out.u - plain.u).cwiseAbs().maxCoeff(), 1e-9);
 }
 
+TEST(TensionLoop, TheReferencesInternalTensionAddsAlongWUpToFmaxAndRefusesBadValues) {
+  tx::SetupT<3> s = setup();
+  auto c = s.joint_config;
+  c.floor = {};
+  auto controller = *tendon::JointSpaceController<3, double>::create(s.tda, c);
+  tendon::ControllerInput<3, double> in;
+  in.tension = controller.preload_tensions();
+  tendon::ControllerReference<3, double> ref;
+  ref.q_d << 0.0, 0.3, 0.2;
+  tendon::ControllerOutput<3, double> plain, raised;
+  ASSERT_EQ(controller.update(in, ref, plain), tendon::ControlStatus::ok);
+  controller.reset();
+  ref.internal_tension = 12.0;
+  ASSERT_EQ(controller.update(in, ref, raised), tendon::ControlStatus::ok);
+  // 12 N along w: the joint torques R f_d unchanged, the margin says it.
+  EXPECT_LT((raised.f_d - plain.f_d - 12.0 * s.map.w()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NEAR(raised.margin - plain.margin, 12.0, 1e-9);
+  EXPECT_LT((s.map.R() * (raised.f_d - plain.f_d)).cwiseAbs().maxCoeff(), 1e-9);
+  // More than f_max leaves room for: what there is, the top tension at f_max.
+  controller.reset();
+  ref.internal_tension = 1e3;
+  ASSERT_EQ(controller.update(in, ref, raised), tendon::ControlStatus::ok);
+  EXPECT_NEAR(raised.f_d.maxCoeff(), s.tda.limits().f_max, 1e-9);
+  for (double bad : {-1.0, std::nan(""), 1e9}) {
+    ref.internal_tension = bad;
+    EXPECT_EQ(controller.update(in, ref, raised), tendon::ControlStatus::reference_fault) << bad;
+  }
+}
+
 TEST(TensionLoop, BadSettingsAreRefusedByName) {
   tx::SetupT<3> s = setup();
   for (int field = 0; field < 3; ++field) {

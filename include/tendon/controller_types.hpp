@@ -184,8 +184,8 @@ template <class Gains, int N, class Scalar>
 constexpr bool table_complete() noexcept {
   using Config = ControllerConfig<Gains, N, Scalar>;
   constexpr auto table = Config::fields();
-  constexpr std::size_t kBlocks =
-      5;  // gains, stiffness, safety, floor, tension; the other members are top-level fields
+  // gains, stiffness, safety, floor, tension; the other members are top-level fields
+  constexpr std::size_t kBlocks = 5;
   return member_count<Gains>() == rows_in(table, "gains") &&
          member_count<StiffnessSettings<N, Scalar>>() == rows_in(table, "stiffness") &&
          member_count<SafetySettings<Scalar>>() == rows_in(table, "safety") &&
