@@ -170,7 +170,7 @@ TEST(Identify, ThePlanRunOnTheSimulatedFingerRecoversItsArmsAndStiffness) {
   f.tendon_stiffness = k;
   tx::StepSettings st;
   st.finger = f;
-  const tx::ReferencePlan plan = tx::excitation_plan(f, 60.0, f.f_min, f.f_max);
+  const tx::ReferencePlan plan = tx::excitation_plan(f, 40.0, f.f_min, f.f_max);
   const tx::PlanRun run = tx::run_plan(st, plan);
   EXPECT_EQ(run.fault_ticks, 0) << "seed " << seed;
   EXPECT_GE(run.true_tension_min, f.f_min - 0.3) << "seed " << seed;
