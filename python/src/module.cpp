@@ -208,8 +208,7 @@ py::dict ramp_run(const tx::RampRun& run) {
   report["tension_max"] = r.tension_max;
   report["true_tension_min"] = r.true_tension_min;
   report["true_tension_max"] = r.true_tension_max;
-  report["tensions_within_limits"] =
-      r.true_tension_min >= r.f_min - r.tension_tolerance && r.true_tension_max <= r.f_max + r.tension_tolerance;
+  report["tensions_within_limits"] = tx::tensions_within_limits(r);
   report["max_abs_torque"] = r.max_abs_torque;
   py::dict out;
   out["t"] = t;

@@ -209,22 +209,12 @@ void print_table(const StepRun& js, const StepRun& ts, std::ostream& os) {
 // stderr, and the run's exit status is 1 (docs/api.md, "The tension loop").
 int tension_limits_status(const std::string& what, double lowest, double highest, double f_min, double f_max,
                           double unseen) {
-  if (lowest >= f_min - unseen && highest <= f_max + unseen) return 0;
+  if (tensions_within(lowest, highest, f_min, f_max, unseen)) return 0;
   std::fprintf(stderr,
                "tendon-sim: %s: the true tensions left [f_min, f_max] = [%.2f, %.2f] N (by more than the load cells' "
                "%.2f N of noise): %.2f .. %.2f N; exit status 1\n",
                what.c_str(), f_min, f_max, unseen, lowest, highest);
   return 1;
-}
-
-// The true tensions' extremes over both segments of a step.
-std::pair<double, double> step_tension_range(const StepRun& r) {
-  double lo = 1e300, hi = -1e300;
-  for (const StepSegmentReport& s : r.report.segments) {
-    lo = std::min(lo, s.tension_min);
-    hi = std::max(hi, s.tension_max);
-  }
-  return {lo, hi};
 }
 
 // step --reference: the plan's run, its log, and whether the true tensions
@@ -242,7 +232,7 @@ int run_reference(StepSettings st, const std::string& plan_file, const std::stri
     write_plan_log(run, out + "/step.csv");
   }
   const double unseen = unseen_tension(st.finger, st.ideal_sensors);
-  const bool within = run.true_tension_min >= run.f_min - unseen && run.true_tension_max <= run.f_max + unseen;
+  const bool within = tensions_within(run.true_tension_min, run.true_tension_max, run.f_min, run.f_max, unseen);
   if (json) {
     nlohmann::json j;
     j["finger"] = st.finger.name;
@@ -411,7 +401,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
               ls.tick_max * 1e6, ls.fifo ? "granted" : "refused", ls.locked ? "granted" : "refused");
         }
       }
-      const auto [lo, hi] = step_tension_range(run);
+      const auto [lo, hi] = true_tension_range(run.report);
       exit_code =
           tension_limits_status("step", lo, hi, run.settings.f_min, run.settings.f_max, run.report.tension_tolerance);
     });
@@ -459,8 +449,8 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       const std::string& shown = js.report.joints[js.report.joints.size() > 1 ? 1 : 0];
       std::cerr << "tendon-sim: wrote " << a->out << "/step_joint.csv, step_tendon.csv, compare.json"
                 << (plotted ? ", step_compare.png, step_" + file_stem(shown) + ".png" : std::string()) << "\n";
-      const auto [jlo, jhi] = step_tension_range(js);
-      const auto [tlo, thi] = step_tension_range(ts);
+      const auto [jlo, jhi] = true_tension_range(js.report);
+      const auto [tlo, thi] = true_tension_range(ts.report);
       const double unseen = js.report.tension_tolerance;
       exit_code = std::max(
           tension_limits_status("compare, joint space", jlo, jhi, js.settings.f_min, js.settings.f_max, unseen),

@@ -51,17 +51,6 @@ struct FingerArgs {
   bool force = false;
 };
 
-void write_new_file(const std::string& path, const std::string& text, bool force) {
-  if (!force) {
-    std::ifstream exists(path);
-    if (exists) throw UsageError(path + ": exists; not overwritten (--force overwrites it)");
-  }
-  std::ofstream out(path);
-  if (!out) throw UsageError(path + ": cannot write");
-  out << text;
-  if (!out) throw UsageError(path + ": write failed");
-}
-
 int run_finger(const FingerArgs& args) {
   if (args.template_joints != 0) {
     const std::string text = finger_template(args.template_joints, args.pose_dependent);

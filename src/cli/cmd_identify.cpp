@@ -189,14 +189,11 @@ int run_identify(const IdentifyArgs& a) {
   const IdentifyResult r = identify(log, st);
   const nlohmann::json fit = fit_json(r, joints);
   if (!a.out.empty()) {
-    if (!a.force && std::ifstream(a.out)) throw UsageError(a.out + ": exists; not overwritten (--force overwrites it)");
     const nlohmann::json file = fitted_file(r, a, st, joints, fit);
     const std::string text = "// Identified by tendon-sim identify from " + a.log + "\n" + file.dump(2) + "\n";
     // The file must load as it is written; checked before it is.
     (void)parse_finger(text, a.out, &builtin_finger());
-    std::ofstream out(a.out);
-    if (!out) throw UsageError(a.out + ": cannot write");
-    out << text;
+    write_new_file(a.out, text, a.force);
   }
   if (!a.plot.empty()) write_plots(r, log, st, joints, a.plot);
   if (a.json) {
@@ -237,7 +234,7 @@ int run_identify(const IdentifyArgs& a) {
 void add_excite_command(CLI::App& app, int& exit_code) {
   struct Args {
     std::string finger = "r2-index", out;
-    double duration = 60.0, f_min = -1, f_max = -1;
+    double duration = 60.0;
     bool force = false;
   };
   auto a = std::make_shared<Args>();
@@ -255,8 +252,7 @@ void add_excite_command(CLI::App& app, int& exit_code) {
   cmd->add_flag("--force", a->force, "Overwrite the --out file");
   cmd->callback([a, &exit_code] {
     const FingerSpec f = finger_of(a->finger);
-    if (!a->force && std::ifstream(a->out))
-      throw UsageError(a->out + ": exists; not overwritten (--force overwrites it)");
+    refuse_overwrite(a->out, a->force);
     const ReferencePlan plan = excitation_plan(f, a->duration, f.f_min, f.f_max);
     write_plan(plan, a->out);
     std::cerr << "excite: wrote " << a->out << " (" << plan.t.size() << " samples over " << a->duration

@@ -34,6 +34,11 @@ struct MapOptions {
   std::string file;
 };
 
+/// UsageError "<path>: exists; not overwritten" unless `force` or no file is there.
+void refuse_overwrite(const std::string& path, bool force);
+/// Writes `text` to a new file `path` (refuse_overwrite() first); UsageError if it cannot.
+void write_new_file(const std::string& path, const std::string& text, bool force);
+
 /// Loads --finger (a name or a file) and says on stderr what it took.
 FingerSpec finger_of(const std::string& name_or_path);
 /// Angles [rad] as "(a, b, ...)" in degrees.

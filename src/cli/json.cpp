@@ -142,12 +142,8 @@ nlohmann::json to_json(const StepReport& r) {
   rep["tension_floor"] = floor_json(r.floor, r.planning_f_min);
   rep["tension_loop"] = tension_loop_json(r.tension_loop);
   // The segments' tensions are the plant's true ones.
-  bool within = true;
-  for (const StepSegmentReport& sg : r.segments)
-    within =
-        within && sg.tension_min >= r.f_min - r.tension_tolerance && sg.tension_max <= r.f_max + r.tension_tolerance;
   rep["tension_tolerance"] = r.tension_tolerance;
-  rep["tensions_within_limits"] = within;
+  rep["tensions_within_limits"] = tensions_within_limits(r);
   return rep;
 }
 
@@ -174,8 +170,7 @@ nlohmann::json to_json(const RampReport& r) {
   rep["true_tension_min"] = r.true_tension_min;
   rep["true_tension_max"] = r.true_tension_max;
   rep["tension_tolerance"] = r.tension_tolerance;
-  rep["tensions_within_limits"] =
-      r.true_tension_min >= r.f_min - r.tension_tolerance && r.true_tension_max <= r.f_max + r.tension_tolerance;
+  rep["tensions_within_limits"] = tensions_within_limits(r);
   rep["margin_max"] = r.margin_max;
   nlohmann::json most = nlohmann::json::object();
   for (std::size_t j = 0; j < r.joints.size(); ++j) most[r.joints[j]] = r.max_abs_torque(static_cast<Eigen::Index>(j));

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <utility>
 
 #include "commands.hpp"
@@ -112,6 +113,18 @@ void add_mjcf_options(CLI::App& cmd, MjcfBinding& b) {
                  "on motor slider i and -R_ji on joint j; its stiffness and damping are the pull-only spring's")
       ->delimiter(',')
       ->needs(f);
+}
+
+void refuse_overwrite(const std::string& path, bool force) {
+  if (!force && std::ifstream(path)) throw UsageError(path + ": exists; not overwritten (--force overwrites it)");
+}
+
+void write_new_file(const std::string& path, const std::string& text, bool force) {
+  refuse_overwrite(path, force);
+  std::ofstream out(path);
+  if (!out) throw UsageError(path + ": cannot write");
+  out << text;
+  if (!out) throw UsageError(path + ": write failed");
 }
 
 }  // namespace tendon_cli

@@ -231,10 +231,7 @@ Eigen::MatrixXd IdentifyResult::R_at(const Eigen::VectorXd& q) const {
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, n + 1);
   for (int i = 0; i < n + 1; ++i)
     for (int j = 0; j < n; ++j) {
-      const auto& c = tendons[static_cast<std::size_t>(i)].arms[static_cast<std::size_t>(j)].coefficients;
-      double v = 0;
-      for (std::size_t p = c.size(); p-- > 0;) v = v * q(j) + c[p];
-      R(j, i) = v;
+      R(j, i) = tendons[static_cast<std::size_t>(i)].arms[static_cast<std::size_t>(j)].value(q(j));
     }
   return R;
 }

@@ -3,12 +3,14 @@
 // sections 8.1-8.2 under either law on any finger (a finger file, or the
 // built-in R2 index finger), and the torque ramp of section 8.3.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -188,6 +190,21 @@ struct StepReport {
   double tension_tolerance = 0;                // unseen_tension(): the limits' tolerance [N]
 };
 
+/// The true tensions' extremes over both segments of a step [N].
+inline std::pair<double, double> true_tension_range(const StepReport& r) {
+  double lo = 1e300, hi = -1e300;
+  for (const StepSegmentReport& s : r.segments) {
+    lo = std::min(lo, s.tension_min);
+    hi = std::max(hi, s.tension_max);
+  }
+  return {lo, hi};
+}
+/// Whether a step's true tensions stayed within its limits (tensions_within()).
+inline bool tensions_within_limits(const StepReport& r) {
+  const auto [lo, hi] = true_tension_range(r);
+  return tensions_within(lo, hi, r.f_min, r.f_max, r.tension_tolerance);
+}
+
 /// A finished step run.
 struct StepRun {
   StepSettings settings;  // as run: target, f_min and f_max resolved
@@ -323,6 +340,11 @@ struct RampReport {
   double max_abs_unramped_torque = 0;                 // the largest of max_abs_torque over the joints not ramped [N·m]
   double max_error_to_scaled_solution = 0;            // ramped joint's |tau - alpha tau_ref| [N·m]
 };
+
+/// Whether a torque ramp's true tensions stayed within its limits (tensions_within()).
+inline bool tensions_within_limits(const RampReport& r) {
+  return tensions_within(r.true_tension_min, r.true_tension_max, r.f_min, r.f_max, r.tension_tolerance);
+}
 
 struct RampRun {
   RampSettings settings;  // as run: joint, peak, f_min and f_max resolved

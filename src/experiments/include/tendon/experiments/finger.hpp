@@ -131,6 +131,12 @@ inline double unseen_tension(const FingerSpec& f, bool ideal_sensors) {
   return ideal_sensors || f.sensors.ideal ? 0.0 : 3.0 * f.sensors.tension_noise;
 }
 
+/// Whether true tensions from `lowest` to `highest` [N] stayed within
+/// [f_min, f_max], widened by `tolerance` (unseen_tension()).
+inline bool tensions_within(double lowest, double highest, double f_min, double f_max, double tolerance) {
+  return lowest >= f_min - tolerance && highest <= f_max + tolerance;
+}
+
 /// The tension floor the experiments and `tune --emit-cpp` configure
 /// (tendon::FloorSettings): G(0) and the stall voltage of the first
 /// actuator, and an offset of three standard deviations of the load-cell
