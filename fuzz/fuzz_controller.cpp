@@ -86,6 +86,8 @@ void run(Reader& rd, const tendon::TensionDistribution<3, S>& tda) {
   if (rd.flag()) {
     stiff.ki = std::abs(rd.scalar<S>(S(1)));
     stiff.integrator_limit = std::abs(rd.scalar<S>(S(0.05)));
+    if (rd.flag())
+      for (int j = 0; j < 3; ++j) stiff.response_pole(j) = std::abs(rd.scalar<S>(S(3)));
   }
   if (rd.flag()) {
     safety.lock_gain = std::abs(rd.scalar<S>(S(3e4)));

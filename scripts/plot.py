@@ -134,7 +134,7 @@ def ramp_friction(path, outdir, wrap, finger):
 def campaign(path, outdir, f_min, title):
     with open(path) as f:
         rows = list(csv.DictReader(f))
-    d = {k: [float(r[k]) for r in rows] for k in ("lowest_tension", "tracking_rms_deg")}
+    d = {k: [float(r[k]) for r in rows] for k in ("lowest_tension", "final_deviation_deg")}
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     low = d["lowest_tension"]
     a1.hist(low, bins=60, color="tab:blue")
@@ -146,8 +146,11 @@ def campaign(path, outdir, f_min, title):
     a1.set_ylabel("runs")
     a1.set_yscale("log")
     a1.grid(True, alpha=0.3)
-    a2.hist(d["tracking_rms_deg"], bins=60, color="tab:green")
-    a2.set_xlabel("rms tracking error of the run [deg]")
+    dev = [max(v, 1e-3) for v in d["final_deviation_deg"]]
+    top = math.log10(max(dev) * 1.01)
+    a2.hist(dev, bins=[10 ** (-3 + (top + 3) * k / 60) for k in range(61)], color="tab:green")
+    a2.set_xscale("log")
+    a2.set_xlabel("final deviation from the designed response (35) [deg]")
     a2.set_ylabel("runs")
     a2.set_yscale("log")
     a2.grid(True, alpha=0.3)

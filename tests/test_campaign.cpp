@@ -44,6 +44,8 @@ void expect_same(const CampaignRow& a, const CampaignRow& b) {
   EXPECT_EQ(a.slack_class, b.slack_class);
   EXPECT_EQ(a.tracking_rms_deg, b.tracking_rms_deg);
   EXPECT_EQ(a.final_error_deg, b.final_error_deg);
+  EXPECT_EQ(a.deviation_rms_deg, b.deviation_rms_deg);
+  EXPECT_EQ(a.final_deviation_deg, b.final_deviation_deg);
   EXPECT_EQ(a.recovered, b.recovered);
   EXPECT_EQ(a.requests_outside, b.requests_outside);
   EXPECT_EQ(a.nonfinite_commands, b.nonfinite_commands);
@@ -116,6 +118,7 @@ TEST(Campaign, TheCsvRoundTripsEveryField) {
 TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   CampaignSettings s = small();
   s.watchdog = 0.02;
+  s.integrator = false;
   s.shard = 2;
   s.shards = 3;
   const auto r = tendon::experiments::campaign_record(s, "my.json", "lat.hist");
@@ -127,14 +130,16 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   EXPECT_EQ(nlohmann::json(back), j);
   EXPECT_EQ(back.finger_arg, "my.json");
   EXPECT_EQ(back.watchdog, 0.02);
+  EXPECT_FALSE(back.integrator);
   const auto empty = nlohmann::json::object().get<tendon::experiments::CampaignRecord>();
   const tendon::experiments::CampaignPlan plan;
   EXPECT_EQ(empty.runs, plan.runs);
   EXPECT_EQ(empty.duration, plan.duration);
   EXPECT_EQ(empty.watchdog, plan.watchdog);
+  EXPECT_TRUE(empty.integrator);
   EXPECT_EQ(tendon::experiments::replay_options(empty), "");
   EXPECT_EQ(tendon::experiments::replay_options(back),
-            " --finger my.json --duration 1.5 --watchdog 0.02 --latency lat.hist");
+            " --finger my.json --duration 1.5 --watchdog 0.02 --no-integrator --latency lat.hist");
 }
 
 // Writes slice k of m of small() to dir as the program does.
@@ -219,7 +224,11 @@ TEST(Campaign, EverySlackRunIsClassified) {
     EXPECT_EQ(r.nonfinite_commands, 0) << r.seed;
     EXPECT_EQ(r.requests_outside, 0) << r.seed;
     if (r.slack_ms > 0) {
-      EXPECT_TRUE(r.slack_class == "unavoidable" || r.slack_class == "shortfall") << r.seed;
+      EXPECT_TRUE(r.slack_class == "unavoidable" || r.slack_class == "shortfall" || r.slack_class == "drive_hold")
+          << r.seed;
+      if (r.slack_class == "drive_hold") {
+        EXPECT_GT(r.watchdog_trips, 0) << r.seed;
+      }
       if (r.fault == "impact") {
         ++impacts;
         EXPECT_EQ(r.slack_class, "unavoidable") << r.seed;
@@ -242,22 +251,85 @@ TEST(CampaignSummary, CountsTheDipsBelowFminThatDidNotSlackenAndTheFinalError) {
     rows[i].run = static_cast<std::int64_t>(i);
     rows[i].lowest_tension = 9.5;
     rows[i].final_error_deg = static_cast<double>(i);
+    rows[i].final_deviation_deg = 0.1 * static_cast<double>(i);
+    rows[i].recovered = i != 3 && i != 4;
   }
+  rows[4].slack_ms = 60;  // slack nothing could avoid, and not recovered
+  rows[4].slack_class = "unavoidable";
   rows[1].lowest_tension = 3.59;  // below f_min, taut: counted
   rows[2].lowest_tension = 7.0;   // counted
   rows[3].lowest_tension = 0.0;   // slack: counted as slack, not as a dip
   rows[3].slack_ms = 12;
   rows[3].slack_class = "shortfall";
+  rows[0].slack_ms = 5;  // slack under the drive's hold
+  rows[0].slack_class = "drive_hold";
   const auto s = tendon::experiments::summarize(rows, 10, 8.9);
   EXPECT_EQ(s.dipped_runs, 2);
   EXPECT_DOUBLE_EQ(s.dipped_lowest, 3.59);
   EXPECT_EQ(s.shortfall, 1);
+  EXPECT_EQ(s.drive_hold, 1);
   EXPECT_DOUBLE_EQ(s.final_error_max, 4.0);
   EXPECT_NEAR(s.final_error_p50, 2.0, 1e-12);
+  EXPECT_NEAR(s.final_deviation_p50, 0.2, 1e-12);
+  EXPECT_NEAR(s.final_deviation_max, 0.4, 1e-12);
+  // Three of five recovered; three of the four without unavoidable slack.
+  EXPECT_DOUBLE_EQ(s.recovered_fraction, 0.6);
+  EXPECT_DOUBLE_EQ(s.recovered_fraction_avoidable, 0.75);
   const nlohmann::json j = tendon::experiments::campaign_summary_json(s, "");
   EXPECT_EQ(j["below_f_min_without_slack"]["runs"], 2);
   EXPECT_EQ(j["controller_shortfalls"], 1);
+  EXPECT_EQ(j["slack_classes"]["drive_hold"], 1);
   EXPECT_EQ(j["final_error_deg"]["max"], 4.0);
+  EXPECT_EQ(j["recovered_fraction_without_unavoidable_slack"], 0.75);
   // Without f_min nothing is counted as a dip.
   EXPECT_EQ(tendon::experiments::summarize(rows).dipped_runs, 0);
 }
+
+namespace {
+
+// On a finger whose file states no tolerances (the model exact, the
+// sensors ideal) the runs without a fault, a stall or sheath friction end
+// on the designed response (35): the deviation from it is a small fraction
+// of the lag behind the reference that the final error includes. With the
+// R2 file's tolerances and the integrator the deviation stays small too.
+TEST(Campaign, TheDeviationFromTheDesignedResponseLeavesItsLagOut) {
+  CampaignSettings s = small();
+  s.duration = 3.0;
+  s.finger.tolerances = {};
+  s.finger.sensors.ideal = true;
+  int clean = 0;
+  double lag = 0, deviation = 0;
+  for (const CampaignRow& r : tendon::experiments::run_campaign(s)) {
+    if (r.fault != "none" || r.stall_ms > 0 || r.sheath_friction > 0) continue;
+    ++clean;
+    lag = std::max(lag, r.final_error_deg);
+    deviation = std::max(deviation, r.final_deviation_deg);
+    EXPECT_LT(r.final_deviation_deg, 0.05) << "seed " << r.seed;
+  }
+  ASSERT_GT(clean, 5);
+  EXPECT_GT(lag, 5.0 * deviation) << "the designed response's lag should show in the final error alone";
+}
+
+}  // namespace
+
+namespace {
+
+// Seed 2562001565696854026 of the 10,000-run campaign (docs/campaign.md):
+// an 88 ms stall during a move trips the drive's watchdog, whose hold
+// slackens a tendon that the oracle's full voltage cannot save; without the
+// hold (the drive keeping its last command) the run stays taut, so the
+// slack is the hold policy's.
+TEST(Campaign, SlackUnderTheDrivesHoldIsToldApartFromUnavoidableSlack) {
+  CampaignSettings s;
+  const std::uint64_t seed = 2562001565696854026ull;
+  const CampaignRow held = tendon::experiments::run_campaign_seed(s, 0, seed);
+  ASSERT_GT(held.slack_ms, 0);
+  EXPECT_GT(held.watchdog_trips, 0);
+  EXPECT_EQ(held.slack_class, "drive_hold");
+  s.watchdog = 0;
+  const CampaignRow unheld = tendon::experiments::run_campaign_seed(s, 0, seed);
+  EXPECT_EQ(unheld.slack_ms, 0);
+  EXPECT_EQ(unheld.slack_class, "");
+}
+
+}  // namespace

@@ -161,8 +161,8 @@ TEST(ControllerSettings, NamesAreUniqueAndEveryNumberHasAUnit) {
       EXPECT_EQ(r.unit.empty(), r.shape.rfind("choice", 0) == 0) << r.field;
     }
   }
-  EXPECT_EQ(rows<tendon::JointSpaceController3d>("j").size(), 23u);
-  EXPECT_EQ(rows<tendon::TendonSpaceController3d>("t").size(), 22u);
+  EXPECT_EQ(rows<tendon::JointSpaceController3d>("j").size(), 24u);
+  EXPECT_EQ(rows<tendon::TendonSpaceController3d>("t").size(), 23u);
 }
 
 // A Gains with a member its table leaves out.
@@ -174,7 +174,7 @@ struct GainsWithAnUnlistedMember {
 TEST(ControllerSettings, AMemberMissingFromTheTableIsCaughtByTheCount) {
   using tendon::detail::member_count;
   using tendon::detail::table_complete;
-  static_assert(member_count<tendon::StiffnessSettings<3, double>>() == 3);
+  static_assert(member_count<tendon::StiffnessSettings<3, double>>() == 4);
   static_assert(member_count<tendon::SafetySettings<float>>() == 10);
   static_assert(member_count<tendon::JointSpaceGains<3, float>>() == 3);
   static_assert(member_count<tendon::ControllerConfig<tendon::TendonSpaceGains<>, 3>>() == 6);

@@ -1030,3 +1030,52 @@ TEST(ControlStatus, EveryValueHasAName) {
 }
 
 }  // namespace
+
+// With a response pole the integrator acts on q_m - q, q_m the first-order
+// response to q_d at that pole started at the measured pose: held at q = 0
+// under a constant q_d, the integral after t is k_i (t - (1 - e^{-p t}) / p) q_d
+// (its continuous form, to the backward Euler step's O(p dt)); a joint
+// without a pole integrates q_d - q, k_i t q_d. A fault restarts q_m from
+// the pose; reset() clears it.
+TEST(Controllers, ResponsePoleIntegratorFollowsTheDesignedResponse) {
+  const Tda tda = r2_tda();
+  JsConfig g = js_config();
+  g.stiffness.ki = 0.2;
+  g.stiffness.integrator_limit = 100.0;
+  g.stiffness.response_pole << 5.0, 2.0, 0.0;
+  auto js = *Js::create(tda, g);
+  const Input in = sane_input();  // q = 0
+  Reference r = sane_reference();
+  r.q_d(0) = 0.3;
+  Output out;
+  constexpr int kTicks = 1500;
+  TENDON_EXPECT_NO_ALLOCATION({
+    for (int k = 0; k < kTicks; ++k) ASSERT_EQ(js.update(in, r, out), ControlStatus::ok);
+  });
+  // tau_d of the last tick holds the integral of the kTicks - 1 before it.
+  const double t = (kTicks - 1) * g.dt;
+  const Eigen::Vector3d integral = Eigen::Vector3d(out.tau_d) - g.stiffness.k.cwiseProduct(r.q_d);
+  for (int j = 0; j < 3; ++j) {
+    const double p = g.stiffness.response_pole(j);
+    const double want =
+        p > 0 ? g.stiffness.ki * (t - (1.0 - std::exp(-p * t)) / p) * r.q_d(j) : g.stiffness.ki * t * r.q_d(j);
+    EXPECT_NEAR(integral(j), want, 0.01 * std::abs(want)) << "joint " << j;
+  }
+  // A sensor fault freezes the integral and restarts q_m at the pose: the
+  // first ticks after it integrate almost nothing on the joints with a pole.
+  Input bad = in;
+  bad.tension(2) = std::numeric_limits<double>::quiet_NaN();
+  bad.tension(3) = std::numeric_limits<double>::quiet_NaN();
+  ASSERT_EQ(js.update(bad, r, out), ControlStatus::sensor_fault);
+  (void)js.update(in, r, out);
+  const Eigen::Vector3d before = Eigen::Vector3d(out.tau_d);
+  (void)js.update(in, r, out);
+  (void)js.update(in, r, out);
+  const Eigen::Vector3d grew = Eigen::Vector3d(out.tau_d) - before;
+  // Joint 1 (p = 2): q_m moved by about 2 p dt q_d from 0; joint 2 (no pole) by k_i 2 dt q_d.
+  EXPECT_LT(std::abs(grew(1)), g.stiffness.ki * 2 * g.dt * 0.01 * r.q_d(1));
+  EXPECT_NEAR(grew(2), g.stiffness.ki * 2 * g.dt * r.q_d(2), 1e-12);
+  js.reset();
+  (void)js.update(in, r, out);
+  EXPECT_LT((Eigen::Vector3d(out.tau_d) - g.stiffness.k.cwiseProduct(r.q_d)).norm(), 1e-15);
+}

@@ -427,6 +427,10 @@ TEST(GainDesignBadInput, EachBadInputReturnsItsStatusAndLeavesTheOutputUntouched
       {GainDesignStatus::margin_not_positive, [&](Inputs& i) { i.t.loop_separation = 0; }},
       {GainDesignStatus::margin_not_positive, [&](Inputs& i) { i.t.mechanical_margin = -2; }},
       {GainDesignStatus::margin_not_positive, [&](Inputs& i) { i.t.max_pole_dt = 0; }},
+      {GainDesignStatus::margin_not_positive, [&](Inputs& i) { i.t.integrator_separation = 0; }},
+      {GainDesignStatus::not_finite, [&](Inputs& i) { i.t.integrator_torque = nan; }},
+      {GainDesignStatus::not_finite, [&](Inputs& i) { i.t.integrator_separation = inf; }},
+      {GainDesignStatus::integrator_torque_negative, [&](Inputs& i) { i.t.integrator_torque = -0.01; }},
       // Valid inputs whose design overflows double: k_pj = 1e300 b / 1e-300.
       {GainDesignStatus::out_of_range, [&](Inputs& i) { i.t.joint_poles(0) = 1e300, i.K(0) = 1e-300; }},
       {GainDesignStatus::out_of_range, [&](Inputs& i) { i.a.dc_gain = 1e-320; }},  // G(0)^-1 = inf
@@ -532,6 +536,52 @@ TEST(GainDesignClosedLoop, R2AtFourRadPerSecondFollowsTheFirstOrderResponseOf35)
   for (int j = 0; j < 3; ++j)
     EXPECT_NEAR((at_tau(j) - q0(j)) / (target(j) - q0(j)), 1.0 - std::exp(-1.0), 0.06) << "joint " << j;
   RecordProperty("worst_deviation_of_step", std::to_string(worst));
+}
+
+}  // namespace
+
+namespace {
+
+// The stiffness integrator: k_i = min_j p_j K_j / separation, the limit the
+// torque asked for, the response poles those of (35); each joint's stated
+// rate the slower root of s^2 + p_j s + p_j k_i / K_j, here from the
+// eigenvalues of its companion matrix (a dynamic, non-symmetric solver).
+// No torque asked: no integrator.
+TEST(GainDesign, IntegratorPolesAreTheSlowerRootsOfEachJointsLoop) {
+  const auto map = tendon::presets::r2_index<double>();
+  const ActuatorModel<double> a = r2_actuator<double>();
+  const Eigen::Vector3d K(0.3, 0.2, 0.2);
+  for (double separation : {4.0, 8.0, 2.0}) {
+    GainTargets<3, double> t;
+    t.joint_poles << 6.0, 4.0, 3.0;
+    t.integrator_torque = 0.03;
+    t.integrator_separation = separation;
+    GainDesign<3, double> d;
+    ASSERT_EQ(tendon::design_gains(*map, a, K, t, d), GainDesignStatus::ok);
+    double ki = 1e300;
+    for (int j = 0; j < 3; ++j) ki = std::min(ki, t.joint_poles(j) * K(j) / separation);
+    EXPECT_NEAR(d.stiffness.ki, ki, 1e-12 * ki);
+    EXPECT_EQ(d.stiffness.integrator_limit, 0.03);
+    EXPECT_LT((d.stiffness.response_pole - d.joint_space_poles).norm(), 1e-12);
+    EXPECT_LT((d.stiffness.k - K).norm(), 1e-15);
+    for (int j = 0; j < 3; ++j) {
+      const double p = d.joint_space_poles(j);
+      Eigen::Matrix2d companion;
+      companion << 0.0, 1.0, -p * ki / K(j), -p;
+      const Eigen::Vector2cd roots = Eigen::EigenSolver<Eigen::Matrix2d>(companion).eigenvalues();
+      const double slower = std::min(-roots(0).real(), -roots(1).real());
+      EXPECT_NEAR(d.integrator_poles(j), slower, 1e-9 * p) << "joint " << j << ", separation " << separation;
+      EXPECT_LE(ki / K(j), p / separation * (1 + 1e-12));
+    }
+  }
+  GainTargets<3, double> none;
+  none.joint_poles.setConstant(4.0);
+  GainDesign<3, double> d;
+  ASSERT_EQ(tendon::design_gains(*map, a, K, none, d), GainDesignStatus::ok);
+  EXPECT_EQ(d.stiffness.ki, 0.0);
+  EXPECT_EQ(d.stiffness.integrator_limit, 0.0);
+  EXPECT_EQ(d.stiffness.response_pole.maxCoeff(), 0.0);
+  EXPECT_EQ(d.integrator_poles.maxCoeff(), 0.0);
 }
 
 }  // namespace

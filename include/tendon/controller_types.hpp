@@ -23,6 +23,13 @@ struct StiffnessSettings {
   Eigen::Matrix<Scalar, N, 1> k = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< diagonal of K [N·m/rad]
   Scalar ki = Scalar(0);                ///< integral gain on q_d - q [N·m/(rad·s)]; 0 turns it off
   Scalar integrator_limit = Scalar(0);  ///< bound on each joint's integral torque [N·m]
+  /// Per joint, the pole of the response (35) the law is designed to give
+  /// [rad/s]; where it is > 0 the integrator acts on q_m - q instead of
+  /// q_d - q, q_m the first-order response to q_d at that pole (started at
+  /// the measured pose, restarted after a fault): it removes what model error adds to the designed
+  /// response and leaves the response itself alone (no overshoot from
+  /// integrating the transient). 0: q_d - q. design_gains() sets it.
+  Eigen::Matrix<Scalar, N, 1> response_pole = Eigen::Matrix<Scalar, N, 1>::Zero();
 
   /// k(j), the element spelling of the member `stiffness` before 2.0 (kept
   /// until the processor-in-the-loop code moves to the settings table;
@@ -154,6 +161,7 @@ struct ControllerConfig {
         field("stiffness", "k", "N·m/rad", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.stiffness.k; }),
         field("stiffness", "ki", "N·m/(rad·s)", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.stiffness.ki; }),
         field("stiffness", "integrator_limit", "N·m", R::non_negative, S::bad_fault_limits, [](auto& c) -> auto& { return c.stiffness.integrator_limit; }),
+        field("stiffness", "response_pole", "rad/s", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.stiffness.response_pole; }),
         field("safety", "u_max", "V", R::positive, S::bad_voltage_limit, [](auto& c) -> auto& { return c.safety.u_max; }),
         field("safety", "saturation", "", R::any, S::ok, [](auto& c) -> auto& { return c.safety.saturation; }),
         field("safety", "drive_limit", "V", R::non_negative, S::bad_voltage_limit, [](auto& c) -> auto& { return c.safety.drive_limit; }),

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "tendon/controller_types.hpp"
 #include "tendon/detail/numeric.hpp"
 #include "tendon/joint_space_controller.hpp"
 #include "tendon/status.hpp"
@@ -38,6 +39,14 @@ struct GainTargets {
   Scalar loop_separation = Scalar(3);    ///< slowest torque (tension) pole >= this x fastest position pole
   Scalar mechanical_margin = Scalar(2);  ///< fastest force-loop pole <= an actuator pole / this
   Scalar max_pole_dt = Scalar(0.25);     ///< every pole x dt <= this [rad per tick]
+  /// The torque error the stiffness law's integrator must be able to cancel
+  /// at any joint [N·m]: what the finger's sensor and model tolerances imply
+  /// (its integrator_limit). 0: no integrator (ki = 0).
+  Scalar integrator_torque = Scalar(0);
+  /// Every joint's integrator zero ki / K_j at most its pole of (35) / this;
+  /// 4 makes the closed loop of the joint with the least p_j K_j critically
+  /// damped (a double pole at p_j / 2), the others' poles real.
+  Scalar integrator_separation = Scalar(4);
 };
 
 /// A design: both laws' gains and the poles they give. Rates are positive
@@ -57,6 +66,16 @@ struct GainDesign {
   Scalar fastest_force_pole = Scalar(0);
   /// The fastest pole of all: what the sampling check compares [rad/s].
   Scalar fastest_pole = Scalar(0);
+  /// The stiffness law (22) with its integrator: k = K; with
+  /// GainTargets::integrator_torque > 0, ki = min_j p_j K_j / integrator_separation,
+  /// integrator_limit = integrator_torque and response_pole = the poles of (35),
+  /// so the integrator removes only what model error adds to the designed
+  /// response; otherwise ki = 0.
+  StiffnessSettings<N, Scalar> stiffness{};
+  /// Per joint, how fast the integrator removes a constant torque error: the
+  /// slower root of s^2 + p_j s + p_j ki / K_j (p_j of (35); its real part
+  /// when the roots are complex) [rad/s]; 0 without an integrator.
+  JointVector integrator_poles = JointVector::Zero();
   unsigned warnings = 0u;  ///< bitwise OR of GainWarning; 0: every assumption of the analysis holds
 };
 
@@ -167,7 +186,7 @@ GainDesignStatus check_gain_inputs(const ActuatorModel<Scalar>& a, const Eigen::
   if (!isfinite(a.dc_gain) || !isfinite(a.mechanical_pole) || !isfinite(a.electrical_pole) ||
       !isfinite(a.tendon_stiffness) || !all_finite(k) || !all_finite(t.joint_poles) || !isfinite(t.internal_pole) ||
       !isfinite(t.kd) || !isfinite(t.sample_rate) || !isfinite(t.loop_separation) || !isfinite(t.mechanical_margin) ||
-      !isfinite(t.max_pole_dt))
+      !isfinite(t.max_pole_dt) || !isfinite(t.integrator_torque) || !isfinite(t.integrator_separation))
     return GainDesignStatus::not_finite;
   if (!(a.dc_gain > Scalar(0))) return GainDesignStatus::dc_gain_not_positive;
   if (!(a.tendon_stiffness > Scalar(0))) return GainDesignStatus::tendon_stiffness_not_positive;
@@ -178,7 +197,9 @@ GainDesignStatus check_gain_inputs(const ActuatorModel<Scalar>& a, const Eigen::
   if (t.internal_pole < Scalar(0)) return GainDesignStatus::internal_pole_negative;
   if (t.kd < Scalar(0)) return GainDesignStatus::kd_negative;
   if (!(t.sample_rate > Scalar(0))) return GainDesignStatus::sample_rate_not_positive;
-  if (!(t.loop_separation > Scalar(0)) || !(t.mechanical_margin > Scalar(0)) || !(t.max_pole_dt > Scalar(0)))
+  if (t.integrator_torque < Scalar(0)) return GainDesignStatus::integrator_torque_negative;
+  if (!(t.loop_separation > Scalar(0)) || !(t.mechanical_margin > Scalar(0)) || !(t.max_pole_dt > Scalar(0)) ||
+      !(t.integrator_separation > Scalar(0)))
     return GainDesignStatus::margin_not_positive;
   return GainDesignStatus::ok;
 }
@@ -186,6 +207,29 @@ GainDesignStatus check_gain_inputs(const ActuatorModel<Scalar>& a, const Eigen::
 template <class Derived>
 bool all_finite_positive(const Eigen::MatrixBase<Derived>& m) noexcept {
   return all_finite(m) && m.minCoeff() > typename Derived::Scalar(0);
+}
+
+/// The integrator of the stiffness law (22) for joint poles p of (35) and
+/// stiffness K (GainDesign::stiffness and integrator_poles).
+template <int N, class Scalar>
+void design_integrator(const Eigen::Matrix<Scalar, N, 1>& p, const Eigen::Matrix<Scalar, N, 1>& k, Scalar torque,
+                       Scalar separation, StiffnessSettings<N, Scalar>& out,
+                       Eigen::Matrix<Scalar, N, 1>& poles) noexcept {
+  out.k = k;
+  out.ki = Scalar(0);
+  out.integrator_limit = Scalar(0);
+  out.response_pole.setZero();
+  poles.setZero();
+  if (!(torque > Scalar(0))) return;
+  out.ki = p.cwiseProduct(k).minCoeff() / separation;
+  out.integrator_limit = torque;
+  out.response_pole = p;
+  for (int j = 0; j < N; ++j) {
+    // The roots of s^2 + p s + p z: the constant error decays as the slower.
+    const Scalar z = out.ki / k(j);
+    const Scalar disc = p(j) * p(j) - Scalar(4) * p(j) * z;
+    poles(j) = disc > Scalar(0) ? Scalar(2) * p(j) * z / (p(j) + std::sqrt(disc)) : p(j) / Scalar(2);
+  }
 }
 
 }  // namespace detail
@@ -269,6 +313,9 @@ template <int N, class Scalar>
   d.fastest_force_pole = fastest_force;
   d.fastest_pole = fastest;
 
+  detail::design_integrator<N, Scalar>(d.joint_space_poles, stiffness, targets.integrator_torque,
+                                       targets.integrator_separation, d.stiffness, d.integrator_poles);
+  if (!detail::all_finite(d.integrator_poles) || !std::isfinite(d.stiffness.ki)) return GainDesignStatus::out_of_range;
   out = d;
   return GainDesignStatus::ok;
 }

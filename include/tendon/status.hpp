@@ -65,8 +65,9 @@ enum class GainDesignStatus {
   internal_pole_negative,         ///< the wanted internal-tension pole < 0 (0 means k_pi = the tendon-space k_p)
   kd_negative,                    ///< k_d < 0 (0 means G(0)^-1)
   sample_rate_not_positive,       ///< sample rate <= 0
-  margin_not_positive,            ///< loop separation, mechanical margin or largest pole x dt <= 0
-  out_of_range,                   ///< a gain or pole of the design overflows Scalar or underflows to zero
+  margin_not_positive,         ///< loop separation, mechanical margin, largest pole x dt or integrator separation <= 0
+  integrator_torque_negative,  ///< the torque error the integrator is to cancel < 0 (0 means no integrator)
+  out_of_range,                ///< a gain or pole of the design overflows Scalar or underflows to zero
 };
 
 /// Outcome of one controller tick.
@@ -143,6 +144,7 @@ constexpr const char* to_string(GainDesignStatus s) noexcept {
     case GainDesignStatus::pole_not_positive: return "pole_not_positive";
     case GainDesignStatus::internal_pole_negative: return "internal_pole_negative";
     case GainDesignStatus::kd_negative: return "kd_negative";
+    case GainDesignStatus::integrator_torque_negative: return "integrator_torque_negative";
     case GainDesignStatus::sample_rate_not_positive: return "sample_rate_not_positive";
     case GainDesignStatus::margin_not_positive: return "margin_not_positive";
     case GainDesignStatus::out_of_range: return "out_of_range";

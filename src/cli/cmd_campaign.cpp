@@ -29,19 +29,24 @@ void print_summary(const CampaignSummary& s, const std::string& options, std::os
   std::snprintf(b, sizeof b,
                 "%" PRId64 " runs: %" PRId64 " with a non-finite command, %" PRId64
                 " with a request outside [f_min, f_max]\n"
-                "slack in %" PRId64 " runs (%" PRId64 " unavoidable, %" PRId64 " controller shortfalls, %" PRId64
+                "slack in %" PRId64 " runs (%" PRId64 " unavoidable, %" PRId64 " the drive's watchdog hold's, %" PRId64
+                " controller shortfalls, %" PRId64
                 " unclassified); slack p50 %.0f ms, p99 %.0f ms, max %.0f ms\n"
                 "lowest true tension %.2f N; %" PRId64
                 " runs below f_min = %.2f N without slackening, down to %.2f N\n"
                 "final error p50 %.2f deg, p99 %.2f deg, max %.2f deg; rms tracking error (the designed response to "
                 "each move included) p50 %.2f deg, p99 %.2f deg, max %.2f deg\n"
-                "recovered %.1f%% of the runs (every joint within max(1 deg, 2%% of the largest move) of the "
-                "reference over the last 0.5 s)",
-                s.runs, s.nonfinite_commands, s.requests_outside_limits, s.slack_runs, s.unavoidable, s.shortfall,
-                s.unclassified, s.slack_ms_p50, s.slack_ms_p99, s.slack_ms_max, s.lowest_tension, s.dipped_runs,
-                s.f_min, s.dipped_runs > 0 ? s.dipped_lowest : s.f_min, s.final_error_p50, s.final_error_p99,
-                s.final_error_max, s.tracking_rms_p50, s.tracking_rms_p99, s.tracking_rms_max,
-                100.0 * s.recovered_fraction);
+                "from the designed response (35) (what model error, faults and timing leave): at the end p50 %.3f "
+                "deg, p99 %.2f deg, max %.2f deg; rms p50 %.3f deg, p99 %.2f deg, max %.2f deg\n"
+                "recovered %.1f%% of the runs, %.1f%% of those without unavoidable slack (every joint within "
+                "max(1 deg, 2%% of the largest move) of the reference over the last 0.5 s)",
+                s.runs, s.nonfinite_commands, s.requests_outside_limits, s.slack_runs, s.unavoidable, s.drive_hold,
+                s.shortfall, s.unclassified, s.slack_ms_p50, s.slack_ms_p99, s.slack_ms_max, s.lowest_tension,
+                s.dipped_runs, s.f_min, s.dipped_runs > 0 ? s.dipped_lowest : s.f_min, s.final_error_p50,
+                s.final_error_p99, s.final_error_max, s.tracking_rms_p50, s.tracking_rms_p99, s.tracking_rms_max,
+                s.final_deviation_p50, s.final_deviation_p99, s.final_deviation_max, s.deviation_rms_p50,
+                s.deviation_rms_p99, s.deviation_rms_max, 100.0 * s.recovered_fraction,
+                100.0 * s.recovered_fraction_avoidable);
   os << b;
   if (s.elapsed_s >= 0) {
     std::snprintf(b, sizeof b, "; %.1f s of wall-clock time (%.1f s in the runs)\n", s.elapsed_s, s.wall_s);
@@ -114,6 +119,10 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--watchdog", a->s.watchdog, "The drive's watchdog [s] (0: off); see tendon-sim faults --help")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_flag("--integrator,!--no-integrator", a->s.integrator,
+                "The stiffness law's designed integrator (see step --help): on by default, so that model error "
+                "leaves no offset; --no-integrator runs the law (22) as written")
+      ->capture_default_str();
   cmd->add_option("--latency", a->latency, "Wake-up latency histogram (cyclictest --histfile); default: the built-in");
   cmd->add_option("--replay", a->replay,
                   "Rerun the one run of this seed (a run's own seed, as the worst runs list them) and write its "
@@ -148,7 +157,8 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
     if (!a->no_plots)
       plot_campaign(a->out + "/runs.csv", a->out, m.record.f_min,
                     m.record.finger + ": " + std::to_string(m.record.runs) + " runs, merged from " +
-                        std::to_string(m.record.merged_from) + " slices");
+                        std::to_string(m.record.merged_from) + " slices, stiffness integrator " +
+                        (m.record.integrator ? "on" : "off"));
     exit_code = 0;
   });
 
@@ -208,8 +218,9 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
     std::cerr << "tendon-sim: wrote " << csv << ", summary" << tag << ".json\n";
     if (!a->no_plots && !sliced) {
       char title[160];
-      std::snprintf(title, sizeof title, "%s: %lld runs of %g s, seed %llu", a->s.finger.name.c_str(),
-                    static_cast<long long>(a->s.runs), a->s.duration, static_cast<unsigned long long>(a->s.seed));
+      std::snprintf(title, sizeof title, "%s: %lld runs of %g s, seed %llu, stiffness integrator %s",
+                    a->s.finger.name.c_str(), static_cast<long long>(a->s.runs), a->s.duration,
+                    static_cast<unsigned long long>(a->s.seed), a->s.integrator ? "on" : "off");
       plot_campaign(csv, a->out, record.f_min, title);
     }
     exit_code = 0;

@@ -102,6 +102,10 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::
       "--no-feedforward", [&s] { s.feedforward = false; },
       "No feedforward of the stall voltage r f_d in the tension loop (tendon::TensionLoopSettings): the "
       "proportional loop as the paper wrote it, whose tensions sag by about r f / k_p");
+  cmd.add_flag("--integrator", s.integrator,
+               "The stiffness law's integrator as tune designs it: sized for the finger file's tolerances, it "
+               "removes the offset model error leaves and leaves the designed response (35) alone (default: "
+               "off, the law (22) as the paper wrote it)");
   add_plant_option(cmd, s.plant);
   cmd.add_option("--friction", s.friction,
                  "Sheath friction mu theta on every tendon (0: none): the tension reaching the finger is "

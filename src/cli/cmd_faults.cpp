@@ -61,6 +61,7 @@ void add_faults_command(CLI::App& app, int& exit_code) {
   cmd->add_flag_callback(
       "--no-feedforward", [a] { a->st.feedforward = false; },
       "No feedforward of the stall voltage r f_d in the tension loop (see step --help)");
+  cmd->add_flag("--integrator", a->st.integrator, "The stiffness law's designed integrator (see step --help)");
   add_plant_option(*cmd, a->st.plant);
   cmd->add_option("--slack-guard", a->st.slack_guard,
                   "Slack guard gain [V/N]: extra pull on a tendon read below f_min (0: the law as written)")

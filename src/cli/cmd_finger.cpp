@@ -356,6 +356,23 @@ int run_tune(const TuneArgs& args) {
     const TunedSettings settings = tuned_settings(f, d, a, args.rate_hz);
     j["settings"] = {{"joint_space", settings.joint_json}, {"tendon_space", settings.tendon_json}};
     const FloorFacts ff = floor_facts(f, f.f_min, f.f_max);
+    j["integrator"] = {{"torque_error", in.integrator_torque},
+                       {"ki", d.ki},
+                       {"integrator_limit", d.integrator_limit},
+                       {"response_pole", to_json(d.response_pole)},
+                       {"integrator_poles", to_json(d.integrator_poles)},
+                       {"tolerances",
+                        {{"moment_arm", f.tolerances.moment_arm},
+                         {"tendon_stiffness", f.tolerances.tendon_stiffness},
+                         {"dc_gain", f.tolerances.dc_gain},
+                         {"load_cell_gain", f.tolerances.load_cell_gain},
+                         {"load_cell_offset", f.tolerances.load_cell_offset}}},
+                       {"units",
+                        {{"torque_error", "N·m"},
+                         {"ki", "N·m/(rad·s)"},
+                         {"integrator_limit", "N·m"},
+                         {"response_pole", "rad/s"},
+                         {"integrator_poles", "rad/s"}}}};
     j["tension_floor"] = {{"motor_dc_gain", ff.motor_dc_gain},
                           {"stall_voltage", ff.stall_voltage},
                           {"offset", ff.offset},
@@ -408,6 +425,15 @@ int run_tune(const TuneArgs& args) {
             << " V/N, offset " << fmt(ff.offset, "%.2f") << " N (3x the load-cell noise): plans at "
             << fmt(f.f_min + ff.offset, "%.2f") << " N, at most " << fmt(100.0 * ff.torque_cost, "%.1f")
             << "% less torque than at f_min\n";
+  if (d.ki > 0) {
+    std::cout << "stiffness integrator (tendon::StiffnessSettings; --integrator in the experiments): ki = "
+              << fmt(d.ki, "%.4g") << " N·m/(rad·s), limit " << fmt(d.integrator_limit, "%.3g")
+              << " N·m (1.5x the torque error the file's tolerances imply at rest), on the deviation from the "
+                 "response (35); a constant torque error decays at "
+              << row(d.integrator_poles, "%.3g") << " rad/s\n";
+  } else {
+    std::cout << "stiffness integrator: none (the file's tolerances are all zero)\n";
+  }
   std::cout << "tension loop (tendon::TensionLoopSettings): feedforward r f_d with r = "
             << fmt(ff.stall_voltage, "%.4g")
             << " V/N, the stall voltage per newton (without it each tension sags by about r f / k_p)\n";

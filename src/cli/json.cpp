@@ -141,6 +141,11 @@ nlohmann::json to_json(const StepReport& r) {
   rep["max_deviation_from_analytic_deg"] = r.max_deviation_from_analytic_deg;
   rep["tension_floor"] = floor_json(r.floor, r.planning_f_min);
   rep["tension_loop"] = tension_loop_json(r.tension_loop);
+  rep["integrator"] = {{"on", r.integrator.ki > 0},
+                       {"ki", r.integrator.ki},
+                       {"integrator_limit", r.integrator.integrator_limit},
+                       {"response_pole", to_json(r.integrator.response_pole)},
+                       {"units", {{"ki", "N·m/(rad·s)"}, {"integrator_limit", "N·m"}, {"response_pole", "rad/s"}}}};
   // The segments' tensions are the plant's true ones.
   rep["tension_tolerance"] = r.tension_tolerance;
   rep["tensions_within_limits"] = tensions_within_limits(r);
@@ -221,6 +226,7 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"lock_pole", s.lock_pole},
           {"tension_floor", s.floor},
           {"feedforward", s.feedforward},
+          {"integrator", s.integrator},
           {"plant", plant_name(s.plant)},
           {"watchdog", s.watchdog},
           {"latency", s.latency.total() > 0 ? s.latency.source : builtin_latency().source},

@@ -79,10 +79,10 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
   CampaignSummary s;
   s.runs = static_cast<std::int64_t>(rows.size());
   s.lowest_tension = rows.empty() ? 0.0 : 1e300;
-  std::vector<double> slack, tracking, final_error;
+  std::vector<double> slack, tracking, final_error, deviation, final_deviation;
   s.f_min = std::max(0.0, f_min);
   s.dipped_lowest = f_min;
-  std::int64_t recovered = 0;
+  std::int64_t recovered = 0, recovered_avoidable = 0;
   for (const CampaignRow& r : rows) {
     if (r.nonfinite_commands > 0) ++s.nonfinite_commands;
     if (r.requests_outside > 0) ++s.requests_outside_limits;
@@ -93,17 +93,22 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
         ++s.unavoidable;
       else if (r.slack_class == "shortfall")
         ++s.shortfall;
+      else if (r.slack_class == "drive_hold")
+        ++s.drive_hold;
       else
         ++s.unclassified;
     }
     s.lowest_tension = std::min(s.lowest_tension, r.lowest_tension);
     tracking.push_back(r.tracking_rms_deg);
     final_error.push_back(r.final_error_deg);
+    deviation.push_back(r.deviation_rms_deg);
+    final_deviation.push_back(r.final_deviation_deg);
     if (f_min > 0 && r.slack_ms <= 0 && r.lowest_tension < f_min) {
       ++s.dipped_runs;
       s.dipped_lowest = std::min(s.dipped_lowest, r.lowest_tension);
     }
     if (r.recovered) ++recovered;
+    if (r.recovered && r.slack_class != "unavoidable") ++recovered_avoidable;
     s.wall_s += r.wall_ms * 1e-3;
   }
   s.slack_ms_p50 = quantile(slack, 0.5);
@@ -115,7 +120,17 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
   s.final_error_p50 = quantile(final_error, 0.5);
   s.final_error_p99 = quantile(final_error, 0.99);
   s.final_error_max = final_error.empty() ? 0.0 : *std::max_element(final_error.begin(), final_error.end());
+  s.deviation_rms_p50 = quantile(deviation, 0.5);
+  s.deviation_rms_p99 = quantile(deviation, 0.99);
+  s.deviation_rms_max = deviation.empty() ? 0.0 : *std::max_element(deviation.begin(), deviation.end());
+  s.final_deviation_p50 = quantile(final_deviation, 0.5);
+  s.final_deviation_p99 = quantile(final_deviation, 0.99);
+  s.final_deviation_max =
+      final_deviation.empty() ? 0.0 : *std::max_element(final_deviation.begin(), final_deviation.end());
   s.recovered_fraction = rows.empty() ? 0.0 : static_cast<double>(recovered) / static_cast<double>(rows.size());
+  const std::int64_t avoidable = s.runs - s.unavoidable;
+  s.recovered_fraction_avoidable =
+      avoidable > 0 ? static_cast<double>(recovered_avoidable) / static_cast<double>(avoidable) : 0.0;
   // The worst: the controller's shortfalls first, then unrecovered runs,
   // then the longest slack, then the lowest tension; ties by run index.
   std::vector<CampaignRow> order = rows;
@@ -137,7 +152,8 @@ const char* const kHeader =
     "run,seed,moves,largest_move_deg,stiffness_error,dc_gain_error,radius_error,load_cell_gain_error,"
     "load_cell_offset,sheath_friction,stall_ms,stall_at,fault,fault_at,nonfinite_commands,requests_outside,lowest_"
     "tension,"
-    "highest_tension,slack_ms,slack_at,slack_tendon,slack_class,tracking_rms_deg,final_error_deg,recovered,"
+    "highest_tension,slack_ms,slack_at,slack_tendon,slack_class,tracking_rms_deg,final_error_deg,deviation_rms_deg,"
+    "final_deviation_deg,recovered,"
     "watchdog_trips,max_interval_ms,wall_ms";
 }  // namespace
 
@@ -149,12 +165,13 @@ void write_campaign_csv(const std::vector<CampaignRow>& rows, const std::string&
   for (const CampaignRow& r : rows) {
     std::snprintf(b, sizeof b,
                   "%" PRId64 ",%" PRIu64 ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s,%.17g,%" PRId64
-                  ",%" PRId64 ",%.17g,%.17g,%.17g,%.17g,%d,%s,%.17g,%.17g,%d,%" PRId64 ",%.17g,%.17g\n",
+                  ",%" PRId64 ",%.17g,%.17g,%.17g,%.17g,%d,%s,%.17g,%.17g,%.17g,%.17g,%d,%" PRId64 ",%.17g,%.17g\n",
                   r.run, r.seed, r.moves, r.largest_move_deg, r.stiffness_error, r.dc_gain_error, r.radius_error,
                   r.load_cell_gain_error, r.load_cell_offset, r.sheath_friction, r.stall_ms, r.stall_at,
                   r.fault.c_str(), r.fault_at, r.nonfinite_commands, r.requests_outside, r.lowest_tension,
                   r.highest_tension, r.slack_ms, r.slack_at, r.slack_tendon, r.slack_class.c_str(), r.tracking_rms_deg,
-                  r.final_error_deg, r.recovered ? 1 : 0, r.watchdog_trips, r.max_interval_ms, r.wall_ms);
+                  r.final_error_deg, r.deviation_rms_deg, r.final_deviation_deg, r.recovered ? 1 : 0, r.watchdog_trips,
+                  r.max_interval_ms, r.wall_ms);
     f << b;
   }
   if (!f) throw Error(path + ": cannot write the CSV file");
@@ -176,7 +193,7 @@ std::vector<CampaignRow> read_campaign_csv(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(cell);
     if (!line.empty() && line.back() == ',') v.emplace_back();
-    if (v.size() != 28) throw Error(path + ":" + std::to_string(number) + ": expected 28 fields");
+    if (v.size() != 30) throw Error(path + ":" + std::to_string(number) + ": expected 30 fields");
     try {
       CampaignRow r;
       std::size_t i = 0;
@@ -206,6 +223,8 @@ std::vector<CampaignRow> read_campaign_csv(const std::string& path) {
       r.slack_class = v[i++];
       r.tracking_rms_deg = d();
       r.final_error_deg = d();
+      r.deviation_rms_deg = d();
+      r.final_deviation_deg = d();
       r.recovered = ll() != 0;
       r.watchdog_trips = ll();
       r.max_interval_ms = d();

@@ -96,27 +96,28 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
     row.largest_move_deg = std::max(row.largest_move_deg, (m.to - prev).cwiseAbs().maxCoeff() / kDeg);
     prev = m.to;
   }
-  // Model errors; the controller keeps the nominal model.
+  // Model errors within the file's tolerances; the controller keeps the nominal model.
+  const ToleranceSpec& tol = f.tolerances;
   d.plant = nominal.plant;
   for (int k = 0; k < N + 1; ++k) {
-    const double ks = uni(g, 0.8, 1.2);
+    const double ks = uni(g, 1.0 - tol.tendon_stiffness, 1.0 + tol.tendon_stiffness);
     d.plant.tendon_stiffness(k) *= ks;
     row.stiffness_error = std::max(row.stiffness_error, std::abs(ks - 1.0));
     // G(0) ~ rho / K_e: scaling both motor constants by 1/g scales G(0) by
     // about g (exactly as dc_gain() computes).
     auto& m = d.plant.motors[static_cast<std::size_t>(k)];
     const double g0 = tendon::sim::dc_gain(m);
-    const double gs = uni(g, 0.8, 1.2);
+    const double gs = uni(g, 1.0 - tol.dc_gain, 1.0 + tol.dc_gain);
     m.torque_constant /= gs;
     m.back_emf_constant /= gs;
     row.dc_gain_error = std::max(row.dc_gain_error, std::abs(tendon::sim::dc_gain(m) / g0 - 1.0));
     for (int j = 0; j < N; ++j) {
-      const double rs = uni(g, 0.95, 1.05);
+      const double rs = uni(g, 1.0 - tol.moment_arm, 1.0 + tol.moment_arm);
       d.plant.R(j, k) *= rs;
       if (nominal.plant.R(j, k) != 0.0) row.radius_error = std::max(row.radius_error, std::abs(rs - 1.0));
     }
-    const double lg = uni(g, 0.97, 1.03);
-    const double lo = uni(g, -0.3, 0.3);
+    const double lg = uni(g, 1.0 - tol.load_cell_gain, 1.0 + tol.load_cell_gain);
+    const double lo = uni(g, -tol.load_cell_offset, tol.load_cell_offset);
     d.plant.sensors.tension.gain(k) = lg;
     d.plant.sensors.tension.bias(k) += lo;
     row.load_cell_gain_error = std::max(row.load_cell_gain_error, std::abs(lg - 1.0));
@@ -235,7 +236,13 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
   tendon::ControlStatus status = tendon::ControlStatus::ok;
   Outcome oc;
   oc.oracle_min = 1e300;
-  double lowest = 1e300, highest = -1e300, sum_e2 = 0, worst_late = 0;
+  double lowest = 1e300, highest = -1e300, sum_e2 = 0, sum_d2 = 0, worst_late = 0;
+  // The designed response (35): each joint first order at its pole of the
+  // joint law, p_j = k_pj K_j / (G(0)^-1 + k_d), exact for the held sample.
+  const Eigen::VectorXd poles =
+      nominal.choice.kp_joint.cwiseProduct(nominal.model.K) / (1.0 / nominal.model.dc_gain + nominal.model.kd);
+  const Eigen::VectorXd follow = (1.0 - (-poles * kDt).array().exp()).matrix();
+  Eigen::VectorXd designed = start;
   std::int64_t slack = 0, outside = 0, nonfinite = 0;
   for (std::int64_t k = 0; k < ticks; ++k) {
     const double t = static_cast<double>(k) * kDt;
@@ -268,6 +275,9 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
       oc.oracle_min = std::min(oc.oracle_min, st.finger_tension(oracle.tendon));
     const double e = (st.q - q_ref).cwiseAbs().maxCoeff();
     sum_e2 += e * e;
+    designed += follow.cwiseProduct(q_ref - designed);
+    const double dev = (st.q - designed).cwiseAbs().maxCoeff();
+    sum_d2 += dev * dev;
     if (t + kDt > s.duration - 0.5) worst_late = std::max(worst_late, e);
     if (trace != nullptr) trace->push_back({t + kDt, st.q, q_ref, st.finger_tension});
   }
@@ -282,6 +292,8 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
     row->tracking_rms_deg = std::sqrt(sum_e2 / static_cast<double>(std::max<std::int64_t>(ticks, 1))) / kDeg;
     const auto& st = plant.state();
     row->final_error_deg = (st.q - reference_at(d.moves, start, s.duration)).cwiseAbs().maxCoeff() / kDeg;
+    row->deviation_rms_deg = std::sqrt(sum_d2 / static_cast<double>(std::max<std::int64_t>(ticks, 1))) / kDeg;
+    row->final_deviation_deg = (st.q - designed).cwiseAbs().maxCoeff() / kDeg;
     row->recovered = worst_late <= band;
     row->watchdog_trips = clock.watchdog_trips();
     row->max_interval_ms = static_cast<double>(clock.max_interval_ns()) * 1e-6;
@@ -292,6 +304,8 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
 inline FaultSettings fault_settings_of(const CampaignSettings& s) {
   FaultSettings fs = fault_settings(s.finger);
   fs.baseline = false;
+  fs.integrator = s.integrator;
+  fs.tolerance_margin = true;
   return fs;
 }
 
@@ -299,7 +313,9 @@ inline FaultSettings fault_settings_of(const CampaignSettings& s) {
 // the same run with the slackening tendon's motor at full voltage from the
 // last event before the slack (a fault set, a stall, a move of the
 // reference; at most 50 ms before it) to 100 ms after. Slack that even this
-// cannot prevent is unavoidable; otherwise it is the controller's shortfall.
+// cannot prevent is unavoidable, unless the drive's watchdog held the
+// actuators and the run without that hold stays taut (drive_hold);
+// otherwise it is the controller's shortfall.
 template <int N>
 CampaignRow one(const CampaignSettings& s, const SetupT<N>& nominal, const FaultSettings& fs, std::int64_t run,
                 std::uint64_t seed, std::vector<CampaignSample>* trace) {
@@ -323,6 +339,15 @@ CampaignRow one(const CampaignSettings& s, const SetupT<N>& nominal, const Fault
     o.to = oc.slack_at + 0.1;
     const Outcome again = simulate<N>(s, nominal, fs, d, seed, o, nullptr, nullptr);
     row.slack_class = again.oracle_min < fs.f_min / 2 ? "unavoidable" : "shortfall";
+    // Slack while the drive's watchdog held the actuators: the same run
+    // with a drive that keeps its last command instead. If that keeps the
+    // tendons taut, the slack is the hold policy's, not the physics'.
+    if (row.slack_class == "unavoidable" && row.watchdog_trips > 0) {
+      CampaignSettings unheld = s;
+      unheld.watchdog = 0;
+      if (simulate<N>(unheld, nominal, fs, d, seed, Oracle{}, nullptr, nullptr).slack_at < 0)
+        row.slack_class = "drive_hold";
+    }
   }
   row.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return row;

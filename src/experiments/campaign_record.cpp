@@ -36,6 +36,7 @@ std::string replay_options(const CampaignRecord& r) {
     std::snprintf(b, sizeof b, " --watchdog %g", r.watchdog);
     o += b;
   }
+  if (r.integrator != defaults.integrator) o += r.integrator ? " --integrator" : " --no-integrator";
   if (!r.latency_arg.empty()) o += " --latency " + r.latency_arg;
   return o;
 }
@@ -56,6 +57,8 @@ nlohmann::json campaign_row_json(const CampaignRow& r, const std::string& option
           {"slack_class", r.slack_class},
           {"tracking_rms_deg", r.tracking_rms_deg},
           {"final_error_deg", r.final_error_deg},
+          {"deviation_rms_deg", r.deviation_rms_deg},
+          {"final_deviation_deg", r.final_deviation_deg},
           {"recovered", r.recovered},
           {"nonfinite_commands", r.nonfinite_commands},
           {"requests_outside", r.requests_outside},
@@ -75,14 +78,23 @@ nlohmann::json campaign_summary_json(const CampaignSummary& s, const std::string
       {"nonfinite_commands", s.nonfinite_commands},
       {"requests_outside_limits", s.requests_outside_limits},
       {"slack_runs", s.slack_runs},
-      {"slack_classes", {{"unavoidable", s.unavoidable}, {"shortfall", s.shortfall}, {"unclassified", s.unclassified}}},
+      {"slack_classes",
+       {{"unavoidable", s.unavoidable},
+        {"drive_hold", s.drive_hold},
+        {"shortfall", s.shortfall},
+        {"unclassified", s.unclassified}}},
       {"slack_ms", {{"p50", s.slack_ms_p50}, {"p99", s.slack_ms_p99}, {"max", s.slack_ms_max}}},
       {"lowest_tension_N", s.lowest_tension},
       {"tracking_rms_deg", {{"p50", s.tracking_rms_p50}, {"p99", s.tracking_rms_p99}, {"max", s.tracking_rms_max}}},
       {"final_error_deg", {{"p50", s.final_error_p50}, {"p99", s.final_error_p99}, {"max", s.final_error_max}}},
+      {"deviation_rms_deg", {{"p50", s.deviation_rms_p50}, {"p99", s.deviation_rms_p99}, {"max", s.deviation_rms_max}}},
+      {"final_deviation_deg",
+       {{"p50", s.final_deviation_p50}, {"p99", s.final_deviation_p99}, {"max", s.final_deviation_max}}},
+      {"deviation_means", "from the designed response (35) to the reference, each joint at its pole"},
       {"below_f_min_without_slack", {{"runs", s.dipped_runs}, {"lowest_N", s.dipped_lowest}, {"f_min", s.f_min}}},
       {"controller_shortfalls", s.shortfall},
       {"recovered_fraction", s.recovered_fraction},
+      {"recovered_fraction_without_unavoidable_slack", s.recovered_fraction_avoidable},
       {"recovered_means",
        "every joint within max(1 deg, 2% of the run's largest move) of the reference over the "
        "last 0.5 s (fails on a steady offset too)"},

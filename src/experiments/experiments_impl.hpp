@@ -136,6 +136,14 @@ SetupT<N> make_setup(const FingerSpec& f, double f_min, double f_max, GainRule r
   jc.tension.feedforward = ff.stall_voltage;
   tc.tension.feedforward = ff.stall_voltage;
   SetupT<N> out{cfg, *map, *tda, m, choice, jc, tc, std::nullopt};
+  // The stiffness integrator (tendon::design_gains' design_integrator): the
+  // joint law's poles of (35), sized for the file's tolerances.
+  {
+    const Eigen::Matrix<double, N, 1> poles = choice.kp_joint.cwiseProduct(f.stiffness) / (1.0 / m.dc_gain + joint_kd);
+    tendon::detail::design_integrator<N, double>(poles, stiffness.k, integrator_torque(f, f_min, f_max),
+                                                 tendon::GainTargets<N, double>{}.integrator_separation, out.integrator,
+                                                 out.integrator_poles);
+  }
   if (f.pose_dependent()) {
     out.arms = pose_map<N>(f);
     if (!out.arms) throw Error(f.source + ": R: the moment arms are refused within the joint range");
@@ -208,6 +216,13 @@ template <class Controller>
 tendon::FloorSettings<> floor_of(const Controller& c) {
   const auto& f = c.config().floor;
   return {static_cast<double>(f.motor_dc_gain), static_cast<double>(f.stall_voltage), static_cast<double>(f.offset)};
+}
+/// Its stiffness integrator, in double.
+template <class Controller>
+IntegratorFacts stiffness_of(const Controller& c) {
+  const auto& s = c.config().stiffness;
+  return {static_cast<double>(s.ki), static_cast<double>(s.integrator_limit),
+          Eigen::VectorXd(s.response_pole.template cast<double>())};
 }
 /// Its tension loop's settings, in double.
 template <class Controller>
@@ -342,6 +357,7 @@ StepRun StepTicker<N, Controller>::finish() {
   rep.duration = st.duration;
   rep.floor = floor_of(controller);
   rep.tension_loop = tension_loop_of(controller);
+  rep.integrator = stiffness_of(controller);
   rep.tension_tolerance = unseen_tension(st.finger, st.ideal_sensors);
   rep.plant = plant_name(st.plant);
   rep.planning_f_min = controller.tda().limits().f_min;
@@ -425,6 +441,7 @@ auto with_step_controller(const StepSettings& st, Fn&& fn) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
   if (!st.feedforward) without_feedforward(s);
+  if (st.integrator) with_integrator(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   if (st.law == Law::tendon_space) {

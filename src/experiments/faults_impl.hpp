@@ -337,6 +337,9 @@ SetupT<N> setup_of(const FaultSettings& st) {
   SetupT<N> setup = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, false);
   if (!st.floor) without_floor(setup);
   if (!st.feedforward) without_feedforward(setup);
+  if (st.integrator) with_integrator(setup);
+  if (st.tolerance_margin && setup.joint_config.floor.motor_dc_gain > 0)
+    setup.joint_config.floor.offset += tolerance_margin(st.finger, st.f_min, st.f_max);
   apply_plant<N>(st.plant, st.finger, setup.plant);
   setup.joint_config.safety.slack_guard_gain = st.slack_guard;
   setup.joint_config.safety.lock_gain = setup.joint_config.gains.kd * st.lock_pole;

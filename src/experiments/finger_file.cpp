@@ -45,7 +45,7 @@ class Reader {
     if (!top.is_object()) fail("", "the file must hold one JSON object, got " + type_name(top));
     check_keys(top, "",
                {"name", "joints", "R", "f_min", "f_max", "stiffness", "step_deg", "torque_ramp", "faults", "actuators",
-                "tendons", "finger", "surface", "sensors", "gains"});
+                "tendons", "finger", "surface", "sensors", "tolerances", "gains"});
     FingerSpec f;
     f.source = source_;
     read_map(top, f);
@@ -82,9 +82,10 @@ class Reader {
     check_pose_map(f);
     read_surface(top, f);
     read_sensors(top, f);
+    read_tolerances(top, f);
     read_gains(top, f);
     // A block left out entirely is named once, not key by key.
-    for (const char* b : {"finger", "surface", "sensors"}) {
+    for (const char* b : {"finger", "surface", "sensors", "tolerances"}) {
       if (top.contains(b)) continue;
       const std::string prefix = std::string(b) + ".";
       const auto first = std::find_if(defaulted_.begin(), defaulted_.end(),
@@ -478,6 +479,24 @@ class Reader {
     s.joint_resolution = scalar(b, "sensors", "joint_resolution", Sign::nonnegative, d.joint_resolution);
   }
 
+  void read_tolerances(const json& top, FingerSpec& f) {
+    const ToleranceSpec& d = d_->tolerances;
+    const json& b =
+        block(top, "tolerances", {"moment_arm", "tendon_stiffness", "dc_gain", "load_cell_gain", "load_cell_offset"});
+    ToleranceSpec& t = f.tolerances;
+    t.moment_arm = scalar(b, "tolerances", "moment_arm", Sign::nonnegative, d.moment_arm);
+    t.tendon_stiffness = scalar(b, "tolerances", "tendon_stiffness", Sign::nonnegative, d.tendon_stiffness);
+    t.dc_gain = scalar(b, "tolerances", "dc_gain", Sign::nonnegative, d.dc_gain);
+    t.load_cell_gain = scalar(b, "tolerances", "load_cell_gain", Sign::nonnegative, d.load_cell_gain);
+    t.load_cell_offset = scalar(b, "tolerances", "load_cell_offset", Sign::nonnegative, d.load_cell_offset);
+    // A relative error of 100% or more leaves nothing to design for.
+    for (const auto& [key, v] : {std::pair<const char*, double>{"moment_arm", t.moment_arm},
+                                 {"tendon_stiffness", t.tendon_stiffness},
+                                 {"dc_gain", t.dc_gain},
+                                 {"load_cell_gain", t.load_cell_gain}})
+      if (!(v < 1.0)) fail(std::string("tolerances.") + key, "must be below 1 (a relative error), got " + str(v));
+  }
+
   void read_gains(const json& top, FingerSpec& f) {
     const int n = f.n();
     GainSpec& g = f.gains;
@@ -637,6 +656,26 @@ FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max) {
   return ff;
 }
 
+double tolerance_margin(const FingerSpec& f, double f_min, double f_max) {
+  const FloorFacts ff = floor_facts(f, f_min, f_max);
+  const ToleranceSpec& t = f.tolerances;
+  const double m = (t.load_cell_offset + t.load_cell_gain * (f_min + ff.offset)) / (1.0 - t.load_cell_gain);
+  const double headroom = f_max / ff.w_ratio - f_min;
+  return std::max(0.0, std::min(m, 0.9 * headroom - ff.offset));
+}
+
+double integrator_torque(const FingerSpec& f, double f_min, double f_max) {
+  constexpr double kMargin = 1.5;
+  const MapFacts facts = map_facts(map_source(f));
+  const Eigen::VectorXd w = facts.W.transpose();
+  const Eigen::VectorXd f_rest = (f_min + floor_facts(f, f_min, f_max).offset) / w.minCoeff() * w;
+  const Eigen::MatrixXd& R = f.R;
+  const ToleranceSpec& t = f.tolerances;
+  const Eigen::VectorXd per_tendon =
+      ((t.moment_arm + t.load_cell_gain) * f_rest.array().abs() + t.load_cell_offset).matrix();
+  return kMargin * (R.cwiseAbs() * per_tendon).maxCoeff();
+}
+
 DesignInput design_input(const FingerSpec& f, double rate_hz) {
   const ActuatorFacts a = actuator_facts(f);
   DesignInput in;
@@ -644,6 +683,7 @@ DesignInput design_input(const FingerSpec& f, double rate_hz) {
   in.stiffness = f.stiffness;
   in.actuator = a;
   in.sample_rate = rate_hz;
+  in.integrator_torque = integrator_torque(f, f.f_min, f.f_max);
   if (f.gains.given && !f.gains.explicit_gains) {
     in.joint_poles = f.gains.joint_poles;
     in.internal_pole = f.gains.internal_pole;
@@ -789,6 +829,10 @@ std::string finger_template(int n, bool pose_dependent) {
      << "\n    // The serial chain of --plant mujoco-serial (left out: 25 g, 45 mm links about y):\n"
         "    // \"link_mass\": [...] [kg], \"link_length\": [...] [m], \"link_axis\": [\"y\", ...]\n"
         "  },\n"
+        "  // How far the built finger may be from this file, each +-: what the stiffness\n"
+        "  // integrator (--integrator) is sized for and a campaign draws its errors from.\n"
+        "  // \"tolerances\": {\"moment_arm\": 0.05, \"tendon_stiffness\": 0.2, \"dc_gain\": 0.2,\n"
+        "  //                 \"load_cell_gain\": 0.03, \"load_cell_offset\": 0.3},\n"
         "  // Gains: design targets (every joint's pole of (35), or joint_poles per joint)\n"
         "  // or explicit gains {\"joint\": {\"kp\": [...], \"kp_internal\": ..., \"kd\": ...},\n"
         "  // \"tendon\": {\"kp\": ..., \"kd\": ...}}.\n"

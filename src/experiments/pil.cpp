@@ -33,6 +33,12 @@ tendon::TensionLoopSettings<> tension_loop_of(const Controller<N>& c) {
   const auto& t = c.tension();
   return {static_cast<double>(t.feedforward), static_cast<double>(t.ki), static_cast<double>(t.integral_limit)};
 }
+template <int N>
+tendon::experiments::IntegratorFacts stiffness_of(const Controller<N>& c) {
+  const auto& s = c.stiffness();
+  return {static_cast<double>(s.ki), static_cast<double>(s.integrator_limit),
+          Eigen::VectorXd(s.response_pole.template cast<double>())};
+}
 }  // namespace tendon::pil
 
 namespace tendon::experiments {
@@ -285,6 +291,10 @@ template <int N>
 tendon::TensionLoopSettings<> tension_loop_of(const RemoteController<N>& c) {
   return tendon::pil::tension_loop_of(c.twin());
 }
+template <int N>
+IntegratorFacts stiffness_of(const RemoteController<N>& c) {
+  return tendon::pil::stiffness_of(c.twin());
+}
 
 namespace {
 
@@ -313,6 +323,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   SetupT<N> s = make_setup<N>(st.finger, st.f_min, st.f_max, st.rule, st.rule_value, st.ideal_sensors);
   if (!st.floor) without_floor(s);
   if (!st.feedforward) without_feedforward(s);
+  if (st.integrator) with_integrator(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   const tendon::pil::Config cfg = config_of<N>(s, st.law, st.f_min, st.f_max);

@@ -150,6 +150,7 @@ DesignResult Shape<N>::design(const DesignInput& in) {
   targets.internal_pole = in.internal_pole;
   targets.kd = in.kd;
   targets.sample_rate = in.sample_rate;
+  targets.integrator_torque = in.integrator_torque;
   tendon::GainDesign<N, double> d;
   const Vec stiffness = in.stiffness;
   const tendon::GainDesignStatus st = tendon::design_gains(*map, act, stiffness, targets, d);
@@ -168,6 +169,10 @@ DesignResult Shape<N>::design(const DesignInput& in) {
   out.torque_loop_poles = d.torque_loop_poles;
   out.internal_pole = d.internal_pole;
   out.tension_pole = d.tension_pole;
+  out.ki = d.stiffness.ki;
+  out.integrator_limit = d.stiffness.integrator_limit;
+  out.response_pole = d.stiffness.response_pole;
+  out.integrator_poles = d.integrator_poles;
   // Each warning with the values it compared, as design_gains() compares them.
   const double fastest_joint = d.joint_space_poles.maxCoeff(), fastest_tendon = d.tendon_space_poles(N - 1);
   const double fastest_force = d.fastest_force_pole, fastest = d.fastest_pole;

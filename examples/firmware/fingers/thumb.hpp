@@ -41,6 +41,7 @@ void set_shared_settings(Config& c) noexcept {
   c.stiffness.k << S(0.59999999999999998), S(0.80000000000000004), S(0.40000000000000002), S(0.25);  // [N·m/rad]
   c.stiffness.ki = S(0);  // [N·m/(rad·s)]
   c.stiffness.integrator_limit = S(0);  // [N·m]
+  c.stiffness.response_pole << S(0), S(0), S(0), S(0);  // [rad/s]
   c.safety.u_max = S(24);  // [V]
   c.safety.saturation = tendon::Saturation::scale;
   c.safety.drive_limit = S(0);  // [V]

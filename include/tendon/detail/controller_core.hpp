@@ -35,7 +35,10 @@ class ControllerCore {
 
   template <class Gains>
   explicit ControllerCore(const Config<Gains>& c) noexcept
-      : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)), step_(c.dt), decay_(hold_decay_) {}
+      : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)),
+        step_(c.dt),
+        decay_(hold_decay_),
+        responds_(c.stiffness.response_pole.maxCoeff() > Scalar(0)) {}
 
   /// A measured interval counts for at most this many periods (1 s at
   /// 1 kHz): the integrator's step and the lock's displacement stay bounded.
@@ -44,6 +47,7 @@ class ControllerCore {
   void reset() noexcept {
     integral_.setZero();
     tension_integral_.setZero();
+    modelled_ = false;
     last_u_.setZero();
     last_tau_d_.setZero();
     last_tension_.setZero();
@@ -113,6 +117,7 @@ class ControllerCore {
       locked_ = false;
       return Tick::normal;
     }
+    modelled_ = false;  // after a fault the designed response restarts from the pose reached
     fault_status_ = sane ? ControlStatus::reference_fault : ControlStatus::sensor_fault;
     if (primed_ && bad_tensions == 0) {
       locked_ = false;  // a later lock starts afresh: dx was not integrated meanwhile
@@ -139,6 +144,7 @@ class ControllerCore {
   /// refused): the decaying last command, with `status`.
   ControlStatus hold_tick(ControlStatus status, Output& out) noexcept {
     out.saturated = 0;
+    modelled_ = false;
     locked_ = false;
     hold(out.u);
     fault_status_ = status;
@@ -159,10 +165,13 @@ class ControllerCore {
       last_tau_d_ *= decay_;
       return last_tau_d_;
     }
-    const JointVector tau =
-        ref.mode == ControlMode::torque
-            ? JointVector(ref.tau_d)
-            : JointVector(stiffness_torque<N, Scalar>(c.stiffness.k, in.joint_angle, ref.q_d) + integral_);
+    JointVector tau;
+    if (ref.mode == ControlMode::torque) {
+      tau = ref.tau_d;
+      modelled_ = false;  // back in stiffness mode, the designed response restarts from the pose
+    } else {
+      tau = stiffness_torque<N, Scalar>(c.stiffness.k, in.joint_angle, ref.q_d) + integral_;
+    }
     if (all_finite(tau)) last_tau_d_ = tau;
     return tau;
   }
@@ -222,13 +231,16 @@ class ControllerCore {
     for (int i = 0; i < N + 1; ++i) out.saturated += limited[i] ? 1 : 0;
     last_u_ = out.u;
     if (tick != Tick::normal) return fault_status_;
-    if (ref.mode == ControlMode::stiffness && c.stiffness.ki > Scalar(0) && out.saturated == 0 &&
-        solve == SolveStatus::ok) {
-      // step_ (q_d - q) first: finite, so a huge k_i gives inf (clamped
-      // below), never inf * 0.
-      integral_ += c.stiffness.ki * (step_ * (ref.q_d - in.joint_angle));
-      const Scalar lim = c.stiffness.integrator_limit;
-      integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
+    if (ref.mode == ControlMode::stiffness && c.stiffness.ki > Scalar(0)) {
+      // The designed response advances on every normal tick (it depends on
+      // q_d alone); the integral only while nothing saturates. step_ (q_d -
+      // q) first: finite, so a huge k_i gives inf (clamped below), never inf * 0.
+      const JointVector e = integrated_error(c.stiffness, in.joint_angle, ref.q_d);
+      if (out.saturated == 0 && solve == SolveStatus::ok) {
+        integral_ += c.stiffness.ki * (step_ * e);
+        const Scalar lim = c.stiffness.integrator_limit;
+        integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
+      }
     }
     if (c.tension.ki > Scalar(0) && out.saturated == 0 && solve == SolveStatus::ok) {
       const Scalar lim = c.tension.integral_limit;
@@ -245,6 +257,32 @@ class ControllerCore {
   }
 
  private:
+  // What the stiffness integrator integrates: per joint q_d - q, or, where
+  // the joint's response pole is set, q_m - q with q_m the designed
+  // first-order response to q_d (backward Euler: stable at any step, no
+  // exp), started at the measured pose.
+  JointVector integrated_error(const StiffnessSettings<N, Scalar>& s, const JointVector& q,
+                               const JointVector& q_d) noexcept {
+    if (!responds_) return q_d - q;
+    if (!modelled_) {
+      response_ = q;
+      modelled_ = true;
+    }
+    JointVector e;
+    for (int j = 0; j < N; ++j) {
+      const Scalar p = s.response_pole(j);
+      if (p > Scalar(0)) {
+        const Scalar a = p * step_;
+        response_(j) += (a / (Scalar(1) + a)) * (q_d(j) - response_(j));
+        e(j) = response_(j) - q(j);
+      } else {
+        response_(j) = q(j);
+        e(j) = q_d(j) - q(j);
+      }
+    }
+    return e;
+  }
+
   // Full hold: the last command decays towards zero volts, which lets the
   // actuators settle instead of driving on stale or bad data.
   void hold(TendonVector& u) noexcept {
@@ -293,6 +331,9 @@ class ControllerCore {
   Scalar step_;        // this tick's period: ControllerInput::interval, else dt [s]
   Scalar decay_;       // exp(-step_ / fault_decay_time)
   JointVector integral_ = JointVector::Zero();
+  JointVector response_ = JointVector::Zero();  // q_m, the designed response the integrator compares with [rad]
+  bool modelled_ = false;                       // response_ holds q_m (false: restart it at the measured pose)
+  bool responds_;                               // some joint's StiffnessSettings::response_pole > 0
   TendonVector tension_integral_ = TendonVector::Zero();  // the tension loop's integral [V]
   TendonVector last_u_ = TendonVector::Zero();
   JointVector last_tau_d_ = JointVector::Zero();

@@ -172,6 +172,9 @@ class Controller {
   const TensionLoopSettings<float>& tension() const noexcept {
     return joint_ ? joint_->config().tension : tendon_->config().tension;
   }
+  const StiffnessSettings<N, float>& stiffness() const noexcept {
+    return joint_ ? joint_->config().stiffness : tendon_->config().stiffness;
+  }
 
  private:
   std::optional<Joint> joint_;

@@ -78,8 +78,9 @@ constexpr const char* to_string(ConfigStatus s) noexcept {
 
 /// Values a Config's settings hold at most: the law's table
 /// (tendon::ControllerConfig::fields()) with every per-joint field at
-/// kMaxJoints, for either law (controller.hpp checks the bound).
-inline constexpr int kMaxSettings = 32;
+/// kMaxJoints, for either law (controller.hpp checks the bound); at most
+/// 37 fit a frame (link::kMaxPayload) beside a map of kMaxJoints.
+inline constexpr int kMaxSettings = 36;
 
 /// The controller's configuration, as the host sends it (SI units, in
 /// float): the finger's map R and tension limits, and the law's

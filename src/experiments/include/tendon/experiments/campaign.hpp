@@ -28,6 +28,7 @@ struct CampaignPlan {
   int shard = 1;          // this is slice `shard` of `shards` (1-based): runs i with i % shards == shard - 1
   int shards = 1;
   double watchdog = 0.05;  // the drive's watchdog [s] (tendon::sim::LateTicks); 0: off
+  bool integrator = true;  // the stiffness law's designed integrator (with_integrator()); false: (22) as written
 };
 
 struct CampaignSettings : CampaignPlan {
@@ -64,7 +65,12 @@ struct CampaignRow {
   std::string slack_class;      // "" (no slack), "unavoidable" or "shortfall" (the oracle, campaign.cpp)
   double tracking_rms_deg = 0;  // rms over the run of the largest joint error to the reference [deg]
   double final_error_deg = 0;   // the largest joint error at the end [deg]
-  bool recovered = false;       // every joint within its band over the last 0.5 s
+  // The same against the designed response, (35) to the reference at each
+  // joint's pole, instead of the reference: what model error, faults and
+  // timing leave, the designed lag after a move taken out [deg].
+  double deviation_rms_deg = 0;
+  double final_deviation_deg = 0;
+  bool recovered = false;  // every joint within its band over the last 0.5 s
   std::int64_t watchdog_trips = 0;
   double max_interval_ms = 0;  // longest gap between two ticks [ms]
   double wall_ms = 0;          // wall-clock time of the run (and its oracle) [ms]
@@ -93,10 +99,13 @@ struct CampaignSummary {
   std::int64_t requests_outside_limits = 0;  // runs with any
   std::int64_t slack_runs = 0;
   std::int64_t unavoidable = 0, shortfall = 0, unclassified = 0;  // of the slack runs
-  double slack_ms_p50 = 0, slack_ms_p99 = 0, slack_ms_max = 0;    // over the slack runs
+  std::int64_t drive_hold = 0;  // of the slack runs: the drive's watchdog hold's (taut without it)
+  double slack_ms_p50 = 0, slack_ms_p99 = 0, slack_ms_max = 0;  // over the slack runs
   double lowest_tension = 0;
   double tracking_rms_p50 = 0, tracking_rms_p99 = 0, tracking_rms_max = 0;  // the designed response included [deg]
   double final_error_p50 = 0, final_error_p99 = 0, final_error_max = 0;     // the largest joint error at the end [deg]
+  double deviation_rms_p50 = 0, deviation_rms_p99 = 0, deviation_rms_max = 0;        // from the designed response [deg]
+  double final_deviation_p50 = 0, final_deviation_p99 = 0, final_deviation_max = 0;  // the same at the end [deg]
   /// Runs whose true tension went below f_min without slackening (f_min / 2),
   /// and the lowest tension among them [N]; with summarize()'s f_min only.
   std::int64_t dipped_runs = 0;
@@ -107,6 +116,9 @@ struct CampaignSummary {
   /// this is recovery, but it also fails on the steady offset model error
   /// leaves under the stiffness law (tau_err / K).
   double recovered_fraction = 0;
+  /// The same among the runs without an unavoidable slack (what nothing the
+  /// controller does could have kept taut: the heavy impacts).
+  double recovered_fraction_avoidable = 0;
   double wall_s = 0;               // the sum of the runs' wall-clock times
   double elapsed_s = -1;           // the campaign's own wall-clock time (-1: merged)
   std::vector<CampaignRow> worst;  // the worst runs: shortfalls, unrecovered, slack, then by slack and lowest tension

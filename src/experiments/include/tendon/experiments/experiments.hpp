@@ -40,6 +40,11 @@ struct SetupT {
   /// (FingerSpec::R_terms): the controllers follow them tick by tick; `map`
   /// and `tda` are those at q = 0.
   std::optional<tendon::PoseMap<N, double, kMaxArmOrder>> arms;
+  /// The stiffness law with its integrator designed (tendon::design_gains):
+  /// sized for the file's tolerances (integrator_torque()), following the
+  /// joint law's poles of (35); with_integrator() puts it in both laws.
+  tendon::StiffnessSettings<N, double> integrator{};
+  Eigen::Matrix<double, N, 1> integrator_poles = Eigen::Matrix<double, N, 1>::Zero();  // [rad/s]
 };
 
 /// The finger's plant (its sensors unless ideal_sensors), the limits
@@ -87,6 +92,15 @@ void without_feedforward(SetupT<N>& s) {
   s.joint_config.tension.feedforward = 0;
   s.tendon_config.tension.feedforward = 0;
 }
+/// Turns the stiffness law's designed integrator on in both laws'
+/// configurations (SetupT::integrator). Its designed response is the joint
+/// law's (35); the tendon law's (27) is coupled, so there the integrator
+/// also removes, slowly, the coupling's transient.
+template <int N>
+void with_integrator(SetupT<N>& s) {
+  s.joint_config.stiffness = s.integrator;
+  s.tendon_config.stiffness = s.integrator;
+}
 /// Turns the tension floor off in both laws' configurations.
 template <int N>
 void without_floor(SetupT<N>& s) {
@@ -114,6 +128,13 @@ using Progress = std::function<void(double, double)>;
 /// Something the user should read before a run starts (one line, no newline).
 using Notice = std::function<void(const std::string&)>;
 
+/// The stiffness law's integrator as a controller ran (tendon::StiffnessSettings).
+struct IntegratorFacts {
+  double ki = 0;                  // [N·m/(rad·s)]; 0: off
+  double integrator_limit = 0;    // [N·m]
+  Eigen::VectorXd response_pole;  // per joint [rad/s]; 0: it integrates q_d - q
+};
+
 struct StepSettings {
   Law law = Law::joint_space;
   FingerSpec finger = builtin_finger();
@@ -128,6 +149,7 @@ struct StepSettings {
   bool ideal_sensors = false;  // no noise or quantisation
   bool floor = true;           // the tension floor's margin (tendon::FloorSettings); false: the law as written
   bool feedforward = true;     // the tension loop's feedforward r f_d (tendon::TensionLoopSettings); false: none
+  bool integrator = false;     // the stiffness law's designed integrator (with_integrator()); false: (22) as written
   PlantChoice plant;           // --plant native | reference | mujoco | mujoco-serial, or --mjcf
   double friction = 0;         // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
   Progress progress;           // called as the run goes, (simulated s, of s); empty: nothing
@@ -185,6 +207,7 @@ struct StepReport {
   double max_deviation_from_analytic_deg = 0;
   tendon::FloorSettings<> floor;               // the tension floor as the controller ran
   tendon::TensionLoopSettings<> tension_loop;  // its feedforward and integral as the controller ran
+  IntegratorFacts integrator;                  // the stiffness integrator as the controller ran
   std::string plant = "native";                // the plant (plant_name)
   double planning_f_min = 0;                   // the controller's TDA's f_min: f_min + floor.offset when on [N]
   double tension_tolerance = 0;                // unseen_tension(): the limits' tolerance [N]

@@ -39,6 +39,8 @@ struct FaultSettings {
   double lock_pole = 100.0;       // actuator lock, lock_gain = kd * lock_pole (0: off) [rad/s]
   bool floor = true;              // the tension floor's margin (tendon::FloorSettings); false: the law as written
   bool feedforward = true;        // the tension loop's feedforward (tendon::TensionLoopSettings); false: none
+  bool integrator = false;        // the stiffness law's designed integrator (with_integrator()); false: none
+  bool tolerance_margin = false;  // the floor's offset also covers the file's load-cell tolerances (tolerance_margin())
   PlantChoice plant;              // --plant native | reference | mujoco | mujoco-serial
   bool baseline = true;           // also run the fault-free baseline for max_deviation_deg (false: 0, one run less)
   LatencyHistogram latency;       // the jitter scenario's wake-up latency; empty: builtin_latency()

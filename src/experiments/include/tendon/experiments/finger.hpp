@@ -56,6 +56,17 @@ struct SensorSpec {
   double joint_resolution = 0.0;        // [rad]; 0: none
 };
 
+/// How far the built finger may be from its file (`tolerances`): what the
+/// stiffness integrator is sized for (integrator_torque()) and what a
+/// campaign draws its model errors from, each uniformly within +-these.
+struct ToleranceSpec {
+  double moment_arm = 0.0;        // relative error of each moment arm
+  double tendon_stiffness = 0.0;  // relative error of each tendon's stiffness
+  double dc_gain = 0.0;           // relative error of each actuator's G(0) (its motor constants)
+  double load_cell_gain = 0.0;    // relative error of each load cell's gain
+  double load_cell_offset = 0.0;  // each load cell's offset [N]
+};
+
 /// The torque ramp of section 8.3 on this finger (`torque_ramp`); what is
 /// left out is derived from the finger, not taken from R2 (RampSettings).
 struct RampSpec {
@@ -100,6 +111,7 @@ struct FingerSpec {
   Eigen::VectorXd surface_normal;                                               // section 8.3's surface [m/rad]
   double surface_offset = 0.0, surface_stiffness = 0.0, surface_damping = 0.0;  // [m], [N/m], [N·s/m]
   SensorSpec sensors;
+  ToleranceSpec tolerances;
   GainSpec gains;
   /// Key paths that the file left out and that took the R2 defaults.
   std::vector<std::string> defaulted;
@@ -151,6 +163,24 @@ struct FloorFacts {
   double torque_cost = 0;
 };
 FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max);
+
+/// The torque error the stiffness integrator is sized to cancel
+/// (tendon::GainTargets::integrator_torque) [N·m]: at the tensions f_rest
+/// the finger holds at rest within [f_min, f_max] (the least along W at or
+/// above the tension floor's f_min + offset), each joint's worst
+/// sum_i |R_ji| ((moment_arm + load_cell_gain) f_rest_i + load_cell_offset)
+/// of the file's tolerances, with a margin of 1.5 for the dynamics the sum
+/// leaves out; the largest over the joints. 0 when the tolerances are all 0.
+double integrator_torque(const FingerSpec& f, double f_min, double f_max);
+
+/// What the tension floor's offset adds for the file's load-cell
+/// tolerances [N]: a cell reading m N high at most (its offset plus its gain
+/// error times the reading) hides that much of the margin, so planning at
+/// f_min + offset + m keeps the true tension at f_min + offset:
+/// m = (load_cell_offset + load_cell_gain (f_min + offset)) / (1 - load_cell_gain),
+/// capped so that the floor's offset stays within 90% of the headroom (15)
+/// leaves above f_min.
+double tolerance_margin(const FingerSpec& f, double f_min, double f_max);
 
 /// The input of the gain design for the finger at `rate_hz`: its map, K and
 /// first actuator, and its gains block's targets (every joint at 4 rad/s

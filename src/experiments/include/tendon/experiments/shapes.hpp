@@ -77,6 +77,7 @@ struct DesignInput {
   Eigen::VectorXd joint_poles;             // [rad/s]
   double internal_pole = 0.0, kd = 0.0;    // 0: the defaults of tendon::GainTargets
   double sample_rate = 1000.0;             // [Hz]
+  double integrator_torque = 0.0;          // [N·m] the stiffness integrator's; 0: none (tendon::GainTargets)
 };
 struct DesignResult {
   std::string status;  // "ok" or the tendon::GainDesignStatus that refused the input
@@ -84,7 +85,10 @@ struct DesignResult {
   double joint_kp_internal = 0.0, joint_kd = 0.0, tendon_kp = 0.0, tendon_kd = 0.0;
   Eigen::VectorXd joint_space_poles, tendon_space_poles, torque_loop_poles;  // [rad/s]
   double internal_pole = 0.0, tension_pole = 0.0;                            // [rad/s]
-  std::vector<std::string> warnings;                                         // to_string of each GainWarning raised
+  // The stiffness integrator (tendon::GainDesign::stiffness, integrator_poles); ki 0: none.
+  double ki = 0.0, integrator_limit = 0.0;          // [N·m/(rad·s)], [N·m]
+  Eigen::VectorXd response_pole, integrator_poles;  // [rad/s]
+  std::vector<std::string> warnings;                // to_string of each GainWarning raised
   // The thresholds the warnings were checked against.
   double loop_separation = 0.0, mechanical_margin = 0.0, max_pole_dt = 0.0;
 };
