@@ -224,11 +224,7 @@ TEST(Campaign, EverySlackRunIsClassified) {
     EXPECT_EQ(r.nonfinite_commands, 0) << r.seed;
     EXPECT_EQ(r.requests_outside, 0) << r.seed;
     if (r.slack_ms > 0) {
-      EXPECT_TRUE(r.slack_class == "unavoidable" || r.slack_class == "shortfall" || r.slack_class == "drive_hold")
-          << r.seed;
-      if (r.slack_class == "drive_hold") {
-        EXPECT_GT(r.watchdog_trips, 0) << r.seed;
-      }
+      EXPECT_TRUE(r.slack_class == "unavoidable" || r.slack_class == "shortfall") << r.seed;
       if (r.fault == "impact") {
         ++impacts;
         EXPECT_EQ(r.slack_class, "unavoidable") << r.seed;
@@ -261,13 +257,10 @@ TEST(CampaignSummary, CountsTheDipsBelowFminThatDidNotSlackenAndTheFinalError) {
   rows[3].lowest_tension = 0.0;   // slack: counted as slack, not as a dip
   rows[3].slack_ms = 12;
   rows[3].slack_class = "shortfall";
-  rows[0].slack_ms = 5;  // slack under the drive's hold
-  rows[0].slack_class = "drive_hold";
   const auto s = tendon::experiments::summarize(rows, 10, 8.9);
   EXPECT_EQ(s.dipped_runs, 2);
   EXPECT_DOUBLE_EQ(s.dipped_lowest, 3.59);
   EXPECT_EQ(s.shortfall, 1);
-  EXPECT_EQ(s.drive_hold, 1);
   EXPECT_DOUBLE_EQ(s.final_error_max, 4.0);
   EXPECT_NEAR(s.final_error_p50, 2.0, 1e-12);
   EXPECT_NEAR(s.final_deviation_p50, 0.2, 1e-12);
@@ -278,7 +271,6 @@ TEST(CampaignSummary, CountsTheDipsBelowFminThatDidNotSlackenAndTheFinalError) {
   const nlohmann::json j = tendon::experiments::campaign_summary_json(s, "");
   EXPECT_EQ(j["below_f_min_without_slack"]["runs"], 2);
   EXPECT_EQ(j["controller_shortfalls"], 1);
-  EXPECT_EQ(j["slack_classes"]["drive_hold"], 1);
   EXPECT_EQ(j["final_error_deg"]["max"], 4.0);
   EXPECT_EQ(j["recovered_fraction_without_unavoidable_slack"], 0.75);
   // Without f_min nothing is counted as a dip.
@@ -308,28 +300,6 @@ TEST(Campaign, TheDeviationFromTheDesignedResponseLeavesItsLagOut) {
   }
   ASSERT_GT(clean, 5);
   EXPECT_GT(lag, 5.0 * deviation) << "the designed response's lag should show in the final error alone";
-}
-
-}  // namespace
-
-namespace {
-
-// Seed 2562001565696854026 of the 10,000-run campaign (docs/campaign.md):
-// an 88 ms stall during a move trips the drive's watchdog, whose hold
-// slackens a tendon that the oracle's full voltage cannot save; without the
-// hold (the drive keeping its last command) the run stays taut, so the
-// slack is the hold policy's.
-TEST(Campaign, SlackUnderTheDrivesHoldIsToldApartFromUnavoidableSlack) {
-  CampaignSettings s;
-  const std::uint64_t seed = 2562001565696854026ull;
-  const CampaignRow held = tendon::experiments::run_campaign_seed(s, 0, seed);
-  ASSERT_GT(held.slack_ms, 0);
-  EXPECT_GT(held.watchdog_trips, 0);
-  EXPECT_EQ(held.slack_class, "drive_hold");
-  s.watchdog = 0;
-  const CampaignRow unheld = tendon::experiments::run_campaign_seed(s, 0, seed);
-  EXPECT_EQ(unheld.slack_ms, 0);
-  EXPECT_EQ(unheld.slack_class, "");
 }
 
 }  // namespace

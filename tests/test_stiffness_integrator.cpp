@@ -64,8 +64,9 @@ Held hold(bool integrator, double seconds, bool late = false) {
   const int ticks = static_cast<int>(seconds * 1000.0);
   Held h{Eigen::MatrixXd(ticks, 3)};
   const tx::LatencyHistogram& hist = tx::builtin_latency();
-  tendon::sim::LateTicks<tendon::sim::Plant<3>, Controller> clock(
-      1000.0, [&](std::int64_t deadline) { return hist.draw(tx::uniform_of(7, static_cast<std::uint64_t>(deadline))); });
+  tendon::sim::LateTicks<tendon::sim::Plant<3>, Controller> clock(1000.0, [&](std::int64_t deadline) {
+    return hist.draw(tx::uniform_of(7, static_cast<std::uint64_t>(deadline)));
+  });
   clock.set_watchdog(50000000);
   tendon::ControlStatus status = tendon::ControlStatus::ok;
   for (int k = 0; k < ticks; ++k) {
@@ -84,29 +85,29 @@ TEST(StiffnessIntegrator, RemovesTheOffsetOfLoadCellErrorsAtTheRateItStates) {
   const tx::SetupT<3> s = tx::make_setup<3>(f, f.f_min, f.f_max, tx::GainRule::fastest_pole, 4.0, true);
   ASSERT_GT(s.integrator.ki, 0.0);
   for (bool late : {false, true}) {
-  SCOPED_TRACE(late ? "late ticks" : "on time");
-  const Held without = hold(false, 6.0, late), with = hold(true, 6.0, late);
-  const Eigen::RowVector3d q_ss = without.q.bottomRows(500).colwise().mean();
-  // The proximal joint's offset: what the integrator is for.
-  ASSERT_GT(std::abs(q_ss(1)), 0.5 * M_PI / 180.0) << "the load-cell errors should leave an offset";
-  for (int j = 0; j < 3; ++j) {
-    if (std::abs(q_ss(j)) < 0.1 * M_PI / 180.0) continue;
-    const double p = s.integrator.response_pole(j), z = s.integrator.ki / s.integrator.k(j);
-    // From 1 s on (the plant's own transient over), within 15% of the offset.
-    for (double t : {1.0, 2.0, 3.0, 4.0, 5.0}) {
-      const double got = with.q(static_cast<int>(t * 1000.0) - 1, j) / q_ss(j);
-      EXPECT_NEAR(got, predicted_fraction(p, z, t), 0.15) << "joint " << j << " at " << t << " s";
+    SCOPED_TRACE(late ? "late ticks" : "on time");
+    const Held without = hold(false, 6.0, late), with = hold(true, 6.0, late);
+    const Eigen::RowVector3d q_ss = without.q.bottomRows(500).colwise().mean();
+    // The proximal joint's offset: what the integrator is for.
+    ASSERT_GT(std::abs(q_ss(1)), 0.5 * M_PI / 180.0) << "the load-cell errors should leave an offset";
+    for (int j = 0; j < 3; ++j) {
+      if (std::abs(q_ss(j)) < 0.1 * M_PI / 180.0) continue;
+      const double p = s.integrator.response_pole(j), z = s.integrator.ki / s.integrator.k(j);
+      // From 1 s on (the plant's own transient over), within 15% of the offset.
+      for (double t : {1.0, 2.0, 3.0, 4.0, 5.0}) {
+        const double got = with.q(static_cast<int>(t * 1000.0) - 1, j) / q_ss(j);
+        EXPECT_NEAR(got, predicted_fraction(p, z, t), 0.15) << "joint " << j << " at " << t << " s";
+      }
+      // And at the end (6 s) within 5% of the offset of what is predicted to remain.
+      EXPECT_LT(std::abs(with.q(with.q.rows() - 1, j) / q_ss(j)), std::abs(predicted_fraction(p, z, 6.0)) + 0.05)
+          << "joint " << j;
     }
-    // And at the end (6 s) within 5% of the offset of what is predicted to remain.
-    EXPECT_LT(std::abs(with.q(with.q.rows() - 1, j) / q_ss(j)), std::abs(predicted_fraction(p, z, 6.0)) + 0.05)
-        << "joint " << j;
-  }
-  // The proximal and medial joints (the least p_j K_j: a double pole at
-  // p_j / 2 = 1.33 rad/s) keep under 2% of their offset.
-  for (int j = 1; j < 3; ++j) {
-    if (std::abs(q_ss(j)) < 0.1 * M_PI / 180.0) continue;
-    EXPECT_LT(std::abs(with.q(with.q.rows() - 1, j)), 0.02 * std::abs(q_ss(j))) << "joint " << j;
-  }
+    // The proximal and medial joints (the least p_j K_j: a double pole at
+    // p_j / 2 = 1.33 rad/s) keep under 2% of their offset.
+    for (int j = 1; j < 3; ++j) {
+      if (std::abs(q_ss(j)) < 0.1 * M_PI / 180.0) continue;
+      EXPECT_LT(std::abs(with.q(with.q.rows() - 1, j)), 0.02 * std::abs(q_ss(j))) << "joint " << j;
+    }
   }
 }
 

@@ -93,8 +93,6 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
         ++s.unavoidable;
       else if (r.slack_class == "shortfall")
         ++s.shortfall;
-      else if (r.slack_class == "drive_hold")
-        ++s.drive_hold;
       else
         ++s.unclassified;
     }

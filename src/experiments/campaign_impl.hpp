@@ -313,9 +313,7 @@ inline FaultSettings fault_settings_of(const CampaignSettings& s) {
 // the same run with the slackening tendon's motor at full voltage from the
 // last event before the slack (a fault set, a stall, a move of the
 // reference; at most 50 ms before it) to 100 ms after. Slack that even this
-// cannot prevent is unavoidable, unless the drive's watchdog held the
-// actuators and the run without that hold stays taut (drive_hold);
-// otherwise it is the controller's shortfall.
+// cannot prevent is unavoidable; otherwise it is the controller's shortfall.
 template <int N>
 CampaignRow one(const CampaignSettings& s, const SetupT<N>& nominal, const FaultSettings& fs, std::int64_t run,
                 std::uint64_t seed, std::vector<CampaignSample>* trace) {
@@ -339,15 +337,6 @@ CampaignRow one(const CampaignSettings& s, const SetupT<N>& nominal, const Fault
     o.to = oc.slack_at + 0.1;
     const Outcome again = simulate<N>(s, nominal, fs, d, seed, o, nullptr, nullptr);
     row.slack_class = again.oracle_min < fs.f_min / 2 ? "unavoidable" : "shortfall";
-    // Slack while the drive's watchdog held the actuators: the same run
-    // with a drive that keeps its last command instead. If that keeps the
-    // tendons taut, the slack is the hold policy's, not the physics'.
-    if (row.slack_class == "unavoidable" && row.watchdog_trips > 0) {
-      CampaignSettings unheld = s;
-      unheld.watchdog = 0;
-      if (simulate<N>(unheld, nominal, fs, d, seed, Oracle{}, nullptr, nullptr).slack_at < 0)
-        row.slack_class = "drive_hold";
-    }
   }
   row.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return row;

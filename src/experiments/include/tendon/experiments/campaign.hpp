@@ -99,8 +99,7 @@ struct CampaignSummary {
   std::int64_t requests_outside_limits = 0;  // runs with any
   std::int64_t slack_runs = 0;
   std::int64_t unavoidable = 0, shortfall = 0, unclassified = 0;  // of the slack runs
-  std::int64_t drive_hold = 0;  // of the slack runs: the drive's watchdog hold's (taut without it)
-  double slack_ms_p50 = 0, slack_ms_p99 = 0, slack_ms_max = 0;  // over the slack runs
+  double slack_ms_p50 = 0, slack_ms_p99 = 0, slack_ms_max = 0;    // over the slack runs
   double lowest_tension = 0;
   double tracking_rms_p50 = 0, tracking_rms_p99 = 0, tracking_rms_max = 0;  // the designed response included [deg]
   double final_error_p50 = 0, final_error_p99 = 0, final_error_max = 0;     // the largest joint error at the end [deg]
