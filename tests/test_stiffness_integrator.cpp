@@ -34,17 +34,42 @@ double predicted_fraction(double p, double z, double t) {
   return p * std::exp(-a * t) * std::sin(w * t) / w;
 }
 
-struct Held {
-  Eigen::MatrixXd q;  // one row per tick: the joints' angles [rad]
-};
+// The joints' angles [rad], one row per tick, of the finger of `s` held at
+// q_d from the controller's preload for `ticks` ticks; with `late`, every
+// tick wakes late by the built-in latency histogram's draws and the
+// watchdog at 50 ms, as in a campaign (the velocity readings of short
+// intervals then saturate a command now and then).
+Eigen::MatrixXd run(const tx::SetupT<3>& s, const Eigen::Vector3d& q_d, int ticks, bool late = false) {
+  tendon::sim::Plant<3> plant(s.plant);
+  auto c = Controller::create(s.tda, s.joint_config);
+  EXPECT_TRUE(c.has_value());
+  tx::preload(plant, s, *c);
+  Controller::Input in;
+  Controller::Reference ref;
+  Controller::Output out;
+  ref.q_d = q_d;
+  const tx::LatencyHistogram& hist = tx::builtin_latency();
+  tendon::sim::LateTicks<tendon::sim::Plant<3>, Controller> clock(1000.0, [&](std::int64_t deadline) {
+    return hist.draw(tx::uniform_of(7, static_cast<std::uint64_t>(deadline)));
+  });
+  clock.set_watchdog(50000000);
+  tendon::ControlStatus status = tendon::ControlStatus::ok;
+  Eigen::MatrixXd q(ticks, 3);
+  for (int k = 0; k < ticks; ++k) {
+    if (late) {
+      (void)clock.advance(plant, *c, in, ref, out, (k + 1) * clock.period_ns(), status);
+    } else {
+      (void)tendon::sim::tick(plant, *c, in, ref, out, 1e-3);
+    }
+    q.row(k) = plant.state().q.transpose();
+  }
+  return q;
+}
 
 // The finger held at q_d = 0 from rest for `seconds`, its load cells off by
 // the file's tolerances (offsets and gains signed to add up on the
-// proximal joint), ideal otherwise; with `late`, every tick wakes late by
-// the built-in latency histogram's draws and the watchdog at 50 ms, as in
-// a campaign (the velocity readings of short intervals then saturate a
-// command now and then).
-Held hold(bool integrator, double seconds, bool late = false) {
+// proximal joint), ideal otherwise.
+Eigen::MatrixXd hold(bool integrator, double seconds, bool late) {
   const tx::FingerSpec f = tx::builtin_finger();
   tx::SetupT<3> s = tx::make_setup<3>(f, f.f_min, f.f_max, tx::GainRule::fastest_pole, 4.0, true);
   if (integrator) tx::with_integrator(s);
@@ -53,31 +78,7 @@ Held hold(bool integrator, double seconds, bool late = false) {
     s.plant.sensors.tension.bias(i) = sign * f.tolerances.load_cell_offset;
     s.plant.sensors.tension.gain(i) = 1.0 + sign * f.tolerances.load_cell_gain;
   }
-  tendon::sim::Plant<3> plant(s.plant);
-  auto c = Controller::create(s.tda, s.joint_config);
-  EXPECT_TRUE(c.has_value());
-  tx::preload(plant, s, *c);
-  Controller::Input in;
-  Controller::Reference ref;
-  Controller::Output out;
-  ref.q_d.setZero();
-  const int ticks = static_cast<int>(seconds * 1000.0);
-  Held h{Eigen::MatrixXd(ticks, 3)};
-  const tx::LatencyHistogram& hist = tx::builtin_latency();
-  tendon::sim::LateTicks<tendon::sim::Plant<3>, Controller> clock(1000.0, [&](std::int64_t deadline) {
-    return hist.draw(tx::uniform_of(7, static_cast<std::uint64_t>(deadline)));
-  });
-  clock.set_watchdog(50000000);
-  tendon::ControlStatus status = tendon::ControlStatus::ok;
-  for (int k = 0; k < ticks; ++k) {
-    if (late) {
-      (void)clock.advance(plant, *c, in, ref, out, (k + 1) * clock.period_ns(), status);
-    } else {
-      (void)tendon::sim::tick(plant, *c, in, ref, out, 1e-3);
-    }
-    h.q.row(k) = plant.state().q.transpose();
-  }
-  return h;
+  return run(s, Eigen::Vector3d::Zero(), static_cast<int>(seconds * 1000.0), late);
 }
 
 TEST(StiffnessIntegrator, RemovesTheOffsetOfLoadCellErrorsAtTheRateItStates) {
@@ -86,8 +87,8 @@ TEST(StiffnessIntegrator, RemovesTheOffsetOfLoadCellErrorsAtTheRateItStates) {
   ASSERT_GT(s.integrator.ki, 0.0);
   for (bool late : {false, true}) {
     SCOPED_TRACE(late ? "late ticks" : "on time");
-    const Held without = hold(false, 6.0, late), with = hold(true, 6.0, late);
-    const Eigen::RowVector3d q_ss = without.q.bottomRows(500).colwise().mean();
+    const Eigen::MatrixXd without = hold(false, 6.0, late), with = hold(true, 6.0, late);
+    const Eigen::RowVector3d q_ss = without.bottomRows(500).colwise().mean();
     // The proximal joint's offset: what the integrator is for.
     ASSERT_GT(std::abs(q_ss(1)), 0.5 * M_PI / 180.0) << "the load-cell errors should leave an offset";
     for (int j = 0; j < 3; ++j) {
@@ -95,18 +96,18 @@ TEST(StiffnessIntegrator, RemovesTheOffsetOfLoadCellErrorsAtTheRateItStates) {
       const double p = s.integrator.response_pole(j), z = s.integrator.ki / s.integrator.k(j);
       // From 1 s on (the plant's own transient over), within 15% of the offset.
       for (double t : {1.0, 2.0, 3.0, 4.0, 5.0}) {
-        const double got = with.q(static_cast<int>(t * 1000.0) - 1, j) / q_ss(j);
+        const double got = with(static_cast<int>(t * 1000.0) - 1, j) / q_ss(j);
         EXPECT_NEAR(got, predicted_fraction(p, z, t), 0.15) << "joint " << j << " at " << t << " s";
       }
       // And at the end (6 s) within 5% of the offset of what is predicted to remain.
-      EXPECT_LT(std::abs(with.q(with.q.rows() - 1, j) / q_ss(j)), std::abs(predicted_fraction(p, z, 6.0)) + 0.05)
+      EXPECT_LT(std::abs(with(with.rows() - 1, j) / q_ss(j)), std::abs(predicted_fraction(p, z, 6.0)) + 0.05)
           << "joint " << j;
     }
     // The proximal and medial joints (the least p_j K_j: a double pole at
     // p_j / 2 = 1.33 rad/s) keep under 2% of their offset.
     for (int j = 1; j < 3; ++j) {
       if (std::abs(q_ss(j)) < 0.1 * M_PI / 180.0) continue;
-      EXPECT_LT(std::abs(with.q(with.q.rows() - 1, j)), 0.02 * std::abs(q_ss(j))) << "joint " << j;
+      EXPECT_LT(std::abs(with(with.rows() - 1, j)), 0.02 * std::abs(q_ss(j))) << "joint " << j;
     }
   }
 }
@@ -119,26 +120,13 @@ TEST(StiffnessIntegrator, RemovesTheOffsetOfLoadCellErrorsAtTheRateItStates) {
 // departs by several times as much.
 TEST(StiffnessIntegrator, LeavesTheDesignedStepResponseAlone) {
   const tx::FingerSpec f = tx::builtin_finger();
-  auto run = [&](int variant) {  // 0: no integrator, 1: designed, 2: on q_d - q
+  auto variant = [&](int v) {  // 0: no integrator, 1: designed, 2: on q_d - q
     tx::SetupT<3> s = tx::make_setup<3>(f, f.f_min, f.f_max, tx::GainRule::fastest_pole, 4.0, true);
-    if (variant > 0) tx::with_integrator(s);
-    if (variant == 2) s.joint_config.stiffness.response_pole.setZero();
-    tendon::sim::Plant<3> plant(s.plant);
-    auto c = Controller::create(s.tda, s.joint_config);
-    EXPECT_TRUE(c.has_value());
-    tx::preload(plant, s, *c);
-    Controller::Input in;
-    Controller::Reference ref;
-    Controller::Output out;
-    ref.q_d = f.step_deg * (M_PI / 180.0);
-    Eigen::MatrixXd q(3000, 3);
-    for (int k = 0; k < 3000; ++k) {
-      (void)tendon::sim::tick(plant, *c, in, ref, out, 1e-3);
-      q.row(k) = plant.state().q.transpose();
-    }
-    return q;
+    if (v > 0) tx::with_integrator(s);
+    if (v == 2) s.joint_config.stiffness.response_pole.setZero();
+    return run(s, f.step_deg * (M_PI / 180.0), 3000);
   };
-  const Eigen::MatrixXd plain = run(0), designed = run(1), naive = run(2);
+  const Eigen::MatrixXd plain = variant(0), designed = variant(1), naive = variant(2);
   const Eigen::RowVector3d step = (f.step_deg * (M_PI / 180.0)).transpose();
   const double largest = step.cwiseAbs().maxCoeff();
   const double designed_gap = (designed - plain).cwiseAbs().maxCoeff();
