@@ -403,10 +403,13 @@ TEST(MujocoUserModel, WhatCannotBeBoundIsRefused) {
       replaced(replaced(user_xml(), "<body name=\"motor_flex\" pos=\"-0.2 0 0\">",
                         "<site name=\"s0\" pos=\"0 0 0\"/><site name=\"s1\" pos=\"0 0 0.1\"/><body name=\"motor_flex\" "
                         "pos=\"-0.2 0 0\">"),
-               "</tendon>", "<spatial name=\"cable\"><site site=\"s0\"/><site site=\"s1\"/></spatial></tendon>");
+               "</tendon>",
+               "<spatial name=\"cable\" stiffness=\"1000\"><site site=\"s0\"/><site site=\"s1\"/></spatial></tendon>");
   b = user_binding();
   b.tendons[2] = "cable";
-  EXPECT_NE(refusal(spatial, b).find("tendon 'cable': is not a fixed tendon"), std::string::npos);
+  // Between two sites in the world: its length does not follow the slider.
+  EXPECT_NE(refusal(spatial, b).find("tendon 'cable': its length changes by 0 m per metre of its motor slider"),
+            std::string::npos);
   // A map the library refuses: every tendon flexes the distal joint, so no
   // tension distribution keeps them all pulling with zero torque.
   EXPECT_NE(
@@ -423,6 +426,165 @@ TEST(MujocoUserModel, WhatCannotBeBoundIsRefused) {
             std::string::npos);
   // Not a model at all.
   EXPECT_NE(refusal("<mujoco><worldbody>", user_binding()).find("MuJoCo cannot load it"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- spatial tendons
+
+tendon::experiments::MjcfBinding spatial_binding() {
+  tendon::experiments::MjcfBinding b = user_binding();
+  b.file = kSource + "/examples/mujoco/spatial-finger.xml";
+  return b;
+}
+
+// The model's tendon lengths at pose q (the sliders at 0), computed by
+// MuJoCo's forward kinematics alone: the moment arms below are their
+// central differences, not ten_J.
+struct Lengths {
+  mjModel* m = nullptr;
+  mjData* d = nullptr;
+  Lengths() {
+    char error[500] = "";
+    m = mj_loadXML(spatial_binding().file.c_str(), nullptr, error, sizeof error);
+    EXPECT_NE(m, nullptr) << error;
+    d = mj_makeData(m);
+  }
+  ~Lengths() {
+    mj_deleteData(d);
+    mj_deleteModel(m);
+  }
+  Lengths(const Lengths&) = delete;
+  Lengths& operator=(const Lengths&) = delete;
+  Eigen::Vector3d at(const Eigen::Vector2d& q) {
+    mj_resetData(m, d);
+    const char* joints[2] = {"mcp", "pip"};
+    for (int j = 0; j < 2; ++j) d->qpos[m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, joints[j])]] = q(j);
+    mj_fwdPosition(m, d);
+    Eigen::Vector3d l;
+    const char* tendons[3] = {"flexor", "middle", "extensor"};
+    for (int i = 0; i < 3; ++i) l(i) = d->ten_length[mj_name2id(m, mjOBJ_TENDON, tendons[i])];
+    return l;
+  }
+  // -dL_i/dq_j by central differences.
+  Eigen::Matrix<double, 2, 3> arms(const Eigen::Vector2d& q) {
+    Eigen::Matrix<double, 2, 3> r;
+    const double h = 1e-6;
+    for (int j = 0; j < 2; ++j) {
+      Eigen::Vector2d a = q, b = q;
+      a(j) += h;
+      b(j) -= h;
+      r.row(j) = -(at(a) - at(b)).transpose() / (2 * h);
+    }
+    return r;
+  }
+};
+
+// A segment that runs straight from a guide at (ax, az) on one link to one
+// at (bx, bz) on the next, in the frame of the joint between them (turned
+// by q about y): its moment arm is the axis' distance from the segment.
+double segment_arm(double ax, double az, double bx, double bz, double q) {
+  const double x = bx * std::cos(q) + bz * std::sin(q), z = -bx * std::sin(q) + bz * std::cos(q);
+  return std::abs(ax * z - az * x) / std::hypot(x - ax, z - az);
+}
+// The model's three such segments: the flexor over the mcp and the pip,
+// the middle tendon over the pip.
+double flexor_mcp_arm(double q) { return segment_arm(-0.012, -0.008, 0.012, -0.008, q); }
+double flexor_pip_arm(double q) { return segment_arm(-0.005, -0.0015, 0.005, -0.0015, q); }
+double middle_pip_arm(double q) { return segment_arm(-0.010, -0.004, 0.010, -0.004, q); }
+
+TEST(MujocoSpatial, TheBindingsArmsAreTheGeometrysAndTheFitHoldsThem) {
+  const tendon::experiments::MjcfBinding b = spatial_binding();
+  Lengths lengths;
+  double fit_error = 0.0;
+  for (double q0 : {-10.0, 0.0, 30.0, 60.0, 95.0})
+    for (double q1 : {-5.0, 0.0, 45.0, 100.0}) {
+      const Eigen::Vector2d q(q0 * kDeg, q1 * kDeg);
+      const tendon::experiments::MjcfArms a = tendon::experiments::mjcf_arms(b, Eigen::VectorXd(q));
+      ASSERT_TRUE(a.spatial);
+      const Eigen::Matrix<double, 2, 3> fd = lengths.arms(q);
+      // ten_J against the lengths' differences.
+      EXPECT_LE((a.mujoco - fd).cwiseAbs().maxCoeff(), 1e-7) << "at " << q0 << ", " << q1 << "\n" << a.mujoco;
+      // The geometry: the cylinders' radii where a tendon wraps, the
+      // straight guide-to-guide segment's distance from the axis.
+      EXPECT_NEAR(a.mujoco(0, 2), -0.006, 1e-9);
+      EXPECT_NEAR(a.mujoco(1, 2), -0.006, 1e-9);
+      EXPECT_NEAR(a.mujoco(0, 1), -0.006, 1e-9);
+      EXPECT_NEAR(a.mujoco(0, 0), flexor_mcp_arm(q(0)), 1e-9);
+      EXPECT_NEAR(a.mujoco(1, 0), flexor_pip_arm(q(1)), 1e-9);
+      EXPECT_NEAR(a.mujoco(1, 1), middle_pip_arm(q(1)), 1e-9);
+      // The fit: within its stated error, which is within 0.1% of the
+      // largest arm.
+      fit_error = std::max(fit_error, (a.fitted - a.mujoco).cwiseAbs().maxCoeff());
+      EXPECT_LE((a.fitted - a.mujoco).cwiseAbs().maxCoeff(), a.fit_error + 1e-12);
+      EXPECT_LE(a.fit_error, 1e-3 * 0.0145);
+      EXPECT_LE(a.dependence, a.fit_error + 1e-12);  // each arm depends on its own joint alone
+    }
+  EXPECT_GT(fit_error, 0.0);
+  // The arms change with the pose: the flexor's on the mcp doubles.
+  EXPECT_GT(flexor_mcp_arm(95 * kDeg), 1.9 * flexor_mcp_arm(-10 * kDeg));
+  const tendon::experiments::FingerSpec f = tendon::experiments::finger_from_mjcf(b, nullptr);
+  ASSERT_TRUE(f.pose_dependent());
+  EXPECT_NEAR(f.R_at(Eigen::Vector2d(60 * kDeg, 45 * kDeg))(0, 0), flexor_mcp_arm(60 * kDeg), 1e-3 * 0.0145);
+}
+
+// A spatial model that the finger file's polynomials cannot hold is
+// refused in one line naming the tendon, the joints and the pose.
+TEST(MujocoSpatial, WhatTheFitCannotHoldIsRefused) {
+  std::ifstream in(spatial_binding().file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string xml = ss.str();
+  const std::string guide = "<site name=\"flex_p2\" pos=\"0.040 0 -0.0015\"/>";
+  // The flexor's guide before the pip on the palm instead of the proximal
+  // link: its segments then turn with both joints.
+  const std::string moved = replaced(replaced(xml, guide, ""), "<body name=\"proximal\">",
+                                     "<site name=\"flex_p2\" pos=\"0.040 0 -0.0015\"/><body name=\"proximal\">");
+  const std::string w = refusal(moved, spatial_binding());
+  EXPECT_NE(w.find("tendon 'flexor': its moment arm on joint '"), std::string::npos) << w;
+  EXPECT_NE(w.find("depends on another joint"), std::string::npos) << w;
+  // No range to fit over.
+  EXPECT_NE(refusal(replaced(xml, "range=\"-5 100\" limited=\"true\"", ""), spatial_binding())
+                .find("joint 'pip': has no range"),
+            std::string::npos);
+  // A spring length other than the length at the reference pose.
+  EXPECT_NE(refusal(replaced(xml, "<spatial name=\"middle\" stiffness",
+                             "<spatial name=\"middle\" springlength=\"0.3\" stiffness"),
+                    spatial_binding())
+                .find("tendon 'middle': its spring length is 0.3 m"),
+            std::string::npos);
+}
+
+// The controllers on the spatial model against the native plant on the
+// fitted polynomials: the same step within 5% in settling, both at rest at
+// the target; they differ in the chain's inertia, which changes with the
+// pose in MuJoCo and not in the native plant.
+TEST(MujocoSpatial, TheNativePlantOnTheFitStepsAsMuJoCo) {
+  StepSettings s;
+  s.finger = tendon::experiments::finger_from_mjcf(spatial_binding(), nullptr);
+  s.ideal_sensors = true;
+  s.plant.kind = PlantKind::native;
+  tendon::experiments::resolve_step_settings(s, "test");
+  StepSettings m = s;
+  m.plant.kind = PlantKind::mjcf;
+  m.plant.mjcf = spatial_binding();
+  const StepRun native = tendon::experiments::run_step(s);
+  const StepRun mujoco = tendon::experiments::run_step(m);
+  for (std::size_t g = 0; g < 2; ++g)
+    for (std::size_t j = 0; j < 2; ++j) {
+      const auto& n = native.report.segments[g].joints[j];
+      const auto& u = mujoco.report.segments[g].joints[j];
+      std::printf("[ spatial %zu/%zu ] settling %.4f s (native %.4f s), wrong way %.3f deg (native %.3f)\n", g, j,
+                  u.settling_time, n.settling_time, u.wrong_way_deg, n.wrong_way_deg);
+      ASSERT_GT(n.settling_time, 0.0);
+      ASSERT_GT(u.settling_time, 0.0);
+      EXPECT_NEAR(u.settling_time, n.settling_time, 0.05 * n.settling_time);
+      EXPECT_LE(u.wrong_way_deg, 0.5);
+    }
+  const Diff d = diff(native, mujoco);
+  std::printf("[ spatial ] largest difference over the run: %.4f deg, %.4f N\n", d.q_deg, d.f);
+  const std::size_t mid = native.rows.size() / 2 - 1;
+  EXPECT_LE((native.rows[mid].q - mujoco.rows[mid].q).cwiseAbs().maxCoeff() / kDeg, 0.05);
+  EXPECT_LE((native.rows[mid].f - mujoco.rows[mid].f).cwiseAbs().maxCoeff(), 0.5);
+  EXPECT_LE(mujoco.rows.back().q.cwiseAbs().maxCoeff() / kDeg, 0.05);
 }
 
 }  // namespace

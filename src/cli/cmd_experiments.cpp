@@ -366,6 +366,7 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         // actuators and tendons are the model's here: not reported).
         const FingerSpec base = load_finger(a->finger);
         a->s.finger = finger_from_mjcf(a->s.plant.mjcf, cmd->count("--finger") ? &base : nullptr);
+        for (const std::string& w : a->s.finger.warnings) std::cerr << "tendon-sim: " << w << "\n";
         a->s.plant.kind = PlantKind::mjcf;
       } else {
         a->s.finger = finger_of(a->finger);

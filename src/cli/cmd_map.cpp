@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -50,7 +51,7 @@ MapSource map_at_pose(const FingerSpec& f, const std::vector<double>& pose_deg) 
   return src;
 }
 
-int run_map(const MapArgs& args, const MapSource& src) {
+int run_map(const MapArgs& args, const MapSource& src, const nlohmann::json& fit = nullptr) {
   const MapFacts map = map_facts(src);
   const int N = map.n;
   const double min_f_max = args.f_min * map.w_ratio;  // TendonMap::min_f_max
@@ -72,6 +73,7 @@ int run_map(const MapArgs& args, const MapSource& src) {
     j["controllable"] = true;
     j["status"] = tendon::to_string(tendon::MapStatus::ok);
     if (!args.pose_deg.empty()) j["pose_deg"] = args.pose_deg;
+    if (!fit.is_null()) j["fit"] = fit;
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -110,9 +112,42 @@ void add_map_command(CLI::App& app, int& exit_code) {
     if (!args->mjcf.file.empty() && (cmd->count("--finger") || cmd->count("--map")))
       throw UsageError("map: --mjcf reads the map from the model; --finger and --map are not taken with it");
     MapSource src;
+    nlohmann::json fit_json;  // --mjcf with spatial tendons: the fit beside MuJoCo's arms
+    std::string fit_text;
     if (!args->mjcf.file.empty()) {
-      const Eigen::MatrixXd r = map_from_mjcf(args->mjcf);
-      src.name = args->mjcf.file;
+      // MuJoCo's moment arms at the pose (q = 0 without --pose-deg) and,
+      // for spatial tendons, the fitted polynomials' beside them.
+      const int n = static_cast<int>(args->mjcf.joints.size());
+      Eigen::VectorXd q = Eigen::VectorXd::Zero(n);
+      if (!args->pose_deg.empty()) {
+        if (static_cast<int>(args->pose_deg.size()) != n)
+          throw UsageError("map: --pose-deg takes " + std::to_string(n) +
+                           " angles (one per --mjcf-joints joint), got " + std::to_string(args->pose_deg.size()));
+        for (int j = 0; j < n; ++j) q(j) = args->pose_deg[static_cast<std::size_t>(j)] * M_PI / 180.0;
+      }
+      const MjcfArms arms = mjcf_arms(args->mjcf, q);
+      const Eigen::MatrixXd& r = arms.mujoco;
+      src.name = args->mjcf.file + (args->pose_deg.empty() ? "" : " at q = " + degrees(q) + " deg");
+      if (arms.spatial) {
+        const double rel =
+            (arms.fitted - arms.mujoco).cwiseAbs().maxCoeff() / std::max(1e-300, arms.mujoco.cwiseAbs().maxCoeff());
+        if (args->json) {
+          nlohmann::json fit;
+          fit["R_fitted"] = to_json(arms.fitted);
+          fit["largest_difference_relative"] = rel;
+          fit["fit_error_m"] = arms.fit_error;
+          fit["dependence_m"] = arms.dependence;
+          fit_json = fit;
+        } else {
+          std::ostringstream text;
+          text << "\n"
+               << format_matrix("R fitted [m] (the finger file's polynomials in each joint's angle)", arms.fitted, 5)
+               << "largest difference from MuJoCo's at this pose: " << rel * 100.0
+               << "% of the largest arm; over the joint ranges the fit is within " << arms.fit_error * 1e3
+               << " mm, and no entry changes with another joint by more than " << arms.dependence * 1e3 << " mm\n";
+          fit_text = text.str();
+        }
+      }
       for (Eigen::Index i = 0; i < r.rows(); ++i) {
         std::vector<double> row;
         for (Eigen::Index k = 0; k < r.cols(); ++k) row.push_back(r(i, k));
@@ -129,7 +164,8 @@ void add_map_command(CLI::App& app, int& exit_code) {
                   << "'s moment arms change with the pose; this is the map at q = 0 (--pose-deg A,B,... for "
                      "another)\n";
     }
-    exit_code = run_map(*args, src);
+    exit_code = run_map(*args, src, fit_json);
+    std::cout << fit_text;
   });
 }
 

@@ -246,9 +246,10 @@ class StepTicker {
       : plant(s.plant), controller(std::move(c)), setup_(s), gain_(gain), kp_internal_(kp_internal), model_(model) {
     preload(plant, s, preload_twin(controller));
     // A stiff finger (or radii in millimetres) needs far smaller sub-steps
-    // than the integrator's own: say so before a run that will take long.
+    // than the integrator's own: say so before a run that will take long
+    // (not when MuJoCo integrates: its step is its own).
     const double slowdown = s.plant.max_substep / plant.stable_substep();
-    if (st.notice && slowdown > 10.0) {
+    if (st.notice && slowdown > 10.0 && !s.plant.engine) {
       char line[256];
       std::snprintf(line, sizeof line,
                     "%s: the plant's fastest mode needs sub-steps of %.3g us (the integrator's own: %.3g us), so "

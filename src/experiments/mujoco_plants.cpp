@@ -26,6 +26,23 @@ using tm::detail::num;
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
+// A figure for a message: six significant digits.
+std::string brief(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+std::string degrees(const Eigen::VectorXd& q) {
+  std::string out = "(";
+  for (Eigen::Index j = 0; j < q.size(); ++j) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%s%.1f", j ? ", " : "", q(j) * 180.0 / tendon::sim::kPi);
+    out += b;
+  }
+  return out + ")";
+}
+
 /// A user's model with its finger, motors, actuators and tendons found.
 struct Bound {
   struct Deleter {
@@ -34,12 +51,225 @@ struct Bound {
   std::unique_ptr<mjModel, Deleter> model;
   int n = 0;
   std::vector<int> joint, motor, actuator, tendon;  // ids
-  Eigen::MatrixXd R;                                // N x (N+1) [m]
-  Eigen::VectorXd stiffness, damping;               // of the tendons [N/m], [N·s/m]
-  std::vector<tendon::sim::MotorParams> motors;     // equivalent motors
-  Eigen::VectorXd inertia, joint_damping;           // per joint, at the reference pose
-  Eigen::VectorXd q_min, q_max;                     // [rad]; +-inf when not limited
+  std::vector<bool> spatial;                        // per tendon: a spatial tendon (sites, wrapping geoms)
+  Eigen::MatrixXd R;                                // N x (N+1) [m]; at q = 0 when a tendon is spatial
+  // A spatial tendon's moment arms fitted per entry as polynomials in the
+  // entry's joint angle (FingerSpec::R_terms' form): R_terms[c - 1](j, i)
+  // multiplies q_j^c; empty when every tendon is fixed.
+  std::vector<Eigen::MatrixXd> R_terms;
+  double fit_error = 0.0;              // the fit's largest error over the sampled poses [m]
+  double dependence = 0.0;             // the largest change of an entry with the other joints over their ranges [m]
+  Eigen::VectorXd stiffness, damping;  // of the tendons [N/m], [N·s/m]
+  std::vector<tendon::sim::MotorParams> motors;  // equivalent motors
+  Eigen::VectorXd inertia, joint_damping;        // per joint, at the reference pose
+  Eigen::VectorXd q_min, q_max;                  // [rad]; +-inf when not limited
 };
+
+/// Tendon i of r, a fixed tendon (element name `el`): its coefficients
+/// into r.R; fail(element, what) throws.
+template <class Fail>
+void bind_fixed(const mjModel* m, Bound& r, const MjcfBinding& b, int i, const std::string& el, Fail&& fail) {
+  const int t = r.tendon[static_cast<std::size_t>(i)];
+  bool own_motor = false;
+  for (int w = m->tendon_adr[t]; w < m->tendon_adr[t] + m->tendon_num[t]; ++w) {
+    const int jid = m->wrap_objid[w];
+    const double coef = m->wrap_prm[w];
+    const char* jname = mj_id2name(m, mjOBJ_JOINT, jid);
+    const std::string jn = jname ? quoted(jname) : "#" + std::to_string(jid);
+    const auto motor_it = std::find(r.motor.begin(), r.motor.end(), jid);
+    const auto joint_it = std::find(r.joint.begin(), r.joint.end(), jid);
+    if (motor_it != r.motor.end()) {
+      if (motor_it - r.motor.begin() != i)
+        fail(el, "has a coefficient on motor slider " + jn + ", another tendon's (tendon i runs from slider i)");
+      if (std::abs(coef - 1.0) > 1e-12)
+        fail(el, "its coefficient on motor slider " + jn + " is " + num(coef) +
+                     "; the convention (length x_i - (R^T q)_i) needs 1");
+      own_motor = true;
+    } else if (joint_it != r.joint.end()) {
+      r.R(joint_it - r.joint.begin(), i) -= coef;  // a joint listed twice counts twice, as in MuJoCo
+    } else {
+      fail(el, "has a coefficient on joint " + jn + ", which is not one of the named joints or motor sliders");
+    }
+  }
+  if (!own_motor)
+    fail(el, "has no coefficient on its motor slider " + quoted(b.motors[static_cast<std::size_t>(i)]) +
+                 " (the convention needs 1)");
+  if (std::abs(m->tendon_lengthspring[t]) > 1e-9)
+    fail(el, "its spring length is " + num(m->tendon_lengthspring[t]) +
+                 " m; the convention needs 0 (slack below x_i - (R^T q)_i = 0)");
+}
+
+/// The spatial tendons' lengths and moment arms at pose q of the named
+/// joints (every other coordinate at the model's reference, the sliders at
+/// 0): MuJoCo's ten_length and -ten_J. Checks that each spatial tendon
+/// moves with its own slider one for one and with nothing but the named
+/// joints; fail(element, what) throws.
+template <class Fail>
+void spatial_arms(const mjModel* m, mjData* d, const Bound& r, const MjcfBinding& b, const Eigen::VectorXd& q,
+                  Eigen::MatrixXd& arms, Eigen::VectorXd& length, Fail&& fail) {
+  const int n = r.n;
+  mju_copy(d->qpos, m->qpos0, m->nq);
+  for (int i = 0; i < n + 1; ++i) d->qpos[m->jnt_qposadr[r.motor[static_cast<std::size_t>(i)]]] = 0.0;
+  for (int j = 0; j < n; ++j) d->qpos[m->jnt_qposadr[r.joint[static_cast<std::size_t>(j)]]] = q(j);
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  mj_tendon(m, d);
+  arms = r.R;
+  length = Eigen::VectorXd::Zero(n + 1);
+  for (int i = 0; i < n + 1; ++i) {
+    if (!r.spatial[static_cast<std::size_t>(i)]) continue;
+    const int t = r.tendon[static_cast<std::size_t>(i)];
+    const std::string el = "tendon " + quoted(b.tendons[static_cast<std::size_t>(i)]);
+    length(i) = d->ten_length[t];
+    for (int j = 0; j < n; ++j) arms(j, i) = 0.0;
+    double own = 0.0;
+    tm::detail::Law::for_each_dof(m, d, t, [&](int dof, double jac) {
+      const int motor_dof = m->jnt_dofadr[r.motor[static_cast<std::size_t>(i)]];
+      if (dof == motor_dof) {
+        own = jac;
+        return;
+      }
+      for (int j = 0; j < n; ++j)
+        if (dof == m->jnt_dofadr[r.joint[static_cast<std::size_t>(j)]]) {
+          arms(j, i) = -jac;
+          return;
+        }
+      if (std::abs(jac) > 1e-9) {
+        const int jid = m->dof_jntid[dof];
+        const char* jn = mj_id2name(m, mjOBJ_JOINT, jid);
+        fail(el, "its length changes with joint " + (jn ? quoted(jn) : "#" + std::to_string(jid)) +
+                     ", which is not one of the named joints or its motor slider");
+      }
+    });
+    if (std::abs(own - 1.0) > 1e-6)
+      fail(el, "its length changes by " + brief(own) + " m per metre of its motor slider " +
+                   quoted(b.motors[static_cast<std::size_t>(i)]) + " at q = " + degrees(q) +
+                   " deg; the convention needs 1 (the path leaves the slider's site along "
+                   "its axis, to a site fixed in the world)");
+  }
+}
+
+/// Fits each moment arm of r's spatial tendons as a polynomial in its own
+/// joint's angle over the joint's range (the others at 0), to the lowest
+/// order up to kMaxArmOrder whose largest error stays within 0.1% of the
+/// largest arm, and checks that no entry changes with another joint by
+/// more than 1% of the largest arm (a tendon whose guides sit on the links
+/// either side of each joint it crosses: docs/mujoco.md). Writes r.R (at
+/// q = 0), r.R_terms, r.fit_error and r.dependence; fail(element, what)
+/// throws.
+template <class Fail>
+void fit_spatial(const mjModel* m, Bound& r, const MjcfBinding& b, Fail&& fail) {
+  const int n = r.n;
+  for (int j = 0; j < n; ++j)
+    if (!std::isfinite(r.q_min(j)) || !std::isfinite(r.q_max(j)))
+      fail("joint " + quoted(b.joints[static_cast<std::size_t>(j)]),
+           "has no range; the spatial tendons' moment arms are fitted over it (limited=\"true\" range=\"...\")");
+  struct DataDeleter {
+    void operator()(mjData* d) const { mj_deleteData(d); }
+  };
+  std::unique_ptr<mjData, DataDeleter> data(mj_makeData(m));
+  mjData* d = data.get();
+  Eigen::MatrixXd arms;
+  Eigen::VectorXd length;
+  // The reference pose: the spring length must be the length there.
+  spatial_arms(m, d, r, b, Eigen::VectorXd::Zero(n), arms, length, fail);
+  for (int i = 0; i < n + 1; ++i) {
+    if (!r.spatial[static_cast<std::size_t>(i)]) continue;
+    const int t = r.tendon[static_cast<std::size_t>(i)];
+    if (std::abs(m->tendon_lengthspring[t] - length(i)) > 1e-9)
+      fail("tendon " + quoted(b.tendons[static_cast<std::size_t>(i)]),
+           "its spring length is " + brief(m->tendon_lengthspring[t]) +
+               " m, its length at q = 0 with the sliders at 0 " + brief(length(i)) +
+               " m; the convention needs them equal (slack below it: leave springlength out)");
+  }
+  constexpr int kSamples = 41;
+  const int orders = kMaxArmOrder + 1;
+  // Samples of each joint's range (the others at 0): arms[j][k] at angle[j][k].
+  std::vector<Eigen::VectorXd> angle(static_cast<std::size_t>(n));
+  std::vector<std::vector<Eigen::MatrixXd>> sampled(static_cast<std::size_t>(n));
+  double largest = 0.0;
+  for (int j = 0; j < n; ++j) {
+    auto& a = angle[static_cast<std::size_t>(j)];
+    a.resize(kSamples);
+    for (int k = 0; k < kSamples; ++k) {
+      a(k) = r.q_min(j) + (r.q_max(j) - r.q_min(j)) * k / (kSamples - 1);
+      Eigen::VectorXd q = Eigen::VectorXd::Zero(n);
+      q(j) = a(k);
+      spatial_arms(m, d, r, b, q, arms, length, fail);
+      sampled[static_cast<std::size_t>(j)].push_back(arms);
+      largest = std::max(largest, arms.cwiseAbs().maxCoeff());
+    }
+  }
+  r.R_terms.assign(static_cast<std::size_t>(kMaxArmOrder), Eigen::MatrixXd::Zero(n, n + 1));
+  r.fit_error = 0.0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n + 1; ++i) {
+      if (!r.spatial[static_cast<std::size_t>(i)]) continue;
+      const auto& a = angle[static_cast<std::size_t>(j)];
+      Eigen::VectorXd y(kSamples);
+      for (int k = 0; k < kSamples; ++k) y(k) = sampled[static_cast<std::size_t>(j)][static_cast<std::size_t>(k)](j, i);
+      Eigen::VectorXd best;
+      double best_error = std::numeric_limits<double>::infinity();
+      for (int order = 0; order < orders; ++order) {
+        Eigen::MatrixXd v(kSamples, order + 1);
+        for (int k = 0; k < kSamples; ++k)
+          for (int c = 0; c <= order; ++c) v(k, c) = std::pow(a(k), c);
+        const Eigen::VectorXd c = v.colPivHouseholderQr().solve(y);
+        const double e = (v * c - y).cwiseAbs().maxCoeff();
+        if (e < best_error) {
+          best = c;
+          best_error = e;
+        }
+        if (e <= 1e-3 * largest) break;
+      }
+      r.R(j, i) = best(0);
+      for (Eigen::Index c = 1; c < best.size(); ++c) r.R_terms[static_cast<std::size_t>(c - 1)](j, i) = best(c);
+      r.fit_error = std::max(r.fit_error, best_error);
+    }
+  // Drop the powers no entry uses.
+  while (!r.R_terms.empty() && r.R_terms.back().isZero(0.0)) r.R_terms.pop_back();
+  // Dependence on the other joints: each entry over a grid of every joint's
+  // range (5 angles each) against its value with the other joints at 0.
+
+  constexpr int kGrid = 5;
+  static_assert((kSamples - 1) % (kGrid - 1) == 0, "the grid's angles are samples");
+  auto power = [](int base, int e) {
+    int v = 1;
+    while (e-- > 0) v *= base;
+    return v;
+  };
+  int combos = 1;
+  for (int j = 0; j < n; ++j) combos *= kGrid;
+  r.dependence = 0.0;
+  for (int c = 0; c < combos; ++c) {
+    Eigen::VectorXd q(n);
+    int rest = c;
+    for (int j = 0; j < n; ++j) {
+      q(j) = r.q_min(j) + (r.q_max(j) - r.q_min(j)) * (rest % kGrid) / (kGrid - 1);
+      rest /= kGrid;
+    }
+    spatial_arms(m, d, r, b, q, arms, length, fail);
+    for (int i = 0; i < n + 1; ++i) {
+      if (!r.spatial[static_cast<std::size_t>(i)]) continue;
+      for (int j = 0; j < n; ++j) {
+        // Against MuJoCo's own arm at q_j with the others at 0 (grid angle
+        // g is sample (kSamples - 1) / (kGrid - 1) g), not the fit.
+        const int g = (c / power(kGrid, j)) % kGrid;
+        const double alone =
+            sampled[static_cast<std::size_t>(j)][static_cast<std::size_t>(g * (kSamples - 1) / (kGrid - 1))](j, i);
+        const double off = std::abs(arms(j, i) - alone);
+        r.dependence = std::max(r.dependence, off);
+        if (off > 1e-2 * largest)
+          fail("tendon " + quoted(b.tendons[static_cast<std::size_t>(i)]),
+               "its moment arm on joint " + quoted(b.joints[static_cast<std::size_t>(j)]) + " is " +
+                   brief(arms(j, i) * 1e3) + " mm at q = " + degrees(q) + " deg, " + brief(alone * 1e3) +
+                   " mm with the other joints at 0: it depends on another joint, which the finger file's "
+                   "polynomial in its own joint cannot hold (put the tendon's guides on the links either side of "
+                   "each joint it crosses)");
+      }
+    }
+  }
+}
 
 Bound bind(const MjcfBinding& b) {
   const std::string& file = b.file;
@@ -92,34 +322,16 @@ Bound bind(const MjcfBinding& b) {
     const int t = find(mjOBJ_TENDON, name, "tendon");
     if (std::count(r.tendon.begin(), r.tendon.end(), t)) fail(el, "is named twice");
     r.tendon.push_back(t);
-    bool own_motor = false;
-    for (int w = m->tendon_adr[t]; w < m->tendon_adr[t] + m->tendon_num[t]; ++w) {
-      if (m->wrap_type[w] != mjWRAP_JOINT) fail(el, "is not a fixed tendon (it wraps sites or geoms)");
-      const int jid = m->wrap_objid[w];
-      const double coef = m->wrap_prm[w];
-      const char* jname = mj_id2name(m, mjOBJ_JOINT, jid);
-      const std::string jn = jname ? quoted(jname) : "#" + std::to_string(jid);
-      const auto motor_it = std::find(r.motor.begin(), r.motor.end(), jid);
-      const auto joint_it = std::find(r.joint.begin(), r.joint.end(), jid);
-      if (motor_it != r.motor.end()) {
-        if (motor_it - r.motor.begin() != i)
-          fail(el, "has a coefficient on motor slider " + jn + ", another tendon's (tendon i runs from slider i)");
-        if (std::abs(coef - 1.0) > 1e-12)
-          fail(el, "its coefficient on motor slider " + jn + " is " + num(coef) +
-                       "; the convention (length x_i - (R^T q)_i) needs 1");
-        own_motor = true;
-      } else if (joint_it != r.joint.end()) {
-        r.R(joint_it - r.joint.begin(), i) -= coef;  // a joint listed twice counts twice, as in MuJoCo
-      } else {
-        fail(el, "has a coefficient on joint " + jn + ", which is not one of the named joints or motor sliders");
-      }
+    const int first = m->tendon_adr[t];
+    const bool spatial = m->tendon_num[t] > 0 && m->wrap_type[first] != mjWRAP_JOINT;
+    r.spatial.push_back(spatial);
+    if (!spatial) {
+      bind_fixed(m, r, b, i, el, fail);
+    } else {
+      for (int w = first; w < first + m->tendon_num[t]; ++w)
+        if (m->wrap_type[w] == mjWRAP_PULLEY)
+          fail(el, "has a pulley (a branched tendon); a finger's tendon runs from its motor slider to one anchor");
     }
-    if (!own_motor)
-      fail(el, "has no coefficient on its motor slider " + quoted(b.motors[static_cast<std::size_t>(i)]) +
-                   " (the convention needs 1)");
-    if (std::abs(m->tendon_lengthspring[t]) > 1e-9)
-      fail(el, "its spring length is " + num(m->tendon_lengthspring[t]) +
-                   " m; the convention needs 0 (slack below x_i - (R^T q)_i = 0)");
     r.stiffness(i) = m->tendon_stiffness[t];
     r.damping(i) = m->tendon_damping[t];
     if (!(r.stiffness(i) > 0.0))
@@ -149,6 +361,7 @@ Bound bind(const MjcfBinding& b) {
     if (!(r.q_min(j) <= 0.0) || !(r.q_max(j) >= 0.0))
       fail("joint " + quoted(b.joints[static_cast<std::size_t>(j)]), "its range does not contain 0, the start");
   }
+  if (std::count(r.spatial.begin(), r.spatial.end(), true) > 0) fit_spatial(m, r, b, fail);
   for (int i = 0; i < n + 1; ++i) {
     const std::string& name = b.motors[static_cast<std::size_t>(i)];
     const std::string el = "motor slider " + quoted(name);
@@ -232,9 +445,14 @@ std::unique_ptr<tm::Engine<N>> mjcf_engine(const MjcfBinding& b, const tendon::s
     td.damping = c.tendon_damping(i);
     td.sheath = c.sheath_friction(i);
     td.motor_dof = eb.motor_dof[k];
-    for (int w = m->tendon_adr[t]; w < m->tendon_adr[t] + m->tendon_num[t]; ++w) {
-      const int wj = m->wrap_objid[w];
-      td.terms.push_back({m->jnt_qposadr[wj], m->jnt_dofadr[wj], m->wrap_prm[w], wj == jid});
+    if (r.spatial[k]) {
+      td.spatial = t;  // MuJoCo's length and Jacobian; slack below the spring length (bind() checked it)
+      td.rest = m->tendon_lengthspring[t];
+    } else {
+      for (int w = m->tendon_adr[t]; w < m->tendon_adr[t] + m->tendon_num[t]; ++w) {
+        const int wj = m->wrap_objid[w];
+        td.terms.push_back({m->jnt_qposadr[wj], m->jnt_dofadr[wj], m->wrap_prm[w], wj == jid});
+      }
     }
     law.tendons.push_back(td);
     m->tendon_stiffness[t] = 0.0;  // MuJoCo's spring pushes too: off
@@ -275,6 +493,31 @@ tendon::sim::PlantEngineFactory<N> mujoco_engine(const PlantChoice& p, const Fin
 
 Eigen::MatrixXd map_from_mjcf(const MjcfBinding& b) { return bind(b).R; }
 
+MjcfArms mjcf_arms(const MjcfBinding& b, const Eigen::VectorXd& q) {
+  const Bound r = bind(b);
+  if (q.size() != r.n)
+    throw Error(b.file + ": --pose-deg takes " + std::to_string(r.n) + " angles (one per --mjcf-joints joint), got " +
+                std::to_string(q.size()));
+  MjcfArms out;
+  out.spatial = !r.R_terms.empty() || std::count(r.spatial.begin(), r.spatial.end(), true) > 0;
+  out.fit_error = r.fit_error;
+  out.dependence = r.dependence;
+  // R + q (C_1 + q (C_2 + ...)), row j by q_j (FingerSpec::R_at).
+  out.fitted = Eigen::MatrixXd::Zero(r.R.rows(), r.R.cols());
+  for (std::size_t c = r.R_terms.size(); c >= 1; --c) out.fitted = q.asDiagonal() * (out.fitted + r.R_terms[c - 1]);
+  out.fitted += r.R;
+  out.mujoco = r.R;
+  if (out.spatial) {
+    std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(r.model.get()), mj_deleteData);
+    Eigen::VectorXd length;
+    auto fail = [&](const std::string& element, const std::string& what) -> void {
+      throw Error(b.file + ": " + element + ": " + what);
+    };
+    spatial_arms(r.model.get(), d.get(), r, b, q, out.mujoco, length, fail);
+  }
+  return out;
+}
+
 FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base) {
   const Bound r = bind(b);
   const int n = r.n;
@@ -292,9 +535,32 @@ FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base) {
   js["name"] = stem;
   js["joints"] = b.joints;
   for (int j = 0; j < n; ++j) {
-    std::vector<double> row;
-    for (int i = 0; i < n + 1; ++i) row.push_back(r.R(j, i));
+    nlohmann::json row = nlohmann::json::array();
+    for (int i = 0; i < n + 1; ++i) {
+      if (r.R_terms.empty()) {
+        row.push_back(r.R(j, i));
+        continue;
+      }
+      // The fitted polynomial, lowest power first (docs/your-finger.md).
+      std::vector<double> poly{r.R(j, i)};
+      for (const Eigen::MatrixXd& c : r.R_terms) poly.push_back(c(j, i));
+      while (poly.size() > 1 && poly.back() == 0.0) poly.pop_back();
+      if (poly.size() == 1) {
+        row.push_back(poly[0]);
+      } else {
+        row.push_back(poly);
+      }
+    }
     js["R"].push_back(row);
+  }
+  if (!r.R_terms.empty()) {
+    // The range the fit holds over, and which the file's checks cover.
+    std::vector<double> lo, hi;
+    for (int j = 0; j < n; ++j) {
+      lo.push_back(r.q_min(j) * 180.0 / tendon::sim::kPi);
+      hi.push_back(r.q_max(j) * 180.0 / tendon::sim::kPi);
+    }
+    js["finger"] = {{"q_min_deg", lo}, {"q_max_deg", hi}};
   }
   js["f_min"] = f_min;
   js["f_max"] = f_max;
@@ -312,6 +578,7 @@ FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base) {
     const FingerSpec keep = f;
     f = *base;
     f.R = keep.R;
+    f.R_terms = keep.R_terms;
     f.joints = keep.joints;
   } else {
     f.step_deg.resize(n);
@@ -325,6 +592,15 @@ FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base) {
   }
   f.name = stem;
   f.source = b.file;
+  if (std::count(r.spatial.begin(), r.spatial.end(), true) > 0) {
+    char note[300];
+    std::snprintf(note, sizeof note,
+                  "the spatial tendons' moment arms are fitted as polynomials in each joint's angle over its range: "
+                  "largest error %.4f mm, largest change with another joint %.4f mm (map --mjcf ... --pose-deg "
+                  "compares them at a pose)",
+                  r.fit_error * 1e3, r.dependence * 1e3);
+    f.warnings.push_back(note);
+  }
   f.actuators = r.motors;
   f.tendon_stiffness = r.stiffness;
   f.tendon_damping = r.damping;

@@ -16,6 +16,8 @@ FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec*) { throw Err
 
 Eigen::MatrixXd map_from_mjcf(const MjcfBinding& b) { return finger_from_mjcf(b, nullptr).R; }
 
+MjcfArms mjcf_arms(const MjcfBinding& b, const Eigen::VectorXd&) { throw Error(without_mujoco(b.file)); }
+
 TENDON_MUJOCO_ENGINES
 
 }  // namespace tendon::experiments

@@ -40,7 +40,10 @@ void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::Pl
     case PlantKind::mujoco_serial:
     case PlantKind::mjcf:
       if (!have_mujoco()) throw Error(without_mujoco(std::string("--plant ") + plant_kind_name(p.kind)));
-      if (finger.pose_dependent())
+      // A user's model (--mjcf) brings its own geometry (its spatial
+      // tendons' moment arms are the finger's fit, finger_from_mjcf); the
+      // generated models are built of fixed tendons.
+      if (finger.pose_dependent() && p.kind != PlantKind::mjcf)
         throw Error(finger.source + ": --plant " + plant_kind_name(p.kind) +
                     " builds fixed tendons of constant moment arms; this finger's change with the pose (run it on "
                     "the native or reference plant)");

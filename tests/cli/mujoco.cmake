@@ -83,6 +83,32 @@ expect_refusal("a slider as a joint" "joint 'drive_ext': is not a hinge" step --
                --mjcf-joints mcp,drive_ext --mjcf-motors drive_flex,drive_mid,pip --mjcf-tendons flexor,middle,extensor)
 expect_refusal("--plant with --mjcf" "--plant mujoco is not taken with it" step --plant mujoco --mjcf ${model} ${bind})
 
+# The spatial-tendon model: MuJoCo's moment arms at a pose and the fit's
+# beside them; the controllers run on it.
+set(spatial ${SOURCE}/examples/mujoco/spatial-finger.xml)
+execute_process(COMMAND ${TENDON_SIM} map --mjcf ${spatial} ${bind} --pose-deg 60,45 --json RESULT_VARIABLE rc
+                OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("map --mjcf spatial --pose-deg: exit ${rc}: ${err}")
+endif()
+string(JSON r01 GET "${js}" R 0 1)
+string(JSON r00 GET "${js}" R 0 0)
+string(JSON f00 GET "${js}" fit R_fitted 0 0)
+string(JSON rel GET "${js}" fit largest_difference_relative)
+if(NOT r01 EQUAL -0.006 OR NOT r00 GREATER 0.0125 OR NOT r00 LESS 0.0135 OR NOT rel LESS 0.001)
+  fail("map --mjcf spatial at (60, 45) deg: R[0][1] = ${r01} (the cylinder's -0.006), R[0][0] = ${r00} (12.9 mm), "
+       "fit ${f00}, relative difference ${rel}")
+endif()
+expect_refusal("a pose of the wrong count" "--pose-deg takes 2 angles" map --mjcf ${spatial} ${bind} --pose-deg 10)
+execute_process(COMMAND ${TENDON_SIM} step --mjcf ${spatial} ${bind} --ideal-sensors --duration 2 --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("step --mjcf spatial: exit ${rc}: ${err}")
+endif()
+if(NOT err MATCHES "fitted as polynomials")
+  fail("step --mjcf spatial: stderr does not state the fit: ${err}")
+endif()
+
 execute_process(COMMAND ${TENDON_SIM} compare-plants --duration 2 --out ${WORK_DIR}/plants --no-plots
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)

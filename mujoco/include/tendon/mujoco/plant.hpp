@@ -27,6 +27,13 @@
 /// The callback is global to the process: it acts on the models registered
 /// by this header's engines and hands every other model to the callback
 /// that was installed before it.
+///
+/// A user's model (--mjcf) may route its tendons as spatial tendons, over
+/// sites and wrapping geoms from the motor slider's site through the
+/// finger: MuJoCo computes their length and its Jacobian (ten_length,
+/// ten_J) every step, so their moment arms change with the pose as the
+/// geometry makes them. The same pull-only law acts on their stretch,
+/// ten_length minus the spring length, through ten_J.
 
 #include <algorithm>
 #include <array>
@@ -90,10 +97,11 @@ struct Law {
     bool motor = false;  // the motor slider's term (the sheath's side)
   };
   struct Tendon {
-    std::vector<Term> terms;
+    std::vector<Term> terms;  // a fixed tendon's coefficients
     double stiffness = 0.0, damping = 0.0, rest = 0.0;
     double sheath = 0.0;  // mu theta
     int motor_dof = -1;
+    int spatial = -1;  // a spatial tendon's id: its length and Jacobian are MuJoCo's (rest: its spring length)
   };
   struct Limit {
     int qpos = 0, dof = 0;
@@ -135,13 +143,44 @@ struct Law {
   double surface_offset = 0, surface_stiffness = 0, surface_damping = 0;
   double stick_velocity = 2.0e-5;
 
-  // Tension of tendon t (the finger's side) at d; *rate gets ds/dt.
-  double tension(const Tendon& t, const mjData* d) const noexcept {
-    double s = -t.rest, sd = 0.0;
+  // The stretch of tendon t at d and its rate: a spatial tendon's from
+  // MuJoCo's length and Jacobian (mj_fwdPosition has run; the rate is
+  // ten_J qvel, which mj_fwdVelocity has not yet formed when a caller
+  // outside the step asks).
+  void stretch(const mjModel* m, const Tendon& t, const mjData* d, double& s, double& sd) const noexcept {
+    s = -t.rest;
+    sd = 0.0;
+    if (t.spatial >= 0) {
+      s += d->ten_length[t.spatial];
+      for_each_dof(m, d, t.spatial, [&](int dof, double jac) { sd += jac * d->qvel[dof]; });
+      return;
+    }
     for (const Term& e : t.terms) {
       s += e.coef * d->qpos[e.qpos];
       sd += e.coef * d->qvel[e.dof];
     }
+  }
+  // Calls fn(dof, dL/dqvel_dof) for each entry of spatial tendon `id`'s row
+  // of ten_J (dense or sparse as the model's Jacobian is).
+  template <class Fn>
+  static void for_each_dof(const mjModel* m, const mjData* d, int id, Fn&& fn) noexcept {
+    const bool sparse = m->opt.jacobian == mjJAC_SPARSE || (m->opt.jacobian == mjJAC_AUTO && m->nv >= 60);
+    if (sparse) {
+      const int adr = d->ten_J_rowadr[id];
+      for (int k = 0; k < d->ten_J_rownnz[id]; ++k) fn(d->ten_J_colind[adr + k], d->ten_J[adr + k]);
+    } else {
+      for (int v = 0; v < m->nv; ++v) {
+        const double jac =
+            d->ten_J[static_cast<std::size_t>(id) * static_cast<std::size_t>(m->nv) + static_cast<std::size_t>(v)];
+        if (jac != 0.0) fn(v, jac);
+      }
+    }
+  }
+
+  // Tension of tendon t (the finger's side) at d.
+  double tension(const mjModel* m, const Tendon& t, const mjData* d) const noexcept {
+    double s = 0.0, sd = 0.0;
+    stretch(m, t, d, s, sd);
     if (!(s > 0.0)) return 0.0;
     const double f = t.stiffness * s + t.damping * sd;
     return f > 0.0 ? f : 0.0;
@@ -153,11 +192,16 @@ struct Law {
     return std::exp(t.sheath * sigma);
   }
 
-  void apply(const mjData* dc, mjtNum* qfrc) const noexcept {
+  void apply(const mjModel* m, const mjData* dc, mjtNum* qfrc) const noexcept {
     for (const Tendon& t : tendons) {
-      const double f = tension(t, dc);
+      const double f = tension(m, t, dc);
       if (f == 0.0) continue;
       const double on_motor = f * sheath_factor(t, dc);
+      if (t.spatial >= 0) {
+        for_each_dof(m, dc, t.spatial,
+                     [&](int dof, double jac) { qfrc[dof] -= jac * (dof == t.motor_dof ? on_motor : f); });
+        continue;
+      }
       for (const Term& e : t.terms) qfrc[e.dof] -= e.coef * (e.motor ? on_motor : f);
     }
     double p = -surface_offset, pd = 0.0;
@@ -224,7 +268,7 @@ class Registry {
     Registry& r = instance();
     const Law* law = r.find(m);
     if (law) {
-      law->apply(d, d->qfrc_passive);
+      law->apply(m, d, d->qfrc_passive);
     } else if (r.previous_) {
       r.previous_(m, d);
     }
@@ -409,6 +453,9 @@ class Engine final : public tendon::sim::PlantEngine<N> {
       throw ModelError("MuJoCo could not copy the model");
     }
     mj_copyData(data_, model_, o.data_);
+    stretch_ = o.stretch_;
+    rate_ = o.rate_;
+    arms_ = o.arms_;
     detail::Registry::instance().add(model_, &law_);
   }
   Engine& operator=(const Engine&) = delete;
@@ -438,6 +485,7 @@ class Engine final : public tendon::sim::PlantEngine<N> {
       data_->qvel[joint_dof(j)] = s.qdot(j);
     }
     mj_forward(model_, data_);
+    record_geometry();
   }
 
   void step(const TendonVector& u, const JointVector& tau_e, const HoldMask& held, double dt,
@@ -483,6 +531,25 @@ class Engine final : public tendon::sim::PlantEngine<N> {
       out.q(j) = data_->qpos[joint_qpos(j)];
       out.qdot(j) = data_->qvel[joint_dof(j)];
     }
+    if (spatial_) {
+      // The tendons' length and Jacobian at the state reached (mj_step
+      // leaves those of the state it started from).
+      mj_kinematics(model_, data_);
+      mj_comPos(model_, data_);
+      mj_tendon(model_, data_);
+      record_geometry();
+    }
+  }
+
+  /// With a spatial tendon, every tendon's stretch and the moment arms
+  /// -dL_i/dq_j as MuJoCo computes them (PlantEngine::geometry).
+  bool geometry(TendonVector& stretch, TendonVector& rate,
+                Eigen::Matrix<double, N, N + 1>& arms) const noexcept override {
+    if (!spatial_) return false;
+    stretch = stretch_;
+    rate = rate_;
+    arms = arms_;
+    return true;
   }
 
   const mjModel* model() const noexcept { return model_; }
@@ -495,10 +562,38 @@ class Engine final : public tendon::sim::PlantEngine<N> {
   int joint_qpos(int j) const noexcept { return binding_.joint_qpos[static_cast<std::size_t>(j)]; }
   int joint_dof(int j) const noexcept { return binding_.joint_dof[static_cast<std::size_t>(j)]; }
 
+  // The tendons' stretch and moment arms at data_'s state, when a tendon
+  // is spatial.
+  void record_geometry() noexcept {
+    if (!spatial_) return;
+    for (int i = 0; i < N + 1; ++i) {
+      const detail::Law::Tendon& t = law_.tendons[static_cast<std::size_t>(i)];
+      law_.stretch(model_, t, data_, stretch_(i), rate_(i));
+      for (int j = 0; j < N; ++j) arms_(j, i) = 0.0;
+      auto add = [&](int dof, double jac) {
+        for (int j = 0; j < N; ++j)
+          if (dof == joint_dof(j)) arms_(j, i) -= jac;
+      };
+      if (t.spatial >= 0) {
+        detail::Law::for_each_dof(model_, data_, t.spatial, add);
+      } else {
+        for (const detail::Law::Term& e : t.terms) add(e.dof, e.coef);
+      }
+    }
+  }
+  static bool any_spatial(const detail::Law& law) noexcept {
+    for (const detail::Law::Tendon& t : law.tendons)
+      if (t.spatial >= 0) return true;
+    return false;
+  }
+
   mjModel* model_ = nullptr;
   mjData* data_ = nullptr;
   Binding binding_;
   detail::Law law_;
+  bool spatial_ = any_spatial(law_);
+  TendonVector stretch_ = TendonVector::Zero(), rate_ = TendonVector::Zero();
+  Eigen::Matrix<double, N, N + 1> arms_ = Eigen::Matrix<double, N, N + 1>::Zero();
   Options options_;
   std::array<double, static_cast<std::size_t>(N) + 1> gain_{}, velocity_{}, force_min_{}, force_max_{};
   std::array<double, static_cast<std::size_t>(N) + 1> current_per_force_{};  // per force in the actuator's space

@@ -314,16 +314,22 @@ class Plant {
       state_.tendon_torque(j) = 0.0;
       contact[j] = 0.0;
     }
+    // An engine with tendons of its own geometry (PlantEngine::geometry)
+    // gives their stretch and moment arms; else the plant's model.
+    TendonVector stretch, rate;
+    Eigen::Matrix<double, N, N + 1> arms;
+    const bool own = engine_ && engine_->geometry(stretch, rate, arms);
     for (int k = 0; k < kTendons; ++k) {
       state_.x(k) = y_[kFirstPosition + k];
       state_.xdot(k) = y_[kFirstVelocity + k];
       state_.current(k) = y_[kFirstCurrent + k];
       state_.voltage(k) = input_[kFirstVoltage + k];
-      state_.stretch(k) = dynamics_.stretch(y_, k);
-      state_.finger_tension(k) = dynamics_.tension(k, state_.stretch(k), dynamics_.stretch_rate(y_, k));
+      state_.stretch(k) = own ? stretch(k) : dynamics_.stretch(y_, k);
+      state_.finger_tension(k) = dynamics_.tension(k, state_.stretch(k), own ? rate(k) : dynamics_.stretch_rate(y_, k));
       state_.tension(k) = dynamics_.any_sheath_friction() ? state_.finger_tension(k) * dynamics_.sheath_factor(y_, k)
                                                           : state_.finger_tension(k);
-      for (int j = 0; j < N; ++j) state_.tendon_torque(j) += dynamics_.moment_arm(y_, k, j) * state_.finger_tension(k);
+      for (int j = 0; j < N; ++j)
+        state_.tendon_torque(j) += (own ? arms(j, k) : dynamics_.moment_arm(y_, k, j)) * state_.finger_tension(k);
       state_.current_limited[static_cast<std::size_t>(k)] =
           std::abs(y_[kFirstCurrent + k]) >= dynamics_.actuator(k).current_limit;
     }

@@ -138,6 +138,17 @@ class PlantEngine {
                     Motion& out) noexcept = 0;
   /// A copy at the same state (for a copy of the plant).
   virtual std::unique_ptr<PlantEngine> clone() const = 0;
+  /// The tendons' geometry at the motion last written or set, where the
+  /// engine computes it itself (MuJoCo's spatial tendons): each tendon's
+  /// stretch [m] and its rate [m/s], and the moment arms R(q) [m]; false
+  /// (the default): the plant's own from PlantConfig::R and arm_terms.
+  virtual bool geometry(TendonVector& stretch, TendonVector& rate,
+                        Eigen::Matrix<double, N, N + 1>& arms) const noexcept {
+    (void)stretch;
+    (void)rate;
+    (void)arms;
+    return false;
+  }
 };
 
 /// Builds the engine of a plant from its configuration (may throw).

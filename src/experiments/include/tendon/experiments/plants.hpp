@@ -59,9 +59,22 @@ void apply_plant(const PlantChoice& p, const FingerSpec& finger, tendon::sim::Pl
 /// the model cannot be bound or the library refuses its map.
 FingerSpec finger_from_mjcf(const MjcfBinding& b, const FingerSpec* base);
 
-/// The map R a user's model gives (its tendons' coefficients), not yet
-/// checked by the library (the map command does); Error when the model
-/// cannot be bound, as finger_from_mjcf.
+/// The map R a user's model gives (its tendons' coefficients; at q = 0
+/// when a tendon is spatial), not yet checked by the library (the map
+/// command does); Error when the model cannot be bound, as finger_from_mjcf.
 Eigen::MatrixXd map_from_mjcf(const MjcfBinding& b);
+
+/// A user's model's moment arms at a pose: MuJoCo's (-ten_J of each
+/// spatial tendon, a fixed tendon's coefficients) and the finger file's
+/// polynomials fitted to them (finger_from_mjcf), with the fit's largest
+/// error over the joint ranges and the largest change of an entry with the
+/// other joints [m].
+struct MjcfArms {
+  Eigen::MatrixXd mujoco, fitted;  // N x (N+1) [m]
+  bool spatial = false;            // a tendon is spatial (else both are the constant coefficients)
+  double fit_error = 0.0, dependence = 0.0;
+};
+/// At pose q [rad] (one angle per named joint; Error otherwise).
+MjcfArms mjcf_arms(const MjcfBinding& b, const Eigen::VectorXd& q);
 
 }  // namespace tendon::experiments
