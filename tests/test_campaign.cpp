@@ -13,6 +13,7 @@
 
 #include <tendon/experiments/campaign.hpp>
 #include <tendon/experiments/campaign_record.hpp>
+#include <tendon/experiments/finger_file.hpp>
 #include <tendon/experiments/error.hpp>
 
 namespace {
@@ -208,6 +209,28 @@ TEST(Campaign, TheDrawsStayInsideTheirRanges) {
   }
   EXPECT_GT(faults, 0);
   EXPECT_GT(stalls, 0);
+}
+
+// A finger whose moment arms change with the pose: every run's controller
+// follows the measured pose (its model errors scale each whole polynomial),
+// and what the campaign promises of any finger holds.
+TEST(Campaign, RunsAFingerWhoseArmsChangeWithThePose) {
+  CampaignSettings s = small();
+  s.runs = 8;
+  s.finger = tendon::experiments::load_finger(TENDON_SOURCE_DIR "/fingers/examples/pose-dependent.json");
+  ASSERT_TRUE(s.finger.pose_dependent());
+  const std::vector<CampaignRow> rows = tendon::experiments::run_campaign(s);
+  ASSERT_EQ(rows.size(), 8u);
+  int settled = 0;
+  for (const CampaignRow& r : rows) {
+    EXPECT_EQ(r.nonfinite_commands, 0) << r.run;
+    EXPECT_EQ(r.requests_outside, 0) << r.run;
+    EXPECT_LE(r.radius_error, s.finger.tolerances.moment_arm + 1e-12) << r.run;
+    if (r.fault == "none" && r.stall_ms == 0 && r.sheath_friction == 0 && r.final_deviation_deg < 1.0) ++settled;
+  }
+  EXPECT_GT(settled, 0);
+  // A run replays from its seed alone on this finger too.
+  expect_same(rows[3], tendon::experiments::run_campaign_seed(s, rows[3].run, rows[3].seed, nullptr));
 }
 
 // Whatever happens, the controller never sends a non-finite command nor

@@ -218,6 +218,27 @@ TEST(FastPlant, GivesTheReferencesSlackIntervals) {
   }
 }
 
+// A finger whose moment arms change with the pose rides out its faults as
+// the constant ones do: the controller follows the measured pose through
+// the fault hold, the lost load cell, the light impact and a stall.
+TEST(FaultsOnThePose, TheControllerFollowsThePoseThroughEachFault) {
+  FaultSettings st = tendon::experiments::fault_settings(
+      tendon::experiments::load_finger(TENDON_SOURCE_DIR "/fingers/examples/pose-dependent.json"));
+  ASSERT_TRUE(st.finger.pose_dependent());
+  const std::vector<std::string> names = {"baseline", "tension_dropout", "angle_dropout", "impact_light", "stall_20ms"};
+  const auto runs = tendon::experiments::run_fault_runs(names, st, false);
+  ASSERT_EQ(runs.size(), names.size());
+  for (const auto& run : runs) {
+    const auto& r = run.result;
+    EXPECT_EQ(r.nonfinite_commands, 0) << r.name;
+    EXPECT_GE(r.commanded_min, st.f_min - 1e-9) << r.name;
+    EXPECT_LE(r.commanded_max, st.f_max + 1e-9) << r.name;
+    EXPECT_TRUE(r.recovered) << r.name;
+    EXPECT_LT(r.final_error_deg, 0.5) << r.name;
+  }
+  EXPECT_GT(runs[2].result.fault_ticks, 0);  // the lost angle reading was a fault: the hold ran on it
+}
+
 // ------------------------------------------------------------- late ticks
 
 // A recording wrapper around the joint-space controller: every tick's

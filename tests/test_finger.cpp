@@ -298,4 +298,35 @@ TEST(FingerClosedLoop, TorqueRampScalesOnTheFilesFingers) {
   }
 }
 
+// The torque ramp on a finger whose moment arms change with the pose: the
+// controller follows the measured pose, and the torques it makes are R(q) f
+// at the pose reached, which the constant arms at q = 0 would miss.
+TEST(FingerClosedLoop, TorqueRampFollowsThePose) {
+  tendon::experiments::RampSettings s;
+  s.finger = example("pose-dependent");
+  s.ideal_sensors = true;
+  const tendon::experiments::RampRun r = tendon::experiments::run_torque_ramp(s);
+  const tendon::experiments::RampReport& rep = r.report;
+  ASSERT_GT(rep.saturation_reference_torque_planned, 0.0);
+  // Saturation begins where the TDA at the pose reached says.
+  EXPECT_NEAR(rep.saturation_reference_torque, rep.saturation_reference_torque_planned, 0.04 * rep.peak);
+  double unramped = 0.0, off_at_zero = 0.0;
+  for (const tendon::experiments::RampRow& row : r.rows) {
+    ASSERT_GE(row.f.minCoeff(), rep.f_min - 1e-9) << "t = " << row.t;
+    ASSERT_LE(row.f.maxCoeff(), rep.f_max + 1.0) << "t = " << row.t;
+    if (row.t < 1.0) continue;
+    // tau is R(q) f at the pose the tick read (row.q is a period later:
+    // the arms change by at most 1e-6 N·m of torque over it); R(0) f would
+    // be off by far more.
+    EXPECT_NEAR(row.tau(rep.joint), row.alpha * row.tau_ref(rep.joint), 0.05 * rep.peak) << "t = " << row.t;
+    EXPECT_LE((row.tau - s.finger.R_at(row.q) * row.f).cwiseAbs().maxCoeff(), 1e-6);
+    off_at_zero = std::max(off_at_zero, (s.finger.R * row.f - row.tau).cwiseAbs().maxCoeff());
+    for (int j = 0; j < s.finger.n(); ++j)
+      if (j != rep.joint) unramped = std::max(unramped, std::abs(row.tau(j)));
+  }
+  EXPECT_LT(unramped, 0.05 * rep.peak);
+  // The pose matters: R(0) f would show forty times the coupling.
+  EXPECT_GT(off_at_zero, 10.0 * unramped);
+}
+
 }  // namespace

@@ -627,15 +627,20 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
             "Torque ramp (section 8.3) on %s, joint-space torque mode, %s torque to %.4f N*m and back, "
             "f in [%.1f, %.1f] N:\n",
             r.finger.c_str(), name.c_str(), r.peak, r.f_min, r.f_max);
+        // Where the arms change with the pose, the TDA's prediction is at the pose the run reached.
+        const std::string at =
+            r.prediction_pose_deg.size() > 0
+                ? " at q = " + degrees(Eigen::VectorXd(r.prediction_pose_deg * (M_PI / 180.0))) + " deg"
+                : "";
         if (r.planning_f_min > r.f_min) {
           std::printf(
-              "  saturation began at a %s reference of %.3f N*m (the TDA predicts %.3f N*m at the tension floor's "
+              "  saturation began at a %s reference of %.3f N*m (the TDA%s predicts %.3f N*m at the tension floor's "
               "%.2f N, %.3f N*m at f_min)\n",
-              name.c_str(), r.saturation_reference_torque, r.saturation_reference_torque_planned, r.planning_f_min,
-              r.saturation_reference_torque_predicted);
+              name.c_str(), r.saturation_reference_torque, at.c_str(), r.saturation_reference_torque_planned,
+              r.planning_f_min, r.saturation_reference_torque_predicted);
         } else {
-          std::printf("  saturation began at a %s reference of %.3f N*m (the TDA predicts %.3f N*m)\n", name.c_str(),
-                      r.saturation_reference_torque, r.saturation_reference_torque_predicted);
+          std::printf("  saturation began at a %s reference of %.3f N*m (the TDA%s predicts %.3f N*m)\n", name.c_str(),
+                      r.saturation_reference_torque, at.c_str(), r.saturation_reference_torque_predicted);
         }
         std::printf("  tensions %.2f .. %.2f N as measured; the least true tension %.2f N\n", r.tension_min,
                     r.tension_max, r.true_tension_min);

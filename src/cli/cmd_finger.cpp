@@ -294,24 +294,14 @@ int run_tune(const TuneArgs& args) {
     }
   } joint_range, tendon_range;
   long long range_poses = 0;
-  if (f.pose_dependent()) {
-    const int g = n <= 3 ? 9 : (n == 4 ? 5 : 3);
-    long long total = 1;
-    for (int j = 0; j < n; ++j) total *= g;
-    for (long long k = 0; k < total; ++k) {
-      Eigen::VectorXd q(n);
-      long long rest = k;
-      for (int j = 0; j < n; ++j) {
-        const double t = static_cast<double>(rest % g) / (g - 1);
-        rest /= g;
-        q(j) = (f.q_min_deg(j) + t * (f.q_max_deg(j) - f.q_min_deg(j))) * kDeg;
-      }
-      LoopModel mq = m;
-      mq.R = f.R_at(q);
-      joint_range.add(analytic_poles(mq, joint_space_gain(d.joint_kp)));
-      tendon_range.add(analytic_poles(mq, tendon_space_gain(d.tendon_kp)));
-      ++range_poses;
-    }
+  // design_input's grid over the joint range, which the design took the
+  // tendon-space gain's worst pose from.
+  for (const Eigen::MatrixXd& r : in.R_range) {
+    LoopModel mq = m;
+    mq.R = r;
+    joint_range.add(analytic_poles(mq, joint_space_gain(d.joint_kp)));
+    tendon_range.add(analytic_poles(mq, tendon_space_gain(d.tendon_kp)));
+    ++range_poses;
   }
 
   if (!args.emit_cpp.empty()) {
@@ -352,7 +342,8 @@ int run_tune(const TuneArgs& args) {
       j["over_joint_range"] = {{"poses", range_poses},
                                {"joint_space_poles", {joint_range.lo, joint_range.hi}},
                                {"tendon_space_poles", {tendon_range.lo, tendon_range.hi}},
-                               {"designed_at", "q = 0"}};
+                               // (35) does not depend on R; the tendon-space gain is the worst pose's
+                               {"tendon_space_designed_at_deg", to_json(Eigen::VectorXd(d.tendon_design_pose / kDeg))}};
     const TunedSettings settings = tuned_settings(f, d, a, args.rate_hz);
     j["settings"] = {{"joint_space", settings.joint_json}, {"tendon_space", settings.tendon_json}};
     const FloorFacts ff = floor_facts(f, f.f_min, f.f_max);
@@ -389,7 +380,9 @@ int run_tune(const TuneArgs& args) {
             << " and -" << fmt(a.electrical_pole, "%.0f") << " rad/s; k_t = " << fmt(a.tendon_stiffness) << " N/m; "
             << fmt(args.rate_hz) << " Hz\n"
             << "targets: joint poles " << row(in.joint_poles) << " rad/s; internal-tension loop "
-            << (in.internal_pole > 0.0 ? fmt(in.internal_pole) + " rad/s" : "as the tendon-space tension loop")
+            << (in.internal_pole > 0.0 ? fmt(in.internal_pole) + " rad/s"
+                : in.R_range.empty()   ? "as the tendon-space tension loop"
+                                       : "as the tendon-space tension loop at q = 0")
             << "\n\n";
   std::cout << "joint-space law (30)\n"
             << "  k_p  [V/(N·m^2)]             " << row(d.joint_kp, "%.2f") << "\n"
@@ -408,10 +401,11 @@ int run_tune(const TuneArgs& args) {
             << row(f.step_deg, "%.4g") << " deg; nan: joint not stepped)\n"
             << "  tension loop (25) [rad/s]    " << fmt(d.tension_pole, "%.4g") << "\n\n";
   if (range_poses > 0)
-    std::cout << "moment arms that change with the pose: designed at q = 0; over the joint range (" << range_poses
-              << " poses) these gains give poles of (35) in " << fmt(joint_range.lo, "%.4g") << " .. "
-              << fmt(joint_range.hi, "%.4g") << " rad/s and of (27) in " << fmt(tendon_range.lo, "%.4g") << " .. "
-              << fmt(tendon_range.hi, "%.4g") << " rad/s\n\n";
+    std::cout << "moment arms that change with the pose: the tendon-space k_p designed at the worst pose, q = "
+              << degrees(d.tendon_design_pose) << " deg (the poles of (27) above are there; (35) does not depend on "
+              << "R); over the joint range (" << range_poses << " poses) these gains give poles of (35) in "
+              << fmt(joint_range.lo, "%.4g") << " .. " << fmt(joint_range.hi, "%.4g") << " rad/s and of (27) in "
+              << fmt(tendon_range.lo, "%.4g") << " .. " << fmt(tendon_range.hi, "%.4g") << " rad/s\n\n";
   std::cout << "checks (torque loop >= " << fmt(d.loop_separation) << "x the position loop, force loops <= mechanical "
             << "pole / " << fmt(d.mechanical_margin) << ", every pole x dt <= " << fmt(d.max_pole_dt) << "): ";
   if (d.warnings.empty()) {

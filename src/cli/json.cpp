@@ -168,6 +168,7 @@ nlohmann::json to_json(const RampReport& r) {
   rep["saturation_reference_torque"] = r.saturation_reference_torque;
   rep["saturation_reference_torque_predicted"] = r.saturation_reference_torque_predicted;
   rep["saturation_reference_torque_planned"] = r.saturation_reference_torque_planned;
+  if (r.prediction_pose_deg.size() > 0) rep["prediction_pose_deg"] = to_json(r.prediction_pose_deg);
   rep["tension_floor"] = floor;
   rep["tension_loop"] = tension_loop_json(r.tension_loop);
   rep["tension_min"] = r.tension_min;

@@ -33,7 +33,6 @@ void check(const CampaignSettings& s) {
 CampaignRow run_campaign_seed(const CampaignSettings& s, std::int64_t run, std::uint64_t seed,
                               std::vector<CampaignSample>* trace) {
   check(s);
-  require_constant_arms(s.finger, "campaign");
   return with_joints(s.finger.n(), [&](auto k) -> CampaignRow {
     constexpr int kN = decltype(k)::value;
     if constexpr (kExperimentJoints[kN]) {
@@ -52,7 +51,6 @@ std::vector<CampaignRow> run_campaign_n(const CampaignSettings& s,
 std::vector<CampaignRow> run_campaign(const CampaignSettings& s,
                                       const std::function<void(std::int64_t, std::int64_t)>& progress) {
   check(s);
-  require_constant_arms(s.finger, "campaign");
   return with_joints(s.finger.n(), [&](auto k) -> std::vector<CampaignRow> {
     constexpr int kN = decltype(k)::value;
     if constexpr (kExperimentJoints[kN]) {

@@ -113,7 +113,8 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
     row.dc_gain_error = std::max(row.dc_gain_error, std::abs(tendon::sim::dc_gain(m) / g0 - 1.0));
     for (int j = 0; j < N; ++j) {
       const double rs = uni(g, 1.0 - tol.moment_arm, 1.0 + tol.moment_arm);
-      d.plant.R(j, k) *= rs;
+      d.plant.R(j, k) *= rs;  // the whole polynomial where the arm changes with the pose
+      for (auto& term : d.plant.arm_terms) term(j, k) *= rs;
       if (nominal.plant.R(j, k) != 0.0) row.radius_error = std::max(row.radius_error, std::abs(rs - 1.0));
     }
     const double lg = uni(g, 1.0 - tol.load_cell_gain, 1.0 + tol.load_cell_gain);
@@ -153,9 +154,10 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
   return d;
 }
 
-// The controller, with one motor driven at full voltage over [from, to):
-// the oracle that classifies slack.
-template <class Inner>
+// The controller (on the arms at the measured pose where they change with
+// it), with one motor driven at full voltage over [from, to): the oracle
+// that classifies slack.
+template <class Inner, class Arms>
 struct Pulling {
   using Input = typename Inner::Input;
   using Output = typename Inner::Output;
@@ -165,8 +167,9 @@ struct Pulling {
   int tendon = -1;
   double from = 0, to = 0, u_max = 0;
   const double* now = nullptr;
+  const Arms* arms = nullptr;
   tendon::ControlStatus update(const Input& in, const Reference& ref, Output& out) {
-    const tendon::ControlStatus st = inner.update(in, ref, out);
+    const tendon::ControlStatus st = experiments_detail::update_at_pose(inner, *arms, in, ref, out);
     if (tendon >= 0 && *now >= from && *now < to) out.u(tendon) = static_cast<Scalar>(u_max);
     return st;
   }
@@ -187,12 +190,18 @@ template <int N>
 Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const FaultSettings& fs, const Draws<N>& d,
                  std::uint64_t seed, const Oracle& oracle, CampaignRow* row, std::vector<CampaignSample>* trace) {
   using Inner = tendon::JointSpaceController<N, double>;
-  using Controller = Pulling<Inner>;
+  using Controller = Pulling<Inner, decltype(nominal.arms)>;
   tendon::sim::Plant<N> plant(d.plant);
   double now = 0;
   double u_max = 1e300;
   for (const auto& m : nominal.plant.motors) u_max = std::min(u_max, m.rated_voltage);
-  Controller ctl{*Inner::create(nominal.tda, nominal.joint_config), oracle.tendon, oracle.from, oracle.to, u_max, &now};
+  Controller ctl{*Inner::create(nominal.tda, nominal.joint_config),
+                 oracle.tendon,
+                 oracle.from,
+                 oracle.to,
+                 u_max,
+                 &now,
+                 &nominal.arms};
   preload(plant, nominal, ctl.inner);
   const LatencyHistogram* hist = s.latency.total() > 0 ? &s.latency : &builtin_latency();
   const std::uint64_t timing_seed = seed ^ 0x5bd1e995u;

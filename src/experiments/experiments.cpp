@@ -105,7 +105,6 @@ void write_step_csv(const StepRun& run, const std::string& path) {
 RampRun run_torque_ramp(const RampSettings& settings) {
   RampSettings st = settings;
   const FingerSpec& f = st.finger;
-  require_constant_arms(f, "torque-ramp");
   const RampSpec& spec = f.torque_ramp;
   const int n = f.n();
   if (st.joint < 0 && !spec.joint.empty())

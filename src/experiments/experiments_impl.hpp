@@ -179,33 +179,6 @@ void describe_run(Report& rep, const Settings& st) {
   rep.f_max = st.f_max;
 }
 
-// What step_with() asks of its controller beyond update() and tda(), as
-// functions that other controller types (the processor-in-the-loop's
-// remote controller, pil.hpp) overload where they are declared.
-/// One tick of `controller` on the moment arms at the measured pose when
-/// the finger's arms change with it (the library's controllers), else as
-/// the controller runs (tendon::sim::tick).
-template <class C, class A, class = void>
-struct follows_pose : std::false_type {};
-template <class C, class A>
-struct follows_pose<C, A,
-                    std::void_t<decltype(std::declval<C&>().update(
-                        std::declval<const A&>(), std::declval<const typename C::Input&>(),
-                        std::declval<const typename C::Reference&>(), std::declval<typename C::Output&>()))>>
-    : std::true_type {};
-
-template <class Controller, class Arms>
-tendon::ControlStatus update_at_pose(Controller& controller, const Arms& arms, const typename Controller::Input& in,
-                                     const typename Controller::Reference& ref, typename Controller::Output& out) {
-  if (arms) {
-    if constexpr (follows_pose<Controller, typename Arms::value_type>::value) {
-      return controller.update(*arms, in, ref, out);
-    } else {
-      throw Error("this controller runs constant moment arms; the finger's change with the pose");
-    }
-  }
-  return controller.update(in, ref, out);
-}
 /// The controller that preload() runs a copy of: the controller itself.
 template <class Controller>
 const Controller& preload_twin(const Controller& c) {
@@ -536,6 +509,9 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   auto controller = experiments_detail::controller_or_throw<Controller>(s.tda, s.joint_config);
   tendon::sim::Plant<N> plant(s.plant);
   preload(plant, s, controller);
+  // The controller on the arms at the measured pose where they change with
+  // it, as the loop runs it.
+  experiments_detail::AtPose<Controller, decltype(s.arms)> at_pose{controller, s.arms};
   const double half = st.duration / 2.0;
   auto ref_torque = [&](double t) {
     const double a = t < half ? t / half : std::max(0.0, (st.duration - t) / half);
@@ -564,7 +540,8 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     r.f = in.tension;  // measured, as the controller saw it
     r.f_d = out.f_d;
     r.f_finger = p.state().finger_tension;
-    r.tau = s.map.joint_torques(in.tension).eval();  // (4), from measured tensions
+    // (4), from measured tensions, with the arms at the measured pose
+    r.tau = s.arms ? (s.arms->R(in.joint_angle) * in.tension).eval() : s.map.joint_torques(in.tension).eval();
     r.alpha = out.tda.alpha;
     r.margin = out.margin;
     run.rows.push_back(r);
@@ -583,8 +560,8 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
                       const typename Controller::Output&, tendon::ControlStatus) {
     if (st.progress && k % 100 == 0) st.progress(t, st.settle + st.duration);
   };
-  if (st.settle > 0.0) tendon::sim::run_simulated(plant, controller, pre, rest, unlogged);
-  tendon::sim::run_simulated(plant, controller, tendon::sim::LoopConfig{st.rate_hz, st.duration}, reference, log);
+  if (st.settle > 0.0) tendon::sim::run_simulated(plant, at_pose, pre, rest, unlogged);
+  tendon::sim::run_simulated(plant, at_pose, tendon::sim::LoopConfig{st.rate_hz, st.duration}, reference, log);
 
   RampReport& rep = run.report;
   experiments_detail::describe_run(rep, st);
@@ -610,8 +587,31 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
     track = std::max(track, std::abs(r.tau(jr) - r.alpha * r.tau_ref(jr)));
   }
   rep.saturation_reference_torque = sat_ref;
-  rep.saturation_reference_torque_predicted = onset(peak, s.tda);
-  rep.saturation_reference_torque_planned = onset(peak, controller.tda());
+  if (s.arms) {
+    // With arms that change with the pose, the TDA at the pose where the
+    // run began to scale (the finger moves as it presses into the
+    // surface), else where the ramp began; at the limits and at the
+    // planning floor.
+    JointVector at = run.rows.empty() ? JointVector::Zero() : JointVector(run.rows.front().q);
+    for (const RampRow& r : run.rows)
+      if (r.alpha < 1.0) {
+        at = r.q;
+        break;
+      }
+    auto tda_at = [&](const tendon::TensionLimits<double>& limits) {
+      const auto map = s.arms->at(at);
+      if (!map) throw Error(st.finger.source + ": the map is refused at the pose the torque ramp reached");
+      const auto tda = tendon::TensionDistribution<N, double>::create(*map, limits, {tendon::Algorithm::exact});
+      if (!tda) throw Error(st.finger.source + ": the limits are refused at the pose the torque ramp reached");
+      return *tda;
+    };
+    rep.prediction_pose_deg = at / experiments_detail::kDeg;
+    rep.saturation_reference_torque_predicted = onset(peak, tda_at(s.tda.limits()));
+    rep.saturation_reference_torque_planned = onset(peak, tda_at(controller.tda().limits()));
+  } else {
+    rep.saturation_reference_torque_predicted = onset(peak, s.tda);
+    rep.saturation_reference_torque_planned = onset(peak, controller.tda());
+  }
   rep.planning_f_min = controller.tda().limits().f_min;
   rep.floor = controller.config().floor;
   rep.tension_loop = controller.config().tension;

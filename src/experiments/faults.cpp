@@ -23,7 +23,6 @@ std::vector<std::string> fault_scenario_names() {
 }
 
 std::vector<FaultRun> run_fault_runs(const std::vector<std::string>& names, const FaultSettings& s, bool keep_rows) {
-  require_constant_arms(s.finger, "faults");
   const int n = s.finger.n();
   if (s.target.size() != n)
     throw Error("faults: " + std::to_string(s.target.size()) + " target angles for " + std::to_string(n) + " joints");

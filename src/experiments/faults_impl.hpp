@@ -249,7 +249,10 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
   }
   const auto k_stall_on = static_cast<std::int64_t>(r.fault_start / dt + 0.5);
   const auto k_stall_off = static_cast<std::int64_t>(r.fault_end / dt + 0.5);
-  tendon::sim::LateTicks<tendon::sim::Plant<N>, Controller> clock(1.0 / dt, sc.lateness);
+  // The controller follows the measured pose where the arms change with it.
+  using Ticked = experiments_detail::AtPose<Controller, decltype(setup.arms)>;
+  Ticked ticked{controller, setup.arms};
+  tendon::sim::LateTicks<tendon::sim::Plant<N>, Ticked> clock(1.0 / dt, sc.lateness);
   clock.set_watchdog(static_cast<std::int64_t>(std::llround(st.watchdog * 1e9)));
   tendon::ControlStatus status = tendon::ControlStatus::ok;
   out.rows.reserve(static_cast<std::size_t>(ticks));
@@ -268,7 +271,7 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
     if (transient && k == k_on) sc.set(plant);
     if (transient && k == k_off) sc.clear(plant);
     ref.q_d = k < k_back ? target : JointVector::Zero();
-    const int ran = clock.advance(plant, controller, in, ref, o, (k + 1) * clock.period_ns(), status);
+    const int ran = clock.advance(plant, ticked, in, ref, o, (k + 1) * clock.period_ns(), status);
     FaultRow row;
     row.t = static_cast<double>(k + 1) * dt;
     row.q = plant.state().q;

@@ -691,6 +691,25 @@ DesignInput design_input(const FingerSpec& f, double rate_hz) {
   } else {
     in.joint_poles = Eigen::VectorXd::Constant(f.n(), 4.0);
   }
+  if (f.pose_dependent()) {
+    // The grid tune reports the closed loops over: 9 angles per joint up to
+    // three joints, 5 for four, 3 beyond.
+    const int n = f.n();
+    const int g = n <= 3 ? 9 : (n == 4 ? 5 : 3);
+    long long total = 1;
+    for (int j = 0; j < n; ++j) total *= g;
+    for (long long k = 0; k < total; ++k) {
+      Eigen::VectorXd q(n);
+      long long rest = k;
+      for (int j = 0; j < n; ++j) {
+        const double t = static_cast<double>(rest % g) / (g - 1);
+        rest /= g;
+        q(j) = (f.q_min_deg(j) + t * (f.q_max_deg(j) - f.q_min_deg(j))) * M_PI / 180.0;
+      }
+      in.R_range.push_back(f.R_at(q));
+      in.range_poses.push_back(q);
+    }
+  }
   return in;
 }
 
@@ -847,9 +866,11 @@ namespace tendon::experiments {
 
 void require_constant_arms(const FingerSpec& f, const std::string& what) {
   if (f.pose_dependent())
-    throw Error(f.source + ": " + what +
-                " runs constant moment arms, and this finger's change with the pose (step and hand follow them; "
-                "docs/your-finger.md, section 7)");
+    throw Error(
+        f.source + ": " + what +
+        " runs constant moment arms, and this finger's change with the pose (step, hand, torque-ramp, faults and "
+        "campaign follow them; "
+        "docs/your-finger.md, section 7)");
 }
 
 Eigen::MatrixXd FingerSpec::R_at(const Eigen::VectorXd& q) const {

@@ -169,6 +169,29 @@ DesignResult Shape<N>::design(const DesignInput& in) {
   out.torque_loop_poles = d.torque_loop_poles;
   out.internal_pole = d.internal_pole;
   out.tension_pole = d.tension_pole;
+  if (!in.R_range.empty()) {
+    // The worst pose for the tendon-space law: the least k_p the design
+    // gives over the range (its poles scale with k_p). The joint law keeps
+    // q = 0's design: neither (35) nor its internal-tension loop (k_t k_pi
+    // / (G(0)^-1 + k_d)) depends on R.
+    out.tendon_design_pose = Eigen::VectorXd::Zero(N);  // q = 0 unless a pose of the grid needs less
+    for (std::size_t k = 0; k < in.R_range.size(); ++k) {
+      const auto mq = tendon::TendonMap<N, double>::create(in.R_range[k]);
+      if (!mq) {
+        out.status = "map refused over the joint range";
+        return out;
+      }
+      tendon::GainDesign<N, double> dq;
+      if (tendon::design_gains(*mq, act, stiffness, targets, dq) != tendon::GainDesignStatus::ok) continue;
+      if (dq.tendon.kp < out.tendon_kp) {
+        const double scale = dq.tendon.kp / out.tendon_kp;
+        out.tendon_kp = dq.tendon.kp;
+        out.tension_pole *= scale;
+        out.tendon_space_poles = dq.tendon_space_poles;
+        out.tendon_design_pose = in.range_poses[k];
+      }
+    }
+  }
   out.ki = d.stiffness.ki;
   out.integrator_limit = d.stiffness.integrator_limit;
   out.response_pole = d.stiffness.response_pole;

@@ -381,16 +381,25 @@ execute_process(COMMAND ${TENDON_SIM} map --finger ${pose_file} --pose-deg 60 RE
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--pose-deg takes 2 angles")
   fail("map --pose-deg with one angle for two joints: exit ${rc}: ${err}")
 endif()
-foreach(cmd torque-ramp faults campaign)
-  execute_process(COMMAND ${TENDON_SIM} ${cmd} --finger ${pose_file} --out ${WORK_DIR}/pose_${cmd}
-                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  # After the line naming what the file took from R2, one line: the refusal.
-  string(REGEX REPLACE "\n$" "" err "${err}")
-  string(REGEX REPLACE "^.*\n" "" line "${err}")
-  if(NOT rc EQUAL 2 OR NOT line MATCHES "^tendon-sim: .*pose-dependent.json: ${cmd} runs constant moment arms, and this finger's change with the pose")
-    fail("${cmd} on a pose-dependent finger: exit ${rc}, expected 2 and the refusal last: ${err}")
-  endif()
-endforeach()
+# The processor in the loop runs constant arms: one line, exit 2.
+execute_process(COMMAND ${TENDON_SIM} pil --finger ${pose_file} --out ${WORK_DIR}/pose_pil
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+# After the line naming what the file took from R2, one line: the refusal.
+string(REGEX REPLACE "\n$" "" err "${err}")
+string(REGEX REPLACE "^.*\n" "" line "${err}")
+if(NOT rc EQUAL 2 OR NOT line MATCHES "^tendon-sim: .*pose-dependent.json: pil runs constant moment arms, and this finger's change with the pose")
+  fail("pil on a pose-dependent finger: exit ${rc}, expected 2 and the refusal last: ${err}")
+endif()
+# The torque ramp follows the pose: its JSON names the pose it predicts at.
+execute_process(COMMAND ${TENDON_SIM} torque-ramp --finger ${pose_file} --out ${WORK_DIR}/pose_ramp --no-plots --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE js ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  fail("torque-ramp on a pose-dependent finger: exit ${rc}: ${err}")
+endif()
+string(JSON pose_len LENGTH "${js}" prediction_pose_deg)
+if(NOT pose_len EQUAL 2)
+  fail("torque-ramp on a pose-dependent finger: prediction_pose_deg has ${pose_len} angles: ${js}")
+endif()
 execute_process(COMMAND ${TENDON_SIM} step --finger ${pose_file} --duration 2 --out ${WORK_DIR}/pose_step
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/pose_step/step.csv)
@@ -432,14 +441,18 @@ endforeach()
 message(STATUS "tendon-sim workspace, and pose-dependent templates of 1 to 6 joints")
 
 # tune over the joint range: the poles of (35) do not depend on R (every
-# joint at the file's 5 rad/s at every pose), those of (27) do.
+# joint at the file's 5 rad/s at every pose), those of (27) do, and the
+# tendon-space gain is designed at the worst pose: the fastest pole of (27)
+# over the range at the file's 5 rad/s, the others slower.
 execute_process(COMMAND ${TENDON_SIM} tune --finger ${pose_file} --json RESULT_VARIABLE rc OUTPUT_VARIABLE js
                 ERROR_QUIET)
 string(JSON jlo GET "${js}" over_joint_range joint_space_poles 0)
 string(JSON jhi GET "${js}" over_joint_range joint_space_poles 1)
 string(JSON tlo GET "${js}" over_joint_range tendon_space_poles 0)
 string(JSON thi GET "${js}" over_joint_range tendon_space_poles 1)
-if(NOT rc EQUAL 0 OR NOT jlo MATCHES "^(5|4\\.99999)" OR NOT jhi MATCHES "^(5|5\\.00000)" OR NOT tlo MATCHES "^1\\."
-   OR NOT thi MATCHES "^8\\.")
-  fail("tune over the joint range: exit ${rc}; (35) ${jlo} .. ${jhi} (expected 5 .. 5), (27) ${tlo} .. ${thi}")
+string(JSON at_len LENGTH "${js}" over_joint_range tendon_space_designed_at_deg)
+if(NOT rc EQUAL 0 OR NOT jlo MATCHES "^(5|4\\.99999)" OR NOT jhi MATCHES "^(5|5\\.00000)" OR NOT thi MATCHES
+   "^(5|4\\.99999)" OR NOT tlo LESS 4.0 OR NOT at_len EQUAL 2)
+  fail("tune over the joint range: exit ${rc}; (35) ${jlo} .. ${jhi} (expected 5 .. 5), (27) ${tlo} .. ${thi} "
+       "(expected the fastest at 5), designed at ${at_len} angles")
 endif()

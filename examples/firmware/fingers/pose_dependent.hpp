@@ -78,7 +78,7 @@ typename tendon::JointSpaceController<kJoints, S>::Config joint_space_config() n
 template <class S = float>
 typename tendon::TendonSpaceController<kJoints, S>::Config tendon_space_config() noexcept {
   typename tendon::TendonSpaceController<kJoints, S>::Config c;
-  c.gains.kp = S(0.36790806551031036);  // [V/N]
+  c.gains.kp = S(0.2283266132134259);  // [V/N]
   c.gains.kd = S(319.85237761122374);  // [V·s/m]
   set_shared_settings<S>(c);
   return c;
@@ -89,7 +89,7 @@ inline constexpr double kStiffness[2] = {0.59999999999999998, 0.2999999999999999
 inline constexpr double kJointKp[2] = {5330.8729601870627, 10661.745920374125};  // [V/(N·m^2)]
 inline constexpr double kJointKpInternal = 0.36790806551031036;  // [V/N]
 inline constexpr double kJointKd = 319.85237761122374;  // [V·s/m]
-inline constexpr double kTendonKp = 0.36790806551031036;  // [V/N]
+inline constexpr double kTendonKp = 0.2283266132134259;  // [V/N]
 inline constexpr double kTendonKd = 319.85237761122374;  // [V·s/m]
 inline constexpr double kUMax = 24;  // rated voltage [V]
 inline constexpr double kDt = 0.001;  // [s]

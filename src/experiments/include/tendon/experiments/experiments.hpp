@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <type_traits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -117,6 +118,53 @@ using Setup = SetupT<3>;
 
 /// The built-in R2 finger's setup (make_setup<3>(builtin_finger(), ...)).
 Setup make_setup(double f_min, double f_max, GainRule rule, double rule_value, bool ideal_sensors);
+
+namespace experiments_detail {
+
+// What step_with() asks of its controller beyond update() and tda(), as
+// functions that other controller types (the processor-in-the-loop's
+// remote controller, pil.hpp) overload where they are declared.
+/// One tick of `controller` on the moment arms at the measured pose when
+/// the finger's arms change with it (the library's controllers), else as
+/// the controller runs (tendon::sim::tick).
+template <class C, class A, class = void>
+struct follows_pose : std::false_type {};
+template <class C, class A>
+struct follows_pose<C, A,
+                    std::void_t<decltype(std::declval<C&>().update(
+                        std::declval<const A&>(), std::declval<const typename C::Input&>(),
+                        std::declval<const typename C::Reference&>(), std::declval<typename C::Output&>()))>>
+    : std::true_type {};
+
+template <class Controller, class Arms>
+tendon::ControlStatus update_at_pose(Controller& controller, const Arms& arms, const typename Controller::Input& in,
+                                     const typename Controller::Reference& ref, typename Controller::Output& out) {
+  if (arms) {
+    if constexpr (follows_pose<Controller, typename Arms::value_type>::value) {
+      return controller.update(*arms, in, ref, out);
+    } else {
+      throw Error("this controller runs constant moment arms; the finger's change with the pose");
+    }
+  }
+  return controller.update(in, ref, out);
+}
+/// A controller on the moment arms at the measured pose where the finger's
+/// change with it (update_at_pose), for the loops that call
+/// update(in, ref, out) (tendon::sim::run_simulated, LateTicks).
+template <class Controller, class Arms>
+struct AtPose {
+  using Input = typename Controller::Input;
+  using Output = typename Controller::Output;
+  using Reference = typename Controller::Reference;
+  using Scalar = typename Controller::Scalar;
+  Controller& inner;
+  const Arms& arms;
+  tendon::ControlStatus update(const Input& in, const Reference& ref, Output& out) {
+    return update_at_pose(inner, arms, in, ref, out);
+  }
+};
+
+}  // namespace experiments_detail
 
 extern template SetupT<3> make_setup<3>(const FingerSpec&, double, double, GainRule, double, bool);
 extern template void preload<3>(tendon::sim::Plant<3>&, const SetupT<3>&);
@@ -350,18 +398,22 @@ struct RampReport {
   double saturation_reference_torque = -1;  // ramped joint's reference at the first alpha < 1; -1: never [N·m]
   double saturation_reference_torque_predicted = -1;  // where the TDA alone scales first, at f_min [N·m]
   double saturation_reference_torque_planned = -1;    // the same at the controller's planning floor [N·m]
-  tendon::FloorSettings<> floor;                      // the tension floor as the controller ran
-  tendon::TensionLoopSettings<> tension_loop;         // its feedforward and integral as the controller ran
-  std::string plant = "native";                       // the plant (plant_name)
-  double planning_f_min = 0;                          // f_min + floor.offset when on [N]
-  double tension_min = 0, tension_max = 0;            // measured [N]
-  double true_tension_min = 0;                        // the plant's own [N]
-  double true_tension_max = 0;                        // the plant's own [N]
-  double tension_tolerance = 0;                       // unseen_tension(): the limits' tolerance [N]
-  double margin_max = 0;                              // the tension floor's largest margin along w [N]
-  Eigen::VectorXd max_abs_torque;                     // per joint, from measured tensions (4) [N·m]
-  double max_abs_unramped_torque = 0;                 // the largest of max_abs_torque over the joints not ramped [N·m]
-  double max_error_to_scaled_solution = 0;            // ramped joint's |tau - alpha tau_ref| [N·m]
+  // Where the moment arms change with the pose: the pose the predictions
+  // are made at, where the run began to scale (else where the ramp began)
+  // [deg]; empty for constant arms.
+  Eigen::VectorXd prediction_pose_deg;
+  tendon::FloorSettings<> floor;               // the tension floor as the controller ran
+  tendon::TensionLoopSettings<> tension_loop;  // its feedforward and integral as the controller ran
+  std::string plant = "native";                // the plant (plant_name)
+  double planning_f_min = 0;                   // f_min + floor.offset when on [N]
+  double tension_min = 0, tension_max = 0;     // measured [N]
+  double true_tension_min = 0;                 // the plant's own [N]
+  double true_tension_max = 0;                 // the plant's own [N]
+  double tension_tolerance = 0;                // unseen_tension(): the limits' tolerance [N]
+  double margin_max = 0;                       // the tension floor's largest margin along w [N]
+  Eigen::VectorXd max_abs_torque;              // per joint, from measured tensions (4) [N·m]
+  double max_abs_unramped_torque = 0;          // the largest of max_abs_torque over the joints not ramped [N·m]
+  double max_error_to_scaled_solution = 0;     // ramped joint's |tau - alpha tau_ref| [N·m]
 };
 
 /// Whether a torque ramp's true tensions stayed within its limits (tensions_within()).

@@ -78,13 +78,24 @@ struct DesignInput {
   double internal_pole = 0.0, kd = 0.0;    // 0: the defaults of tendon::GainTargets
   double sample_rate = 1000.0;             // [Hz]
   double integrator_torque = 0.0;          // [N·m] the stiffness integrator's; 0: none (tendon::GainTargets)
+  // A finger whose moment arms change with the pose: R at each pose of a
+  // grid over the joint range (range_poses [rad]). The tendon-space k_p is
+  // then the least the design gives over them, so that the fastest pole of
+  // (27) meets its target at the worst pose and stays below it elsewhere;
+  // the joint law's gains are R's (its poles of (35) and its
+  // internal-tension loop do not depend on R). Empty: R alone.
+  std::vector<Eigen::MatrixXd> R_range;
+  std::vector<Eigen::VectorXd> range_poses;
 };
 struct DesignResult {
   std::string status;  // "ok" or the tendon::GainDesignStatus that refused the input
   Eigen::VectorXd joint_kp;
   double joint_kp_internal = 0.0, joint_kd = 0.0, tendon_kp = 0.0, tendon_kd = 0.0;
   Eigen::VectorXd joint_space_poles, tendon_space_poles, torque_loop_poles;  // [rad/s]
-  double internal_pole = 0.0, tension_pole = 0.0;                            // [rad/s]
+  // With R_range: the pose the tendon-space gain was designed at (the
+  // worst), where tendon_space_poles are [rad]; empty: R's.
+  Eigen::VectorXd tendon_design_pose;
+  double internal_pole = 0.0, tension_pole = 0.0;  // [rad/s]
   // The stiffness integrator (tendon::GainDesign::stiffness, integrator_poles); ki 0: none.
   double ki = 0.0, integrator_limit = 0.0;          // [N·m/(rad·s)], [N·m]
   Eigen::VectorXd response_pole, integrator_poles;  // [rad/s]
