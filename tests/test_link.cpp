@@ -4,6 +4,7 @@
 // the target's tick and watchdog against the same controller run directly.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -420,6 +421,146 @@ TEST(Pil, SkippedSyncsCountAsLostTicksAndHold) {
   link.feed_payload(Link::payload_of(data_of(6, in, 0.1f)));
   link.sync(6);
   EXPECT_EQ(link.last<tendon::pil::Reply>().link, tendon::pil::LinkState::fresh);
+}
+
+// fingers/examples/pose-dependent.json's moment arms (the polynomials its
+// R holds), under the joint-space law: the configuration and its Arms terms.
+struct PoseFinger {
+  tendon::pil::Config config;
+  std::vector<tendon::pil::Arms> terms;
+};
+PoseFinger pose_finger() {
+  PoseFinger out;
+  tendon::pil::Config& c = out.config;
+  c.n = 2;
+  c.law = 0;
+  c.arm_order = 3;
+  const float r0[2][3] = {{0.007f, -0.006f, -0.006f}, {0.005f, 0.004f, -0.006f}};
+  const float r1[2][3] = {{0.0015f, 0.0f, 0.0f}, {0.0f, -0.001f, 0.0012f}};
+  const float r2[2][3] = {{0.0f, 0.0f, 0.0008f}, {0.0f, 0.0f, -0.0004f}};
+  for (int t = 1; t <= 3; ++t) {
+    tendon::pil::Arms a;
+    a.n = 2;
+    a.term = static_cast<std::uint8_t>(t);
+    for (int j = 0; j < 2; ++j) {
+      for (int i = 0; i < 3; ++i) {
+        if (t == 1) c.r[j][i] = r0[j][i];
+        a.c[j][i] = t == 1 ? r1[j][i] : (t == 2 ? r2[j][i] : 0.0f);
+      }
+      a.q_min[j] = j == 0 ? -0.1745f : -0.0873f;
+      a.q_max[j] = j == 0 ? 1.658f : 1.745f;
+    }
+    out.terms.push_back(a);
+  }
+  c.f_min = 5.0f;
+  c.f_max = 120.0f;
+  tendon::JointSpaceController<2, float>::Config k;
+  k.gains.kp << 5330.0f, 10660.0f;
+  k.gains.kp_internal = 0.37f;
+  k.gains.kd = 320.0f;
+  k.stiffness.k << 0.6f, 0.3f;
+  k.safety.u_max = 24.0f;
+  k.dt = 0.001f;
+  tendon::pil::pack(k, c);
+  return out;
+}
+
+// Arms frames before the configuration: the target runs the controller on
+// the map at the measured pose, tick for tick as the library's
+// update(arms, ...) on the same polynomials, which at a flexed pose commands
+// other voltages than the map at q = 0 does.
+TEST(Pil, MomentArmsThatChangeWithThePoseCrossTheWireAndTheTargetFollowsThem) {
+  const PoseFinger pf = pose_finger();
+  Link link;
+  for (const auto& a : pf.terms) link.feed_payload(Link::payload_of(a));
+  const std::size_t answers = link.answers.size();
+  link.feed_payload(Link::payload_of(pf.config));
+  ASSERT_EQ(link.answers.size(), answers + 1);  // the terms take no answer, the configuration one
+  ASSERT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::ok);
+
+  // The library's controller on the library's PoseMap of the same numbers.
+  tendon::PoseMap<2, float, 3>::Coefficients coef;
+  for (auto& m : coef) m.setZero();
+  Eigen::Matrix<float, 2, 1> lo, hi;
+  for (int j = 0; j < 2; ++j) {
+    lo(j) = pf.terms[0].q_min[j];
+    hi(j) = pf.terms[0].q_max[j];
+    for (int i = 0; i < 3; ++i) {
+      coef[0](j, i) = pf.config.r[j][i];
+      for (int t = 1; t <= 3; ++t)
+        coef[static_cast<std::size_t>(t)](j, i) = pf.terms[static_cast<std::size_t>(t - 1)].c[j][i];
+    }
+  }
+  const auto arms = tendon::PoseMap<2, float, 3>::create(coef, lo, hi);
+  ASSERT_TRUE(arms);
+  tendon::JointSpaceController<2, float>::Config k;
+  tendon::pil::Config packed = pf.config;
+  ASSERT_TRUE(tendon::pil::unpack(packed, k));
+  auto reference = tendon::JointSpaceController<2, float>::create(arms->at(Eigen::Vector2f::Zero())->R(),
+                                                                  {pf.config.f_min, pf.config.f_max}, k);
+  auto constant = reference;
+  ASSERT_TRUE(reference && constant);
+
+  tendon::ControllerInput<2, float> in;
+  tendon::ControllerReference<2, float> ref;
+  ref.q_d << 0.7f, 1.0f;
+  tendon::ControllerOutput<2, float> out, out_constant;
+  float largest_difference = 0.0f;
+  for (std::uint32_t k_tick = 0; k_tick < 50; ++k_tick) {
+    const float s = static_cast<float>(k_tick) / 49.0f;
+    in.joint_angle << 1.2f * s, 1.5f * s;  // towards full flexion
+    for (int i = 0; i < 3; ++i) {
+      in.tension(i) = 15.0f + 2.0f * static_cast<float>(i) + s;
+      in.actuator_velocity(i) = 1e-3f * static_cast<float>(i);
+    }
+    tendon::pil::Data d;
+    d.n = 2;
+    d.seq = k_tick;
+    for (int i = 0; i < 3; ++i) {
+      d.tension[i] = in.tension(i);
+      d.velocity[i] = in.actuator_velocity(i);
+    }
+    for (int j = 0; j < 2; ++j) {
+      d.angle[j] = in.joint_angle(j);
+      d.ref[j] = ref.q_d(j);
+    }
+    link.feed_payload(Link::payload_of(d));
+    link.sync(k_tick);
+    const auto r = link.last<tendon::pil::Reply>();
+    EXPECT_EQ(r.link, tendon::pil::LinkState::fresh);
+    const tendon::ControlStatus st = reference->update(*arms, in, ref, out);
+    (void)constant->update(in, ref, out_constant);
+    EXPECT_EQ(r.status, static_cast<std::uint8_t>(st)) << "tick " << k_tick;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(r.u[i], out.u(i)) << "tick " << k_tick;  // the same code on the same numbers
+      largest_difference = std::max(largest_difference, std::abs(out.u(i) - out_constant.u(i)));
+    }
+  }
+  EXPECT_GT(largest_difference, 0.1f);  // the arms matter: a target ignoring them would fail above
+
+  // A configuration that counts terms which did not come first, or whose
+  // terms came before an earlier configuration, is refused.
+  link.feed_payload(Link::payload_of(pf.config));
+  EXPECT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::arms_missing);
+  link.feed_payload(Link::payload_of(pf.terms[0]));
+  link.feed_payload(Link::payload_of(pf.terms[2]));
+  link.feed_payload(Link::payload_of(pf.config));
+  EXPECT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::arms_missing);
+  // Terms whose arm changes sign inside the range: the map is refused there.
+  PoseFinger flips = pose_finger();
+  flips.terms[0].c[0][0] = -0.02f;  // the flexor's proximal arm 0.007 - 0.02 q: negative beyond 0.35 rad
+  for (const auto& a : flips.terms) link.feed_payload(Link::payload_of(a));
+  link.feed_payload(Link::payload_of(flips.config));
+  EXPECT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::map_refused);
+  // A term of another finger's size does not decode: the frame is counted corrupt.
+  Bytes p = Link::payload_of(pf.terms[0]);
+  p[2] = 4;  // the term byte, beyond kMaxArmOrder
+  const std::uint32_t corrupt = link.target.counters().corrupt_frames;
+  link.feed_payload(p);
+  EXPECT_EQ(link.target.counters().corrupt_frames, corrupt + 1);
+  // The constant finger after it: no terms, and none needed.
+  link.feed_payload(Link::payload_of(r2_config()));
+  EXPECT_EQ(link.last<tendon::pil::Ready>().status, tendon::pil::ConfigStatus::ok);
 }
 
 TEST(Pil, ARefusedConfigurationSaysWhyAndRunsNothing) {

@@ -373,7 +373,10 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
       }
       a->s.target = parse_target(a->target, a->s.finger);
       a->s.law = laws().at(a->controller);
-      if (a->s.realtime) std::cerr << "tendon-sim: running " << a->s.duration << " s on the wall clock...\n";
+      if (a->s.realtime) {
+        tendon::experiments::require_constant_arms(a->s.finger, "step --realtime");  // before saying it runs
+        std::cerr << "tendon-sim: running " << a->s.duration << " s on the wall clock...\n";
+      }
       ProgressLine line("step", "simulated s");
       if (!a->s.realtime) a->s.progress = std::ref(line);
       a->s.notice = [](const std::string& s) { std::cerr << "warning: " << s << "\n"; };

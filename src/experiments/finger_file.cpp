@@ -866,11 +866,10 @@ namespace tendon::experiments {
 
 void require_constant_arms(const FingerSpec& f, const std::string& what) {
   if (f.pose_dependent())
-    throw Error(
-        f.source + ": " + what +
-        " runs constant moment arms, and this finger's change with the pose (step, hand, torque-ramp, faults and "
-        "campaign follow them; "
-        "docs/your-finger.md, section 7)");
+    throw Error(f.source + ": " + what +
+                " runs constant moment arms, and this finger's change with the pose (step, hand, torque-ramp, faults, "
+                "campaign and pil follow them; "
+                "docs/your-finger.md, section 7)");
 }
 
 Eigen::MatrixXd FingerSpec::R_at(const Eigen::VectorXd& q) const {

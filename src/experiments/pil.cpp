@@ -15,6 +15,7 @@
 #include <cstring>
 #include <deque>
 #include <fstream>
+#include <vector>
 
 #include "tendon/experiments/common.hpp"
 #include "tendon/experiments/csv.hpp"
@@ -38,6 +39,14 @@ tendon::experiments::IntegratorFacts stiffness_of(const Controller<N>& c) {
   const auto& s = c.stiffness();
   return {static_cast<double>(s.ki), static_cast<double>(s.integrator_limit),
           Eigen::VectorXd(s.response_pole.template cast<double>())};
+}
+// It follows the moment arms it was configured with (the Arms frames), not
+// the setup's in double.
+template <int N, class SetupArms>
+tendon::ControlStatus update_at_pose(Controller<N>& c, const SetupArms&, const typename Controller<N>::Input& in,
+                                     const typename Controller<N>::Reference& ref,
+                                     typename Controller<N>::Output& out) {
+  return c.update(in, ref, out);
 }
 }  // namespace tendon::pil
 
@@ -295,8 +304,39 @@ template <int N>
 IntegratorFacts stiffness_of(const RemoteController<N>& c) {
   return tendon::pil::stiffness_of(c.twin());
 }
+// The target follows the arms it was sent.
+template <int N, class SetupArms>
+tendon::ControlStatus update_at_pose(RemoteController<N>& c, const SetupArms&,
+                                     const typename RemoteController<N>::Input& in,
+                                     const typename RemoteController<N>::Reference& ref,
+                                     typename RemoteController<N>::Output& out) {
+  return c.update(in, ref, out);
+}
 
 namespace {
+
+static_assert(kMaxArmOrder == tendon::pil::kMaxArmOrder, "the link carries the finger file's polynomials");
+
+// The moment arms' terms 1..kMaxArmOrder the target gets where they change
+// with the pose (none where they are constant), in float.
+template <int N>
+std::vector<tendon::pil::Arms> arms_of(const SetupT<N>& s) {
+  std::vector<tendon::pil::Arms> out;
+  if (!s.arms) return out;
+  for (int t = 1; t <= kMaxArmOrder; ++t) {
+    tendon::pil::Arms a;
+    a.n = static_cast<std::uint8_t>(N);
+    a.term = static_cast<std::uint8_t>(t);
+    for (int j = 0; j < N; ++j) {
+      for (int i = 0; i < N + 1; ++i)
+        a.c[j][i] = static_cast<float>(s.arms->coefficients()[static_cast<std::size_t>(t)](j, i));
+      a.q_min[j] = static_cast<float>(s.arms->q_min()(j));
+      a.q_max[j] = static_cast<float>(s.arms->q_max()(j));
+    }
+    out.push_back(a);
+  }
+  return out;
+}
 
 // The configuration the target gets: the setup's law, in float.
 template <int N>
@@ -304,6 +344,7 @@ tendon::pil::Config config_of(const SetupT<N>& s, Law law, double f_min, double 
   tendon::pil::Config c;
   c.n = static_cast<std::uint8_t>(N);
   c.law = law == Law::joint_space ? 0 : 1;
+  c.arm_order = static_cast<std::uint8_t>(s.arms ? kMaxArmOrder : 0);
   for (int j = 0; j < N; ++j)
     for (int i = 0; i < N + 1; ++i) c.r[j][i] = static_cast<float>(s.map.R()(j, i));
   c.f_min = static_cast<float>(f_min);
@@ -327,9 +368,10 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
   const tendon::pil::Config cfg = config_of<N>(s, st.law, st.f_min, st.f_max);
+  const std::vector<tendon::pil::Arms> arms = arms_of<N>(s);
   tendon::pil::ConfigStatus cs = tendon::pil::ConfigStatus::ok;
   std::uint8_t detail = 0;
-  const auto twin = tendon::pil::Controller<N>::create(cfg, cs, detail);
+  const auto twin = tendon::pil::Controller<N>::create(cfg, cs, detail, arms.empty() ? nullptr : arms.data());
   if (!twin)
     throw Error(std::string("pil: the controller's configuration in float was refused: ") + tendon::pil::to_string(cs) +
                 " (code " + std::to_string(detail) + ")");
@@ -352,6 +394,7 @@ PilResult run_pil_n(const PilSettings& ps, const StepSettings& st) {
   session.fault_tick = static_cast<std::int64_t>(std::llround(ps.fault_at * st.rate_hz));
   {
     std::uint8_t p[tendon::pil::link::kMaxPayload];
+    for (const tendon::pil::Arms& a : arms) send_frame(session, p, encode(a, p));  // before their configuration
     const std::size_t n = encode(cfg, p);
     send_frame(session, p, n);
     qemu.receive("the answer to the configuration");
@@ -389,7 +432,6 @@ PilResult run_pil(const PilSettings& settings) {
   StepSettings& st = ps.step;
   const FingerSpec& f = st.finger;
   const int n = f.n();
-  require_constant_arms(f, "pil");
   if (ps.image.empty()) {
     ps.image = "build/firmware-m4/tests/firmware/pil/fw_pil.elf";
     if (access(ps.image.c_str(), R_OK) != 0)

@@ -381,14 +381,14 @@ execute_process(COMMAND ${TENDON_SIM} map --finger ${pose_file} --pose-deg 60 RE
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--pose-deg takes 2 angles")
   fail("map --pose-deg with one angle for two joints: exit ${rc}: ${err}")
 endif()
-# The processor in the loop runs constant arms: one line, exit 2.
-execute_process(COMMAND ${TENDON_SIM} pil --finger ${pose_file} --out ${WORK_DIR}/pose_pil
+# A realtime run takes constant arms only: one line, exit 2.
+execute_process(COMMAND ${TENDON_SIM} step --finger ${pose_file} --realtime --duration 0.1 --out ${WORK_DIR}/pose_rt
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 # After the line naming what the file took from R2, one line: the refusal.
 string(REGEX REPLACE "\n$" "" err "${err}")
 string(REGEX REPLACE "^.*\n" "" line "${err}")
-if(NOT rc EQUAL 2 OR NOT line MATCHES "^tendon-sim: .*pose-dependent.json: pil runs constant moment arms, and this finger's change with the pose")
-  fail("pil on a pose-dependent finger: exit ${rc}, expected 2 and the refusal last: ${err}")
+if(NOT rc EQUAL 2 OR NOT line MATCHES "^tendon-sim: .*pose-dependent.json: step --realtime runs constant moment arms, and this finger's change with the pose")
+  fail("step --realtime on a pose-dependent finger: exit ${rc}, expected 2 and the refusal last: ${err}")
 endif()
 # The torque ramp follows the pose: its JSON names the pose it predicts at.
 execute_process(COMMAND ${TENDON_SIM} torque-ramp --finger ${pose_file} --out ${WORK_DIR}/pose_ramp --no-plots --json

@@ -32,17 +32,27 @@ if(NOT emulator_line MATCHES "mps2-an386" OR NOT TENDON_FIRMWARE_SCALAR STREQUAL
   message(STATUS "the processor-in-the-loop runs need the Cortex-M4F build (firmware-m4): skipped")
 elseif(TENDON_SIM_EXECUTABLE)
   set(pil_check ${CMAKE_CURRENT_SOURCE_DIR}/pil_check.cmake)
-  set(pil_safe "commands_outside_limits=0;nonfinite_commands=0;instructions_max<=1200")
-  # pil_test(<name> <tendon-sim pil arguments> <expectations>): lists with ';'.
+  set(pil_safe "commands_outside_limits=0;nonfinite_commands=0")
+  # pil_test(<name> <tendon-sim pil arguments> <expectations> [<instruction budget>]):
+  # lists with ';'; the budget of a tick's controller, 1200 unless given.
   function(pil_test name args expect)
+    set(budget 1200)
+    if(ARGC GREATER 3)
+      set(budget ${ARGV3})
+    endif()
     add_test(NAME fw.pil.${name}
       COMMAND ${CMAKE_COMMAND} -DSIM=${TENDON_SIM_EXECUTABLE} -DIMAGE=$<TARGET_FILE:fw_pil> "-DARGS=${args}"
-        "-DEXPECT=${expect};${pil_safe}" -P ${pil_check})
+        "-DEXPECT=${expect};${pil_safe};instructions_max<=${budget}" -P ${pil_check})
     set_tests_properties(fw.pil.${name} PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
   endfunction()
   # A 2 s step out and back: the trace within 0.05 deg and 0.1 N of the host's.
   pil_test(step "--duration;2"
     "ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true")
+  # A finger whose moment arms change with the pose: the target gets the
+  # polynomials and follows the measured pose, the trace as close to the
+  # host's; the map rebuilt each tick raises the budget.
+  pil_test(step_pose "--finger;${PROJECT_SOURCE_DIR}/fingers/examples/pose-dependent.json;--duration;2"
+    "ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true" 4000)
   # Two lost frames: the target coasts, never holds.
   pil_test(drop_2 "--duration;2;--drop-frames;2" "frames_lost_injected=2;target.lost=2;target.missing=2;holds=0;recovered=true")
   # Five: the third lost tick holds, good frames resume the law.

@@ -14,6 +14,7 @@
 #include "tendon/controller.hpp"
 #include "tendon/joint_space_controller.hpp"
 #include "tendon/pil/protocol.hpp"
+#include "tendon/pose_map.hpp"
 #include "tendon/settings_schema.hpp"
 #include "tendon/status.hpp"
 #include "tendon/tendon_map.hpp"
@@ -95,9 +96,10 @@ bool unpack(const Config& c, Cfg& k) noexcept {
 }
 
 /// The controller a PIL image runs, built from a Config: the map, its
-/// exact TDA and the law, in float. The host's float reference run builds
-/// the same from the same Config, so both run the same code on the same
-/// numbers.
+/// exact TDA and the law, in float, and the moment arms at the measured
+/// pose each tick where the Config's arms change with it. The host's float
+/// reference run builds the same from the same Config and Arms, so both
+/// run the same code on the same numbers.
 template <int N>
 class Controller {
  public:
@@ -108,26 +110,109 @@ class Controller {
   using Reference = ControllerReference<N, float>;
   using Output = ControllerOutput<N, float>;
   using Tda = TensionDistribution<N, float>;
+  using PoseArms = PoseMap<N, float, kMaxArmOrder>;
 
   /// Builds it; nothing, and why in `status` (and the library's code in
   /// `detail`), if the map, the limits or the configuration is refused.
-  static std::optional<Controller> create(const Config& c, ConfigStatus& status, std::uint8_t& detail) noexcept {
+  /// `terms`: c.arm_order Arms, terms 1..c.arm_order in order (where the
+  /// arms change with the pose).
+  static std::optional<Controller> create(const Config& c, ConfigStatus& status, std::uint8_t& detail,
+                                          const Arms* terms = nullptr) noexcept {
     Controller out;
-    status = out.configure(c, detail);
+    status = out.configure(c, detail, terms);
     if (status != ConfigStatus::ok) return std::nullopt;
     return out;
   }
 
   /// Builds it in place (a target's stack need not hold a second copy);
   /// on a refusal it holds no controller and update() must not be called.
-  ConfigStatus configure(const Config& c, std::uint8_t& detail) noexcept {
+  /// With c.arm_order > 0 the arms are checked over their joint range as
+  /// tendon::PoseMap::create() does (map_refused, the MapStatus in
+  /// `detail`) and the limits against (15) over it (tda_refused).
+  ConfigStatus configure(const Config& c, std::uint8_t& detail, const Arms* terms = nullptr) noexcept {
     detail = 0;
+    const ConfigStatus s = build(c, detail, terms);
+    if (s != ConfigStatus::ok) {
+      joint_.reset();
+      tendon_.reset();
+      arms_.reset();
+    }
+    return s;
+  }
+  bool ready() const noexcept { return joint_.has_value() || tendon_.has_value(); }
+
+  /// One tick of the law; on the moment arms at the measured pose where
+  /// they change with it (the library's update(arms, ...)).
+  ControlStatus update(const Input& in, const Reference& ref, Output& out) noexcept {
+    return arms_ ? update_at_pose(in, ref, out) : update_constant(in, ref, out);
+  }
+  /// update() where the arms are constant (arms() empty): the law on its map.
+  ControlStatus update_constant(const Input& in, const Reference& ref, Output& out) noexcept {
+    return joint_ ? joint_->update(in, ref, out) : tendon_->update(in, ref, out);
+  }
+  /// update() where they change with the pose (arms() holds them).
+  ControlStatus update_at_pose(const Input& in, const Reference& ref, Output& out) noexcept {
+    return joint_ ? joint_->update(*arms_, in, ref, out) : tendon_->update(*arms_, in, ref, out);
+  }
+  /// The moment arms it follows; nothing where they are constant.
+  const std::optional<PoseArms>& arms() const noexcept { return arms_; }
+  const Tda& tda() const noexcept { return joint_ ? joint_->tda() : tendon_->tda(); }
+  /// The tensions [N] it asks for at rest (the law's preload_tensions()).
+  Eigen::Matrix<float, N + 1, 1> preload_tensions() const noexcept {
+    return joint_ ? joint_->preload_tensions() : tendon_->preload_tensions();
+  }
+  /// The law's control period [s].
+  float dt() const noexcept { return joint_ ? joint_->config().dt : tendon_->config().dt; }
+  const FloorSettings<float>& floor() const noexcept {
+    return joint_ ? joint_->config().floor : tendon_->config().floor;
+  }
+  const TensionLoopSettings<float>& tension() const noexcept {
+    return joint_ ? joint_->config().tension : tendon_->config().tension;
+  }
+  const StiffnessSettings<N, float>& stiffness() const noexcept {
+    return joint_ ? joint_->config().stiffness : tendon_->config().stiffness;
+  }
+
+ private:
+  ConfigStatus build(const Config& c, std::uint8_t& detail, const Arms* terms) noexcept {
     joint_.reset();
     tendon_.reset();
+    arms_.reset();
     if (c.n != N) return ConfigStatus::joints_not_supported;
     Eigen::Matrix<float, N, N + 1> r;
     for (int j = 0; j < N; ++j)
       for (int i = 0; i < N + 1; ++i) r(j, i) = c.r[j][i];
+    if (c.arm_order > kMaxArmOrder) return ConfigStatus::bad_message;
+    if (c.arm_order > 0) {
+      if (terms == nullptr) return ConfigStatus::arms_missing;
+      typename PoseArms::Coefficients coef;
+      for (auto& m : coef) m.setZero();
+      coef[0] = r;
+      typename PoseArms::JointVector lo, hi;
+      for (int j = 0; j < N; ++j) {
+        lo(j) = terms[0].q_min[j];
+        hi(j) = terms[0].q_max[j];
+      }
+      for (int t = 1; t <= c.arm_order; ++t) {
+        const Arms& a = terms[t - 1];
+        if (a.n != N || a.term != t) return ConfigStatus::arms_missing;
+        for (int j = 0; j < N; ++j) {
+          if (a.q_min[j] != lo(j) || a.q_max[j] != hi(j)) return ConfigStatus::bad_message;
+          for (int i = 0; i < N + 1; ++i) coef[static_cast<std::size_t>(t)](j, i) = a.c[j][i];
+        }
+      }
+      typename PoseArms::Check check;
+      arms_ = PoseArms::create(coef, lo, hi, &check);
+      if (!arms_) {
+        detail = static_cast<std::uint8_t>(check.status);
+        return ConfigStatus::map_refused;
+      }
+      const LimitsStatus ls = arms_->check_limits({c.f_min, c.f_max});
+      if (ls != LimitsStatus::ok) {
+        detail = static_cast<std::uint8_t>(ls);
+        return ConfigStatus::tda_refused;
+      }
+    }
     MapStatus ms = MapStatus::ok;
     const auto map = TendonMap<N, float>::create(r, &ms);
     if (!map) {
@@ -154,31 +239,10 @@ class Controller {
     }
     return ConfigStatus::ok;
   }
-  bool ready() const noexcept { return joint_.has_value() || tendon_.has_value(); }
 
-  ControlStatus update(const Input& in, const Reference& ref, Output& out) noexcept {
-    return joint_ ? joint_->update(in, ref, out) : tendon_->update(in, ref, out);
-  }
-  const Tda& tda() const noexcept { return joint_ ? joint_->tda() : tendon_->tda(); }
-  /// The tensions [N] it asks for at rest (the law's preload_tensions()).
-  Eigen::Matrix<float, N + 1, 1> preload_tensions() const noexcept {
-    return joint_ ? joint_->preload_tensions() : tendon_->preload_tensions();
-  }
-  /// The law's control period [s].
-  float dt() const noexcept { return joint_ ? joint_->config().dt : tendon_->config().dt; }
-  const FloorSettings<float>& floor() const noexcept {
-    return joint_ ? joint_->config().floor : tendon_->config().floor;
-  }
-  const TensionLoopSettings<float>& tension() const noexcept {
-    return joint_ ? joint_->config().tension : tendon_->config().tension;
-  }
-  const StiffnessSettings<N, float>& stiffness() const noexcept {
-    return joint_ ? joint_->config().stiffness : tendon_->config().stiffness;
-  }
-
- private:
   std::optional<Joint> joint_;
   std::optional<Tendon> tendon_;
+  std::optional<PoseArms> arms_;
 };
 
 }  // namespace tendon::pil

@@ -29,6 +29,7 @@ inline constexpr int kLostTicksBeforeHold = 3;
 
 enum class Type : std::uint8_t {
   config = 'C',  ///< host: the finger's map, limits and the law's configuration
+  arms = 'M',    ///< host: one term of moment arms that change with the pose (before its config)
   ready = 'A',   ///< target: the configuration was taken (or why not)
   data = 'D',    ///< host: one tick's readings and reference
   sync = 'S',    ///< host: the tick is due (the timer interrupt)
@@ -61,7 +62,8 @@ enum class ConfigStatus : std::uint8_t {
   joints_not_supported,
   map_refused,
   tda_refused,
-  controller_refused
+  controller_refused,
+  arms_missing  ///< Config::arm_order terms, but not each of them arrived (as Arms frames) before it
 };
 
 constexpr const char* to_string(ConfigStatus s) noexcept {
@@ -72,6 +74,7 @@ constexpr const char* to_string(ConfigStatus s) noexcept {
     case ConfigStatus::map_refused: return "map_refused";
     case ConfigStatus::tda_refused: return "tda_refused";
     case ConfigStatus::controller_refused: return "controller_refused";
+    case ConfigStatus::arms_missing: return "arms_missing";
   }
   return "unknown";
 }
@@ -79,8 +82,12 @@ constexpr const char* to_string(ConfigStatus s) noexcept {
 /// Values a Config's settings hold at most: the law's table
 /// (tendon::ControllerConfig::fields()) with every per-joint field at
 /// kMaxJoints, for either law (controller.hpp checks the bound); at most
-/// 37 fit a frame (link::kMaxPayload) beside a map of kMaxJoints.
+/// 36 fit a frame (link::kMaxPayload) beside a map of kMaxJoints.
 inline constexpr int kMaxSettings = 36;
+
+/// The highest degree of a moment arm's polynomial in its joint's angle
+/// that the link carries (the finger file's, tendon-sim's).
+inline constexpr int kMaxArmOrder = 3;
 
 /// The controller's configuration, as the host sends it (SI units, in
 /// float): the finger's map R and tension limits, and the law's
@@ -88,15 +95,30 @@ inline constexpr int kMaxSettings = 36;
 /// (a scalar one value, a per-joint field n values, a choice the number of
 /// its enumerator). controller.hpp's pack() writes them and unpack() reads
 /// them, both walking the one table, so a field added to the table travels
-/// without an edit here.
+/// without an edit here. Moment arms that change with the pose travel as
+/// `arm_order` Arms frames sent before the Config; `r` is then R at q = 0.
 struct Config {
   static constexpr Type type = Type::config;
-  std::uint8_t n = 0;    ///< joints
-  std::uint8_t law = 0;  ///< 0: joint space (30), 1: tendon space (20)(21)
+  std::uint8_t n = 0;          ///< joints
+  std::uint8_t law = 0;        ///< 0: joint space (30), 1: tendon space (20)(21)
+  std::uint8_t arm_order = 0;  ///< 0: constant arms r; k: the arms' degree, terms 1..k in Arms frames
   float r[kMaxJoints][kMaxJoints + 1] = {};
   float f_min = 0, f_max = 0;
   std::uint8_t settings_count = 0;  ///< values used in `settings`
   float settings[kMaxSettings] = {};
+};
+
+/// One term of moment arms that change with the pose (tendon::PoseMap):
+/// c[j][i] multiplies q_j^term in R_ji [m/rad^term], and the joint range
+/// [rad] the map is checked over (the same in every term). The host sends
+/// terms 1..Config::arm_order before the Config; the target takes no
+/// answer for them and keeps them for the next Config only.
+struct Arms {
+  static constexpr Type type = Type::arms;
+  std::uint8_t n = 0;
+  std::uint8_t term = 0;  ///< 1..kMaxArmOrder
+  float c[kMaxJoints][kMaxJoints + 1] = {};
+  float q_min[kMaxJoints] = {}, q_max[kMaxJoints] = {};
 };
 
 /// The target's answer to a configuration.
@@ -156,11 +178,20 @@ struct Type_ {};
 
 template <class Io, class M>
 void layout(Io& io, M& c, Type_<Type::config>) noexcept {
-  io.fields(c.n, c.law, c.settings_count);
-  if (!detail::joints_ok(c.n) || c.settings_count > kMaxSettings) return io.fail();
+  io.fields(c.n, c.law, c.arm_order, c.settings_count);
+  if (!detail::joints_ok(c.n) || c.settings_count > kMaxSettings || c.arm_order > kMaxArmOrder) return io.fail();
   for (int j = 0; j < c.n; ++j) io.array(c.r[j], c.n + 1);
   io.fields(c.f_min, c.f_max);
   io.array(c.settings, c.settings_count);
+}
+
+template <class Io, class M>
+void layout(Io& io, M& a, Type_<Type::arms>) noexcept {
+  io.fields(a.n, a.term);
+  if (!detail::joints_ok(a.n) || a.term < 1 || a.term > kMaxArmOrder) return io.fail();
+  for (int j = 0; j < a.n; ++j) io.array(a.c[j], a.n + 1);
+  io.array(a.q_min, a.n);
+  io.array(a.q_max, a.n);
 }
 
 template <class Io, class M>
@@ -211,6 +242,8 @@ bool decode_as(const std::uint8_t* p, std::size_t len, M& m) noexcept {
 
 inline std::size_t encode(const Config& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
 inline bool decode(const std::uint8_t* p, std::size_t len, Config& m) noexcept { return detail::decode_as(p, len, m); }
+inline std::size_t encode(const Arms& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
+inline bool decode(const std::uint8_t* p, std::size_t len, Arms& m) noexcept { return detail::decode_as(p, len, m); }
 inline std::size_t encode(const Ready& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }
 inline bool decode(const std::uint8_t* p, std::size_t len, Ready& m) noexcept { return detail::decode_as(p, len, m); }
 inline std::size_t encode(const Data& m, std::uint8_t* p) noexcept { return detail::encode_as(m, p); }

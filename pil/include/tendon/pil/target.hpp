@@ -52,6 +52,16 @@ class Target {
     const std::size_t len = rx_.length();
     switch (static_cast<Type>(p[0])) {
       case Type::config: return configure(p, len, out);
+      case Type::arms: {
+        Arms a;
+        if (!decode(p, len, a)) {
+          ++end_.corrupt_frames;
+          return 0;
+        }
+        arms_[a.term - 1] = a;
+        arms_received_ = static_cast<std::uint8_t>(arms_received_ | (1u << (a.term - 1)));
+        return 0;
+      }
       case Type::data: {
         Data d;
         if (!decode(p, len, d) || d.n != n_) {
@@ -106,14 +116,23 @@ class Target {
     Config c;
     Ready r;
     n_ = 0;
-    if (!decode(p, len, c)) {
+    const bool decoded = decode(p, len, c);  // arm_order <= kMaxArmOrder when decoded
+    // The arms' terms 1..arm_order must have arrived since the last
+    // configuration; whatever arrived is this one's only.
+    const unsigned terms = decoded ? (1u << c.arm_order) - 1u : 0u;
+    const bool arms_here = (arms_received_ & terms) == terms;
+    arms_received_ = 0;
+    if (!decoded) {
       r.status = ConfigStatus::bad_message;
+    } else if (!arms_here) {
+      r.status = ConfigStatus::arms_missing;
     } else {
+      const Arms* a = c.arm_order > 0 ? arms_ : nullptr;
       switch (c.n) {
-        case 1: build(s1_, c, r, dt_); break;
-        case 2: build(s2_, c, r, dt_); break;
-        case 3: build(s3_, c, r, dt_); break;
-        case 4: build(s4_, c, r, dt_); break;
+        case 1: build(s1_, c, a, r, dt_); break;
+        case 2: build(s2_, c, a, r, dt_); break;
+        case 3: build(s3_, c, a, r, dt_); break;
+        case 4: build(s4_, c, a, r, dt_); break;
         default: r.status = ConfigStatus::joints_not_supported;
       }
       if (r.status == ConfigStatus::ok) {
@@ -134,17 +153,19 @@ class Target {
   }
 
   template <int N>
-  static void build(Slot<N>& s, const Config& c, Ready& r, float& dt) noexcept {
-    r.status = s.c.configure(c, r.detail);
+  static void build(Slot<N>& s, const Config& c, const Arms* arms, Ready& r, float& dt) noexcept {
+    r.status = s.c.configure(c, r.detail, arms);
     if (r.status == ConfigStatus::ok) dt = s.c.dt();
     s.out = typename Controller<N>::Output{};
     s.status = ControlStatus::ok;
   }
 
-  template <int N>
+  // The controller's tick, as counted: which update() (constant arms or
+  // the pose's) is chosen outside, so that the count is the law's alone.
+  template <int N, bool AtPose>
   static void thunk(void* slot) {
     auto* s = static_cast<Slot<N>*>(slot);
-    s->status = s->c.update(s->in, s->ref, s->out);
+    s->status = AtPose ? s->c.update_at_pose(s->in, s->ref, s->out) : s->c.update_constant(s->in, s->ref, s->out);
   }
 
   template <int N>
@@ -176,10 +197,11 @@ class Target {
       s.in.interval = periods > 1u ? static_cast<float>(periods) * dt_ : 0.0f;
       ran_ = true;
       last_run_ = tick;
+      void (*const run)(void*) = s.c.arms() ? &thunk<N, true> : &thunk<N, false>;
       if (count_ != nullptr) {
-        r.instructions = count_(&thunk<N>, &s);
+        r.instructions = count_(run, &s);
       } else {
-        thunk<N>(&s);
+        run(&s);
       }
     }
     r.status = static_cast<std::uint8_t>(s.status);
@@ -267,6 +289,8 @@ class Target {
   float dt_ = 0.001f;            // its period [s]
   int lost_run_ = 0;
   End end_;
+  Arms arms_[kMaxArmOrder];         // the terms received since the last configuration
+  std::uint8_t arms_received_ = 0;  // which: bit t - 1 for term t
   Slot<1> s1_;
   Slot<2> s2_;
   Slot<3> s3_;
