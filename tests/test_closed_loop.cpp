@@ -258,6 +258,40 @@ TEST(FastPlant, MatchesTheReferenceOnTheR2StepOutAndBack) {
   }
 }
 
+// The same on the finger whose moment arms change with the pose
+// (fingers/examples/pose-dependent.json): the fast integrator's bins and
+// their residual against the reference's sub-steps, both laws following
+// the measured pose.
+TEST(FastPlant, MatchesTheReferenceOnThePoseDependentStepOutAndBack) {
+  const tendon::experiments::FingerSpec f =
+      tendon::experiments::load_finger(TENDON_SOURCE_DIR "/fingers/examples/pose-dependent.json");
+  ASSERT_TRUE(f.pose_dependent());
+  for (Law law : {Law::joint_space, Law::tendon_space}) {
+    tendon::experiments::StepSettings s;
+    s.finger = f;
+    s.law = law;
+    s.ideal_sensors = true;
+    s.duration = 4.0;
+    const tendon::experiments::StepRun fast = tendon::experiments::run_step(s);
+    s.plant.kind = tendon::experiments::PlantKind::reference;
+    const tendon::experiments::StepRun ref = tendon::experiments::run_step(s);
+    ASSERT_EQ(fast.report.plant, "native");
+    ASSERT_EQ(ref.rows.size(), fast.rows.size());
+    double dq = 0.0, df = 0.0, moved = 0.0;
+    for (std::size_t k = 0; k < ref.rows.size(); ++k) {
+      dq = std::max(dq, (ref.rows[k].q - fast.rows[k].q).cwiseAbs().maxCoeff());
+      df = std::max(df, (ref.rows[k].f - fast.rows[k].f).cwiseAbs().maxCoeff());
+      moved = std::max(moved, ref.rows[k].q.maxCoeff());
+    }
+    EXPECT_GT(moved, 30.0 * kDeg) << "the step must carry the joints where the arms differ";
+    EXPECT_LT(dq, 1e-3 * kDeg) << static_cast<int>(law);
+    EXPECT_LT(df, 0.01) << static_cast<int>(law);
+    char figures[96];
+    std::snprintf(figures, sizeof figures, "%.3g deg, %.3g N", dq / kDeg, df);
+    RecordProperty(law == Law::joint_space ? "joint_space" : "tendon_space", figures);
+  }
+}
+
 // Section 8.3's torque ramp with sheath friction (mu theta = 0.3 on every
 // tendon): the paper's hardware showed tension errors that grow with
 // tension, and so does the plant. The tension that reaches the finger falls

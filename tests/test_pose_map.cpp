@@ -6,8 +6,10 @@
 // the moment arms at a pose against one built there from the start.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include <tendon/sim.hpp>
 #include <tendon/tendon.hpp>
@@ -257,6 +259,12 @@ tendon::sim::PlantConfig<2> pose_plant() {
   return c;
 }
 
+// How much each tendon's path shortens from q = 0 to q (PoseMap's closed
+// form): the actuator travel that keeps the stretch of q = 0.
+Eigen::Vector3d pose_map_at_rest_shortening(const Vec2& q) {
+  return PoseMap2::create(two_joint_arms(), kMin, kMax)->length_change(q);
+}
+
 // The stored energy of the held, undamped plant from its state alone: the
 // joints' kinetic energy and the tendons' elastic energy, the stretch from
 // a numerical integral of the arms (Simpson, not the plant's closed form).
@@ -316,6 +324,82 @@ TEST(PosePlant, TheTendonsForcesAreTheGradientOfTheirEnergy) {
   const auto& st = plant.state();
   EXPECT_NEAR((st.stretch - (st.x - pm->length_change(st.q))).norm(), 0.0, 1e-15);
   EXPECT_NEAR((st.tendon_torque - pm->R(st.q) * st.tension).norm(), 0.0, 1e-12);
+}
+
+// The fast integrator on arms that change with the pose (the linear model
+// of the pose's bin, what it leaves out as an input that changes linearly
+// over a segment) against the reference's Runge-Kutta sub-steps, open loop
+// through the switches as PlantFast.MatchesTheReferenceThroughEverySwitch
+// runs the constant arms: a joint-space pull that carries both joints
+// across their range (many bins), violent voltages (the current limit),
+// releases (slack), external torques and a brake. Within 1e-3 deg and 0.01 N.
+TEST(PosePlant, TheFastIntegratorMatchesTheReferenceThroughEverySwitch) {
+  auto c = pose_plant();
+  c.sensors = {};
+  auto cr = c;
+  cr.integrator = tendon::sim::PlantIntegrator::reference;
+  tendon::sim::Plant<2> fast(c), ref(cr);
+  const Eigen::Vector3d x0(8e-4, 8e-4, 8e-4);
+  fast.set_actuator_position(x0);
+  ref.set_actuator_position(x0);
+  const auto r0 = two_joint_arms()[0];
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  double dq = 0.0, df = 0.0;
+  Vec2 q_lo = Vec2::Zero(), q_hi = Vec2::Zero();
+  bool limited = false, slack = false;
+  Eigen::Vector3d u = Eigen::Vector3d::Zero(), wild = Eigen::Vector3d::Zero();
+  for (int n = 0; n < 4000; ++n) {
+    // Towards a pose that sweeps both joints (voltages from the pose error
+    // through R(0)^T, damped on the actuators' speed), with interludes.
+    const double t = n * 1e-3;
+    const Vec2 target(0.6 + std::sin(2.0 * M_PI * t / 1.6), 0.6 + std::sin(2.0 * M_PI * t / 1.1 + 1.0));
+    u = Eigen::Vector3d::Constant(0.4) + 150.0 * r0.transpose() * (target - ref.state().q) - 50.0 * ref.state().xdot;
+    if (n % 1000 >= 850 && n % 1000 < 950) {
+      if (n % 50 == 0) wild = 24.0 * Eigen::Vector3d(uni(rng), uni(rng), uni(rng));
+      u = wild;
+    }
+    if (n % 1000 >= 700 && n % 1000 < 720) u = -Eigen::Vector3d::Constant(3.0);  // release every tendon
+    if (n == 1200 || n == 2600) {
+      fast.set_external_torque(Vec2(0.05 * uni(rng), 0.02 * uni(rng)));
+      ref.set_external_torque(fast.state().external_torque);
+    }
+    if (n == 1500) {
+      fast.set_hold(true);
+      ref.set_hold(true);
+    }
+    if (n == 1550) {
+      fast.set_hold(false);
+      ref.set_hold(false);
+    }
+    fast.step(u, 1e-3);
+    ref.step(u, 1e-3);
+    dq = std::max(dq, (fast.state().q - ref.state().q).cwiseAbs().maxCoeff());
+    df = std::max(df, (fast.state().tension - ref.state().tension).cwiseAbs().maxCoeff());
+    q_lo = q_lo.cwiseMin(ref.state().q);
+    q_hi = q_hi.cwiseMax(ref.state().q);
+    for (bool b : ref.state().current_limited) limited = limited || b;
+    slack = slack || ref.state().stretch.minCoeff() < 0.0;
+  }
+  EXPECT_TRUE(limited && slack) << limited << slack;
+  // Through poses where the arms differ by far more than a bin's change (bins of 0.25 rad at most).
+  EXPECT_GT((q_hi - q_lo).minCoeff(), 0.6) << q_lo.transpose() << " .. " << q_hi.transpose();
+  EXPECT_GT(fast.state().exact_segments, 8000u);
+  EXPECT_GT(fast.state().rk4_segments, 1000u);
+  EXPECT_EQ(ref.state().exact_segments, 0u);
+  EXPECT_LT(dq, 1e-3 * M_PI / 180.0);
+  EXPECT_LT(df, 0.01);
+  RecordProperty("largest_difference", std::to_string(dq * 180.0 / M_PI) + " deg, " + std::to_string(df) + " N");
+  // A segment solved so allocates nothing, its bin's first transition
+  // included (a new plant has none).
+  tendon::sim::Plant<2> fresh(c);
+  tendon::sim::PlantState<2> s;
+  s.q = Vec2(1.2, 0.9);
+  s.x = x0 + pose_map_at_rest_shortening(s.q);
+  fresh.set_state(s);
+  TENDON_EXPECT_NO_ALLOCATION(fresh.step(Eigen::Vector3d(0.3, 0.3, 0.3), 1e-3));
+  EXPECT_GT(fresh.state().exact_segments, 0u);
+  EXPECT_EQ(fresh.state().rk4_segments, 0u);
 }
 
 // The step of the pose-dependent example finger, the joint-space law with

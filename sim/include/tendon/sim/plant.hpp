@@ -24,6 +24,7 @@
 #include "tendon/sim/detail/engine_handle.hpp"
 #include "tendon/sim/detail/exact_segments.hpp"
 #include "tendon/sim/detail/plant_dynamics.hpp"
+#include "tendon/sim/detail/pose_segments.hpp"
 #include "tendon/sim/detail/runge_kutta.hpp"
 #include "tendon/sim/detail/sensor_model.hpp"
 #include "tendon/sim/detail/step_bounds.hpp"
@@ -90,15 +91,22 @@ class Plant {
     const double lambda = detail::eigenvalue_bound(config_);
     stable_substep_ = lambda > 0.0 ? 1.0 / lambda : std::numeric_limits<double>::infinity();
     substep_ = std::min(config_.max_substep, stable_substep_);
-    // Sheath friction switches with every reversal of a tendon's sliding, and
-    // arms that change with the pose make the tendons' forces nonlinear in
-    // q: the fast integrator's linear model does not hold, Runge-Kutta runs.
+    // Sheath friction switches with every reversal of a tendon's sliding:
+    // the fast integrator's linear model does not hold, Runge-Kutta runs.
+    // Arms that change with the pose make the tendons' forces nonlinear in
+    // q: the linear model of the pose's bin and what it leaves out.
     if (config_.engine) {
       engine_ = detail::EngineHandle<N>(config_.engine(config_));
       if (!engine_) throw std::invalid_argument("tendon::sim::Plant: the engine factory returned no engine");
-    } else if (config_.integrator == PlantIntegrator::fast && !dynamics_.any_sheath_friction() &&
-               !dynamics_.pose_dependent()) {
-      fast_.build(dynamics_, config_.fast_segment, detail::finger_mode_bound(config_), substep_);
+    } else if (config_.integrator == PlantIntegrator::fast && !dynamics_.any_sheath_friction()) {
+      if (dynamics_.pose_dependent()) {
+        double q_bound = 0.0;
+        for (int j = 0; j < N; ++j)
+          q_bound = std::max({q_bound, std::abs(config_.q_min(j)), std::abs(config_.q_max(j))});
+        pose_.build(dynamics_, config_.fast_segment, detail::finger_mode_bound(config_), q_bound);
+      } else {
+        fast_.build(dynamics_, config_.fast_segment, detail::finger_mode_bound(config_), substep_);
+      }
     }
     reset();
   }
@@ -196,9 +204,11 @@ class Plant {
     for (bool b : held_) any_held = any_held || b;
     if (engine_) {
       step_engine(dt);
-    } else if (!fast_.built() || any_held) {
+    } else if ((!fast_.built() && !pose_.built()) || any_held) {
       rk4_.span(dynamics_, input_, held_, substep_, dt, y_);
       ++state_.rk4_segments;
+    } else if (pose_.built()) {
+      pose_.step(dynamics_, rk4_, input_, held_, substep_, dt, y_, state_.exact_segments, state_.rk4_segments);
     } else {
       fast_.step(dynamics_, rk4_, input_, held_, substep_, dt, y_, state_.exact_segments, state_.rk4_segments);
     }
@@ -346,7 +356,8 @@ class Plant {
       {};  // held over a step: saturated voltages, external torques
   HoldMask held_{};
   detail::RungeKutta4<N> rk4_;
-  detail::ExactSegments<N> fast_;  // built only for the fast integrator
+  detail::ExactSegments<N> fast_;  // built only for the fast integrator on constant arms
+  detail::PoseSegments<N> pose_;   // and on arms that change with the pose
   detail::EngineHandle<N> engine_;
   typename PlantEngine<N>::Motion motion_;
   detail::SensorModel<N> sensors_;

@@ -58,6 +58,17 @@ Eigen::Matrix<double, Size, 1> balancing_scale(Eigen::Matrix<double, Size, Size>
   return d;
 }
 
+/// exp(x), through the balancing of balancing_scale(): Eigen's exponential
+/// (a Pade approximant with scaling and squaring) of the balanced matrix,
+/// scaled back.
+template <int Size>
+Eigen::Matrix<double, Size, Size> balanced_exponential(const Eigen::Matrix<double, Size, Size>& x) noexcept {
+  using Square = Eigen::Matrix<double, Size, Size>;
+  const Eigen::Matrix<double, Size, 1> scale = balancing_scale(x);
+  const Square balanced = scale.cwiseInverse().asDiagonal() * x * scale.asDiagonal();
+  return scale.asDiagonal() * balanced.exp() * scale.cwiseInverse().asDiagonal();
+}
+
 /// The segments' transitions [Phi Gamma], computed once, and a step made of
 /// them.
 template <int N>
@@ -115,9 +126,7 @@ class ExactSegments {
     Augmented x = Augmented::Zero();
     x.template topLeftCorner<kStateSize, kStateSize>() = a * h_low;
     x.template topRightCorner<kStateSize, kInputSize>() = b * h_low;
-    const Eigen::Matrix<double, kAugmentedSize, 1> scale = balancing_scale(x);
-    const Augmented balanced = scale.cwiseInverse().asDiagonal() * x * scale.asDiagonal();
-    Augmented e = scale.asDiagonal() * balanced.exp() * scale.cwiseInverse().asDiagonal();
+    Augmented e = balanced_exponential(x);
     length_.fill(0.0);
     levels_ = levels;
     double h = h_low;

@@ -42,6 +42,12 @@ class PlantDynamics {
   using HoldMask = std::array<bool, static_cast<std::size_t>(N) + 1>;
   using StateMatrix = Eigen::Matrix<double, kStateSize, kStateSize>;
   using InputMatrix = Eigen::Matrix<double, kStateSize, kInputSize>;
+  /// What the linear model leaves out where the arms change with the pose
+  /// (residual()): per tendon a tension [N], then per joint a torque [N*m].
+  static constexpr int kResidualSize = kTendons + N;
+  using ResidualMatrix = Eigen::Matrix<double, kStateSize, kResidualSize>;
+  /// Moment arms as the linear model takes them: arms[k][j] = R(j, k) [m].
+  using ArmTable = double[array_size(kTendons)][array_size(N)];
 
   /// One actuator with its tendon, in the units of MotorParams.
   /// The motor's parameters as given, and what follows from them.
@@ -97,10 +103,32 @@ class PlantDynamics {
   /// R(j, k) at state y [m]: R_jk(q_j).
   double moment_arm(const double* y, int k, int j) const noexcept {
     if (!pose_dependent_) return moment_arm_[k][j];
-    const double q = y[kFirstAngle + j];
+    return moment_arm_at(y[kFirstAngle + j], k, j);
+  }
+  /// R(j, k) at joint angle q_j [rad] [m].
+  double moment_arm_at(double q_j, int k, int j) const noexcept {
     double r = 0.0;
-    for (int c = kArmTerms - 1; c >= 0; --c) r = (r + arm_term_[c][k][j]) * q;
+    for (int c = kArmTerms - 1; c >= 0; --c) r = (r + arm_term_[c][k][j]) * q_j;
     return r + moment_arm_[k][j];
+  }
+  /// The moment arms at the pose q (N angles [rad]).
+  void arms_at(const double* q, ArmTable& arms) const noexcept {
+    for (int k = 0; k < kTendons; ++k)
+      for (int j = 0; j < N; ++j) arms[k][j] = pose_dependent_ ? moment_arm_at(q[j], k, j) : moment_arm_[k][j];
+  }
+  /// The largest |dR_jk / dq_j| over |q_j| <= q_bound, per joint j, bounded
+  /// term by term [m/rad].
+  double arm_slope_bound(int j, double q_bound) const noexcept {
+    double most = 0.0;
+    for (int k = 0; k < kTendons; ++k) {
+      double d = 0.0, power = 1.0;
+      for (int c = 0; c < kArmTerms; ++c) {
+        d += (c + 1) * std::abs(arm_term_[c][k][j]) * power;
+        power *= q_bound;
+      }
+      most = d > most ? d : most;
+    }
+    return most;
   }
   /// Whether the moment arms change with the pose (PlantConfig::arm_terms).
   bool pose_dependent() const noexcept { return pose_dependent_; }
@@ -249,8 +277,48 @@ class PlantDynamics {
 
   /// The equations where nothing switches (every tendon taut, every current
   /// inside its limit, no joint limit, surface or brake engaged):
-  /// y' = a y + b [u; tau_e].
-  void linear_model(StateMatrix& a, InputMatrix& b) const noexcept {
+  /// y' = a y + b [u; tau_e]. With arms that change with the pose, the
+  /// equations with the arms at q = 0 held constant.
+  void linear_model(StateMatrix& a, InputMatrix& b) const noexcept { linear_model(moment_arm_, a, b); }
+
+  /// Where the arms change with the pose, the equations are
+  /// y' = a y + b [u; tau_e] + b_r r(y) with a and b those of constant arms
+  /// `arms` (a pose's, linear_model(arms, ...)) and r(y) what they leave
+  /// out (residual(arms, y)): b_r puts r's tensions on the actuators and
+  /// its torques on the joints.
+  void residual_model(ResidualMatrix& br) const noexcept {
+    br.setZero();
+    for (int k = 0; k < kTendons; ++k) {
+      const Actuator& m = actuator_[k];
+      br(kFirstVelocity + k, k) = -m.transmission_ratio * m.transmission_ratio / m.shaft_inertia;
+    }
+    for (int j = 0; j < N; ++j) br(kFirstAngleRate + j, kTendons + j) = 1.0 / joint_[j].inertia;
+  }
+
+  /// r(y) of residual_model() at state y, every tendon taut: per tendon k,
+  /// its tension minus the linear model's, k (s - x + arms^T q) + c (ds/dt -
+  /// xdot + arms^T qdot) [N]; per joint j, the tendons' torque minus the
+  /// model's, sum_k R_jk(q) f_k - arms[k][j] f_lin,k [N*m].
+  void residual(const ArmTable& arms, const double* y, double* r) const noexcept {
+    double tau[array_size(N)];
+    for (int j = 0; j < N; ++j) tau[j] = 0.0;
+    for (int k = 0; k < kTendons; ++k) {
+      const Actuator& a = actuator_[k];
+      double s_lin = y[kFirstPosition + k], sd_lin = y[kFirstVelocity + k];
+      for (int j = 0; j < N; ++j) {
+        s_lin -= arms[k][j] * y[kFirstAngle + j];
+        sd_lin -= arms[k][j] * y[kFirstAngleRate + j];
+      }
+      const double f_lin = a.tendon_stiffness * s_lin + a.tendon_damping * sd_lin;
+      const double f = tension(k, stretch(y, k), stretch_rate(y, k));
+      r[k] = f - f_lin;
+      for (int j = 0; j < N; ++j) tau[j] += moment_arm(y, k, j) * f - arms[k][j] * f_lin;
+    }
+    for (int j = 0; j < N; ++j) r[kTendons + j] = tau[j];
+  }
+
+  /// linear_model() with the constant arms `arms`.
+  void linear_model(const ArmTable& arms, StateMatrix& a, InputMatrix& b) const noexcept {
     a.setZero();
     b.setZero();
     for (int k = 0; k < kTendons; ++k) {
@@ -267,8 +335,8 @@ class PlantDynamics {
       a(kFirstVelocity + k, kFirstVelocity + k) = -m.viscous_friction / m.shaft_inertia - g * m.tendon_damping;
       a(kFirstVelocity + k, kFirstPosition + k) = -g * m.tendon_stiffness;
       for (int j = 0; j < N; ++j) {
-        a(kFirstVelocity + k, kFirstAngle + j) = g * m.tendon_stiffness * moment_arm_[k][j];
-        a(kFirstVelocity + k, kFirstAngleRate + j) = g * m.tendon_damping * moment_arm_[k][j];
+        a(kFirstVelocity + k, kFirstAngle + j) = g * m.tendon_stiffness * arms[k][j];
+        a(kFirstVelocity + k, kFirstAngleRate + j) = g * m.tendon_damping * arms[k][j];
       }
     }
     for (int j = 0; j < N; ++j) {
@@ -277,12 +345,12 @@ class PlantDynamics {
       a(kFirstAngleRate + j, kFirstAngleRate + j) = -jt.damping / jt.inertia;
       b(kFirstAngleRate + j, kFirstExternalTorque + j) = 1.0 / jt.inertia;
       for (int k = 0; k < kTendons; ++k) {
-        const double kr = moment_arm_[k][j] / jt.inertia;
+        const double kr = arms[k][j] / jt.inertia;
         a(kFirstAngleRate + j, kFirstPosition + k) += kr * actuator_[k].tendon_stiffness;
         a(kFirstAngleRate + j, kFirstVelocity + k) += kr * actuator_[k].tendon_damping;
         for (int l = 0; l < N; ++l) {
-          a(kFirstAngleRate + j, kFirstAngle + l) -= kr * actuator_[k].tendon_stiffness * moment_arm_[k][l];
-          a(kFirstAngleRate + j, kFirstAngleRate + l) -= kr * actuator_[k].tendon_damping * moment_arm_[k][l];
+          a(kFirstAngleRate + j, kFirstAngle + l) -= kr * actuator_[k].tendon_stiffness * arms[k][l];
+          a(kFirstAngleRate + j, kFirstAngleRate + l) -= kr * actuator_[k].tendon_damping * arms[k][l];
         }
       }
     }
