@@ -152,6 +152,28 @@ target_include_directories(fw_pose_check PRIVATE ${image_dir})
 add_test(NAME fw.finger_pose COMMAND fw_pose_check)
 set_tests_properties(fw.finger_pose PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "1000 ticks on the arms at the measured pose ok"
   FAIL_REGULAR_EXPRESSION "FAIL")
+# And a three-joint one (the template of finger --template 3 --pose-dependent,
+# emitted at build time by the host's tendon-sim), for the tick's count at
+# three joints.
+if(TENDON_SIM_EXECUTABLE)
+  set(pose3_file ${CMAKE_CURRENT_BINARY_DIR}/fingers/pose_3.json)
+  set(pose3_header ${CMAKE_CURRENT_BINARY_DIR}/fingers/pose_3.hpp)
+  add_custom_command(OUTPUT ${pose3_header}
+    COMMAND ${TENDON_SIM_EXECUTABLE} finger --template 3 --pose-dependent --out ${pose3_file} --force
+    COMMAND ${TENDON_SIM_EXECUTABLE} tune --finger ${pose3_file} --emit-cpp ${pose3_header} --emit-namespace pose_finger_3
+      --force
+    DEPENDS ${TENDON_SIM_EXECUTABLE} COMMENT "tendon-sim finger --template 3 --pose-dependent, tune --emit-cpp"
+    VERBATIM)
+  add_custom_target(tendon_fw_pose3_header DEPENDS ${pose3_header})
+  tendon_fw_image(fw_pose_check_3 SEMIHOSTING SOURCES fw_pose_check.cpp semihosted.cpp icount.cpp)
+  target_include_directories(fw_pose_check_3 PRIVATE ${image_dir})
+  target_compile_definitions(fw_pose_check_3 PRIVATE TENDON_FW_FINGER_HEADER="${pose3_header}"
+    TENDON_FW_FINGER_NAMESPACE=pose_finger_3)
+  add_dependencies(fw_pose_check_3 tendon_fw_pose3_header)
+  add_test(NAME fw.finger_pose_3 COMMAND fw_pose_check_3)
+  set_tests_properties(fw.finger_pose_3 PROPERTIES TIMEOUT 120
+    PASS_REGULAR_EXPRESSION "3 joints, 1000 ticks on the arms at the measured pose ok" FAIL_REGULAR_EXPRESSION "FAIL")
+endif()
 tendon_fw_image(fw_finger_check SEMIHOSTING SOURCES fw_finger_check.cpp semihosted.cpp)
 target_include_directories(fw_finger_check PRIVATE ${image_dir})
 add_test(NAME fw.finger COMMAND fw_finger_check)

@@ -10,16 +10,26 @@
 /// the stiffness torque K (q_d - q) of (22) with R(q) summed here from the
 /// header's coefficients at that tick's pose, not the arms at q = 0. Prints
 /// the instructions of a tick (the map, the TDA's tables and the floor
-/// rebuilt, then the law) and returns 0, or names the first failure.
+/// rebuilt, then the law) and returns 0, or names the first failure. Built
+/// with TENDON_FW_FINGER_HEADER (and _NAMESPACE) it runs that header's
+/// finger instead: fw_pose_check_3, the three-joint template of `tendon-sim
+/// finger --template 3 --pose-dependent`.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 
 // clang-format off
+#ifdef TENDON_FW_FINGER_HEADER
+#include TENDON_FW_FINGER_HEADER  // another such finger's header (fw_pose_check_3: three joints)
+#else
 #include "fingers/pose_dependent.hpp"
+#endif
 // clang-format on
-namespace tendon_finger = pose_finger;
+#ifndef TENDON_FW_FINGER_NAMESPACE
+#define TENDON_FW_FINGER_NAMESPACE pose_finger
+#endif
+namespace tendon_finger = TENDON_FW_FINGER_NAMESPACE;
 #include "finger_loop.hpp"
 #include "icount.hpp"
 #include "semihosted.hpp"
@@ -50,7 +60,7 @@ int main() {
   fw::InstructionCounter counter;
   counter.calibrate();
   if (!counter.deterministic()) std::puts("fw_pose_check: counts inexact (run QEMU with -icount)");
-  const auto coefficients = pose_finger::arm_coefficients<S>();
+  const auto coefficients = tendon_finger::arm_coefficients<S>();
   typename Loop::Controller::Tda::Result rest;
   (void)loop.controller().tda().solve(Eigen::Matrix<S, N, 1>::Zero(), rest);
   static Loop::Input in;
@@ -63,16 +73,16 @@ int main() {
     // From q = 0 towards 80% of each joint's upper limit; q_d a little ahead.
     const S s = S(k) / S(kTicks);
     for (int j = 0; j < N; ++j) {
-      in.joint_angle(j) = S(0.8f) * s * pose_finger::kQMax_as<S>[j];
+      in.joint_angle(j) = S(0.8f) * s * tendon_finger::kQMax_as<S>[j];
       ref.q_d(j) = in.joint_angle(j) + S(0.05f);
     }
     tendon::ControlStatus st = tendon::ControlStatus::ok;
     counts[k] = counter.count([](void* p) { *static_cast<tendon::ControlStatus*>(p) = loop.tick(in, ref, out); }, &st);
     if (st != tendon::ControlStatus::ok) return fail("status not ok", k, static_cast<double>(st));
     for (int i = 0; i < N + 1; ++i) {
-      if (!std::isfinite(out.u(i)) || std::abs(out.u(i)) > S(pose_finger::kUMax))
+      if (!std::isfinite(out.u(i)) || std::abs(out.u(i)) > S(tendon_finger::kUMax))
         return fail("command beyond u_max", k, out.u(i));
-      if (out.f_d(i) < S(pose_finger::kFMin) * S(0.9999f) || out.f_d(i) > S(pose_finger::kFMax) * S(1.0001f))
+      if (out.f_d(i) < S(tendon_finger::kFMin) * S(0.9999f) || out.f_d(i) > S(tendon_finger::kFMax) * S(1.0001f))
         return fail("tension request outside the limits", k, out.f_d(i));
     }
     // R(q) from the header's coefficients: sum_c c[c](j, i) q_j^c.
@@ -88,7 +98,7 @@ int main() {
     const Eigen::Matrix<S, N, 1> tau = r * out.f_d;
     const Eigen::Matrix<S, N, 1> stale = coefficients[0] * out.f_d;
     for (int j = 0; j < N; ++j) {
-      const S want = S(pose_finger::kStiffness[j]) * (ref.q_d(j) - in.joint_angle(j));
+      const S want = S(tendon_finger::kStiffness[j]) * (ref.q_d(j) - in.joint_angle(j));
       if (std::abs(tau(j) - want) > S(1e-3f) * std::abs(want) + S(2e-5f))
         return fail("R(q) f_d is not K (q_d - q)", k, tau(j));
       worst_stale = std::fmax(worst_stale, static_cast<double>(std::abs(stale(j) - want)));
