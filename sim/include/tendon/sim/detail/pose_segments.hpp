@@ -73,6 +73,7 @@ class PoseSegments {
     residual_input_ = br;
     table_.assign(static_cast<std::size_t>(kTableSize), Entry{});
     used_ = 0;
+    last_ = 0;
     clock_ = 0;
     built_count_ = 0;
   }
@@ -84,7 +85,9 @@ class PoseSegments {
     double count = std::floor(dt / length_ * (1.0 + 1e-12));
     if (count > ExactSegments<N>::kMaxSegmentsPerStep) count = ExactSegments<N>::kMaxSegmentsPerStep;
     const auto n = static_cast<std::int64_t>(count);
-    for (std::int64_t s = 0; s < n; ++s) segment(d, rk4, input, held, max_substep, y, exact_count, rk4_count);
+    bool known = false;  // y is the end of an exact segment of this step, checked
+    for (std::int64_t s = 0; s < n; ++s)
+      known = segment(d, rk4, input, held, max_substep, known, y, exact_count, rk4_count);
     const double rest = dt - count * length_;
     if (rest > 1e-12 * dt) {
       rk4.span(d, input, held, max_substep, rest, y);
@@ -110,16 +113,22 @@ class PoseSegments {
       bin[static_cast<std::size_t>(j)] = static_cast<long>(b);
     }
     ++clock_;
+    if (used_ > 0 && table_[last_].bin == bin) {  // most segments stay in the bin of the one before
+      table_[last_].used = clock_;
+      return table_[last_];
+    }
     std::size_t oldest = 0;
     for (std::size_t e = 0; e < used_; ++e) {
       if (table_[e].bin == bin) {
         table_[e].used = clock_;
+        last_ = e;
         return table_[e];
       }
       if (table_[e].used < table_[oldest].used) oldest = e;
     }
     const std::size_t at = used_ < table_.size() ? used_++ : oldest;
     fill(d, bin, table_[at]);
+    last_ = at;
     return table_[at];
   }
 
@@ -149,20 +158,24 @@ class PoseSegments {
   // One segment: exact on the bin's linear model with r predicted and
   // corrected if the start, the prediction and the end are linear
   // (ExactSegments::linear), else Runge-Kutta sub-steps from its start.
-  void segment(const Dynamics& d, RungeKutta4<N>& rk4, const double* input, const typename Dynamics::HoldMask& held,
-               double max_substep, double* y, std::uint64_t& exact_count, std::uint64_t& rk4_count) noexcept {
+  // start_checked: y is known linear (the end of an exact segment of this
+  // step). True if exact.
+  bool segment(const Dynamics& d, RungeKutta4<N>& rk4, const double* input, const typename Dynamics::HoldMask& held,
+               double max_substep, bool start_checked, double* y, std::uint64_t& exact_count,
+               std::uint64_t& rk4_count) noexcept {
     constexpr int kS = kStateSize, kU = kInputSize, kR = kResidualSize;
     const double h = length_;
-    if (ExactSegments<N>::linear(d, y, input, h)) {
+    if (start_checked || ExactSegments<N>::linear(d, y, input, h)) {
       const Entry& e = entry(d, y);
-      double z[array_size(kAugmentedSize)];
+      // [y; u, tau_e; r(y)]: the prediction holds r (its slope 0).
+      constexpr int kHeld = kS + kU + kR;
+      double z[array_size(kHeld)];
       for (int i = 0; i < kS; ++i) z[i] = y[i];
       for (int i = 0; i < kU; ++i) z[kS + i] = input[i];
       d.residual(e.arms, y, z + kS + kU);
-      for (int i = 0; i < kR; ++i) z[kS + kU + kR + i] = 0.0;
       double next[array_size(kStateSize)];
       Eigen::Map<Eigen::Matrix<double, kS, 1>> end(next);
-      end.noalias() = e.transition * Eigen::Map<const Eigen::Matrix<double, kAugmentedSize, 1>>(z);
+      end.noalias() = e.transition.template leftCols<kHeld>() * Eigen::Map<const Eigen::Matrix<double, kHeld, 1>>(z);
       if (ExactSegments<N>::linear(d, next, input, h)) {
         double r1[array_size(kResidualSize)];
         d.residual(e.arms, next, r1);
@@ -172,12 +185,13 @@ class PoseSegments {
         if (ExactSegments<N>::linear(d, next, input, h)) {
           for (int i = 0; i < kS; ++i) y[i] = next[i];
           ++exact_count;
-          return;
+          return true;
         }
       }
     }
     rk4.span(d, input, held, max_substep, h, y);
     ++rk4_count;
+    return false;
   }
 
   double length_ = 0.0;
@@ -185,6 +199,7 @@ class PoseSegments {
   typename Dynamics::ResidualMatrix residual_input_ = Dynamics::ResidualMatrix::Zero();
   std::vector<Entry> table_;
   std::size_t used_ = 0;
+  std::size_t last_ = 0;  // the entry the last segment used
   std::uint64_t clock_ = 0;
   std::uint64_t built_count_ = 0;
 };
