@@ -16,6 +16,16 @@ namespace {
 
 using tendon::sim::PlantIntegrator;
 
+// The counters of a benchmark whose iterations are 1 ms steps of `plant`.
+template <int N>
+void count_1ms_steps(benchmark::State& state, const tendon::sim::Plant<N>& plant) {
+  state.counters["sim_s_per_wall_s"] =
+      benchmark::Counter(1e-3 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  const auto& s = plant.state();
+  const double segments = static_cast<double>(s.exact_segments + s.rk4_segments);
+  state.counters["exact_fraction"] = segments > 0 ? static_cast<double>(s.exact_segments) / segments : 0.0;
+}
+
 void plant_step_r2(benchmark::State& state, PlantIntegrator integrator, bool noisy) {
   auto config = tendon::sim::r2_index_plant_config();
   if (!noisy) config.sensors = tendon::sim::ideal_sensors<3>();
@@ -45,11 +55,7 @@ void plant_step_r2(benchmark::State& state, PlantIntegrator integrator, bool noi
     plant.step(u, 1e-3);
     benchmark::DoNotOptimize(plant.sensors());
   }
-  state.counters["sim_s_per_wall_s"] =
-      benchmark::Counter(1e-3 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  const auto& s = plant.state();
-  const double segments = static_cast<double>(s.exact_segments + s.rk4_segments);
-  state.counters["exact_fraction"] = segments > 0 ? static_cast<double>(s.exact_segments) / segments : 0.0;
+  count_1ms_steps(state, plant);
 }
 BENCHMARK_CAPTURE(plant_step_r2, native, PlantIntegrator::fast, true)
     ->Name("plant/step_1ms/r2-index/native")
@@ -103,11 +109,7 @@ void plant_step_pose(benchmark::State& state, PlantIntegrator integrator, bool a
     plant.step(u, 1e-3);
     benchmark::DoNotOptimize(plant.sensors());
   }
-  state.counters["sim_s_per_wall_s"] =
-      benchmark::Counter(1e-3 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  const auto& s = plant.state();
-  const double segments = static_cast<double>(s.exact_segments + s.rk4_segments);
-  state.counters["exact_fraction"] = segments > 0 ? static_cast<double>(s.exact_segments) / segments : 0.0;
+  count_1ms_steps(state, plant);
 }
 BENCHMARK_CAPTURE(plant_step_pose, native, PlantIntegrator::fast, true)
     ->Name("plant/step_1ms/pose-dependent/native")
