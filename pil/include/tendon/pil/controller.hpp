@@ -131,13 +131,10 @@ class Controller {
   /// `detail`) and the limits against (15) over it (tda_refused).
   ConfigStatus configure(const Config& c, std::uint8_t& detail, const Arms* terms = nullptr) noexcept {
     detail = 0;
-    const ConfigStatus s = build(c, detail, terms);
-    if (s != ConfigStatus::ok) {
-      joint_.reset();
-      tendon_.reset();
-      arms_.reset();
-    }
-    return s;
+    joint_.reset();
+    tendon_.reset();
+    arms_.reset();
+    return build(c, detail, terms);
   }
   bool ready() const noexcept { return joint_.has_value() || tendon_.has_value(); }
 
@@ -174,15 +171,14 @@ class Controller {
   }
 
  private:
+  // Builds into the cleared controller; it keeps the arms only with a law.
   ConfigStatus build(const Config& c, std::uint8_t& detail, const Arms* terms) noexcept {
-    joint_.reset();
-    tendon_.reset();
-    arms_.reset();
     if (c.n != N) return ConfigStatus::joints_not_supported;
     Eigen::Matrix<float, N, N + 1> r;
     for (int j = 0; j < N; ++j)
       for (int i = 0; i < N + 1; ++i) r(j, i) = c.r[j][i];
     if (c.arm_order > kMaxArmOrder) return ConfigStatus::bad_message;
+    std::optional<PoseArms> arms;
     if (c.arm_order > 0) {
       if (terms == nullptr) return ConfigStatus::arms_missing;
       typename PoseArms::Coefficients coef;
@@ -202,12 +198,12 @@ class Controller {
         }
       }
       typename PoseArms::Check check;
-      arms_ = PoseArms::create(coef, lo, hi, &check);
-      if (!arms_) {
+      arms = PoseArms::create(coef, lo, hi, &check);
+      if (!arms) {
         detail = static_cast<std::uint8_t>(check.status);
         return ConfigStatus::map_refused;
       }
-      const LimitsStatus ls = arms_->check_limits({c.f_min, c.f_max});
+      const LimitsStatus ls = arms->check_limits({c.f_min, c.f_max});
       if (ls != LimitsStatus::ok) {
         detail = static_cast<std::uint8_t>(ls);
         return ConfigStatus::tda_refused;
@@ -237,6 +233,7 @@ class Controller {
       detail = static_cast<std::uint8_t>(cs);
       return ConfigStatus::controller_refused;
     }
+    arms_ = arms;
     return ConfigStatus::ok;
   }
 

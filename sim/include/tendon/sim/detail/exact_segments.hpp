@@ -69,6 +69,14 @@ Eigen::Matrix<double, Size, Size> balanced_exponential(const Eigen::Matrix<doubl
   return scale.asDiagonal() * balanced.exp() * scale.cwiseInverse().asDiagonal();
 }
 
+/// The longest segment: `longest` [s] halved until at most 0.3 / mode_bound
+/// (mode_bound the bound on the finger's mechanical modes [rad/s]).
+inline double segment_length(double longest, double mode_bound) noexcept {
+  double top = longest;
+  while (mode_bound > 0.0 && top * mode_bound > 0.3) top *= 0.5;
+  return top;
+}
+
 /// The segments' transitions [Phi Gamma], computed once, and a step made of
 /// them.
 template <int N>
@@ -111,8 +119,7 @@ class ExactSegments {
   /// exponential of the balanced matrix for the shortest, then squared
   /// upwards (exp(2 X) = exp(X)^2).
   void build(const Dynamics& d, double longest, double mode_bound, double shortest) {
-    double top = longest;
-    while (mode_bound > 0.0 && top * mode_bound > 0.3) top *= 0.5;
+    const double top = segment_length(longest, mode_bound);
     int levels = 1;
     double h_low = top;
     while (levels < kMaxLevels && h_low > shortest) {

@@ -114,7 +114,7 @@ class PlantDynamics {
   /// The moment arms at the pose q (N angles [rad]).
   void arms_at(const double* q, ArmTable& arms) const noexcept {
     for (int k = 0; k < kTendons; ++k)
-      for (int j = 0; j < N; ++j) arms[k][j] = pose_dependent_ ? moment_arm_at(q[j], k, j) : moment_arm_[k][j];
+      for (int j = 0; j < N; ++j) arms[k][j] = moment_arm_at(q[j], k, j);
   }
   /// The largest |dR_jk / dq_j| over |q_j| <= q_bound, per joint j, bounded
   /// term by term [m/rad].
@@ -310,9 +310,16 @@ class PlantDynamics {
         sd_lin -= arms[k][j] * y[kFirstAngleRate + j];
       }
       const double f_lin = a.tendon_stiffness * s_lin + a.tendon_damping * sd_lin;
-      const double f = tension(k, stretch(y, k), stretch_rate(y, k));
+      // The arms at y once, for the stretch's rate (as stretch_rate()) and the torque.
+      double arm[array_size(N)];
+      double rqd = 0.0;
+      for (int j = 0; j < N; ++j) {
+        arm[j] = moment_arm(y, k, j);
+        rqd += arm[j] * y[kFirstAngleRate + j];
+      }
+      const double f = tension(k, stretch(y, k), y[kFirstVelocity + k] - rqd);
       r[k] = f - f_lin;
-      for (int j = 0; j < N; ++j) tau[j] += moment_arm(y, k, j) * f - arms[k][j] * f_lin;
+      for (int j = 0; j < N; ++j) tau[j] += arm[j] * f - arms[k][j] * f_lin;
     }
     for (int j = 0; j < N; ++j) r[kTendons + j] = tau[j];
   }

@@ -47,19 +47,12 @@ class PoseSegments {
   using Transition = Eigen::Matrix<double, kStateSize, kAugmentedSize>;
 
   bool built() const noexcept { return length_ > 0.0; }
-  double length() const noexcept { return length_; }
-  /// Width of joint j's bins [rad].
-  double bin_width(int j) const noexcept { return width_[static_cast<std::size_t>(j)]; }
-  /// Transitions computed so far (a bin computed again after it made room counts again).
-  std::uint64_t transitions_built() const noexcept { return built_count_; }
 
-  /// Segments of `longest` [s] halved until at most 0.3 / mode_bound, as
-  /// ExactSegments; bins of each joint's angle from the arms' slopes over
+  /// Segments of segment_length(longest, mode_bound), as ExactSegments; bins of each joint's angle from the arms'
+  /// slopes over
   /// [-q_bound, q_bound] [rad]. Allocates the table (construction).
   void build(const Dynamics& d, double longest, double mode_bound, double q_bound) {
-    double top = longest;
-    while (mode_bound > 0.0 && top * mode_bound > 0.3) top *= 0.5;
-    length_ = top;
+    length_ = segment_length(longest, mode_bound);
     double largest = 0.0;
     for (int k = 0; k < Dynamics::kTendons; ++k)
       for (int j = 0; j < N; ++j) largest = std::fmax(largest, std::abs(d.moment_arm(k, j)));
@@ -68,17 +61,14 @@ class PoseSegments {
       double w = slope > 0.0 ? 2.0 * kArmChange * largest / slope : kWidestBin;
       width_[static_cast<std::size_t>(j)] = w < kWidestBin ? w : kWidestBin;
     }
-    typename Dynamics::ResidualMatrix br;
-    d.residual_model(br);
-    residual_input_ = br;
+    d.residual_model(residual_input_);
     table_.assign(static_cast<std::size_t>(kTableSize), Entry{});
     used_ = 0;
     last_ = 0;
     clock_ = 0;
-    built_count_ = 0;
   }
 
-  /// Advances y by dt [s] under the inputs: segments of length(), then a
+  /// Advances y by dt [s] under the inputs: segments of the length build() chose, then a
   /// Runge-Kutta remainder. Counts as ExactSegments::step does.
   void step(const Dynamics& d, RungeKutta4<N>& rk4, const double* input, const typename Dynamics::HoldMask& held,
             double max_substep, double dt, double* y, std::uint64_t& exact_count, std::uint64_t& rk4_count) noexcept {
@@ -152,7 +142,6 @@ class PoseSegments {
     x.template block<kS, kR>(0, kS + kU) = residual_input_ * h;
     x.template block<kR, kR>(kS + kU, kS + kU + kR) = Eigen::Matrix<double, kR, kR>::Identity() * h;
     e.transition = balanced_exponential(x).template topRows<kS>();
-    ++built_count_;
   }
 
   // One segment: exact on the bin's linear model with r predicted and
@@ -201,7 +190,6 @@ class PoseSegments {
   std::size_t used_ = 0;
   std::size_t last_ = 0;  // the entry the last segment used
   std::uint64_t clock_ = 0;
-  std::uint64_t built_count_ = 0;
 };
 
 }  // namespace tendon::sim::detail
