@@ -52,6 +52,29 @@ MapView view(const tendon::TendonMap<N, S>& map) {
   return v;
 }
 
+// assign() of r onto `m` (a valid map of another R): its status, and on a
+// refusal `m` exactly as it was.
+template <int N, class S>
+tendon::MapStatus assign_onto(tendon::TendonMap<N, S>& m, const typename tendon::TendonMap<N, S>::RMatrix& r) {
+  const tendon::TendonMap<N, S> before = m;
+  const tendon::MapStatus st = m.assign(r);
+  if (st != tendon::MapStatus::ok) {
+    EXPECT_EQ(m.R(), before.R());
+    EXPECT_EQ(m.W(), before.W());
+    EXPECT_EQ(m.P(), before.P());
+    EXPECT_EQ(m.P_inverse(), before.P_inverse());
+    EXPECT_EQ(m.pseudo_inverse(), before.pseudo_inverse());
+    EXPECT_EQ(m.RRt(), before.RRt());
+  }
+  return st;
+}
+
+// A valid map to assign onto.
+template <int N, class S>
+tendon::TendonMap<N, S> some_map(std::mt19937_64& rng) {
+  return *tendon::TendonMap<N, S>::create(random_map<N, S>(rng).R);
+}
+
 }  // namespace
 
 template <int N, class S>
@@ -68,6 +91,19 @@ void recovers_the_null_space_and_identities() {
     const S ratio = rm.w.maxCoeff() / rm.w.minCoeff();
     expect_null_space_and_identities(view(*map), rm.w.template cast<double>(), static_cast<double>(ratio), rm.condition,
                                      eps<S>(), c);
+    // assign()'s closed form (the per-tick rebuild of a pose-dependent
+    // finger) against the same null space, and against create().
+    auto moved = some_map<N, S>(rng);
+    ASSERT_EQ(assign_onto(moved, rm.R), tendon::MapStatus::ok) << "case " << c << "\n" << rm.R;
+    expect_null_space_and_identities(view(moved), rm.w.template cast<double>(), static_cast<double>(ratio),
+                                     rm.condition, eps<S>(), c);
+    EXPECT_EQ(moved.R(), map->R());
+    EXPECT_EQ(moved.RRt(), map->RRt());
+    const double tol = unit_tol(eps<S>(), rm.condition);
+    EXPECT_LT((moved.W() - map->W()).template cast<double>().cwiseAbs().maxCoeff(), tol) << "case " << c;
+    EXPECT_LT((moved.pseudo_inverse() - map->pseudo_inverse()).template cast<double>().cwiseAbs().maxCoeff(),
+              tol * static_cast<double>(map->pseudo_inverse().cwiseAbs().maxCoeff()))
+        << "case " << c;
   }
 }
 
@@ -116,20 +152,28 @@ void construction_and_maps_do_not_allocate() {
   tendon::MapStatus st = tendon::MapStatus::not_finite;
   std::optional<Map> map;
   S sink = 0;
+  auto moved = some_map<N, S>(rng);
+  tendon::MapStatus moved_st = tendon::MapStatus::not_finite;
   TENDON_EXPECT_NO_ALLOCATION({
     st = Map::check(rm.R);
+    moved_st = moved.assign(rm.R);
     map = Map::create(rm.R, &st);
     sink += map->joint_torques(f).sum() + map->internal_tension(f) + map->augmented_torques(f).sum() +
             map->tensions(qbar).sum() + map->tensions(tau, S(3)).sum() + map->actuator_velocity(qbar).sum() +
             map->actuator_velocity(tau, S(0.1)).sum() + map->w_ratio() + map->min_f_max(S(2)) + map->w().sum();
   });
   EXPECT_EQ(st, tendon::MapStatus::ok);
+  EXPECT_EQ(moved_st, tendon::MapStatus::ok);
   EXPECT_TRUE(std::isfinite(sink));
   // Refusals do not allocate either.
   auto bad = rm.R;
   bad(0, 0) = std::numeric_limits<S>::quiet_NaN();
-  TENDON_EXPECT_NO_ALLOCATION(st = Map::check(bad));
+  TENDON_EXPECT_NO_ALLOCATION({
+    st = Map::check(bad);
+    moved_st = moved.assign(bad);
+  });
   EXPECT_EQ(st, tendon::MapStatus::not_finite);
+  EXPECT_EQ(moved_st, tendon::MapStatus::not_finite);
 }
 
 template <int N, class S>
@@ -143,6 +187,8 @@ void non_finite_is_refused() {
     tendon::MapStatus st = tendon::MapStatus::ok;
     EXPECT_FALSE(Map::create(r, &st).has_value());
     EXPECT_EQ(st, tendon::MapStatus::not_finite);
+    auto moved = some_map<N, S>(rng);
+    EXPECT_EQ(assign_onto(moved, r), tendon::MapStatus::not_finite);
   }
 }
 
@@ -156,13 +202,17 @@ void rank_deficient_is_refused() {
   tendon::MapStatus st = tendon::MapStatus::ok;
   EXPECT_FALSE(Map::create(r, &st).has_value());
   EXPECT_EQ(st, tendon::MapStatus::rank_deficient);
+  auto moved = some_map<N, S>(rng);
+  EXPECT_EQ(assign_onto(moved, r), tendon::MapStatus::rank_deficient);
   // The all-zero map.
   EXPECT_EQ(Map::check(Map::RMatrix::Zero()), tendon::MapStatus::rank_deficient);
+  EXPECT_EQ(assign_onto(moved, Map::RMatrix::Zero()), tendon::MapStatus::rank_deficient);
   if constexpr (N >= 2) {
     // Two joints driven identically (one row a multiple of another).
     r = random_map<N, S>(rng).R;
     r.row(N - 1) = S(-2) * r.row(0);
     EXPECT_EQ(Map::check(r), tendon::MapStatus::rank_deficient);
+    EXPECT_EQ(assign_onto(moved, r), tendon::MapStatus::rank_deficient);
   }
 }
 
@@ -182,6 +232,10 @@ void mixed_sign_null_space_is_refused() {
     tendon::MapStatus st = tendon::MapStatus::ok;
     EXPECT_FALSE(Map::create(r.template cast<S>(), &st).has_value()) << "negative element " << k;
     EXPECT_EQ(st, tendon::MapStatus::not_tendon_controllable) << "negative element " << k;
+    auto moved = some_map<N, S>(rng);
+    EXPECT_EQ(assign_onto(moved, typename Map::RMatrix(r.template cast<S>())),
+              tendon::MapStatus::not_tendon_controllable)
+        << "negative element " << k;
   }
 }
 

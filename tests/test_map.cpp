@@ -4,6 +4,7 @@
 // floating-point range, and no heap allocation anywhere.
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <tendon/presets.hpp>
@@ -147,11 +148,15 @@ TEST(MapBadInput, ExtremeMagnitudesAreRefusedOrGiveAFiniteMap) {
   const auto w_ref = tendon::presets::r2_index<double>()->W();
   // R is scale-free: any scale whose R R^T stays a normal number gives the
   // same W. (R R^T ~ 1e-5 s^2 for R2.)
+  // assign() (the per-pose closed form) refuses and accepts the same.
+  auto moved = *Map::create(r2);
   for (double s : {1e-140, 1e-100, 1e-10, 1e10, 1e100, 1e150}) {
     MapStatus st = MapStatus::not_finite;
     const auto map = Map::create(r2 * s, &st);
     ASSERT_TRUE(map.has_value()) << s << ": " << tendon::to_string(st);
     EXPECT_LT((map->W() - w_ref).cwiseAbs().maxCoeff(), 1e-12) << s;
+    ASSERT_EQ(moved.assign(r2 * s), MapStatus::ok) << s;
+    EXPECT_LT((moved.W() - w_ref).cwiseAbs().maxCoeff(), 1e-12) << s;
   }
   // Scales whose R R^T overflows or underflows are refused, never accepted
   // with infinities or zeros inside.
@@ -163,6 +168,7 @@ TEST(MapBadInput, ExtremeMagnitudesAreRefusedOrGiveAFiniteMap) {
       continue;
     }
     EXPECT_EQ(st, MapStatus::out_of_range) << s;
+    EXPECT_EQ(moved.assign(r2 * s), MapStatus::out_of_range) << s;
   }
   // Entries at the ends of the range.
   for (double v : {std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(),
@@ -176,10 +182,15 @@ TEST(MapBadInput, ExtremeMagnitudesAreRefusedOrGiveAFiniteMap) {
       EXPECT_TRUE(map->P().allFinite() && map->P_inverse().allFinite() && map->pseudo_inverse().allFinite());
       EXPECT_GT(map->W().minCoeff(), 0.0);
     }
+    EXPECT_EQ(moved.assign(r), st) << v;
+    EXPECT_TRUE(moved.P().allFinite() && moved.P_inverse().allFinite() && moved.pseudo_inverse().allFinite());
+    EXPECT_GT(moved.W().minCoeff(), 0.0);
   }
   Map::RMatrix all_max = Map::RMatrix::Constant(std::numeric_limits<double>::max());
   EXPECT_NE(Map::check(all_max), MapStatus::ok);
+  EXPECT_EQ(moved.assign(all_max), Map::check(all_max));
   EXPECT_EQ(Map::check(Map::RMatrix::Constant(std::numeric_limits<double>::quiet_NaN())), MapStatus::not_finite);
+  EXPECT_EQ(moved.assign(Map::RMatrix::Constant(std::numeric_limits<double>::quiet_NaN())), MapStatus::not_finite);
 }
 
 // Maps whose R R^T is a normal number but whose LDL^T pivots (smaller by
@@ -203,12 +214,21 @@ void expect_scale_free(const typename tendon::TendonMap<3, S>::RMatrix& r, doubl
     EXPECT_LT((pinv - ref->pseudo_inverse()).cwiseAbs().maxCoeff(), tol * ref->pseudo_inverse().cwiseAbs().maxCoeff())
         << target;
     EXPECT_TRUE(map->RRt().allFinite() && map->P_inverse().allFinite()) << target;
+    // assign()'s closed form on the same scaled map.
+    auto moved = *ref;
+    ASSERT_EQ(moved.assign(r * s), MapStatus::ok) << target;
+    EXPECT_LT((moved.W() - ref->W()).cwiseAbs().maxCoeff(), tol) << target;
+    EXPECT_LT(((moved.pseudo_inverse() * s).eval() - ref->pseudo_inverse()).cwiseAbs().maxCoeff(),
+              tol * ref->pseudo_inverse().cwiseAbs().maxCoeff())
+        << target;
   }
   // Just outside the normal range of R R^T: refused by name.
   for (S target : {S(0.99) * lo, S(2.01) * std::sqrt(std::numeric_limits<S>::max())}) {
     MapStatus st = MapStatus::ok;
     EXPECT_FALSE(Map::create(r * (target / row), &st).has_value()) << target;
     EXPECT_EQ(st, MapStatus::out_of_range) << target;
+    auto moved = *ref;
+    EXPECT_EQ(moved.assign(r * (target / row)), MapStatus::out_of_range) << target;
   }
 }
 
@@ -223,6 +243,30 @@ TEST(MapBadInput, TinyAndHugeMapsKeepTheirNullSpaceAndPseudoInverse) {
       0.0, 0.5, -0.6, 0.1;
   expect_scale_free<double>(ill, 1e-10);
   expect_scale_free<float>(tendon::presets::r2_index_radii<float>(), 1e-5);
+}
+
+// The power of two assign() scales by, from the bits: std::frexp's.
+template <class S>
+void expect_inverse_binade_is_frexps() {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> e(-120.0, 120.0), m(0.5, 1.0);
+  for (int k = 0; k < 2000; ++k) {
+    const S x = static_cast<S>(std::ldexp(m(rng), static_cast<int>(e(rng))));
+    int ex = 0;
+    static_cast<void>(std::frexp(x, &ex));
+    ASSERT_EQ(tendon::detail::inverse_binade(x), std::ldexp(S(1), -ex)) << x;
+  }
+  for (S x : {S(1), S(0.5), std::nextafter(S(1), S(0)), std::numeric_limits<S>::min(),
+              std::numeric_limits<S>::max() / S(2)}) {
+    int ex = 0;
+    static_cast<void>(std::frexp(x, &ex));
+    EXPECT_EQ(tendon::detail::inverse_binade(x), std::ldexp(S(1), -ex)) << x;
+  }
+}
+
+TEST(MapBadInput, InverseBinadeIsThePowerOfTwoOfFrexp) {
+  expect_inverse_binade_is_frexps<float>();
+  expect_inverse_binade_is_frexps<double>();
 }
 
 TEST(MapBadInput, FloatMapAtTheEdgesOfItsRange) {

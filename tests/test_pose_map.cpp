@@ -110,7 +110,15 @@ TEST(PoseMap, TheMapAtAPoseIsTheMapOfRThere) {
   const auto b = tendon::TendonMap<2, double>::create(pm->R(q));
   ASSERT_TRUE(a && b);
   EXPECT_EQ(a->R(), b->R());
-  EXPECT_EQ(a->W(), b->W());
+  // at() builds as the tick does (TendonMap::assign, the closed form):
+  // the factorisation's map to rounding.
+  EXPECT_LT((a->W() - b->W()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((a->pseudo_inverse() - b->pseudo_inverse()).cwiseAbs().maxCoeff(),
+            1e-13 * b->pseudo_inverse().cwiseAbs().maxCoeff());
+  auto moved = *b;
+  ASSERT_EQ(moved.assign(pm->R(q)), tendon::MapStatus::ok);
+  EXPECT_EQ(moved.W(), a->W());
+  EXPECT_EQ(moved.P_inverse(), a->P_inverse());
   EXPECT_NEAR((a->R() * a->W().transpose()).norm(), 0.0, 1e-15);
   // (15) over the range: the largest w ratio of the grid.
   double worst = 0.0;
@@ -206,6 +214,95 @@ void follows_the_pose() {
 TEST(PoseController, EitherLawOnTheArmsAtTheMeasuredPoseIsTheControllerBuiltThere) {
   follows_the_pose<tendon::JointSpaceController<2, double>>();
   follows_the_pose<tendon::TendonSpaceController<2, double>>();
+}
+
+// The tick's in-place rebuild (TensionDistribution::assign, the floor
+// filled in place) is set_map(arms.at(q)) bit for bit, tick after tick,
+// with the controllers' state carried along.
+template <class C>
+void rebuilds_in_place_as_set_map() {
+  const auto pm = PoseMap2::create(two_joint_arms(), kMin, kMax);
+  ASSERT_TRUE(pm.has_value());
+  const tendon::TensionLimits<double> limits{5.0, 120.0};
+  const auto cfg = config_for<C>();
+  auto in_place = C::create(*pm->at(Vec2::Zero()), limits, cfg);
+  auto by_map = in_place;
+  ASSERT_TRUE(in_place.has_value());
+  typename C::Input in;
+  in.tension << 20.0, 30.0, 25.0;
+  typename C::Reference ref;
+  ref.q_d = Vec2(0.9, 1.2);
+  for (int k = 0; k < 200; ++k) {
+    const double s = k / 200.0;
+    in.joint_angle = Vec2(1.4 * s, -0.2 + 1.6 * s);
+    in.actuator_velocity << 1e-3 * std::sin(k), -2e-3, 5e-4 * s;
+    in.tension += Eigen::Vector3d(0.1, -0.05, 0.02);
+    typename C::Output a, b;
+    const tendon::ControlStatus sa = in_place->update(*pm, in, ref, a);
+    ASSERT_EQ(by_map->set_map(*pm->at(in.joint_angle)), tendon::LimitsStatus::ok);
+    const tendon::ControlStatus sb = by_map->update(in, ref, b);
+    ASSERT_EQ(sa, sb) << k;
+    ASSERT_EQ(a.u, b.u) << k;
+    ASSERT_EQ(a.f_d, b.f_d) << k;
+    ASSERT_EQ(a.margin, b.margin) << k;
+  }
+}
+
+TEST(PoseController, TheInPlaceRebuildIsSetMapBitForBit) {
+  rebuilds_in_place_as_set_map<tendon::JointSpaceController<2, double>>();
+  rebuilds_in_place_as_set_map<tendon::TendonSpaceController<2, double>>();
+}
+
+// TensionDistribution::assign: the distribution of the map at the new arms
+// (all three solvers, bit for bit), or, where the map or (15) is refused
+// there, the one it was.
+TEST(PoseTda, AssignIsTheDistributionBuiltAtTheNewArmsOrKeepsTheOld) {
+  using Tda = tendon::TensionDistribution<2, double>;
+  const auto pm = PoseMap2::create(two_joint_arms(), kMin, kMax);
+  ASSERT_TRUE(pm.has_value());
+  const tendon::TensionLimits<double> limits{5.0, 120.0};
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (tendon::Algorithm alg : {tendon::Algorithm::exact, tendon::Algorithm::paper, tendon::Algorithm::simplex}) {
+    tendon::TdaSettings settings;
+    settings.algorithm = alg;
+    auto moving = Tda::create(*pm->at(Vec2::Zero()), limits, settings);
+    ASSERT_TRUE(moving.has_value());
+    for (int k = 0; k < 20; ++k) {
+      const Vec2 q = kMin + (kMax - kMin).cwiseProduct(Vec2(0.5 * (u(rng) + 1.0), 0.5 * (u(rng) + 1.0)));
+      ASSERT_TRUE(moving->assign(pm->R(q)).ok());
+      const auto fresh = Tda::create(*pm->at(q), limits, settings);
+      ASSERT_TRUE(fresh.has_value());
+      EXPECT_EQ(moving->map().P_inverse(), fresh->map().P_inverse());
+      for (int t = 0; t < 20; ++t) {
+        const Vec2 tau(0.6 * u(rng), 0.4 * u(rng));
+        tendon::TdaResult<2, double> a, b;
+        EXPECT_EQ(moving->solve(tau, a), fresh->solve(tau, b));
+        EXPECT_EQ(a.f, b.f);
+        EXPECT_EQ(a.alpha, b.alpha);
+      }
+    }
+    // Refusals keep the distribution: a tendon that pushes (the map), and
+    // limits (15) no longer allows at these arms.
+    const Vec2 tau(0.3, -0.2);
+    tendon::TdaResult<2, double> before, after;
+    (void)moving->solve(tau, before);
+    auto r = pm->R(Vec2(0.5, 0.5));
+    r(0, 0) = -r(0, 0);
+    r(1, 0) = 0.0;
+    const tendon::SetupStatus bad_map = moving->assign(r);
+    EXPECT_EQ(bad_map.map, tendon::MapStatus::not_tendon_controllable);
+    auto lopsided = pm->R(Vec2(0.5, 0.5));
+    lopsided.col(2) *= 40.0;  // w then leans far towards the other tendons: (15) needs f_max / f_min > 24
+    const tendon::SetupStatus bad_limits = moving->assign(lopsided);
+    EXPECT_EQ(bad_limits.map, tendon::MapStatus::ok);
+    EXPECT_EQ(bad_limits.limits, tendon::LimitsStatus::breaks_condition_15);
+    (void)moving->solve(tau, after);
+    EXPECT_EQ(before.f, after.f);
+    tendon::SetupStatus sink;
+    TENDON_EXPECT_NO_ALLOCATION(sink = moving->assign(pm->R(Vec2(0.2, 0.3))));
+    EXPECT_TRUE(sink.ok());
+  }
 }
 
 TEST(PoseController, APoseWhereTheMapIsRefusedHoldsWithPoseFault) {

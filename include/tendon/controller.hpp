@@ -161,7 +161,8 @@ class Controller {
   }
 
   /// One tick with moment arms that change with the pose: the map at the
-  /// measured joint angles (set_map), then the law as update() runs it. A
+  /// measured joint angles (as set_map(arms.at(q)) would give it, in place
+  /// by TensionDistribution::assign), then the law as update() runs it. A
   /// reading update() would refuse keeps the last map (update() holds);
   /// a pose where the map or the limits are refused holds with
   /// ControlStatus::pose_fault (the decaying last command, as for a sensor
@@ -172,10 +173,7 @@ class Controller {
     bool sane = true;
     for (int j = 0; j < kJoints; ++j)
       sane = sane && Core::within(reading.joint_angle(j), config_.safety.max_angle_reading);
-    if (sane) {
-      const std::optional<Map> map = arms.at(reading.joint_angle);
-      if (!map || set_map(*map) != LimitsStatus::ok) return core_.hold_tick(ControlStatus::pose_fault, out);
-    }
+    if (sane && !move_to(arms.R(reading.joint_angle))) return core_.hold_tick(ControlStatus::pose_fault, out);
     return update(reading, ref, out);
   }
 
@@ -201,6 +199,18 @@ class Controller {
   static std::optional<Tda> planning_tda(const Tda& tda, const FloorSettings<Scalar>& floor) noexcept {
     if (!(floor.motor_dc_gain > Scalar(0)) || !(floor.offset > Scalar(0))) return tda;
     return Tda::create(tda.map(), planning_limits(tda.limits(), floor), tda.settings());
+  }
+
+  // The TDA (its map and tables, at the planning floor) and the floor moved
+  // onto moment arms R in place, no copy of either; false, and both as they
+  // were, where the map or (15) is refused. Kept out of line, so that the
+  // constant arms' tick compiles as it does without it.
+  TENDON_NOINLINE bool move_to(const typename Map::RMatrix& radii) noexcept {
+    if (!tda_.assign(radii).ok()) return false;
+    floor_.assign(
+        tda_.map(), config_.floor, config_.gains.kd,
+        [this]() noexcept { return Law::tension_compliance(config_.gains, tda_.map()); }, config_.tension.feedforward);
+    return true;
   }
 
   // `tda` plans at the tension floor; f_min is the limit it was built from.

@@ -48,13 +48,26 @@ struct JointSpaceLaw {
     for (int j = 0; j < N; ++j) inverse_gain(j) = g.kp(j) > Scalar(0) ? Scalar(1) / g.kp(j) : Scalar(0);
     inverse_gain(N) = g.kp_internal > Scalar(0) ? Scalar(1) / g.kp_internal : Scalar(0);
     const auto& pinv = map.P_inverse();
-    Eigen::Matrix<Scalar, N + 1, N + 1> m;
-    for (int i = 0; i < N + 1; ++i)  // loops: once per controller, small on a microcontroller
-      for (int j = 0; j < N + 1; ++j) {
+    // Loops unrolled (a pose-dependent finger forms M every tick), not
+    // Eigen's products, which the tick shares (see TensionFloor::fill).
+    // scaled(i, k) = P^-1(i, k) / kp_k, formed once; M is symmetric, so
+    // its upper triangle is summed and mirrored.
+    Eigen::Matrix<Scalar, N + 1, N + 1> scaled, m;
+    TENDON_UNROLL
+    for (int i = 0; i < N + 1; ++i) {
+      TENDON_UNROLL
+      for (int k = 0; k < N + 1; ++k) scaled(i, k) = pinv(i, k) * inverse_gain(k);
+    }
+    TENDON_UNROLL
+    for (int i = 0; i < N + 1; ++i) {
+      TENDON_UNROLL
+      for (int j = i; j < N + 1; ++j) {
         Scalar sum = Scalar(0);
-        for (int k = 0; k < N + 1; ++k) sum += pinv(i, k) * inverse_gain(k) * pinv(j, k);
-        m(i, j) = sum;
+        TENDON_UNROLL
+        for (int k = 0; k < N + 1; ++k) sum += scaled(i, k) * pinv(j, k);
+        m(i, j) = m(j, i) = sum;
       }
+    }
     return m;
   }
 

@@ -122,8 +122,14 @@ class PoseMap {
   }
 
   /// The map at pose q [rad]; nothing (and `status`) where R(q) is refused.
+  /// Built as the controller's tick builds it (TendonMap::assign), so that
+  /// create() checks the range with the tick's arithmetic.
   [[nodiscard]] std::optional<Map> at(const JointVector& q, MapStatus* status = nullptr) const noexcept {
-    return Map::create(R(q), status);
+    Map m;
+    const MapStatus s = m.assign(R(q));
+    if (status != nullptr) *status = s;
+    if (s != MapStatus::ok) return std::nullopt;
+    return m;
   }
 
   /// sum_j integral_0^{q_j} R_ji, per tendon [m]: how much the path of each

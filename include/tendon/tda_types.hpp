@@ -42,6 +42,24 @@ struct TensionLimits {
   Scalar f_max;  ///< greatest tension [N]; protects the tendons (f_max > f_min)
 };
 
+namespace detail {
+
+/// check_limits() on a map whose W has least element w_min and greatest
+/// w_max (internal: TensionDistribution::assign checks a W before storing it).
+template <class Scalar>
+LimitsStatus check_limits_on(Scalar w_min, Scalar w_max, const TensionLimits<Scalar>& limits) noexcept {
+  if (!std::isfinite(limits.f_min) || !std::isfinite(limits.f_max)) return LimitsStatus::not_finite;
+  // The solvers work with f_max / w_i (w_i < 1) and sums of a few such
+  // terms; a limit that close to the top of the range would overflow them.
+  if (!(limits.f_max <= std::numeric_limits<Scalar>::max() / Scalar(4) * w_min)) return LimitsStatus::not_finite;
+  if (limits.f_min < Scalar(0)) return LimitsStatus::negative_f_min;
+  if (!(limits.f_min < limits.f_max)) return LimitsStatus::f_min_not_below_f_max;
+  if (limits.f_max < limits.f_min * (w_max / w_min)) return LimitsStatus::breaks_condition_15;
+  return LimitsStatus::ok;
+}
+
+}  // namespace detail
+
 /// Checks limits against a map: both finite (and f_max at most
 /// max / 4 * min w, far from overflow), 0 <= f_min < f_max, and the
 /// existence condition (15), f_max / f_min >= max_{i,j} w_i / w_j, tested
@@ -49,15 +67,7 @@ struct TensionLimits {
 /// accepted). The rules are tried in the order of LimitsStatus.
 template <int N, class Scalar>
 LimitsStatus check_limits(const TendonMap<N, Scalar>& map, const TensionLimits<Scalar>& limits) noexcept {
-  if (!std::isfinite(limits.f_min) || !std::isfinite(limits.f_max)) return LimitsStatus::not_finite;
-  // The solvers work with f_max / w_i (w_i < 1) and sums of a few such
-  // terms; a limit that close to the top of the range would overflow them.
-  if (!(limits.f_max <= std::numeric_limits<Scalar>::max() / Scalar(4) * map.W().minCoeff()))
-    return LimitsStatus::not_finite;
-  if (limits.f_min < Scalar(0)) return LimitsStatus::negative_f_min;
-  if (!(limits.f_min < limits.f_max)) return LimitsStatus::f_min_not_below_f_max;
-  if (limits.f_max < map.min_f_max(limits.f_min)) return LimitsStatus::breaks_condition_15;
-  return LimitsStatus::ok;
+  return detail::check_limits_on(map.W().minCoeff(), map.W().maxCoeff(), limits);
 }
 
 /// The solution of one solve of Problem 1, f = alpha v + t w (16); the

@@ -6,6 +6,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/LU>  // the fixed-size closed-form determinant and inverse (assign(), N = 4)
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -60,6 +62,26 @@ class TendonMap {
     return map;
   }
 
+  /// Moves the map onto new moment arms R [m] in place: the per-tick call of
+  /// a finger whose arms change with the pose (Controller::update with a
+  /// PoseMap). Refuses what create() refuses, and leaves the map as it was
+  /// and returns why. For N <= 4 it solves in closed form rather than by
+  /// create()'s factorisation: W from the cofactors of R, R^+ from the
+  /// adjugate of R R^T, the rank test on the Frobenius condition number of
+  /// R R^T (a bound on cond(R)^2 from above, so at most N times stricter
+  /// than create()'s pivots); the two agree to rounding (docs/map.md).
+  /// Allocation-free, noexcept, constant time.
+  [[nodiscard]] MapStatus assign(const RMatrix& radii) noexcept {
+    if constexpr (N <= kMaxClosedForm) {
+      return solve(radii, *this, [](Scalar, Scalar) noexcept { return true; });
+    } else {
+      TendonMap fresh;
+      const MapStatus status = fresh.build(radii);
+      if (status == MapStatus::ok) *this = fresh;
+      return status;
+    }
+  }
+
   /// R, signed pulley radii [m].
   const RMatrix& R() const noexcept { return R_; }
   /// W: unit length, every element positive; R W^T = 0.
@@ -98,11 +120,21 @@ class TendonMap {
   }
 
  private:
+  template <int, class>
+  friend class TensionDistribution;
+  template <int, class, int>
+  friend class PoseMap;
+
+  // The largest N that assign() solves in closed form (Eigen's fixed-size
+  // determinant and inverse are closed forms up to 4 x 4).
+  static constexpr int kMaxClosedForm = 4;
+
   TendonMap() noexcept = default;
 
-  MapStatus build(const RMatrix& radii) noexcept {
+  // The range checks create() makes, and the power of two that brings R's
+  // largest entry into [1/2, 1); ok or why R is refused.
+  static MapStatus range(const RMatrix& radii, const JointMatrix& rrt, Scalar& scale) noexcept {
     if (!detail::all_finite(radii)) return MapStatus::not_finite;
-    const JointMatrix rrt = radii * radii.transpose();
     // R R^T must be a finite, normal number (its largest entry at least the
     // smallest normal Scalar): beyond that the map's own R R^T and R^+ are
     // infinities or subnormals that have lost their precision.
@@ -110,14 +142,199 @@ class TendonMap {
     if (!(r_max > Scalar(0))) return MapStatus::rank_deficient;  // R = 0
     if (!detail::all_finite(rrt)) return MapStatus::out_of_range;
     if (!(rrt.diagonal().maxCoeff() >= std::numeric_limits<Scalar>::min())) return MapStatus::out_of_range;
+    int exponent = 0;
+    static_cast<void>(std::frexp(r_max, &exponent));
+    scale = std::ldexp(Scalar(1), -exponent);
+    return MapStatus::ok;
+  }
+
+  // (-1)^i det(R without column i), i = 0..N: each row of R times it is the
+  // expansion of a determinant with a repeated row, so R w = 0, and by
+  // Cauchy-Binet |w|^2 = det(R R^T). Written out up to N = 3 (the 2 x 2
+  // minors of the last two rows shared), Eigen's determinants above.
+  static TendonVector cofactors(const RMatrix& r) noexcept {
+    TendonVector w;
+    if constexpr (N == 1) {
+      w << r(0, 1), -r(0, 0);
+    } else if constexpr (N == 2) {
+      w << r(0, 1) * r(1, 2) - r(0, 2) * r(1, 1), r(0, 2) * r(1, 0) - r(0, 0) * r(1, 2),
+          r(0, 0) * r(1, 1) - r(0, 1) * r(1, 0);
+    } else if constexpr (N == 3) {
+      // m_kl: the minor of rows 1 and 2 on columns k and l.
+      const auto m = [&r](int k, int l) { return r(1, k) * r(2, l) - r(1, l) * r(2, k); };
+      const Scalar m01 = m(0, 1), m02 = m(0, 2), m03 = m(0, 3), m12 = m(1, 2), m13 = m(1, 3), m23 = m(2, 3);
+      w << r(0, 1) * m23 - r(0, 2) * m13 + r(0, 3) * m12, -(r(0, 0) * m23 - r(0, 2) * m03 + r(0, 3) * m02),
+          r(0, 0) * m13 - r(0, 1) * m03 + r(0, 3) * m01, -(r(0, 0) * m12 - r(0, 1) * m02 + r(0, 2) * m01);
+    } else {
+      for (int i = 0; i < N + 1; ++i) {
+        JointMatrix minor;
+        for (int c = 0; c < N; ++c) minor.col(c) = r.col(c < i ? c : c + 1);
+        const Scalar d = minor.determinant();
+        w(i) = i % 2 == 0 ? d : -d;
+      }
+    }
+    return w;
+  }
+
+  // The inverse of a symmetric matrix by its adjugate, written out up to
+  // 3 x 3 (Eigen's closed form above); NaN or inf where it is singular.
+  static JointMatrix symmetric_inverse(const JointMatrix& a) noexcept {
+    JointMatrix inv;
+    if constexpr (N == 1) {
+      inv(0, 0) = Scalar(1) / a(0, 0);
+    } else if constexpr (N == 2) {
+      const Scalar id = Scalar(1) / (a(0, 0) * a(1, 1) - a(0, 1) * a(0, 1));
+      inv(0, 0) = a(1, 1) * id;
+      inv(1, 1) = a(0, 0) * id;
+      inv(0, 1) = inv(1, 0) = -a(0, 1) * id;
+    } else if constexpr (N == 3) {
+      const Scalar c00 = a(1, 1) * a(2, 2) - a(1, 2) * a(1, 2), c01 = a(0, 2) * a(1, 2) - a(0, 1) * a(2, 2),
+                   c02 = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1), c11 = a(0, 0) * a(2, 2) - a(0, 2) * a(0, 2),
+                   c12 = a(0, 1) * a(0, 2) - a(0, 0) * a(1, 2), c22 = a(0, 0) * a(1, 1) - a(0, 1) * a(0, 1);
+      const Scalar id = Scalar(1) / (a(0, 0) * c00 + a(0, 1) * c01 + a(0, 2) * c02);
+      inv(0, 0) = c00 * id;
+      inv(1, 1) = c11 * id;
+      inv(2, 2) = c22 * id;
+      inv(0, 1) = inv(1, 0) = c01 * id;
+      inv(0, 2) = inv(2, 0) = c02 * id;
+      inv(1, 2) = inv(2, 1) = c12 * id;
+    } else {
+      inv = a.inverse();
+    }
+    return inv;
+  }
+
+  // assign()'s closed form (N <= kMaxClosedForm), on R scaled as build()
+  // scales it, stored into `into` if R is accepted and so is its W by
+  // accept(min w, max w) (TensionDistribution::assign checks (15) there);
+  // `into` is untouched otherwise. Loops unrolled rather than Eigen's
+  // products: the tick's own products would then be compiled out of line
+  // (TensionFloor::fill).
+  template <class Accept>
+  static MapStatus solve(const RMatrix& radii, TendonMap& into, const Accept& accept) noexcept {
+    JointMatrix rrt;
+    TENDON_UNROLL
+    for (int i = 0; i < N; ++i) {
+      TENDON_UNROLL
+      for (int j = i; j < N; ++j) {
+        Scalar sum = Scalar(0);
+        TENDON_UNROLL
+        for (int k = 0; k < N + 1; ++k) sum += radii(i, k) * radii(j, k);
+        rrt(i, j) = rrt(j, i) = sum;
+      }
+    }
+    // range()'s rules in two comparisons: the trace of R R^T finite (then
+    // so is R, and by Cauchy-Schwarz R R^T), its largest diagonal entry
+    // normal (then R is not zero). Where they fail, range() names the rule.
+    Scalar trace = Scalar(0), d_max = Scalar(0);
+    TENDON_UNROLL
+    for (int i = 0; i < N; ++i) {
+      trace += rrt(i, i);
+      d_max = std::max(d_max, rrt(i, i));
+    }
+    if (!(trace - trace == Scalar(0)) || !(d_max >= std::numeric_limits<Scalar>::min())) {
+      Scalar unused = Scalar(1);
+      const MapStatus why = range(radii, radii * radii.transpose(), unused);
+      return why != MapStatus::ok ? why : MapStatus::out_of_range;
+    }
+    // The power of two that brings R's largest row norm into [1/2, 1)
+    // (build() scales by its largest entry: any power of two gives the
+    // same W and R^+ here, bit for bit, but where a product underflows).
+    const Scalar scale = detail::inverse_binade(std::sqrt(d_max));
+    RMatrix rs;
+    TENDON_UNROLL
+    for (int i = 0; i < N; ++i) {
+      TENDON_UNROLL
+      for (int k = 0; k < N + 1; ++k) rs(i, k) = radii(i, k) * scale;
+    }
+    TendonVector w = cofactors(rs);
+    Scalar norm2 = Scalar(0);
+    TENDON_UNROLL
+    for (int i = 0; i < N + 1; ++i) norm2 += w(i) * w(i);
+    if (!(norm2 > Scalar(0))) return MapStatus::rank_deficient;
+    // A = Rs Rs^T = R R^T scale^2, exactly but where an entry of R R^T is
+    // subnormal (a power of two scales without rounding).
+    JointMatrix a;
+    TENDON_UNROLL
+    for (int i = 0; i < N; ++i) {
+      TENDON_UNROLL
+      for (int j = 0; j < N; ++j) a(i, j) = rrt(i, j) * (scale * scale);
+    }
+    const JointMatrix a_inverse = symmetric_inverse(a);
+    // ||A||_F ||A^-1||_F >= cond(A) = cond(R)^2 (NaN or inf if A is singular).
+    Scalar fa = Scalar(0), fi = Scalar(0);
+    TENDON_UNROLL
+    for (int i = 0; i < N; ++i) {
+      TENDON_UNROLL
+      for (int j = 0; j < N; ++j) {
+        fa += a(i, j) * a(i, j);
+        fi += a_inverse(i, j) * a_inverse(i, j);
+      }
+    }
+    const Scalar cond2 = std::sqrt(fa * fi);
+    const Scalar rank_tol = Scalar(64) * detail::eps<Scalar>();
+    if (!(cond2 * rank_tol < Scalar(1))) return MapStatus::rank_deficient;
+    // Unit length, all positive (the sign of the sum), and as build(): an
+    // element below what cond(R)^2 lets rounding reach cannot be trusted
+    // to be positive.
+    Scalar sum = Scalar(0);
+    TENDON_UNROLL
+    for (int i = 0; i < N + 1; ++i) sum += w(i);
+    const Scalar unit = (sum < Scalar(0) ? Scalar(-1) : Scalar(1)) / std::sqrt(norm2);
+    Scalar w_min = std::numeric_limits<Scalar>::infinity(), w_max = Scalar(0);
+    TENDON_UNROLL
+    for (int i = 0; i < N + 1; ++i) {
+      w(i) *= unit;
+      w_min = std::min(w_min, w(i));
+      w_max = std::max(w_max, w(i));
+    }
+    if (!(w_min > Scalar(16) * detail::eps<Scalar>() * cond2)) return MapStatus::not_tendon_controllable;
+    if (!accept(w_min, w_max)) return MapStatus::ok;
+    // R^+ = R^T (R R^T)^-1 of R itself: Rs^T A^-1 scale.
+    PseudoInverse pinv;
+    TENDON_UNROLL
+    for (int i = 0; i < N + 1; ++i) {
+      TENDON_UNROLL
+      for (int j = 0; j < N; ++j) {
+        Scalar p = Scalar(0);
+        TENDON_UNROLL
+        for (int k = 0; k < N; ++k) p += rs(k, i) * a_inverse(k, j);
+        pinv(i, j) = p * scale;
+      }
+    }
+    into.set(radii, w, pinv, rrt);
+    return MapStatus::ok;
+  }
+
+  // Stores a map whose w, R^+ and R R^T have been found for R; element by
+  // element, unrolled (see solve()).
+  void set(const RMatrix& radii, const TendonVector& w, const PseudoInverse& pinv, const JointMatrix& rrt) noexcept {
+    TENDON_UNROLL
+    for (int k = 0; k < N + 1; ++k) {
+      TENDON_UNROLL
+      for (int i = 0; i < N; ++i) {
+        R_(i, k) = P_(i, k) = radii(i, k);
+        R_pinv_(k, i) = P_inv_(k, i) = pinv(k, i);
+      }
+      W_(k) = P_(N, k) = P_inv_(k, N) = w(k);
+    }
+    TENDON_UNROLL
+    for (int i = 0; i < N; ++i) {
+      TENDON_UNROLL
+      for (int j = 0; j < N; ++j) RRt_(i, j) = rrt(i, j);
+    }
+  }
+
+  MapStatus build(const RMatrix& radii) noexcept {
+    const JointMatrix rrt = radii * radii.transpose();
     // The rank test, the null space and R^+ are computed on R scaled by a
     // power of two (exact) so that its largest entry lies in [1/2, 1): the
     // products and pivots then stay far from underflow and overflow for
     // every accepted magnitude. W is scale-free; R^+ scales back by the same
     // factor (R = Rs / scale, so R^+ = scale Rs^+).
-    int exponent = 0;
-    static_cast<void>(std::frexp(r_max, &exponent));
-    const Scalar scale = std::ldexp(Scalar(1), -exponent);
+    Scalar scale = Scalar(1);
+    const MapStatus in_range = range(radii, rrt, scale);
+    if (in_range != MapStatus::ok) return in_range;
     const RMatrix rs = radii * scale;
     // One pivoted LDL^T factorisation serves as the rank test and as the
     // solver for R^+. (An eigenvalue solver would be exact here but costs
@@ -158,15 +375,7 @@ class TendonMap {
     if (!(w.minCoeff() > positive_tol)) return MapStatus::not_tendon_controllable;
 
     pinv *= scale;  // R^+ of R itself
-
-    R_ = radii;
-    W_ = w.transpose();
-    RRt_ = rrt;
-    R_pinv_ = pinv;
-    P_.template topRows<N>() = radii;
-    P_.template bottomRows<1>() = W_;
-    P_inv_.template leftCols<N>() = pinv;
-    P_inv_.template rightCols<1>() = w;
+    set(radii, w, pinv, rrt);
     return MapStatus::ok;
   }
 

@@ -14,6 +14,7 @@
 #include "tendon/detail/tda_paper.hpp"
 #include "tendon/detail/tda_simplex.hpp"
 #include "tendon/detail/tda_tables.hpp"
+#include "tendon/status.hpp"
 #include "tendon/tda_types.hpp"
 #include "tendon/tendon_map.hpp"
 
@@ -61,6 +62,33 @@ class TensionDistribution {
       case Algorithm::exact: break;
     }
     return detail::solve_exact(tables_, tau_star, out);
+  }
+
+  /// Moves the distribution onto moment arms R [m] in place
+  /// (TendonMap::assign, then its tables), its limits and settings kept:
+  /// the per-tick call of a finger whose arms change with the pose. Where
+  /// the map or the limits ((15) at these arms) are refused it stays as it
+  /// was, and the status names the stage and why (its `config` stays ok).
+  /// Allocation-free, noexcept, constant time.
+  [[nodiscard]] SetupStatus assign(const typename Map::RMatrix& radii) noexcept {
+    SetupStatus status;
+    if constexpr (N <= Map::kMaxClosedForm) {
+      status.map = Map::solve(radii, map_, [this, &status](Scalar w_min, Scalar w_max) noexcept {
+        status.limits = detail::check_limits_on(w_min, w_max, limits_);
+        return status.limits == LimitsStatus::ok;
+      });
+      if (!status.ok()) return status;
+    } else {
+      Map fresh;
+      status.map = fresh.build(radii);
+      if (status.map != MapStatus::ok) return status;
+      status.limits = check_limits(fresh, limits_);
+      if (status.limits != LimitsStatus::ok) return status;
+      map_ = fresh;
+    }
+    tables_.fill(map_, limits_);
+    if (settings_.algorithm == Algorithm::simplex) tables_.rank();  // only the simplex renumbers the tendons
+    return status;
   }
 
   /// The tendon map.

@@ -355,26 +355,22 @@ class TensionFloor {
   using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
   using TendonMatrix = Eigen::Matrix<Scalar, N + 1, N + 1>;
 
-  /// `compliance` is M, the inverse of the law's tension feedback. Plain
-  /// loops, not Eigen products: this runs once, and on a microcontroller
-  /// the unrolled products cost a kilobyte of flash.
+  /// `compliance` is M, the inverse of the law's tension feedback.
   TensionFloor(const TendonMap<N, Scalar>& map, const FloorSettings<Scalar>& s, Scalar kd,
                const TendonMatrix& compliance, Scalar feedforward = Scalar(0)) noexcept
       : w_(map.w()), on_(s.motor_dc_gain > Scalar(0)) {
-    if (!on_) return;
-    // C = a M (I - w w^T) = a (M - (M w) w^T), a = G(0)^-1 + k_d; S = r M,
-    // r the stall voltage the feedforward leaves (negative if it gives more).
-    const Scalar a = Scalar(1) / s.motor_dc_gain + kd;
-    const Scalar r = s.stall_voltage - feedforward;
-    for (int i = 0; i < N + 1; ++i) {
-      Scalar mw = Scalar(0);
-      for (int k = 0; k < N + 1; ++k) mw += compliance(i, k) * w_(k);
-      for (int j = 0; j < N + 1; ++j) {
-        velocity_(i, j) = a * (compliance(i, j) - mw * w_(j));
-        load_(i, j) = r * compliance(i, j);
-      }
-      w_inverse_(i) = Scalar(1) / w_(i);
-    }
+    fill(s, kd, compliance, feedforward);
+  }
+
+  /// Rebuilds the floor in place for `map` (the moment arms at a new pose);
+  /// `compliance()` gives M on that map, and is called only when the floor
+  /// is on.
+  template <class Compliance>
+  void assign(const TendonMap<N, Scalar>& map, const FloorSettings<Scalar>& s, Scalar kd, const Compliance& compliance,
+              Scalar feedforward = Scalar(0)) noexcept {
+    w_ = map.w();
+    on_ = s.motor_dc_gain > Scalar(0);
+    if (on_) fill(s, kd, compliance(), feedforward);
   }
 
   /// Raises f_d along w by the least margin m >= 0 with
@@ -409,6 +405,30 @@ class TensionFloor {
   }
 
  private:
+  // velocity_, load_ and w_inverse_ for w_ and the floor's settings (on).
+  void fill(const FloorSettings<Scalar>& s, Scalar kd, const TendonMatrix& compliance, Scalar feedforward) noexcept {
+    if (!on_) return;
+    // C = a M (I - w w^T) = a (M - (M w) w^T), a = G(0)^-1 + k_d; S = r M,
+    // r the stall voltage the feedforward leaves (negative if it gives more).
+    // Loops unrolled (a pose-dependent finger fills the floor every tick),
+    // and not Eigen's products: those the tick shares would then be
+    // compiled out of line there.
+    const Scalar a = Scalar(1) / s.motor_dc_gain + kd;
+    const Scalar r = s.stall_voltage - feedforward;
+    TENDON_UNROLL
+    for (int i = 0; i < N + 1; ++i) {
+      Scalar mw = Scalar(0);
+      TENDON_UNROLL
+      for (int k = 0; k < N + 1; ++k) mw += compliance(i, k) * w_(k);
+      TENDON_UNROLL
+      for (int j = 0; j < N + 1; ++j) {
+        velocity_(i, j) = a * (compliance(i, j) - mw * w_(j));
+        load_(i, j) = r * compliance(i, j);
+      }
+      w_inverse_(i) = Scalar(1) / w_(i);
+    }
+  }
+
   TendonVector w_;
   TendonVector w_inverse_ = TendonVector::Ones();
   TendonMatrix velocity_ = TendonMatrix::Zero();

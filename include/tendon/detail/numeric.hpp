@@ -4,7 +4,28 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
+
+/// Keeps a function out of line where the compiler supports it (the
+/// real-time core's rarely taken or per-pose paths, so that they do not
+/// change how the hot path inlines).
+#if defined(__GNUC__) || defined(__clang__)
+#define TENDON_NOINLINE __attribute__((noinline))
+#else
+#define TENDON_NOINLINE
+#endif
+
+/// Unrolls the loop that follows completely where the compiler supports it
+/// (small fixed trip counts on a per-pose path).
+#if defined(__clang__)
+#define TENDON_UNROLL _Pragma("unroll")
+#elif defined(__GNUC__)
+#define TENDON_UNROLL _Pragma("GCC unroll 17")
+#else
+#define TENDON_UNROLL
+#endif
 
 namespace tendon::detail {
 
@@ -23,6 +44,34 @@ bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
 template <class Scalar>
 constexpr Scalar eps() noexcept {
   return std::numeric_limits<Scalar>::epsilon();
+}
+
+/// 2^-e for x = m 2^e with m in [1/2, 1) (std::frexp's e), that is the
+/// power of two that brings x into [1/2, 1); x positive and normal, and
+/// at most half the largest Scalar. From the bits of float and double
+/// (std::frexp and std::ldexp are library calls on a microcontroller).
+template <class Scalar>
+Scalar inverse_binade(Scalar x) noexcept {
+  if constexpr (std::numeric_limits<Scalar>::is_iec559 && sizeof(Scalar) == 4) {
+    std::uint32_t bits = 0;
+    std::memcpy(&bits, &x, sizeof bits);
+    // biased exponent b: x in [2^(b-127), 2^(b-126)), e = b - 126; 2^-e has 253 - b.
+    const std::uint32_t out = (253u - ((bits >> 23) & 0xffu)) << 23;
+    Scalar r = Scalar(0);
+    std::memcpy(&r, &out, sizeof r);
+    return r;
+  } else if constexpr (std::numeric_limits<Scalar>::is_iec559 && sizeof(Scalar) == 8) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &x, sizeof bits);
+    const std::uint64_t out = (2045u - ((bits >> 52) & 0x7ffu)) << 52;
+    Scalar r = Scalar(0);
+    std::memcpy(&r, &out, sizeof r);
+    return r;
+  } else {
+    int e = 0;
+    static_cast<void>(std::frexp(x, &e));
+    return std::ldexp(Scalar(1), -e);
+  }
 }
 
 }  // namespace tendon::detail

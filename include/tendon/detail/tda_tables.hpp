@@ -36,12 +36,12 @@ struct TdaTables {
   TendonVector w = TendonVector::Zero();  // W^T [1]
   TendonVector a = TendonVector::Zero();  // f_min / w_i [N]
   TendonVector b = TendonVector::Zero();  // f_max / w_i [N]
-  // C(i, j) = max(0, b_j - a_i) [N]: the right-hand side of the pair
-  // constraint alpha (u_j - u_i) <= b_j - a_i. (15) makes it >= 0; the max
-  // removes a rounding of -1 ulp when (15) holds with equality.
-  PairMatrix C = PairMatrix::Zero();
-  // 1 / C(i, j) [1/N], +inf where C(i, j) = 0: the exact solver multiplies
-  // instead of dividing.
+  // 1 / C(i, j) [1/N] for i != j (the diagonal stays 0), C(i, j) =
+  // max(0, b_j - a_i) [N] the right-hand side
+  // of the pair constraint alpha (u_j - u_i) <= b_j - a_i, and +inf where
+  // C(i, j) = 0: the exact solver multiplies instead of dividing. (15) makes
+  // C >= 0; the max removes a rounding of -1 ulp when (15) holds with
+  // equality.
   PairMatrix inv_C = PairMatrix::Zero();
   Scalar f_min = Scalar(0);      // [N]
   Scalar f_max = Scalar(0);      // [N]
@@ -58,22 +58,46 @@ struct TdaTables {
   static constexpr Scalar kBoundUlps = Scalar(16);
 
   void build(const TendonMap<N, Scalar>& map, const TensionLimits<Scalar>& limits) noexcept {
-    w = map.w();
-    pinv = map.pseudo_inverse();
-    for (int i = 0; i < kM; ++i) G.row(i) = pinv.row(i) / w(i);
+    fill(map, limits);
+    rank();
+  }
+
+  /// Everything but the simplex's renumbering (rank()).
+  void fill(const TendonMap<N, Scalar>& map, const TensionLimits<Scalar>& limits) noexcept {
+    // Loops unrolled, element by element (a pose-dependent finger builds
+    // the tables every tick; see TensionFloor::fill).
     f_min = limits.f_min;
     f_max = limits.f_max;
+    t_safe = Scalar(0);
+    TENDON_UNROLL
     for (int i = 0; i < kM; ++i) {
+      w(i) = map.W()(i);
+      TENDON_UNROLL
+      for (int j = 0; j < N; ++j) {
+        pinv(i, j) = map.pseudo_inverse()(i, j);
+        G(i, j) = pinv(i, j) / w(i);
+      }
       a(i) = f_min / w(i);
       b(i) = f_max / w(i);
+      t_safe = i == 0 ? a(i) : std::max(t_safe, a(i));
     }
-    for (int i = 0; i < kM; ++i)
+    // The pairs i != j only (the diagonal is never read). c is +0 where b_j
+    // = a_i (std::max returns its first argument unless the second is
+    // greater), and 1 / +0 = +inf in IEEE arithmetic.
+    static_assert(std::numeric_limits<Scalar>::is_iec559, "the tables rely on IEEE division by +0");
+    TENDON_UNROLL
+    for (int i = 0; i < kM; ++i) {
+      TENDON_UNROLL
       for (int j = 0; j < kM; ++j) {
-        C(i, j) = std::max(Scalar(0), b(j) - a(i));
-        inv_C(i, j) = C(i, j) > Scalar(0) ? Scalar(1) / C(i, j) : std::numeric_limits<Scalar>::infinity();
+        if (i == j) continue;
+        inv_C(i, j) = Scalar(1) / std::max(Scalar(0), b(j) - a(i));
       }
+    }
     bound_tol = kBoundUlps * eps<Scalar>() * f_max;
-    t_safe = a.maxCoeff();
+  }
+
+  /// order and ratio, for the simplex of Appendix B, from w.
+  void rank() noexcept {
     // Insertion sort by ascending w: stable, bounded (kM <= 17).
     for (int i = 0; i < kM; ++i) order[i] = i;
     for (int i = 1; i < kM; ++i) {
