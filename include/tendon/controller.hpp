@@ -209,7 +209,8 @@ class Controller {
     if (!tda_.assign(radii).ok()) return false;
     floor_.assign(
         tda_.map(), config_.floor, config_.gains.kd,
-        [this]() noexcept { return Law::tension_compliance(config_.gains, tda_.map()); }, config_.tension.feedforward);
+        [this]() noexcept { return Law::template tension_compliance<true>(config_.gains, tda_.map()); },
+        config_.tension.feedforward);
     return true;
   }
 

@@ -41,33 +41,39 @@ struct JointSpaceLaw {
   using TendonVector = Eigen::Matrix<Scalar, N + 1, 1>;
 
   /// M = (P^T K_p P)^-1 = P^-1 K_p^-1 P^-T, the inverse of the law's
-  /// tension feedback (the tension floor's prediction, FloorSettings).
+  /// tension feedback (the tension floor's prediction, FloorSettings);
+  /// Unrolled for a pose-dependent finger, which forms it every tick.
+  template <bool Unrolled = false>
   static Eigen::Matrix<Scalar, N + 1, N + 1> tension_compliance(const Gains& g,
                                                                 const TendonMap<N, Scalar>& map) noexcept {
     TendonVector inverse_gain;
     for (int j = 0; j < N; ++j) inverse_gain(j) = g.kp(j) > Scalar(0) ? Scalar(1) / g.kp(j) : Scalar(0);
     inverse_gain(N) = g.kp_internal > Scalar(0) ? Scalar(1) / g.kp_internal : Scalar(0);
     const auto& pinv = map.P_inverse();
-    // Loops unrolled (a pose-dependent finger forms M every tick), not
-    // Eigen's products, which the tick shares (see TensionFloor::fill).
     // scaled(i, k) = P^-1(i, k) / kp_k, formed once; M is symmetric, so
-    // its upper triangle is summed and mirrored.
+    // its upper triangle is summed and mirrored. Element by element, not
+    // Eigen's products (see TensionFloor).
     Eigen::Matrix<Scalar, N + 1, N + 1> scaled, m;
-    TENDON_UNROLL
-    for (int i = 0; i < N + 1; ++i) {
-      TENDON_UNROLL
-      for (int k = 0; k < N + 1; ++k) scaled(i, k) = pinv(i, k) * inverse_gain(k);
-    }
-    TENDON_UNROLL
-    for (int i = 0; i < N + 1; ++i) {
-      TENDON_UNROLL
-      for (int j = i; j < N + 1; ++j) {
+    detail::repeat<N + 1, Unrolled>([&](auto i_) {
+      const int i = i_;
+      detail::repeat<N + 1, Unrolled>([&](auto k_) {
+        const int k = k_;
+        scaled(i, k) = pinv(i, k) * inverse_gain(k);
+      });
+    });
+    detail::repeat<N + 1, Unrolled>([&](auto i_) {
+      const int i = i_;
+      detail::repeat<N + 1, Unrolled>([&](auto j_) {
+        const int j = j_;
+        if (j < i) return;
         Scalar sum = Scalar(0);
-        TENDON_UNROLL
-        for (int k = 0; k < N + 1; ++k) sum += scaled(i, k) * pinv(j, k);
+        detail::repeat<N + 1, Unrolled>([&](auto k_) {
+          const int k = k_;
+          sum += scaled(i, k) * pinv(j, k);
+        });
         m(i, j) = m(j, i) = sum;
-      }
-    }
+      });
+    });
     return m;
   }
 

@@ -204,34 +204,44 @@ class TendonMap {
     return inv;
   }
 
+  // f(i) for i = 0 .. M-1, unrolled (detail::repeat): the closed form runs
+  // every tick of a pose-dependent finger.
+  template <int M, class F>
+  static void each(const F& f) noexcept {
+    detail::repeat<M, true>(f);
+  }
+
   // assign()'s closed form (N <= kMaxClosedForm), on R scaled as build()
   // scales it, stored into `into` if R is accepted and so is its W by
   // accept(min w, max w) (TensionDistribution::assign checks (15) there);
-  // `into` is untouched otherwise. Loops unrolled rather than Eigen's
+  // `into` is untouched otherwise. Element by element rather than Eigen's
   // products: the tick's own products would then be compiled out of line
   // (TensionFloor::fill).
   template <class Accept>
   static MapStatus solve(const RMatrix& radii, TendonMap& into, const Accept& accept) noexcept {
     JointMatrix rrt;
-    TENDON_UNROLL
-    for (int i = 0; i < N; ++i) {
-      TENDON_UNROLL
-      for (int j = i; j < N; ++j) {
+    each<N>([&](auto i_) {
+      const int i = i_;
+      each<N>([&](auto j_) {
+        const int j = j_;
+        if (j < i) return;
         Scalar sum = Scalar(0);
-        TENDON_UNROLL
-        for (int k = 0; k < N + 1; ++k) sum += radii(i, k) * radii(j, k);
+        each<N + 1>([&](auto k_) {
+          const int k = k_;
+          sum += radii(i, k) * radii(j, k);
+        });
         rrt(i, j) = rrt(j, i) = sum;
-      }
-    }
+      });
+    });
     // range()'s rules in two comparisons: the trace of R R^T finite (then
     // so is R, and by Cauchy-Schwarz R R^T), its largest diagonal entry
     // normal (then R is not zero). Where they fail, range() names the rule.
     Scalar trace = Scalar(0), d_max = Scalar(0);
-    TENDON_UNROLL
-    for (int i = 0; i < N; ++i) {
+    each<N>([&](auto i_) {
+      const int i = i_;
       trace += rrt(i, i);
       d_max = std::max(d_max, rrt(i, i));
-    }
+    });
     if (!(trace - trace == Scalar(0)) || !(d_max >= std::numeric_limits<Scalar>::min())) {
       Scalar unused = Scalar(1);
       const MapStatus why = range(radii, radii * radii.transpose(), unused);
@@ -242,87 +252,90 @@ class TendonMap {
     // same W and R^+ here, bit for bit, but where a product underflows).
     const Scalar scale = detail::inverse_binade(std::sqrt(d_max));
     RMatrix rs;
-    TENDON_UNROLL
-    for (int i = 0; i < N; ++i) {
-      TENDON_UNROLL
-      for (int k = 0; k < N + 1; ++k) rs(i, k) = radii(i, k) * scale;
-    }
+    JointMatrix a;  // A = Rs Rs^T = R R^T scale^2, exactly but where an entry of R R^T is subnormal
+    each<N>([&](auto i_) {
+      const int i = i_;
+      each<N + 1>([&](auto k_) {
+        const int k = k_;
+        rs(i, k) = radii(i, k) * scale;
+      });
+      each<N>([&](auto j_) {
+        const int j = j_;
+        a(i, j) = rrt(i, j) * (scale * scale);
+      });
+    });
     TendonVector w = cofactors(rs);
-    Scalar norm2 = Scalar(0);
-    TENDON_UNROLL
-    for (int i = 0; i < N + 1; ++i) norm2 += w(i) * w(i);
+    Scalar norm2 = Scalar(0), sum = Scalar(0);
+    each<N + 1>([&](auto i_) {
+      const int i = i_;
+      norm2 += w(i) * w(i);
+      sum += w(i);
+    });
     if (!(norm2 > Scalar(0))) return MapStatus::rank_deficient;
-    // A = Rs Rs^T = R R^T scale^2, exactly but where an entry of R R^T is
-    // subnormal (a power of two scales without rounding).
-    JointMatrix a;
-    TENDON_UNROLL
-    for (int i = 0; i < N; ++i) {
-      TENDON_UNROLL
-      for (int j = 0; j < N; ++j) a(i, j) = rrt(i, j) * (scale * scale);
-    }
     const JointMatrix a_inverse = symmetric_inverse(a);
     // ||A||_F ||A^-1||_F >= cond(A) = cond(R)^2 (NaN or inf if A is singular).
     Scalar fa = Scalar(0), fi = Scalar(0);
-    TENDON_UNROLL
-    for (int i = 0; i < N; ++i) {
-      TENDON_UNROLL
-      for (int j = 0; j < N; ++j) {
+    each<N>([&](auto i_) {
+      const int i = i_;
+      each<N>([&](auto j_) {
+        const int j = j_;
         fa += a(i, j) * a(i, j);
         fi += a_inverse(i, j) * a_inverse(i, j);
-      }
-    }
+      });
+    });
     const Scalar cond2 = std::sqrt(fa * fi);
     const Scalar rank_tol = Scalar(64) * detail::eps<Scalar>();
     if (!(cond2 * rank_tol < Scalar(1))) return MapStatus::rank_deficient;
     // Unit length, all positive (the sign of the sum), and as build(): an
     // element below what cond(R)^2 lets rounding reach cannot be trusted
     // to be positive.
-    Scalar sum = Scalar(0);
-    TENDON_UNROLL
-    for (int i = 0; i < N + 1; ++i) sum += w(i);
     const Scalar unit = (sum < Scalar(0) ? Scalar(-1) : Scalar(1)) / std::sqrt(norm2);
     Scalar w_min = std::numeric_limits<Scalar>::infinity(), w_max = Scalar(0);
-    TENDON_UNROLL
-    for (int i = 0; i < N + 1; ++i) {
+    each<N + 1>([&](auto i_) {
+      const int i = i_;
       w(i) *= unit;
       w_min = std::min(w_min, w(i));
       w_max = std::max(w_max, w(i));
-    }
+    });
     if (!(w_min > Scalar(16) * detail::eps<Scalar>() * cond2)) return MapStatus::not_tendon_controllable;
     if (!accept(w_min, w_max)) return MapStatus::ok;
     // R^+ = R^T (R R^T)^-1 of R itself: Rs^T A^-1 scale.
     PseudoInverse pinv;
-    TENDON_UNROLL
-    for (int i = 0; i < N + 1; ++i) {
-      TENDON_UNROLL
-      for (int j = 0; j < N; ++j) {
+    each<N + 1>([&](auto i_) {
+      const int i = i_;
+      each<N>([&](auto j_) {
+        const int j = j_;
         Scalar p = Scalar(0);
-        TENDON_UNROLL
-        for (int k = 0; k < N; ++k) p += rs(k, i) * a_inverse(k, j);
+        each<N>([&](auto k_) {
+          const int k = k_;
+          p += rs(k, i) * a_inverse(k, j);
+        });
         pinv(i, j) = p * scale;
-      }
-    }
+      });
+    });
     into.set(radii, w, pinv, rrt);
     return MapStatus::ok;
   }
 
-  // Stores a map whose w, R^+ and R R^T have been found for R; element by
-  // element, unrolled (see solve()).
+  // Stores a map whose w, R^+ and R R^T have been found for R, element by
+  // element (see solve()).
   void set(const RMatrix& radii, const TendonVector& w, const PseudoInverse& pinv, const JointMatrix& rrt) noexcept {
-    TENDON_UNROLL
-    for (int k = 0; k < N + 1; ++k) {
-      TENDON_UNROLL
-      for (int i = 0; i < N; ++i) {
+    each<N + 1>([&](auto k_) {
+      const int k = k_;
+      each<N>([&](auto i_) {
+        const int i = i_;
         R_(i, k) = P_(i, k) = radii(i, k);
         R_pinv_(k, i) = P_inv_(k, i) = pinv(k, i);
-      }
+      });
       W_(k) = P_(N, k) = P_inv_(k, N) = w(k);
-    }
-    TENDON_UNROLL
-    for (int i = 0; i < N; ++i) {
-      TENDON_UNROLL
-      for (int j = 0; j < N; ++j) RRt_(i, j) = rrt(i, j);
-    }
+    });
+    each<N>([&](auto i_) {
+      const int i = i_;
+      each<N>([&](auto j_) {
+        const int j = j_;
+        RRt_(i, j) = rrt(i, j);
+      });
+    });
   }
 
   MapStatus build(const RMatrix& radii) noexcept {

@@ -37,6 +37,7 @@ struct TendonSpaceLaw {
 
   /// M = I / k_p, the inverse of the law's tension feedback (the tension
   /// floor's prediction, FloorSettings).
+  template <bool Unrolled = false>
   static Eigen::Matrix<Scalar, N + 1, N + 1> tension_compliance(const Gains& g,
                                                                 const TendonMap<N, Scalar>& /*map*/) noexcept {
     const Scalar inverse = g.kp > Scalar(0) ? Scalar(1) / g.kp : Scalar(0);

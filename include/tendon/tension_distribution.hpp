@@ -86,7 +86,7 @@ class TensionDistribution {
       if (status.limits != LimitsStatus::ok) return status;
       map_ = fresh;
     }
-    tables_.fill(map_, limits_);
+    tables_.template fill<true>(map_, limits_);
     if (settings_.algorithm == Algorithm::simplex) tables_.rank();  // only the simplex renumbers the tendons
     return status;
   }

@@ -370,7 +370,7 @@ class TensionFloor {
               Scalar feedforward = Scalar(0)) noexcept {
     w_ = map.w();
     on_ = s.motor_dc_gain > Scalar(0);
-    if (on_) fill(s, kd, compliance(), feedforward);
+    if (on_) fill<true>(s, kd, compliance(), feedforward);
   }
 
   /// Raises f_d along w by the least margin m >= 0 with
@@ -405,28 +405,31 @@ class TensionFloor {
   }
 
  private:
-  // velocity_, load_ and w_inverse_ for w_ and the floor's settings (on).
+  // velocity_, load_ and w_inverse_ for w_ and the floor's settings (on);
+  // Unrolled for a pose-dependent finger, which fills them every tick.
+  // Element by element, not Eigen's products: the tick's own products
+  // would then be instantiated twice and compiled out of line in the tick.
+  template <bool Unrolled = false>
   void fill(const FloorSettings<Scalar>& s, Scalar kd, const TendonMatrix& compliance, Scalar feedforward) noexcept {
     if (!on_) return;
     // C = a M (I - w w^T) = a (M - (M w) w^T), a = G(0)^-1 + k_d; S = r M,
     // r the stall voltage the feedforward leaves (negative if it gives more).
-    // Loops unrolled (a pose-dependent finger fills the floor every tick),
-    // and not Eigen's products: those the tick shares would then be
-    // compiled out of line there.
     const Scalar a = Scalar(1) / s.motor_dc_gain + kd;
     const Scalar r = s.stall_voltage - feedforward;
-    TENDON_UNROLL
-    for (int i = 0; i < N + 1; ++i) {
+    repeat<N + 1, Unrolled>([&](auto i_) {
+      const int i = i_;
       Scalar mw = Scalar(0);
-      TENDON_UNROLL
-      for (int k = 0; k < N + 1; ++k) mw += compliance(i, k) * w_(k);
-      TENDON_UNROLL
-      for (int j = 0; j < N + 1; ++j) {
+      repeat<N + 1, Unrolled>([&](auto k_) {
+        const int k = k_;
+        mw += compliance(i, k) * w_(k);
+      });
+      repeat<N + 1, Unrolled>([&](auto j_) {
+        const int j = j_;
         velocity_(i, j) = a * (compliance(i, j) - mw * w_(j));
         load_(i, j) = r * compliance(i, j);
-      }
+      });
       w_inverse_(i) = Scalar(1) / w_(i);
-    }
+    });
   }
 
   TendonVector w_;

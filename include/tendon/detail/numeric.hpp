@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <type_traits>
+#include <utility>
 
 /// Keeps a function out of line where the compiler supports it (the
 /// real-time core's rarely taken or per-pose paths, so that they do not
@@ -15,16 +17,6 @@
 #define TENDON_NOINLINE __attribute__((noinline))
 #else
 #define TENDON_NOINLINE
-#endif
-
-/// Unrolls the loop that follows completely where the compiler supports it
-/// (small fixed trip counts on a per-pose path).
-#if defined(__clang__)
-#define TENDON_UNROLL _Pragma("unroll")
-#elif defined(__GNUC__)
-#define TENDON_UNROLL _Pragma("GCC unroll 17")
-#else
-#define TENDON_UNROLL
 #endif
 
 namespace tendon::detail {
@@ -38,6 +30,27 @@ bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
     }
   }
   return true;
+}
+
+template <class F, int... I>
+void repeat_each(const F& f, std::integer_sequence<int, I...> /*indices*/) noexcept {
+  (f(std::integral_constant<int, I>{}), ...);
+}
+
+/// f(i) for i = 0 .. M-1 (f takes `auto`; convert it to int before
+/// indexing): a plain loop, or, Unrolled, one call per i with i a
+/// compile-time constant (std::integral_constant<int, i>), which unrolls
+/// the loop on any compiler. The per-pose rebuild of a finger whose arms
+/// change with the pose runs its small loops every tick unrolled; the
+/// constant arms' construction runs the same body once, as a loop, and
+/// keeps its flash.
+template <int M, bool Unrolled, class F>
+void repeat(const F& f) noexcept {
+  if constexpr (Unrolled) {
+    repeat_each(f, std::make_integer_sequence<int, M>{});
+  } else {
+    for (int i = 0; i < M; ++i) f(i);
+  }
 }
 
 /// Machine epsilon of Scalar.

@@ -62,37 +62,36 @@ struct TdaTables {
     rank();
   }
 
-  /// Everything but the simplex's renumbering (rank()).
+  /// Everything but the simplex's renumbering (rank()); Unrolled for a
+  /// pose-dependent finger, which fills the tables every tick.
+  template <bool Unrolled = false>
   void fill(const TendonMap<N, Scalar>& map, const TensionLimits<Scalar>& limits) noexcept {
-    // Loops unrolled, element by element (a pose-dependent finger builds
-    // the tables every tick; see TensionFloor::fill).
     f_min = limits.f_min;
     f_max = limits.f_max;
     t_safe = Scalar(0);
-    TENDON_UNROLL
-    for (int i = 0; i < kM; ++i) {
+    repeat<kM, Unrolled>([&](auto i_) {
+      const int i = i_;
       w(i) = map.W()(i);
-      TENDON_UNROLL
-      for (int j = 0; j < N; ++j) {
+      repeat<N, Unrolled>([&](auto j_) {
+        const int j = j_;
         pinv(i, j) = map.pseudo_inverse()(i, j);
         G(i, j) = pinv(i, j) / w(i);
-      }
+      });
       a(i) = f_min / w(i);
       b(i) = f_max / w(i);
       t_safe = i == 0 ? a(i) : std::max(t_safe, a(i));
-    }
+    });
     // The pairs i != j only (the diagonal is never read). c is +0 where b_j
     // = a_i (std::max returns its first argument unless the second is
     // greater), and 1 / +0 = +inf in IEEE arithmetic.
     static_assert(std::numeric_limits<Scalar>::is_iec559, "the tables rely on IEEE division by +0");
-    TENDON_UNROLL
-    for (int i = 0; i < kM; ++i) {
-      TENDON_UNROLL
-      for (int j = 0; j < kM; ++j) {
-        if (i == j) continue;
-        inv_C(i, j) = Scalar(1) / std::max(Scalar(0), b(j) - a(i));
-      }
-    }
+    repeat<kM, Unrolled>([&](auto i_) {
+      const int i = i_;
+      repeat<kM, Unrolled>([&](auto j_) {
+        const int j = j_;
+        if (i != j) inv_C(i, j) = Scalar(1) / std::max(Scalar(0), b(j) - a(i));
+      });
+    });
     bound_tol = kBoundUlps * eps<Scalar>() * f_max;
   }
 
