@@ -203,8 +203,9 @@ class Controller {
 
   // The TDA (its map and tables, at the planning floor) and the floor moved
   // onto moment arms R in place, no copy of either; false, and both as they
-  // were, where the map or (15) is refused. Kept out of line, so that the
-  // constant arms' tick compiles as it does without it.
+  // were, where the map or (15) is refused. Kept out of line: inlined into
+  // update(arms, ...), it changed how the compiler inlined the constant
+  // arms' tick in the same image.
   TENDON_NOINLINE bool move_to(const typename Map::RMatrix& radii) noexcept {
     if (!tda_.assign(radii).ok()) return false;
     floor_.assign(

@@ -149,6 +149,8 @@ set_tests_properties(fw.finger_pose.size PROPERTIES PASS_REGULAR_EXPRESSION "fw_
 # fw_pose_check runs that finger's controller on the target, along a path of poses.
 tendon_fw_image(fw_pose_check SEMIHOSTING SOURCES fw_pose_check.cpp semihosted.cpp icount.cpp)
 target_include_directories(fw_pose_check PRIVATE ${image_dir})
+# The tick's budget: 1497 instructions measured at two joints.
+target_compile_definitions(fw_pose_check PRIVATE TENDON_FW_TICK_BUDGET=1600)
 add_test(NAME fw.finger_pose COMMAND fw_pose_check)
 set_tests_properties(fw.finger_pose PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "1000 ticks on the arms at the measured pose ok"
   FAIL_REGULAR_EXPRESSION "FAIL")
@@ -168,7 +170,7 @@ if(TENDON_SIM_EXECUTABLE)
   tendon_fw_image(fw_pose_check_3 SEMIHOSTING SOURCES fw_pose_check.cpp semihosted.cpp icount.cpp)
   target_include_directories(fw_pose_check_3 PRIVATE ${image_dir})
   target_compile_definitions(fw_pose_check_3 PRIVATE TENDON_FW_FINGER_HEADER="${pose3_header}"
-    TENDON_FW_FINGER_NAMESPACE=pose_finger_3)
+    TENDON_FW_FINGER_NAMESPACE=pose_finger_3 TENDON_FW_TICK_BUDGET=2500)  # the issue's goal at three joints
   add_dependencies(fw_pose_check_3 tendon_fw_pose3_header)
   add_test(NAME fw.finger_pose_3 COMMAND fw_pose_check_3)
   set_tests_properties(fw.finger_pose_3 PROPERTIES TIMEOUT 120

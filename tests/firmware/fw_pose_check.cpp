@@ -13,7 +13,8 @@
 /// rebuilt, then the law) and returns 0, or names the first failure. Built
 /// with TENDON_FW_FINGER_HEADER (and _NAMESPACE) it runs that header's
 /// finger instead: fw_pose_check_3, the three-joint template of `tendon-sim
-/// finger --template 3 --pose-dependent`.
+/// finger --template 3 --pose-dependent`. With TENDON_FW_TICK_BUDGET, a
+/// tick of more instructions than that fails.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -110,6 +111,11 @@ int main() {
   std::printf("fw_pose_check: tick instructions: max %lu, median %lu; R(0) f_d would be off by up to %.4f N*m\n",
               static_cast<unsigned long>(counts[kTicks - 1]), static_cast<unsigned long>(counts[kTicks / 2]),
               worst_stale);
+#ifdef TENDON_FW_TICK_BUDGET
+  // The tick's budget in instructions (exact under -icount, so a count, not a time).
+  if (counter.deterministic() && counts[kTicks - 1] > static_cast<std::uint32_t>(TENDON_FW_TICK_BUDGET))
+    return fail("the tick's instructions exceed the budget", kTicks, static_cast<double>(counts[kTicks - 1]));
+#endif
   std::printf("fw_pose_check: %d joints, %d ticks on the arms at the measured pose ok\n", N, kTicks);
   return 0;
 }

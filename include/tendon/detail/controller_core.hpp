@@ -407,8 +407,9 @@ class TensionFloor {
  private:
   // velocity_, load_ and w_inverse_ for w_ and the floor's settings (on);
   // Unrolled for a pose-dependent finger, which fills them every tick.
-  // Element by element, not Eigen's products: the tick's own products
-  // would then be instantiated twice and compiled out of line in the tick.
+  // Element by element, not Eigen's products: those would share the
+  // tick's own instantiations, which the compiler then moves out of line
+  // in the tick.
   template <bool Unrolled = false>
   void fill(const FloorSettings<Scalar>& s, Scalar kd, const TendonMatrix& compliance, Scalar feedforward) noexcept {
     if (!on_) return;

@@ -50,9 +50,10 @@ elseif(TENDON_SIM_EXECUTABLE)
     "ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true")
   # A finger whose moment arms change with the pose: the target gets the
   # polynomials and follows the measured pose, the trace as close to the
-  # host's; the map rebuilt each tick raises the budget.
+  # host's; the map rebuilt each tick (in closed form: 1404 instructions
+  # measured) raises the budget.
   pil_test(step_pose "--finger;${PROJECT_SOURCE_DIR}/fingers/examples/pose-dependent.json;--duration;2"
-    "ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true" 4000)
+    "ticks=2000;max_angle_diff_deg<=0.05;max_tension_diff_N<=0.1;target.lost=0;holds=0;recovered=true" 1500)
   # Two lost frames: the target coasts, never holds.
   pil_test(drop_2 "--duration;2;--drop-frames;2" "frames_lost_injected=2;target.lost=2;target.missing=2;holds=0;recovered=true")
   # Five: the third lost tick holds, good frames resume the law.
