@@ -98,7 +98,9 @@ void recovers_the_null_space_and_identities() {
     expect_null_space_and_identities(view(moved), rm.w.template cast<double>(), static_cast<double>(ratio),
                                      rm.condition, eps<S>(), c);
     EXPECT_EQ(moved.R(), map->R());
-    EXPECT_EQ(moved.RRt(), map->RRt());
+    // R R^T summed in another order: a few ulps of its largest entry.
+    EXPECT_LE((moved.RRt() - map->RRt()).template cast<double>().cwiseAbs().maxCoeff(),
+              8.0 * eps<S>() * static_cast<double>(map->RRt().cwiseAbs().maxCoeff()));
     const double tol = unit_tol(eps<S>(), rm.condition);
     EXPECT_LT((moved.W() - map->W()).template cast<double>().cwiseAbs().maxCoeff(), tol) << "case " << c;
     EXPECT_LT((moved.pseudo_inverse() - map->pseudo_inverse()).template cast<double>().cwiseAbs().maxCoeff(),

@@ -257,7 +257,7 @@ void expect_inverse_binade_is_frexps() {
     ASSERT_EQ(tendon::detail::inverse_binade(x), std::ldexp(S(1), -ex)) << x;
   }
   for (S x : {S(1), S(0.5), std::nextafter(S(1), S(0)), std::numeric_limits<S>::min(),
-              std::numeric_limits<S>::max() / S(2)}) {
+              std::numeric_limits<S>::max() / S(8)}) {  // 2^-e normal: x below 2^(max_exponent - 2)
     int ex = 0;
     static_cast<void>(std::frexp(x, &ex));
     EXPECT_EQ(tendon::detail::inverse_binade(x), std::ldexp(S(1), -ex)) << x;

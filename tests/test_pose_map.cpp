@@ -96,8 +96,15 @@ TEST(PoseMap, ConstantArmsAreTheConstantMap) {
   const Vec2 q(0.7, -0.2);
   const auto at = pm->at(q);
   ASSERT_TRUE(at.has_value());
-  EXPECT_EQ(at->W(), fixed->W());
-  EXPECT_EQ(at->P_inverse(), fixed->P_inverse());
+  // The same map at every pose: assign()'s closed form of c[0] bit for
+  // bit, create()'s factorisation to rounding.
+  auto closed = *fixed;
+  ASSERT_EQ(closed.assign(c[0]), tendon::MapStatus::ok);
+  EXPECT_EQ(at->W(), closed.W());
+  EXPECT_EQ(at->P_inverse(), closed.P_inverse());
+  EXPECT_LT((at->W() - fixed->W()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((at->P_inverse() - fixed->P_inverse()).cwiseAbs().maxCoeff(),
+            1e-13 * fixed->P_inverse().cwiseAbs().maxCoeff());
   EXPECT_NEAR((pm->length_change(q) - c[0].transpose() * q).norm(), 0.0, 1e-17);
   EXPECT_DOUBLE_EQ(pm->max_w_ratio(), fixed->w_ratio());
 }

@@ -61,8 +61,9 @@ constexpr Scalar eps() noexcept {
 
 /// 2^-e for x = m 2^e with m in [1/2, 1) (std::frexp's e), that is the
 /// power of two that brings x into [1/2, 1); x positive and normal, and
-/// at most half the largest Scalar. From the bits of float and double
-/// (std::frexp and std::ldexp are library calls on a microcontroller).
+/// below 2^(max_exponent - 2) (2^126 in float, 2^1022 in double), where
+/// 2^-e is still normal. From the bits of float and double (std::frexp and
+/// std::ldexp are library calls on a microcontroller).
 template <class Scalar>
 Scalar inverse_binade(Scalar x) noexcept {
   if constexpr (std::numeric_limits<Scalar>::is_iec559 && sizeof(Scalar) == 4) {
