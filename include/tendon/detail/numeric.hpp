@@ -66,18 +66,16 @@ constexpr Scalar eps() noexcept {
 /// std::ldexp are library calls on a microcontroller).
 template <class Scalar>
 Scalar inverse_binade(Scalar x) noexcept {
-  if constexpr (std::numeric_limits<Scalar>::is_iec559 && sizeof(Scalar) == 4) {
-    std::uint32_t bits = 0;
+  if constexpr (std::numeric_limits<Scalar>::is_iec559 && (sizeof(Scalar) == 4 || sizeof(Scalar) == 8)) {
+    using Bits = std::conditional_t<sizeof(Scalar) == 4, std::uint32_t, std::uint64_t>;
+    constexpr int kMantissa = std::numeric_limits<Scalar>::digits - 1;  // 23, 52
+    constexpr Bits kExponentMask = (Bits(1) << (8 * sizeof(Scalar) - 1 - kMantissa)) - 1;
+    constexpr Bits kBias = Bits(std::numeric_limits<Scalar>::max_exponent - 1);  // 127, 1023
+    // Biased exponent b: x in [2^(b - bias), 2^(b - bias + 1)), so e = b -
+    // bias + 1, and 2^-e has the biased exponent 2 bias - 1 - b.
+    Bits bits = 0;
     std::memcpy(&bits, &x, sizeof bits);
-    // biased exponent b: x in [2^(b-127), 2^(b-126)), e = b - 126; 2^-e has 253 - b.
-    const std::uint32_t out = (253u - ((bits >> 23) & 0xffu)) << 23;
-    Scalar r = Scalar(0);
-    std::memcpy(&r, &out, sizeof r);
-    return r;
-  } else if constexpr (std::numeric_limits<Scalar>::is_iec559 && sizeof(Scalar) == 8) {
-    std::uint64_t bits = 0;
-    std::memcpy(&bits, &x, sizeof bits);
-    const std::uint64_t out = (2045u - ((bits >> 52) & 0x7ffu)) << 52;
+    const Bits out = (2 * kBias - 1 - ((bits >> kMantissa) & kExponentMask)) << kMantissa;
     Scalar r = Scalar(0);
     std::memcpy(&r, &out, sizeof r);
     return r;
