@@ -87,10 +87,15 @@ def torque_ramp(path, outdir, f_min, f_max, joint=1, finger="r2-index", joints=N
     if true:
         low = min(min(d["ftrue%d" % i]) for i in range(len(joints) + 1))
         high = max(max(d["ftrue%d" % i]) for i in range(len(joints) + 1))
-    inside = f_min - 1e-9 <= low and high <= f_max + 1e-9
-    a1.set_title("%s: %s torque ramp (tensions as measured); %s tensions in [%.2f, %.2f] N, %s [f_min, f_max] = "
-                 "[%g, %g] N" % (finger, ramped, "true" if true else "measured", low, high,
-                                 "inside" if inside else "NOT inside", f_min, f_max), fontsize=9)
+    # What was measured against the limits, by how much outside where it is.
+    outside = []
+    if low < f_min - 1e-9:
+        outside.append("%.2f N below f_min" % (f_min - low))
+    if high > f_max + 1e-9:
+        outside.append("%.2f N above f_max" % (high - f_max))
+    a1.set_title("%s: %s torque ramp (tensions as measured)\n%s tensions %.2f .. %.2f N against [f_min, f_max] = "
+                 "[%g, %g] N: %s" % (finger, ramped, "true" if true else "measured", low, high, f_min, f_max,
+                                     ", ".join(outside) if outside else "inside"), fontsize=9)
     a1.grid(True, alpha=0.3)
     a1.legend(ncol=3, fontsize=8)
     ref = d["tauref%d" % joint]

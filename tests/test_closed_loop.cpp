@@ -376,9 +376,10 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
     // from the first tick (the tension floor), also where the TDA scales.
     ASSERT_GE(row.f.minCoeff(), rep.f_min) << "t = " << row.t;
     ASSERT_LE(row.f.maxCoeff(), rep.f_max + 0.1) << "t = " << row.t;
-    // In the ramp's first second the finger presses into the compliant
-    // surface (2e4 N/m), which loads the medial joint through the contact
-    // (up to 0.022 N*m); see the README.
+    // In the ramp's first second the finger slides along the compliant
+    // surface (2e4 N/m) until the medial joint reaches its limit, and the
+    // tension loop lags the actuators' motion (up to 0.014 N*m on the
+    // medial joint); see the README.
     if (row.t < 1.0) continue;
     saturated = saturated || row.alpha < 1.0;
     // The proximal torque follows the scaled solution; yaw and medial stay near zero.
@@ -387,6 +388,51 @@ TEST(TorqueRamp, SaturatesByScalingWithoutCouplingTheJoints) {
     EXPECT_LT(std::abs(row.tau(2)), 0.01) << "t = " << row.t;
   }
   EXPECT_TRUE(saturated);
+}
+
+// Section 8.3 on R2 as the program runs it (its load-cell noise and
+// encoders): the joints not ramped carry at most 5% of the peak torque
+// throughout, the first second included, where the finger moves along the
+// surface and the tension loop lags the actuators by (G(0)^-1 + k_d) xdot /
+// (k_p + r). The torque mode's default k_d = 0 is what keeps it there: with
+// the step's k_d = G(0)^-1 the same run exceeds 5%.
+TEST(TorqueRamp, TheJointsNotRampedCarryAtMostFivePercentOfThePeak) {
+  namespace tx = tendon::experiments;
+  tx::RampSettings s;
+  const tx::RampRun r = tx::run_torque_ramp(s);
+  EXPECT_EQ(r.report.model.kd, 0.0);
+  EXPECT_LE(r.report.max_abs_unramped_torque, 0.05 * r.report.peak);
+  EXPECT_TRUE(tx::tensions_within_limits(r.report));
+  s.kd = 1.0 / r.report.model.dc_gain;
+  const tx::RampRun damped = tx::run_torque_ramp(s);
+  EXPECT_DOUBLE_EQ(damped.report.model.kd, s.kd);
+  EXPECT_GT(damped.report.max_abs_unramped_torque, 0.05 * damped.report.peak);
+  // Where the difference is: the first second, while the finger moves.
+  auto first_second = [](const tx::RampRun& run) {
+    double most = 0.0;
+    for (const tx::RampRow& row : run.rows)
+      if (row.t < 1.0) most = std::max(most, std::abs(row.tau(2)));
+    return most;
+  };
+  EXPECT_LT(first_second(r), 0.8 * first_second(damped));
+}
+
+// The torque ramp's k_d: --kd where given, else the finger file's gains
+// (explicit gains' joint k_d, or the design target's kd), else 0.
+TEST(TorqueRamp, TakesItsDampingFromTheSettingsTheFileOrZero) {
+  namespace tx = tendon::experiments;
+  tx::RampSettings s;
+  s.duration = 0.2;
+  s.settle = 0.0;
+  s.finger.gains.given = true;
+  s.finger.gains.joint_poles = Eigen::VectorXd::Constant(3, 4.0);
+  s.finger.gains.kd = 123.0;
+  EXPECT_DOUBLE_EQ(tx::run_torque_ramp(s).report.model.kd, 123.0);
+  s.kd = 45.0;
+  EXPECT_DOUBLE_EQ(tx::run_torque_ramp(s).report.model.kd, 45.0);
+  s.kd = -1.0;
+  s.finger.gains.kd = 0.0;
+  EXPECT_DOUBLE_EQ(tx::run_torque_ramp(s).report.model.kd, 0.0);
 }
 
 }  // namespace

@@ -210,6 +210,8 @@ py::dict ramp_run(const tx::RampRun& run) {
   report["true_tension_max"] = r.true_tension_max;
   report["tensions_within_limits"] = tx::tensions_within_limits(r);
   report["max_abs_torque"] = r.max_abs_torque;
+  report["max_abs_unramped_torque"] = r.max_abs_unramped_torque;
+  report["kd"] = r.model.kd;
   py::dict out;
   out["t"] = t;
   out["tauref"] = columns(run.rows, &tx::RampRow::tau_ref, n);
@@ -321,12 +323,13 @@ PYBIND11_MODULE(_tendon, m) {
 
   m.def(
       "_torque_ramp",
-      [](const std::string& finger, double duration, bool ideal_sensors, bool floor) {
+      [](const std::string& finger, double duration, bool ideal_sensors, bool floor, double kd) {
         tx::RampSettings s;
         s.finger = tx::load_finger(finger);
         s.duration = duration;
         s.ideal_sensors = ideal_sensors;
         s.floor = floor;
+        s.kd = kd;
         tx::RampRun run;
         {
           py::gil_scoped_release release;
@@ -334,5 +337,5 @@ PYBIND11_MODULE(_tendon, m) {
         }
         return ramp_run(run);
       },
-      py::arg("finger"), py::arg("duration"), py::arg("ideal_sensors"), py::arg("floor"));
+      py::arg("finger"), py::arg("duration"), py::arg("ideal_sensors"), py::arg("floor"), py::arg("kd"));
 }

@@ -175,7 +175,7 @@ def step(finger="r2-index", controller="joint", duration=8.0, ideal_sensors=Fals
     return _step(_finger_path(finger), controller, float(duration), bool(ideal_sensors))
 
 
-def torque_ramp(finger="r2-index", duration=10.0, ideal_sensors=False, floor=True):
+def torque_ramp(finger="r2-index", duration=10.0, ideal_sensors=False, floor=True, kd=None):
     """The torque ramp of section 8.3 (`tendon-sim torque-ramp`): the
     joint-space law in torque mode presses the finger against a surface with
     a reference torque ramped on one joint (the file's torque_ramp block,
@@ -183,8 +183,12 @@ def torque_ramp(finger="r2-index", duration=10.0, ideal_sensors=False, floor=Tru
     [4.4, 36] N), up for half the run and down for half. A dict of numpy
     arrays named as the CSV's columns: t (T,), tauref and tau (T, n)
     [N*m], f (measured) and f_d (requested) (T, n + 1) [N], alpha (T,),
-    and the report as a dict."""
-    return _torque_ramp(_finger_path(finger), float(duration), bool(ideal_sensors), bool(floor))
+    and the report as a dict. kd is the law's damping [V*s/m] (`--kd`;
+    None: the finger file's gains, else 0)."""
+    if kd is not None and not float(kd) >= 0.0:
+        raise ValueError("torque_ramp: kd must be 0 or more [V*s/m], not %r" % (kd,))
+    return _torque_ramp(_finger_path(finger), float(duration), bool(ideal_sensors), bool(floor),
+                        -1.0 if kd is None else float(kd))
 
 
 def _finger_path(finger):

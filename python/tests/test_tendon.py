@@ -196,3 +196,21 @@ def test_torque_ramp_gives_the_numbers_of_tendon_sim_torque_ramp_csv():
         np.testing.assert_allclose(run["f"][:, i], data["f%d" % i], rtol=0, atol=1e-6)
     np.testing.assert_allclose(run["tau"][:, 1], data["tau1"], rtol=0, atol=1e-8)
     np.testing.assert_allclose(run["alpha"], data["alpha"], rtol=0, atol=1e-9)
+
+
+def test_torque_ramp_takes_the_damping_as_tendon_sim_kd_does():
+    assert tendon.torque_ramp(duration=0.2)["report"]["kd"] == 0.0
+    run = tendon.torque_ramp(duration=0.5, kd=319.85)
+    assert run["report"]["kd"] == 319.85
+    with pytest.raises(ValueError, match="kd"):
+        tendon.torque_ramp(duration=0.2, kd=-1.0)
+    sim = os.environ.get("TENDON_SIM", os.path.join(SRC, "build", "release", "src", "tendon-sim"))
+    if not os.path.exists(sim):
+        pytest.skip("no tendon-sim to compare with")
+    with tempfile.TemporaryDirectory() as d:
+        csv = os.path.join(d, "ramp.csv")
+        subprocess.run([sim, "torque-ramp", "--duration", "0.5", "--kd", "319.85", "--csv", csv, "--out", d,
+                        "--no-plots"], check=True, capture_output=True)
+        data = np.genfromtxt(csv, delimiter=",", names=True)
+    for i in range(4):
+        np.testing.assert_allclose(run["f"][:, i], data["f%d" % i], rtol=0, atol=1e-6)

@@ -604,6 +604,12 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
     cmd->add_flag_callback(
         "--no-feedforward", [a] { a->s.feedforward = false; },
         "No feedforward of the stall voltage r f_d in the tension loop (see step --help)");
+    cmd->add_option("--kd", a->s.kd,
+                    "The law's damping k_d [V*s/m] (default: the finger file's gains, else 0). In torque mode it "
+                    "only slows the tension loop: while the actuators move, the tensions lag by (G(0)^-1 + k_d) "
+                    "xdot / (k_p + r), half the step's lag (k_d = G(0)^-1) at 0, where the motors' back EMF alone "
+                    "damps")
+        ->check(CLI::NonNegativeNumber);
     add_plant_option(*cmd, a->s.plant);
     cmd->add_option("--friction", a->s.friction,
                     "Sheath friction mu theta on every tendon (0: none; see step --help); with it the ramp also "
@@ -651,7 +657,9 @@ void add_experiment_commands(CLI::App& app, int& exit_code) {
         for (std::size_t j = 0; j < r.joints.size(); ++j)
           if (static_cast<int>(j) != r.joint)
             std::printf(" %s %.4f", r.joints[j].c_str(), r.max_abs_torque(static_cast<Eigen::Index>(j)));
-        std::printf(" N*m\n  %s torque within %.4f N*m of the scaled solution alpha * reference\n", name.c_str(),
+        std::printf(" N*m (at most %.1f%% of the peak; the law's k_d %.4g V*s/m)\n",
+                    100.0 * r.max_abs_unramped_torque / r.peak, r.model.kd);
+        std::printf("  %s torque within %.4f N*m of the scaled solution alpha * reference\n", name.c_str(),
                     r.max_error_to_scaled_solution);
       }
       bool plotted = false;

@@ -121,6 +121,7 @@ RampRun run_torque_ramp(const RampSettings& settings) {
   if (st.peak < 0.0) st.peak = spec.peak;  // still negative: run_torque_ramp_n derives it
   if (st.f_min < 0.0) st.f_min = spec.f_min < 0.0 ? f.f_min : spec.f_min;
   if (st.f_max < 0.0) st.f_max = spec.f_max < 0.0 ? f.f_max : spec.f_max;
+  if (st.kd < 0.0) st.kd = f.gains.explicit_gains ? f.gains.joint_kd : f.gains.given ? f.gains.kd : 0.0;
   return with_joints(n, [&](auto k) -> RampRun {
     constexpr int kN = decltype(k)::value;
     if constexpr (kExperimentJoints[kN]) {

@@ -478,6 +478,10 @@ RampRun run_torque_ramp_n(const RampSettings& st) {
   if (!st.feedforward) without_feedforward(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
+  // Torque mode's damping (RampSettings::kd, resolved by run_torque_ramp);
+  // the tension floor predicts with it.
+  s.joint_config.gains.kd = std::max(0.0, st.kd);
+  s.model.kd = s.joint_config.gains.kd;
   const int jr = st.joint;
   // Where (15) and the limits say saturation must begin on the ramped
   // joint, from the TDA alone: the first torque of a fine scan up to `top`

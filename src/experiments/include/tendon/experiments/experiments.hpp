@@ -364,6 +364,14 @@ struct RampSettings {
   PlantChoice plant;        // as for the step
   double friction = 0;      // as for the step
   double settle = 2.0;      // [s] on the surface at the preload before the ramp, not recorded
+  // The law's damping k_d in torque mode [V·s/m]. Negative: the finger
+  // file's gains state it (explicit gains' joint k_d, or the design
+  // target's kd), else 0. In torque mode k_d has no designed response to
+  // serve, and the tension loop's error while the actuators move is
+  // (G(0)^-1 + k_d) xdot / (k_p + r) (docs/api.md, "The tension floor"):
+  // at 0 the motors' back EMF alone damps, and that error is half what the
+  // step's k_d = G(0)^-1 leaves.
+  double kd = -1.0;
 };
 
 struct RampRow {
