@@ -119,6 +119,7 @@ TEST(Campaign, TheCsvRoundTripsEveryField) {
 TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   CampaignSettings s = small();
   s.watchdog = 0.02;
+  s.hold_tension = false;
   s.integrator = false;
   s.shard = 2;
   s.shards = 3;
@@ -131,6 +132,7 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   EXPECT_EQ(nlohmann::json(back), j);
   EXPECT_EQ(back.finger_arg, "my.json");
   EXPECT_EQ(back.watchdog, 0.02);
+  EXPECT_FALSE(back.hold_tension);
   EXPECT_FALSE(back.integrator);
   const auto empty = nlohmann::json::object().get<tendon::experiments::CampaignRecord>();
   const tendon::experiments::CampaignPlan plan;
@@ -138,9 +140,29 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   EXPECT_EQ(empty.duration, plan.duration);
   EXPECT_EQ(empty.watchdog, plan.watchdog);
   EXPECT_TRUE(empty.integrator);
+  EXPECT_TRUE(empty.hold_tension);
   EXPECT_EQ(tendon::experiments::replay_options(empty), "");
   EXPECT_EQ(tendon::experiments::replay_options(back),
-            " --finger my.json --duration 1.5 --watchdog 0.02 --no-integrator --latency lat.hist");
+            " --finger my.json --duration 1.5 --watchdog 0.02 --hold-position --no-integrator --latency lat.hist");
+}
+
+// The two runs of the 10,000 (docs/campaign.md) whose tendon went slack
+// against the watchdog's hold of position while the finger moved on during
+// a 75 and an 88 ms stall: with the hold that follows the motion neither
+// slackens, and each keeps its tendons well above the slack line.
+TEST(Campaign, TheWatchdogsHoldFollowsTheMotion) {
+  for (const std::uint64_t seed : {2864214649276385587ull, 2562001565696854026ull}) {
+    SCOPED_TRACE(seed);
+    CampaignSettings s;
+    const CampaignRow held = tendon::experiments::run_campaign_seed(s, 0, seed);
+    s.hold_tension = false;
+    const CampaignRow position = tendon::experiments::run_campaign_seed(s, 0, seed);
+    EXPECT_EQ(held.watchdog_trips, 1);
+    EXPECT_EQ(position.watchdog_trips, 1);
+    EXPECT_GT(position.slack_ms, 10.0);
+    EXPECT_EQ(held.slack_ms, 0.0);
+    EXPECT_GT(held.lowest_tension, s.finger.f_min / 2 + 0.5);
+  }
 }
 
 // Writes slice k of m of small() to dir as the program does.

@@ -344,6 +344,70 @@ TEST(LateTicks, TheWatchdogHoldsTheActuatorsThroughAStallAndLetsGoOnTheNextComma
   EXPECT_EQ(clock.skipped(), 100);
 }
 
+// The hold that follows the motion (tendon::sim::DriveHold): the finger is
+// pushed while the watchdog holds. A hold of position lets the tendon the
+// finger moves away from go slack; the tension hold reels it in to the
+// floor, keeps the taut ones where they are (braked: they do not move)
+// and lets go of every actuator on the next command.
+TEST(LateTicks, TheTensionHoldReelsInTheTendonTheFingerCoastsAwayFrom) {
+  auto run = [](bool tension, double& least, double& at_end, bool& some_braked_still) {
+    LoopRig rig;
+    auto lateness = [](std::int64_t d) -> std::int64_t { return d == 100 ? 300000000 : 0; };  // 300 ms
+    tendon::sim::LateTicks<tendon::sim::Plant<3>, Recording> clock(1000.0, lateness);
+    tendon::sim::DriveHold hold;
+    if (tension) {
+      hold.tension = 8.9;
+      hold.stall_voltage = rig.setup.tendon_config.floor.stall_voltage;
+      hold.gain = rig.setup.joint_config.safety.lock_gain / rig.setup.model.tendon_stiffness;
+    }
+    clock.set_watchdog(50000000, hold);  // 50 ms
+    tendon::ControlStatus status{};
+    least = 1e9;
+    some_braked_still = false;
+    Eigen::Vector4d x_then = Eigen::Vector4d::Zero();
+    tendon::sim::Plant<3>::HoldMask braked_then{};
+    for (std::int64_t k = 0; k < 450; ++k) {
+      if (k == 160) rig.plant.set_external_torque(Eigen::Vector3d(0.0, 0.2, 0.0));
+      clock.advance(rig.plant, rig.ctl, rig.in, rig.ref, rig.out, (k + 1) * 1000000, status);
+      SCOPED_TRACE(k);
+      ASSERT_EQ(clock.watchdog_holding(), k >= 149 && k < 400);
+      if (k == 399) at_end = rig.plant.state().tension.minCoeff();
+      if (k >= 150 && k < 400) {
+        least = std::min(least, rig.plant.state().tension.minCoeff());
+        ASSERT_LE(rig.plant.state().tension.maxCoeff(), 178.0);
+        // An actuator braked over two ticks in a row has not moved.
+        for (int i = 0; i < 4; ++i) {
+          const auto u = static_cast<std::size_t>(i);
+          if (braked_then[u] && rig.plant.hold()[u]) {
+            ASSERT_EQ(rig.plant.state().x(i), x_then(i)) << "tendon " << i;
+            some_braked_still = true;
+          }
+        }
+      }
+      braked_then = rig.plant.hold();
+      x_then = rig.plant.state().x;
+      if (k >= 400) {
+        for (bool h : rig.plant.hold()) ASSERT_FALSE(h);
+      }
+    }
+    EXPECT_EQ(clock.watchdog_trips(), 1);
+  };
+  double least_position = 0, least_tension = 0, end_position = 0, end_tension = 0;
+  bool braked_position = false, braked_tension = false;
+  run(false, least_position, end_position, braked_position);
+  run(true, least_tension, end_tension, braked_tension);
+  // Pushed with 0.2 N*m, the finger runs away from tendon 0 faster than any
+  // drive reels in; against a hold of position it goes slack and stays
+  // below the floor, the tension hold catches it near 3 N and brings it
+  // back to the floor, where it holds it.
+  EXPECT_LT(least_position, 0.5);
+  EXPECT_LT(end_position, 8.9 - 1.0);
+  EXPECT_GT(least_tension, 2.5);
+  EXPECT_GT(end_tension, 8.9 - 0.5);
+  EXPECT_TRUE(braked_position);
+  EXPECT_TRUE(braked_tension) << "the taut tendons stay held";
+}
+
 // What the late-tick scenarios promise beyond FaultScenario.KeepsItsPromises
 // (which holds every scenario, jitter and the stalls among them, to no slack
 // and no request outside the limits): under jitter the controller saw the

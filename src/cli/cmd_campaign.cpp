@@ -117,6 +117,9 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--watchdog", a->s.watchdog, "The drive's watchdog [s] (0: off); see tendon-sim faults --help")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_flag_callback(
+      "--hold-position", [a] { a->s.hold_tension = false; },
+      "The watchdog holds position only, as a brake (see tendon-sim faults --help)");
   cmd->add_flag("--integrator,!--no-integrator", a->s.integrator,
                 "The stiffness law's designed integrator (see step --help): on by default, so that model error "
                 "leaves no offset; --no-integrator runs the law (22) as written")

@@ -47,6 +47,11 @@ void add_faults_command(CLI::App& app, int& exit_code) {
                   "next one [s] (0: off, the plant runs on with the last command however late the loop is)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_flag_callback(
+      "--hold-position", [a] { a->st.hold_tension = false; },
+      "The watchdog's hold keeps every actuator where it is, as a brake, whatever the tension (by default a drive "
+      "whose tendon reads below the controller's planning floor lets go and pulls it back to the floor, so that the "
+      "tendons stay taut while the finger coasts; docs/faults.md)");
   cmd->add_option("--latency", a->latency_file,
                   "The jitter scenario's wake-up latency: a histogram as cyclictest --histfile writes it "
                   "('latency_us count' per line; default: the one measured on the development machine, "

@@ -230,6 +230,7 @@ nlohmann::json to_json(const FaultSettings& s) {
           {"integrator", s.integrator},
           {"plant", plant_name(s.plant)},
           {"watchdog", s.watchdog},
+          {"watchdog_hold", s.hold_tension ? "tension" : "position"},
           {"latency", s.latency.total() > 0 ? s.latency.source : builtin_latency().source},
           {"timing_seed", s.timing_seed},
           {"slack_threshold", s.f_min / 2},

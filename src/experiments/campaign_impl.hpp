@@ -217,7 +217,8 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
         }
         return l;
       });
-  clock.set_watchdog(static_cast<std::int64_t>(std::llround(s.watchdog * 1e9)));
+  clock.set_watchdog(static_cast<std::int64_t>(std::llround(s.watchdog * 1e9)),
+                     faults_detail::drive_hold(nominal, ctl.inner, s.hold_tension));
 
   // The fault, from the scenarios of faults.hpp.
   std::function<void(tendon::sim::Plant<N>&)> set, clear;

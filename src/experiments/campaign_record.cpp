@@ -36,6 +36,7 @@ std::string replay_options(const CampaignRecord& r) {
     std::snprintf(b, sizeof b, " --watchdog %g", r.watchdog);
     o += b;
   }
+  if (r.hold_tension != defaults.hold_tension) o += " --hold-position";
   if (r.integrator != defaults.integrator) o += r.integrator ? " --integrator" : " --no-integrator";
   if (!r.latency_arg.empty()) o += " --latency " + r.latency_arg;
   return o;

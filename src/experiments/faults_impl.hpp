@@ -217,6 +217,26 @@ std::vector<Scenario<N>> scenarios(const Plan& p, const FaultSettings& st, const
   return v;
 }
 
+/// The drives' hold under the watchdog (tendon::sim::DriveHold): position,
+/// and where a tendon reads below the controller's planning floor a tension
+/// loop to that floor, the file's stall voltage fed forward. Its pole,
+/// k_t gain G(0) with no damping beyond the motor's back EMF, is the
+/// actuator lock's (min(100 rad/s, a third of the motor's mechanical
+/// pole)): with no joint loop around it, it can be as fast as the lock,
+/// where the laws' tension loop must stay below their joint loops.
+/// Position only unless `tension`.
+template <int N, class Controller>
+tendon::sim::DriveHold drive_hold(const SetupT<N>& s, const Controller& c, bool tension) {
+  tendon::sim::DriveHold h;
+  if (!tension) return h;
+  h.tension = static_cast<double>(c.tda().limits().f_min);
+  h.stall_voltage = s.tendon_config.floor.stall_voltage;
+  // lock_gain = lock pole / G(0), so k_t gain G(0) = the lock pole.
+  h.gain = s.joint_config.safety.lock_gain / s.model.tendon_stiffness;
+  h.damping = 0.0;
+  return h;
+}
+
 template <int N>
 FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>& base_setup,
                  const std::vector<FaultRow>* baseline) {
@@ -253,7 +273,8 @@ FaultRun run_one(const Scenario<N>& sc, const FaultSettings& st, const SetupT<N>
   using Ticked = experiments_detail::AtPose<Controller, decltype(setup.arms)>;
   Ticked ticked{controller, setup.arms};
   tendon::sim::LateTicks<tendon::sim::Plant<N>, Ticked> clock(1.0 / dt, sc.lateness);
-  clock.set_watchdog(static_cast<std::int64_t>(std::llround(st.watchdog * 1e9)));
+  clock.set_watchdog(static_cast<std::int64_t>(std::llround(st.watchdog * 1e9)),
+                     drive_hold(setup, controller, st.hold_tension));
   tendon::ControlStatus status = tendon::ControlStatus::ok;
   out.rows.reserve(static_cast<std::size_t>(ticks));
 

@@ -82,11 +82,32 @@ std::int64_t run_simulated(Plant& plant, Controller& controller, const LoopConfi
 /// exactly one period and a run with no lateness repeats run_simulated()
 /// bit for bit.
 ///
+/// What a drive does while its watchdog holds (LateTicks::set_watchdog).
+/// With `tension` 0 it holds its actuator where it is, whatever the
+/// tension (Plant::set_hold, as a brake would). With a `tension` > 0 it
+/// holds position only while its tendon reads at least that much; where
+/// the finger coasts away from the held actuator and the tendon reads less,
+/// the drive lets go and runs a tension loop of its own to `tension`,
+///   u = r tension + gain (tension - f) - damping xdot,
+/// reeling the tendon in, and holds position again once it reads `tension`
+/// or more and is no longer reeling in. An actuator reeling in when the
+/// watchdog trips goes on with that loop (a brake would stop it at once,
+/// and the tendon would go slack as the finger moves on). The drive reads
+/// the tendon's load cell and its encoder every `period`; a reading that is
+/// not finite holds position.
+struct DriveHold {
+  double tension = 0.0;        ///< the tension the drive keeps the tendon at, at least [N]; 0: hold position only
+  double stall_voltage = 0.0;  ///< r, the voltage that holds one newton at stall [V/N]
+  double gain = 0.0;           ///< its tension loop's gain [V/N]
+  double damping = 0.0;        ///< on the actuator's velocity [V·s/m]
+  double period = 2.5e-4;      ///< the drive's loop [s]
+};
+
 /// The drive's watchdog (set_watchdog): a drive that has had no new
-/// command for `timeout` holds every actuator where it is (Plant::set_hold,
-/// as a brake or the drive's own position hold would) until the next
-/// command comes, which restores the holds the plant had before (unless
-/// someone changed them meanwhile). Off (0) unless set.
+/// command for `timeout` holds every actuator (DriveHold: where it is, or
+/// where it is while its tendon stays taut) until the next command comes,
+/// which restores the holds the plant had before (unless someone changed
+/// them meanwhile). Off (0) unless set.
 template <class Plant, class Controller>
 class LateTicks {
  public:
@@ -110,9 +131,8 @@ class LateTicks {
     while (next_ < until) {
       if (next_ > now_) run_plant(plant, next_);
       if (holding_) {  // a command again: the drive lets go
-        bool all = true;
-        for (bool h : plant.hold()) all = all && h;
-        if (all) plant.set_hold(saved_hold_);  // else someone changed the holds meanwhile: theirs stand
+        // The holds as the drive left them, else someone changed them meanwhile: theirs stand.
+        if (plant.hold() == drive_hold_) plant.set_hold(saved_hold_);
         holding_ = false;
       }
       read_sensors(plant.sensors(), in);
@@ -136,8 +156,13 @@ class LateTicks {
     return ran;
   }
 
-  /// The drive's watchdog timeout [ns]; 0 turns it off.
-  void set_watchdog(std::int64_t timeout_ns) noexcept { watchdog_ = timeout_ns > 0 ? timeout_ns : 0; }
+  /// The drive's watchdog timeout [ns]; 0 turns it off. `hold`: what the
+  /// drive does while it holds (by default, hold position).
+  void set_watchdog(std::int64_t timeout_ns, const DriveHold& hold = {}) noexcept {
+    watchdog_ = timeout_ns > 0 ? timeout_ns : 0;
+    hold_ = hold;
+    hold_period_ = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(hold.period * 1e9)));
+  }
 
   std::int64_t period_ns() const noexcept { return period_; }
   std::int64_t watchdog_trips() const noexcept { return trips_; }  ///< times the watchdog held the actuators
@@ -157,12 +182,42 @@ class LateTicks {
         now_ = trip;
       }
       saved_hold_ = plant.hold();
-      plant.set_hold(true);
+      // A drive that holds tension decides from its readings, the first
+      // period included: an actuator reeling in at the trip goes on reeling in.
+      if (!(hold_.tension > 0.0)) plant.set_hold(true);
+      drive_hold_ = plant.hold();
+      reeling_.fill(true);
       holding_ = true;
       ++trips_;
     }
+    if (holding_ && hold_.tension > 0.0) {
+      hold_tension(plant, to);
+      return;
+    }
     if (to > now_) plant.step(command_, static_cast<double>(to - now_) / 1e9);
     now_ = to;
+  }
+
+  // The drives' hold with a tension (DriveHold), one drive period at a time.
+  void hold_tension(Plant& plant, std::int64_t to) {
+    while (now_ < to) {
+      const std::int64_t next = std::min(to, now_ + hold_period_);
+      const auto& s = plant.sensors();
+      Command u = command_;  // a held actuator's winding keeps the last command, as under the plain hold
+      typename Plant::HoldMask mask{};
+      for (int k = 0; k < Plant::kTendons; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        const double f = s.tension(k), v = s.actuator_velocity(k);
+        reeling_[i] = std::isfinite(f) && std::isfinite(v) && (f < hold_.tension || (reeling_[i] && v > 0.0));
+        mask[i] = !reeling_[i];
+        if (reeling_[i])
+          u(k) = hold_.stall_voltage * hold_.tension + hold_.gain * (hold_.tension - f) - hold_.damping * v;
+      }
+      if (mask != plant.hold()) plant.set_hold(mask);
+      drive_hold_ = mask;
+      plant.step(u, static_cast<double>(next - now_) / 1e9);
+      now_ = next;
+    }
   }
 
   std::int64_t period_;
@@ -171,8 +226,12 @@ class LateTicks {
   std::int64_t now_ = 0, next_ = 0, last_ = 0, deadline_ = 0;
   std::int64_t ticks_ = 0, skipped_ = 0, max_lateness_ = 0, max_interval_ = 0;
   std::int64_t watchdog_ = 0, trips_ = 0;
+  DriveHold hold_;
+  std::int64_t hold_period_ = 250000;  // [ns]
   bool holding_ = false;
   typename Plant::HoldMask saved_hold_{};
+  typename Plant::HoldMask drive_hold_{};  // the holds the drive set last
+  typename Plant::HoldMask reeling_{};     // the drives running their tension loop
 };
 
 /// Period lateness statistics of a wall-clock run.

@@ -27,8 +27,9 @@ struct CampaignPlan {
   double duration = 4.0;  // [s] per run
   int shard = 1;          // this is slice `shard` of `shards` (1-based): runs i with i % shards == shard - 1
   int shards = 1;
-  double watchdog = 0.05;  // the drive's watchdog [s] (tendon::sim::LateTicks); 0: off
-  bool integrator = true;  // the stiffness law's designed integrator (with_integrator()); false: (22) as written
+  double watchdog = 0.05;    // the drive's watchdog [s] (tendon::sim::LateTicks); 0: off
+  bool hold_tension = true;  // the watchdog's hold keeps the tendons taut (FaultSettings::hold_tension)
+  bool integrator = true;    // the stiffness law's designed integrator (with_integrator()); false: (22) as written
 };
 
 struct CampaignSettings : CampaignPlan {

@@ -47,6 +47,10 @@ struct FaultSettings {
   std::uint64_t timing_seed = 1;  // the jitter scenario's draws
   double stall_at = -1;           // when the stalls begin [s]; negative: the tick after step_back
   double watchdog = 0.05;         // the drive's watchdog: no command for this long holds the actuators [s]; 0: off
+  // While the watchdog holds, each drive keeps its tendon at the planning
+  // floor at least (tendon::sim::DriveHold; drive_hold()); false: it holds
+  // position only, as a brake.
+  bool hold_tension = true;
 };
 
 /// `s` (by default FaultSettings' defaults) on `finger`: the finger, its
