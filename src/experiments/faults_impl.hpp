@@ -222,9 +222,9 @@ std::vector<Scenario<N>> scenarios(const Plan& p, const FaultSettings& st, const
 /// loop to that floor, the file's stall voltage fed forward. Its pole,
 /// k_t gain G(0) with no damping beyond the motor's back EMF, is the
 /// actuator lock's (min(100 rad/s, a third of the motor's mechanical
-/// pole)): with no joint loop around it, it can be as fast as the lock,
-/// where the laws' tension loop must stay below their joint loops.
-/// Position only unless `tension`.
+/// pole)), well above the laws' tension loops (30 rad/s on R2): no joint
+/// loop runs around it to be kept apart from, and it has to catch a
+/// tendon the finger coasts away from. Position only unless `tension`.
 template <int N, class Controller>
 tendon::sim::DriveHold drive_hold(const SetupT<N>& s, const Controller& c, bool tension) {
   tendon::sim::DriveHold h;

@@ -70,18 +70,6 @@ std::int64_t run_simulated(Plant& plant, Controller& controller, const LoopConfi
   return ticks;
 }
 
-/// Ticks in simulated time that wake late, as a loop on a desktop kernel
-/// does. Each period has a deadline d * period; the tick due there wakes
-/// lateness(d) after it (0: on time). Between ticks the plant runs on with
-/// the last command; a tick tells the controller the measured time since
-/// the one before (ControllerInput::interval). A tick that wakes past later
-/// deadlines skips them, as run_wall_clock() does: the next tick is due at
-/// the first deadline after it woke. The first tick (deadline 0) is on
-/// time. Time counts in whole nanoseconds, so where the period is a whole
-/// number of nanoseconds (1 kHz: 1,000,000) on-time ticks step the plant by
-/// exactly one period and a run with no lateness repeats run_simulated()
-/// bit for bit.
-///
 /// What a drive does while its watchdog holds (LateTicks::set_watchdog).
 /// With `tension` 0 it holds its actuator where it is, whatever the
 /// tension (Plant::set_hold, as a brake would). With a `tension` > 0 it
@@ -103,6 +91,18 @@ struct DriveHold {
   double period = 2.5e-4;      ///< the drive's loop [s]
 };
 
+/// Ticks in simulated time that wake late, as a loop on a desktop kernel
+/// does. Each period has a deadline d * period; the tick due there wakes
+/// lateness(d) after it (0: on time). Between ticks the plant runs on with
+/// the last command; a tick tells the controller the measured time since
+/// the one before (ControllerInput::interval). A tick that wakes past later
+/// deadlines skips them, as run_wall_clock() does: the next tick is due at
+/// the first deadline after it woke. The first tick (deadline 0) is on
+/// time. Time counts in whole nanoseconds, so where the period is a whole
+/// number of nanoseconds (1 kHz: 1,000,000) on-time ticks step the plant by
+/// exactly one period and a run with no lateness repeats run_simulated()
+/// bit for bit.
+///
 /// The drive's watchdog (set_watchdog): a drive that has had no new
 /// command for `timeout` holds every actuator (DriveHold: where it is, or
 /// where it is while its tendon stays taut) until the next command comes,
