@@ -26,6 +26,7 @@ CampaignSettings small() {
   s.runs = 24;
   s.seed = 11;
   s.duration = 1.5;
+  s.settle = 2.0;  // short runs: the moves end by 0.2 s, a stall by 0.2 s, a fault by 0.3 s
   s.jobs = 2;
   return s;
 }
@@ -138,12 +139,14 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   const tendon::experiments::CampaignPlan plan;
   EXPECT_EQ(empty.runs, plan.runs);
   EXPECT_EQ(empty.duration, plan.duration);
+  EXPECT_EQ(empty.settle, plan.settle);
   EXPECT_EQ(empty.watchdog, plan.watchdog);
   EXPECT_TRUE(empty.integrator);
   EXPECT_TRUE(empty.hold_tension);
   EXPECT_EQ(tendon::experiments::replay_options(empty), "");
-  EXPECT_EQ(tendon::experiments::replay_options(back),
-            " --finger my.json --duration 1.5 --watchdog 0.02 --hold-position --no-integrator --latency lat.hist");
+  EXPECT_EQ(
+      tendon::experiments::replay_options(back),
+      " --finger my.json --duration 1.5 --settle 2 --watchdog 0.02 --hold-position --no-integrator --latency lat.hist");
 }
 
 // The two runs of the 10,000 (docs/campaign.md) whose tendon went slack
@@ -209,7 +212,57 @@ TEST(CampaignMerge, JoinsTheSlicesIntoTheWholeAndRefusesWhatIsNotOneCampaign) {
   const std::string bad = refusal({root + "/c"});
   EXPECT_NE(bad.find("summary-2-of-2.json: settings:"), std::string::npos) << bad;
   EXPECT_NE(refusal({root + "/none"}).find("not a folder"), std::string::npos);
+  // Summaries written before a setting was recorded ran without what it now
+  // turns on by default: 2 s of settling, the hold of position, no integrator.
+  CampaignSettings legacy = small();
+  legacy.settle = 2.0;
+  write_slice(root + "/d", legacy, 1, 1);
+  nlohmann::json old;
+  std::ifstream(root + "/d/summary-1-of-1.json") >> old;
+  ASSERT_TRUE(old["settings"].value("hold_tension", false));
+  ASSERT_TRUE(old["settings"].value("integrator", false));
+  old["settings"].erase("settle");
+  old["settings"].erase("hold_tension");
+  old["settings"].erase("integrator");
+  std::ofstream(root + "/d/summary-1-of-1.json") << old.dump(2);
+  const tendon::experiments::CampaignRecord legacy_record = tendon::experiments::merge_campaign({root + "/d"}).record;
+  EXPECT_EQ(legacy_record.settle, 2.0);
+  EXPECT_FALSE(legacy_record.hold_tension);
+  EXPECT_FALSE(legacy_record.integrator);
   std::filesystem::remove_all(root);
+}
+
+// The default runs (8 s, the last 6 settling) draw the moves, faults and
+// stalls of 4 s runs with 2 s of settling and go on: their first 4 s are
+// those runs, sample for sample; what differs is the time left to settle.
+TEST(Campaign, TheDefaultSettlingIsTheFourSecondRunGoneOn) {
+  CampaignSettings longer;
+  CampaignSettings shorter;
+  shorter.duration = 4.0;
+  shorter.settle = 2.0;
+  ASSERT_EQ(longer.duration - longer.settle, shorter.duration - shorter.settle);
+  int faulted = 0;
+  for (std::int64_t i = 0; i < 6; ++i) {
+    const std::uint64_t seed = tendon::experiments::campaign_run_seed(5, i);
+    SCOPED_TRACE(seed);
+    std::vector<tendon::experiments::CampaignSample> a, b;
+    const CampaignRow l = tendon::experiments::run_campaign_seed(longer, i, seed, &a);
+    const CampaignRow r = tendon::experiments::run_campaign_seed(shorter, i, seed, &b);
+    EXPECT_EQ(l.moves, r.moves);
+    EXPECT_EQ(l.largest_move_deg, r.largest_move_deg);
+    EXPECT_EQ(l.fault, r.fault);
+    EXPECT_EQ(l.fault_at, r.fault_at);
+    EXPECT_EQ(l.stall_ms, r.stall_ms);
+    EXPECT_EQ(l.stall_at, r.stall_at);
+    if (l.fault != "none" || l.stall_ms > 0) ++faulted;
+    ASSERT_EQ(a.size(), 8000u);
+    ASSERT_EQ(b.size(), 4000u);
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      ASSERT_EQ(a[k].q, b[k].q) << "sample " << k;
+      ASSERT_EQ(a[k].f, b[k].f) << "sample " << k;
+    }
+  }
+  EXPECT_GT(faulted, 0) << "no fault or stall in this sample: choose another campaign seed";
 }
 
 TEST(Campaign, TheDrawsStayInsideTheirRanges) {

@@ -111,6 +111,11 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--jobs", a->s.jobs, "Threads (0: every core)")->check(CLI::NonNegativeNumber)->capture_default_str();
   add_finger_option(*cmd, a->finger);
   cmd->add_option("--duration", a->s.duration, "Length of each run [s] (at least 1)")->capture_default_str();
+  cmd->add_option("--settle", a->s.settle,
+                  "The last part of each run [s] (at least 0.5): the reference stays still in it and a fault or a "
+                  "stall begins at the latest 0.5 s into it; the time the integrator has to take out what model "
+                  "error and faults leave before recovery is judged over the run's last 0.5 s")
+      ->capture_default_str();
   cmd->add_option("--shard", a->shard,
                   "Run slice K of M (runs i with i % M == K - 1), for a scheduler to spread a campaign over machines; "
                   "'campaign merge' joins the slices' folders");
@@ -219,8 +224,9 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
     std::cerr << "tendon-sim: wrote " << csv << ", summary" << tag << ".json\n";
     if (!a->no_plots && !sliced) {
       char title[160];
-      std::snprintf(title, sizeof title, "%s: %lld runs of %g s, seed %llu, stiffness integrator %s",
-                    a->s.finger.name.c_str(), static_cast<long long>(a->s.runs), a->s.duration,
+      std::snprintf(title, sizeof title,
+                    "%s: %lld runs of %g s (the last %g settling), seed %llu, stiffness integrator %s",
+                    a->s.finger.name.c_str(), static_cast<long long>(a->s.runs), a->s.duration, a->s.settle,
                     static_cast<unsigned long long>(a->s.seed), a->s.integrator ? "on" : "off");
       plot_campaign(csv, a->out, record.f_min, title);
     }

@@ -27,6 +27,8 @@ void check(const CampaignSettings& s) {
   if (s.runs < 1) throw Error("campaign: --runs must be at least 1");
   if (s.shards < 1 || s.shard < 1 || s.shard > s.shards) throw Error("campaign: --shard K/M needs 1 <= K <= M");
   if (!(s.duration >= 1.0)) throw Error("campaign: --duration must be at least 1 s");
+  if (!(s.settle >= 0.5))
+    throw Error("campaign: --settle must be at least 0.5 s (recovery is judged over the last 0.5 s)");
 }
 }  // namespace
 

@@ -68,8 +68,8 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
   Draws<N> d;
   const FingerSpec& f = s.finger;
   // The reference: one to three moves, steps or ramps, the last done by
-  // duration - 2 s (a final hold long enough to judge recovery).
-  const double last_end = std::max(0.2, s.duration - 2.0);
+  // duration - settle (a final hold long enough to judge recovery).
+  const double last_end = std::max(0.2, s.duration - s.settle);
   const int count = 1 + static_cast<int>(g() % 3);
   double t = uni(g, 0.0, std::min(0.3, last_end / 2));
   for (int m = 0; m < count; ++m) {
@@ -136,7 +136,7 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
   // Timing: jitter on every tick (run_one), and a stall in three runs of ten.
   if (uni(g) < 0.3) {
     const double ms = std::exp(uni(g, std::log(5.0), std::log(200.0)));
-    const double at = uni(g, 0.1, std::max(0.2, s.duration - 1.5));
+    const double at = uni(g, 0.1, std::max(0.2, s.duration - s.settle + 0.5));
     d.stall_deadline = static_cast<std::int64_t>(at / kDt);
     d.stall_ns = static_cast<std::int64_t>(ms * 1e6);
     row.stall_ms = static_cast<double>(d.stall_ns) * 1e-6;
@@ -145,7 +145,7 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
   // A fault in four runs of ten.
   if (uni(g) < 0.4) {
     d.fault = static_cast<int>(g() % fault_pool().size());
-    d.fault_at = std::floor(uni(g, 0.2, std::max(0.3, s.duration - 1.5)) / kDt) * kDt;
+    d.fault_at = std::floor(uni(g, 0.2, std::max(0.3, s.duration - s.settle + 0.5)) / kDt) * kDt;
     const bool impact = fault_pool()[static_cast<std::size_t>(d.fault)].rfind("impact", 0) == 0;
     d.fault_end = d.fault_at + (impact ? faults_detail::kImpactDuration : std::floor(uni(g, 0.05, 0.5) / kDt) * kDt);
     row.fault = fault_pool()[static_cast<std::size_t>(d.fault)];

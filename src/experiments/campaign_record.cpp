@@ -32,6 +32,10 @@ std::string replay_options(const CampaignRecord& r) {
     std::snprintf(b, sizeof b, " --duration %g", r.duration);
     o += b;
   }
+  if (r.settle != defaults.settle) {
+    std::snprintf(b, sizeof b, " --settle %g", r.settle);
+    o += b;
+  }
   if (r.watchdog != defaults.watchdog) {
     std::snprintf(b, sizeof b, " --watchdog %g", r.watchdog);
     o += b;
@@ -116,7 +120,15 @@ CampaignRecord read_record(const std::filesystem::path& path) {
   }
   if (!j.is_object() || !j.contains("settings")) throw Error(path.string() + ": no settings");
   try {
-    return j.at("settings").get<CampaignRecord>();
+    CampaignRecord r = j.at("settings").get<CampaignRecord>();
+    // Summaries written before a setting was recorded ran without what it
+    // now turns on by default: 2 s of settling, the drive's hold of
+    // position, the law without its integrator.
+    const nlohmann::json& set = j.at("settings");
+    if (!set.contains("settle")) r.settle = 2.0;
+    if (!set.contains("hold_tension")) r.hold_tension = false;
+    if (!set.contains("integrator")) r.integrator = false;
+    return r;
   } catch (const nlohmann::json::exception& e) {
     throw Error(path.string() + ": settings: " + e.what());
   }

@@ -24,8 +24,17 @@ namespace tendon::experiments {
 struct CampaignPlan {
   std::int64_t runs = 1000;
   std::uint64_t seed = 1;
-  double duration = 4.0;  // [s] per run
-  int shard = 1;          // this is slice `shard` of `shards` (1-based): runs i with i % shards == shard - 1
+  double duration = 8.0;  // [s] per run
+  // [s] each run's last `settle` seconds: no move of the reference in them,
+  // and a fault or a stall begins at the latest 0.5 s into them. They are
+  // the time the designed integrator has to take out what model error and
+  // a fault leave before recovery is judged over the last 0.5 s: its
+  // slower roots are at most p_j / 2 (1.33 rad/s on R2, 0.51 on the yaw),
+  // so 2 s leave about a quarter of an offset and 6 s under 5%. The
+  // defaults (8 s, 6 s) draw the same moves, faults and stalls as the
+  // 4 s runs with 2 s of settling did, and go on 4 s longer.
+  double settle = 6.0;
+  int shard = 1;  // this is slice `shard` of `shards` (1-based): runs i with i % shards == shard - 1
   int shards = 1;
   double watchdog = 0.05;    // the drive's watchdog [s] (tendon::sim::LateTicks); 0: off
   bool hold_tension = true;  // the watchdog's hold keeps the tendons taut (FaultSettings::hold_tension)

@@ -25,9 +25,9 @@ struct CampaignRecord : CampaignPlan {
   std::string latency_arg;              // --latency as given; empty: the built-in histogram
   int merged_from = 1;                  // the number of slices a merged campaign was joined from
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(CampaignRecord, finger, finger_arg, runs, seed, duration, shard, shards,
-                                                watchdog, hold_tension, integrator, f_min, f_max, latency, latency_arg,
-                                                merged_from)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(CampaignRecord, finger, finger_arg, runs, seed, duration, settle, shard,
+                                                shards, watchdog, hold_tension, integrator, f_min, f_max, latency,
+                                                latency_arg, merged_from)
 
 /// The record of a campaign about to run on `s`; `finger_arg` and
 /// `latency_arg` are what the user named them by (a replay repeats them).
