@@ -26,7 +26,7 @@ CampaignSettings small() {
   s.runs = 24;
   s.seed = 11;
   s.duration = 1.5;
-  s.settle = 2.0;  // short runs: the moves end by 0.2 s, a stall by 0.2 s, a fault by 0.3 s
+  s.settle = 1.0;  // the moves end by 0.5 s, a stall and a fault begin by 1 s
   s.jobs = 2;
   return s;
 }
@@ -146,7 +146,7 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   EXPECT_EQ(tendon::experiments::replay_options(empty), "");
   EXPECT_EQ(
       tendon::experiments::replay_options(back),
-      " --finger my.json --duration 1.5 --settle 2 --watchdog 0.02 --hold-position --no-integrator --latency lat.hist");
+      " --finger my.json --duration 1.5 --settle 1 --watchdog 0.02 --hold-position --no-integrator --latency lat.hist");
 }
 
 // The two runs of the 10,000 (docs/campaign.md) whose tendon went slack
@@ -215,6 +215,7 @@ TEST(CampaignMerge, JoinsTheSlicesIntoTheWholeAndRefusesWhatIsNotOneCampaign) {
   // Summaries written before a setting was recorded ran without what it now
   // turns on by default: 2 s of settling, the hold of position, no integrator.
   CampaignSettings legacy = small();
+  legacy.duration = 2.5;
   legacy.settle = 2.0;
   write_slice(root + "/d", legacy, 1, 1);
   nlohmann::json old;
@@ -263,6 +264,27 @@ TEST(Campaign, TheDefaultSettlingIsTheFourSecondRunGoneOn) {
     }
   }
   EXPECT_GT(faulted, 0) << "no fault or stall in this sample: choose another campaign seed";
+}
+
+// Runs shorter than their settling would squeeze every move into the
+// first 0.2 s: refused, naming both settings and what would do.
+TEST(Campaign, RefusesASettlingThatLeavesTheMovesNoTime) {
+  CampaignSettings s = small();
+  s.runs = 1;
+  s.duration = 4.0;
+  s.settle = 6.0;
+  try {
+    tendon::experiments::run_campaign(s);
+    ADD_FAILURE() << "a settling of 6 s in 4 s runs ran";
+  } catch (const tendon::experiments::Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "campaign: --settle 6 leaves the moves no time in runs of --duration 4 s: give --settle 3.8 or less "
+                 "(the moves end by duration - settle)");
+  }
+  s.settle = 3.8;
+  EXPECT_EQ(tendon::experiments::run_campaign(s).size(), 1u);
+  s.settle = 0.4;
+  EXPECT_THROW(tendon::experiments::run_campaign(s), tendon::experiments::Error);
 }
 
 TEST(Campaign, TheDrawsStayInsideTheirRanges) {
@@ -385,6 +407,7 @@ namespace {
 TEST(Campaign, TheDeviationFromTheDesignedResponseLeavesItsLagOut) {
   CampaignSettings s = small();
   s.duration = 3.0;
+  s.settle = 2.0;
   s.finger.tolerances = {};
   s.finger.sensors.ideal = true;
   int clean = 0;

@@ -111,10 +111,11 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--jobs", a->s.jobs, "Threads (0: every core)")->check(CLI::NonNegativeNumber)->capture_default_str();
   add_finger_option(*cmd, a->finger);
   cmd->add_option("--duration", a->s.duration, "Length of each run [s] (at least 1)")->capture_default_str();
-  cmd->add_option("--settle", a->s.settle,
-                  "The last part of each run [s] (at least 0.5): the reference stays still in it and a fault or a "
-                  "stall begins at the latest 0.5 s into it; the time the integrator has to take out what model "
-                  "error and faults leave before recovery is judged over the run's last 0.5 s")
+  cmd->add_option(
+         "--settle", a->s.settle,
+         "The last part of each run [s] (0.5 to --duration - 0.2): the reference stays still in it and a fault or a "
+         "stall begins at the latest 0.5 s into it; the time the integrator has to take out what model "
+         "error and faults leave before recovery is judged over the run's last 0.5 s")
       ->capture_default_str();
   cmd->add_option("--shard", a->shard,
                   "Run slice K of M (runs i with i % M == K - 1), for a scheduler to spread a campaign over machines; "

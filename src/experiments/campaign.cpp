@@ -29,6 +29,14 @@ void check(const CampaignSettings& s) {
   if (!(s.duration >= 1.0)) throw Error("campaign: --duration must be at least 1 s");
   if (!(s.settle >= 0.5))
     throw Error("campaign: --settle must be at least 0.5 s (recovery is judged over the last 0.5 s)");
+  if (!(s.settle <= s.duration - 0.2)) {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "campaign: --settle %g leaves the moves no time in runs of --duration %g s: give --settle %g "
+                  "or less (the moves end by duration - settle)",
+                  s.settle, s.duration, s.duration - 0.2);
+    throw Error(b);
+  }
 }
 }  // namespace
 

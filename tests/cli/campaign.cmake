@@ -6,7 +6,7 @@
 
 file(REMOVE_RECURSE ${WORK_DIR})
 file(MAKE_DIRECTORY ${WORK_DIR})
-set(common --runs 12 --seed 5 --duration 1.5 --no-plots --json)
+set(common --runs 12 --seed 5 --duration 1.5 --settle 1 --no-plots --json)
 
 function(run_ok out_var)
   execute_process(COMMAND ${TENDON_SIM} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -64,22 +64,24 @@ endif()
 
 # A slice missing, and a slice of another campaign, are refused.
 run_refused("missing slice" campaign merge ${WORK_DIR}/slice-1 ${WORK_DIR}/slice-2 --out ${WORK_DIR}/m2 --no-plots)
-run_ok(other campaign --runs 12 --seed 6 --duration 1.5 --no-plots --json --shard 3/3 --out ${WORK_DIR}/other)
+run_ok(other campaign --runs 12 --seed 6 --duration 1.5 --settle 1 --no-plots --json --shard 3/3 --out ${WORK_DIR}/other)
 run_refused("another campaign" campaign merge ${WORK_DIR}/slice-1 ${WORK_DIR}/slice-2 ${WORK_DIR}/other
             --out ${WORK_DIR}/m3 --no-plots)
 run_refused("bad shard" campaign ${common} --shard 4/3 --out ${WORK_DIR}/bad)
+# Runs shorter than the default settling, without one of their own.
+run_refused("settle past the run" campaign --runs 2 --duration 4 --no-plots --out ${WORK_DIR}/bad)
 run_refused("not a shard" campaign ${common} --shard half --out ${WORK_DIR}/bad)
 
-# The worst run replays by its seed (and the duration it ran with).
-run_ok(replay campaign --replay ${worst_seed} --duration 1.5 --json --out ${WORK_DIR}/replay)
+# The worst run replays by its seed (and the duration and settling it ran with).
+run_ok(replay campaign --replay ${worst_seed} --duration 1.5 --settle 1 --json --out ${WORK_DIR}/replay)
 string(JSON a GET "${whole}" worst 0 lowest_tension)
 string(JSON b GET "${replay}" lowest_tension)
 if(NOT a STREQUAL b)
   message(FATAL_ERROR "replay of ${worst_seed}: lowest tension ${b}, the campaign's ${a}")
 endif()
 string(JSON hint GET "${whole}" worst 0 replay)
-if(NOT hint MATCHES "--duration 1.5")
-  message(FATAL_ERROR "the replay hint '${hint}' leaves out --duration 1.5")
+if(NOT hint MATCHES "--duration 1.5 --settle 1")
+  message(FATAL_ERROR "the replay hint '${hint}' leaves out --duration 1.5 --settle 1")
 endif()
 if(NOT EXISTS ${WORK_DIR}/replay/replay-${worst_seed}.csv)
   message(FATAL_ERROR "no replay trace")
