@@ -3,6 +3,7 @@
 // inside their stated ranges, the CSV round-trips every field exactly, and
 // every run that slackens a tendon is classified by the oracle.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include <tendon/experiments/campaign_record.hpp>
 #include <tendon/experiments/finger_file.hpp>
 #include <tendon/experiments/error.hpp>
+#include <tendon/experiments/finger.hpp>
 
 namespace {
 
@@ -152,11 +154,15 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
 // The two runs of the 10,000 (docs/campaign.md) whose tendon went slack
 // against the watchdog's hold of position while the finger moved on during
 // a 75 and an 88 ms stall: with the hold that follows the motion neither
-// slackens, and each keeps its tendons well above the slack line.
+// slackens, and each keeps its tendons well above the slack line. Both
+// without sheath friction, on the floor planned for the load cells alone,
+// as when they were found (planned for the sheath too, neither slackens
+// under either hold).
 TEST(Campaign, TheWatchdogsHoldFollowsTheMotion) {
   for (const std::uint64_t seed : {2864214649276385587ull, 2562001565696854026ull}) {
     SCOPED_TRACE(seed);
     CampaignSettings s;
+    s.finger.tolerances.sheath_friction = 0.0;
     const CampaignRow held = tendon::experiments::run_campaign_seed(s, 0, seed);
     s.hold_tension = false;
     const CampaignRow position = tendon::experiments::run_campaign_seed(s, 0, seed);
@@ -165,6 +171,38 @@ TEST(Campaign, TheWatchdogsHoldFollowsTheMotion) {
     EXPECT_GT(position.slack_ms, 10.0);
     EXPECT_EQ(held.slack_ms, 0.0);
     EXPECT_GT(held.lowest_tension, s.finger.f_min / 2 + 0.5);
+  }
+}
+
+// The two runs of the 10,000 that the oracle found avoidable, light impacts
+// with sheath friction near the largest drawn (the controller's shortfalls
+// while the floor planned for the load cells alone: 4 and 2 ms below the
+// slack line): planned for the file's sheath too (R2: mu theta up to 0.3)
+// the floor keeps their tendons taut. The margin is the least that keeps
+// the finger's tension at the floor through the worst cell and the sheath.
+TEST(Campaign, TheFloorPlansForTheSheathAndTheLightImpactsKeepTheirTendonsTaut) {
+  const tendon::experiments::FingerSpec& r2 = CampaignSettings{}.finger;
+  const tendon::experiments::ToleranceSpec& t = r2.tolerances;
+  ASSERT_GT(t.sheath_friction, 0.0);
+  const double target = r2.f_min + tendon::experiments::floor_facts(r2, r2.f_min, r2.f_max).offset;
+  const auto finger_side = [&](double m, double friction) {  // the worst cell, then the sheath reeling in
+    return ((target + m) * (1.0 - t.load_cell_gain) - t.load_cell_offset) * std::exp(-friction);
+  };
+  const double m = tendon::experiments::tolerance_margin(r2, r2.f_min, r2.f_max);
+  EXPECT_NEAR(finger_side(m, t.sheath_friction), target, 1e-9);
+  EXPECT_LT(finger_side(0.99 * m, t.sheath_friction), target);
+  tendon::experiments::FingerSpec cells_only = r2;
+  cells_only.tolerances.sheath_friction = 0.0;
+  const double m_cells = tendon::experiments::tolerance_margin(cells_only, r2.f_min, r2.f_max);
+  EXPECT_NEAR(finger_side(m_cells, 0.0), target, 1e-9);
+  for (const std::uint64_t seed : {3065155207226383080ull, 13088249695283949298ull}) {
+    SCOPED_TRACE(seed);
+    CampaignSettings s;
+    const CampaignRow planned = tendon::experiments::run_campaign_seed(s, 0, seed);
+    EXPECT_EQ(planned.fault, "impact_light");
+    EXPECT_GT(planned.sheath_friction, 0.25);
+    EXPECT_EQ(planned.slack_ms, 0.0);
+    EXPECT_GT(planned.lowest_tension, s.finger.f_min / 2 + 0.5);
   }
 }
 
@@ -295,6 +333,10 @@ TEST(Campaign, TheDrawsStayInsideTheirRanges) {
     EXPECT_LE(r.radius_error, 0.05);
     EXPECT_LE(r.load_cell_gain_error, 0.03);
     EXPECT_LE(r.load_cell_offset, 0.3);
+    EXPECT_LE(r.sheath_friction, 0.3);  // R2's tolerance
+    if (r.sheath_friction > 0) {
+      EXPECT_GE(r.sheath_friction, 0.05);
+    }
     if (r.stall_ms > 0) {
       ++stalls;
       EXPECT_GE(r.stall_ms, 5.0);
@@ -413,6 +455,7 @@ TEST(Campaign, TheDeviationFromTheDesignedResponseLeavesItsLagOut) {
   int clean = 0;
   double lag = 0, deviation = 0;
   for (const CampaignRow& r : tendon::experiments::run_campaign(s)) {
+    EXPECT_EQ(r.sheath_friction, 0.0);  // the file states no sheath: none drawn
     if (r.fault != "none" || r.stall_ms > 0 || r.sheath_friction > 0) continue;
     ++clean;
     lag = std::max(lag, r.final_error_deg);

@@ -124,11 +124,13 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
     row.load_cell_gain_error = std::max(row.load_cell_gain_error, std::abs(lg - 1.0));
     row.load_cell_offset = std::max(row.load_cell_offset, std::abs(lo));
   }
-  // Sheath friction in one run of ten, mu theta up to 0.3 per tendon (the
-  // plant then runs on Runge-Kutta sub-steps, 6 times the CPU).
+  // Sheath friction in one run of ten, mu theta per tendon from a sixth of
+  // the file's tolerance to all of it (R2: 0.05 to 0.3; the plant then runs
+  // on Runge-Kutta sub-steps, 6 times the CPU). None where the file states none.
   if (uni(g) < 0.1) {
+    const double scale = tol.sheath_friction / 0.3;
     for (int k = 0; k < N + 1; ++k) {
-      d.plant.sheath_friction(k) = uni(g, 0.05, 0.3);
+      d.plant.sheath_friction(k) = uni(g, 0.05, 0.3) * scale;
       row.sheath_friction = std::max(row.sheath_friction, d.plant.sheath_friction(k));
     }
   }

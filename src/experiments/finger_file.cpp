@@ -482,13 +482,15 @@ class Reader {
   void read_tolerances(const json& top, FingerSpec& f) {
     const ToleranceSpec& d = d_->tolerances;
     const json& b =
-        block(top, "tolerances", {"moment_arm", "tendon_stiffness", "dc_gain", "load_cell_gain", "load_cell_offset"});
+        block(top, "tolerances",
+              {"moment_arm", "tendon_stiffness", "dc_gain", "load_cell_gain", "load_cell_offset", "sheath_friction"});
     ToleranceSpec& t = f.tolerances;
     t.moment_arm = scalar(b, "tolerances", "moment_arm", Sign::nonnegative, d.moment_arm);
     t.tendon_stiffness = scalar(b, "tolerances", "tendon_stiffness", Sign::nonnegative, d.tendon_stiffness);
     t.dc_gain = scalar(b, "tolerances", "dc_gain", Sign::nonnegative, d.dc_gain);
     t.load_cell_gain = scalar(b, "tolerances", "load_cell_gain", Sign::nonnegative, d.load_cell_gain);
     t.load_cell_offset = scalar(b, "tolerances", "load_cell_offset", Sign::nonnegative, d.load_cell_offset);
+    t.sheath_friction = scalar(b, "tolerances", "sheath_friction", Sign::nonnegative, d.sheath_friction);
     // A relative error of 100% or more leaves nothing to design for.
     for (const auto& [key, v] : {std::pair<const char*, double>{"moment_arm", t.moment_arm},
                                  {"tendon_stiffness", t.tendon_stiffness},
@@ -659,7 +661,8 @@ FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max) {
 double tolerance_margin(const FingerSpec& f, double f_min, double f_max) {
   const FloorFacts ff = floor_facts(f, f_min, f_max);
   const ToleranceSpec& t = f.tolerances;
-  const double m = (t.load_cell_offset + t.load_cell_gain * (f_min + ff.offset)) / (1.0 - t.load_cell_gain);
+  const double target = f_min + ff.offset;
+  const double m = (target * std::exp(t.sheath_friction) + t.load_cell_offset) / (1.0 - t.load_cell_gain) - target;
   const double headroom = f_max / ff.w_ratio - f_min;
   return std::max(0.0, std::min(m, 0.9 * headroom - ff.offset));
 }
@@ -851,7 +854,7 @@ std::string finger_template(int n, bool pose_dependent) {
         "  // How far the built finger may be from this file, each +-: what the stiffness\n"
         "  // integrator (--integrator) is sized for and a campaign draws its errors from.\n"
         "  // \"tolerances\": {\"moment_arm\": 0.05, \"tendon_stiffness\": 0.2, \"dc_gain\": 0.2,\n"
-        "  //                 \"load_cell_gain\": 0.03, \"load_cell_offset\": 0.3},\n"
+        "  //                 \"load_cell_gain\": 0.03, \"load_cell_offset\": 0.3, \"sheath_friction\": 0.3},\n"
         "  // Gains: design targets (every joint's pole of (35), or joint_poles per joint)\n"
         "  // or explicit gains {\"joint\": {\"kp\": [...], \"kp_internal\": ..., \"kd\": ...},\n"
         "  // \"tendon\": {\"kp\": ..., \"kd\": ...}}.\n"

@@ -65,6 +65,10 @@ struct ToleranceSpec {
   double dc_gain = 0.0;           // relative error of each actuator's G(0) (its motor constants)
   double load_cell_gain = 0.0;    // relative error of each load cell's gain
   double load_cell_offset = 0.0;  // each load cell's offset [N]
+  // mu theta of each tendon's sheath, at most: reeling in, the load cell
+  // (on the actuator's side) reads up to e^(mu theta) times the tension
+  // that reaches the finger (tendon::sim::PlantConfig::sheath_friction)
+  double sheath_friction = 0.0;
 };
 
 /// The torque ramp of section 8.3 on this finger (`torque_ramp`); what is
@@ -173,11 +177,13 @@ FloorFacts floor_facts(const FingerSpec& f, double f_min, double f_max);
 /// leaves out; the largest over the joints. 0 when the tolerances are all 0.
 double integrator_torque(const FingerSpec& f, double f_min, double f_max);
 
-/// What the tension floor's offset adds for the file's load-cell
-/// tolerances [N]: a cell reading m N high at most (its offset plus its gain
-/// error times the reading) hides that much of the margin, so planning at
-/// f_min + offset + m keeps the true tension at f_min + offset:
-/// m = (load_cell_offset + load_cell_gain (f_min + offset)) / (1 - load_cell_gain),
+/// What the tension floor's offset adds for the file's load-cell and
+/// sheath tolerances [N]. A cell reads high by its offset plus its gain
+/// error times the reading at most, and reeling in, the sheath passes the
+/// finger e^(-mu theta) of what the actuator pulls: planning at
+/// T + m, T = f_min + offset, keeps the finger's tension at T when
+/// (T + m)(1 - load_cell_gain) - load_cell_offset = T e^(sheath_friction):
+/// m = (T e^(sheath_friction) + load_cell_offset) / (1 - load_cell_gain) - T,
 /// capped so that the floor's offset stays within 90% of the headroom (15)
 /// leaves above f_min.
 double tolerance_margin(const FingerSpec& f, double f_min, double f_max);
