@@ -419,6 +419,9 @@ TEST(CampaignSummary, CountsTheDipsBelowFminThatDidNotSlackenAndTheFinalError) {
   rows[3].lowest_tension = 0.0;   // slack: counted as slack, not as a dip
   rows[3].slack_ms = 12;
   rows[3].slack_class = "shortfall";
+  rows[2].sheath_friction = 0.2;  // recovered, with friction
+  rows[3].sheath_friction = 0.1;  // not recovered, with friction
+  rows[4].sheath_friction = 0.3;  // unavoidable slack: in neither count
   const auto s = tendon::experiments::summarize(rows, 10, 8.9);
   EXPECT_EQ(s.dipped_runs, 2);
   EXPECT_DOUBLE_EQ(s.dipped_lowest, 3.59);
@@ -430,11 +433,18 @@ TEST(CampaignSummary, CountsTheDipsBelowFminThatDidNotSlackenAndTheFinalError) {
   // Three of five recovered; three of the four without unavoidable slack.
   EXPECT_DOUBLE_EQ(s.recovered_fraction, 0.6);
   EXPECT_DOUBLE_EQ(s.recovered_fraction_avoidable, 0.75);
+  EXPECT_EQ(s.friction_runs, 2);
+  EXPECT_EQ(s.friction_recovered, 1);
+  EXPECT_EQ(s.frictionless_runs, 2);
+  EXPECT_EQ(s.frictionless_recovered, 2);
   const nlohmann::json j = tendon::experiments::campaign_summary_json(s, "");
   EXPECT_EQ(j["below_f_min_without_slack"]["runs"], 2);
   EXPECT_EQ(j["controller_shortfalls"], 1);
   EXPECT_EQ(j["final_error_deg"]["max"], 4.0);
   EXPECT_EQ(j["recovered_fraction_without_unavoidable_slack"], 0.75);
+  EXPECT_EQ(j["recovered_without_unavoidable_slack"]["sheath_friction"]["runs"], 2);
+  EXPECT_EQ(j["recovered_without_unavoidable_slack"]["sheath_friction"]["recovered"], 1);
+  EXPECT_EQ(j["recovered_without_unavoidable_slack"]["no_sheath_friction"]["recovered"], 2);
   // Without f_min nothing is counted as a dip.
   EXPECT_EQ(tendon::experiments::summarize(rows).dipped_runs, 0);
 }

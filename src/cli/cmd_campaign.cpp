@@ -25,7 +25,7 @@ namespace tendon_cli {
 namespace {
 
 void print_summary(const CampaignSummary& s, const std::string& options, std::ostream& os) {
-  char b[1024];
+  char b[1536];
   std::snprintf(b, sizeof b,
                 "%" PRId64 " runs: %" PRId64 " with a non-finite command, %" PRId64
                 " with a request outside [f_min, f_max]\n"
@@ -37,14 +37,17 @@ void print_summary(const CampaignSummary& s, const std::string& options, std::os
                 "each move included) p50 %.2f deg, p99 %.2f deg, max %.2f deg\n"
                 "from the designed response (35) (what model error, faults and timing leave): at the end p50 %.3f "
                 "deg, p99 %.2f deg, max %.2f deg; rms p50 %.3f deg, p99 %.2f deg, max %.2f deg\n"
-                "recovered %.1f%% of the runs, %.1f%% of those without unavoidable slack (every joint within "
-                "max(1 deg, 2%% of the largest move) of the reference over the last 0.5 s)",
+                "recovered %.1f%% of the runs, %.1f%% of those without unavoidable slack: %" PRId64 " of %" PRId64
+                " without sheath friction, %" PRId64 " of %" PRId64
+                " with it (every joint within max(1 deg, 2%% of the largest move) of the reference over the last "
+                "0.5 s)",
                 s.runs, s.nonfinite_commands, s.requests_outside_limits, s.slack_runs, s.unavoidable, s.shortfall,
                 s.unclassified, s.slack_ms_p50, s.slack_ms_p99, s.slack_ms_max, s.lowest_tension, s.dipped_runs,
                 s.f_min, s.dipped_runs > 0 ? s.dipped_lowest : s.f_min, s.final_error_p50, s.final_error_p99,
                 s.final_error_max, s.tracking_rms_p50, s.tracking_rms_p99, s.tracking_rms_max, s.final_deviation_p50,
                 s.final_deviation_p99, s.final_deviation_max, s.deviation_rms_p50, s.deviation_rms_p99,
-                s.deviation_rms_max, 100.0 * s.recovered_fraction, 100.0 * s.recovered_fraction_avoidable);
+                s.deviation_rms_max, 100.0 * s.recovered_fraction, 100.0 * s.recovered_fraction_avoidable,
+                s.frictionless_recovered, s.frictionless_runs, s.friction_recovered, s.friction_runs);
   os << b;
   if (s.elapsed_s >= 0) {
     std::snprintf(b, sizeof b, "; %.1f s of wall-clock time (%.1f s in the runs)\n", s.elapsed_s, s.wall_s);

@@ -115,6 +115,11 @@ CampaignSummary summarize(const std::vector<CampaignRow>& input, std::size_t wor
     }
     if (r.recovered) ++recovered;
     if (r.recovered && r.slack_class != "unavoidable") ++recovered_avoidable;
+    if (r.slack_class != "unavoidable") {
+      const bool friction = r.sheath_friction > 0;
+      ++(friction ? s.friction_runs : s.frictionless_runs);
+      if (r.recovered) ++(friction ? s.friction_recovered : s.frictionless_recovered);
+    }
     s.wall_s += r.wall_ms * 1e-3;
   }
   s.slack_ms_p50 = quantile(slack, 0.5);

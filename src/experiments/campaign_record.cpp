@@ -96,6 +96,9 @@ nlohmann::json campaign_summary_json(const CampaignSummary& s, const std::string
       {"controller_shortfalls", s.shortfall},
       {"recovered_fraction", s.recovered_fraction},
       {"recovered_fraction_without_unavoidable_slack", s.recovered_fraction_avoidable},
+      {"recovered_without_unavoidable_slack",
+       {{"sheath_friction", {{"runs", s.friction_runs}, {"recovered", s.friction_recovered}}},
+        {"no_sheath_friction", {{"runs", s.frictionless_runs}, {"recovered", s.frictionless_recovered}}}}},
       {"recovered_means",
        "every joint within max(1 deg, 2% of the run's largest move) of the reference over the "
        "last 0.5 s (fails on a steady offset too)"},

@@ -128,6 +128,10 @@ struct CampaignSummary {
   /// The same among the runs without an unavoidable slack (what nothing the
   /// controller does could have kept taut: the heavy impacts).
   double recovered_fraction_avoidable = 0;
+  /// Of those, the runs with sheath friction (which the controller does not
+  /// model) and the runs without it, and how many of each recovered.
+  std::int64_t friction_runs = 0, friction_recovered = 0;
+  std::int64_t frictionless_runs = 0, frictionless_recovered = 0;
   double wall_s = 0;               // the sum of the runs' wall-clock times
   double elapsed_s = -1;           // the campaign's own wall-clock time (-1: merged)
   std::vector<CampaignRow> worst;  // the worst runs: shortfalls, unrecovered, slack, then by slack and lowest tension
