@@ -79,6 +79,7 @@ tendon_add_test(test_map test_map.cpp map_properties.cpp)
 tendon_add_shape_objects(test_map map_shapes.cpp)
 # Both control laws, their configuration and their bad input.
 tendon_add_test(test_controllers test_controllers.cpp test_controllers_bad_input.cpp)
+tendon_add_test(test_sheath test_sheath.cpp)
 foreach(t test_map test_controllers)
   target_link_libraries(${t} PRIVATE tendon_test_instances)
 endforeach()

@@ -68,7 +68,7 @@ std::vector<Row> rows(const std::string& law) {
   const typename C::Config c{};
   tendon::for_each_field(c, [&](const FieldInfo& f, const auto& v) {
     using T = std::decay_t<decltype(v)>;
-    out.push_back({path(f), law, f.unit, shape_name(tendon::shape_of<T>()), requirement(f)});
+    out.push_back({path(f), law, f.unit, shape_name(tendon::shape_of<T, C::kJoints>()), requirement(f)});
   });
   return out;
 }
@@ -161,8 +161,8 @@ TEST(ControllerSettings, NamesAreUniqueAndEveryNumberHasAUnit) {
       EXPECT_EQ(r.unit.empty(), r.shape.rfind("choice", 0) == 0) << r.field;
     }
   }
-  EXPECT_EQ(rows<tendon::JointSpaceController3d>("j").size(), 24u);
-  EXPECT_EQ(rows<tendon::TendonSpaceController3d>("t").size(), 23u);
+  EXPECT_EQ(rows<tendon::JointSpaceController3d>("j").size(), 27u);
+  EXPECT_EQ(rows<tendon::TendonSpaceController3d>("t").size(), 26u);
 }
 
 // A Gains with a member its table leaves out.
@@ -177,7 +177,8 @@ TEST(ControllerSettings, AMemberMissingFromTheTableIsCaughtByTheCount) {
   static_assert(member_count<tendon::StiffnessSettings<3, double>>() == 4);
   static_assert(member_count<tendon::SafetySettings<float>>() == 10);
   static_assert(member_count<tendon::JointSpaceGains<3, float>>() == 3);
-  static_assert(member_count<tendon::ControllerConfig<tendon::TendonSpaceGains<>, 3>>() == 6);
+  static_assert(member_count<tendon::ControllerConfig<tendon::TendonSpaceGains<>, 3>>() == 7);
+  static_assert(member_count<tendon::SheathSettings<3, double>>() == 3);
   static_assert(member_count<tendon::TensionLoopSettings<double>>() == 3);
   static_assert(member_count<GainsWithAnUnlistedMember>() == 3);
   static_assert(table_complete<tendon::JointSpaceGains<3, double>, 3, double>());
@@ -299,7 +300,8 @@ TEST(ControllerSettings, JsonWritesEveryFieldByItsNameAndReadsItBack) {
   EXPECT_EQ(j["dt"], 0.001);
   EXPECT_EQ(j["units"]["floor"]["stall_voltage"], "V/N");
   EXPECT_EQ(j["units"]["tension"]["feedforward"], "V/N");
-  EXPECT_EQ(j.size(), 7u);  // gains, stiffness, safety, floor, tension, dt, units
+  EXPECT_EQ(j["sheath"]["friction"].size(), 4u);  // one per tendon
+  EXPECT_EQ(j.size(), 8u);                        // gains, stiffness, safety, floor, tension, sheath, dt, units
 }
 
 TEST(ControllerSettings, JsonReaderRefusesAnUnknownKeyAWrongLengthOrAnUnknownChoice) {
@@ -328,7 +330,8 @@ TEST(ControllerSettings, EmittedCppSetsEveryFieldOfTheTableOnce) {
   const std::vector<Row> table = rows<C>("");
   ASSERT_EQ(lines.size(), table.size());
   for (std::size_t i = 0; i < table.size(); ++i) {
-    const std::string lhs = "  c." + table[i].field + (table[i].shape == "N-vector" ? " << " : " = ");
+    const std::string lhs =
+        "  c." + table[i].field + (table[i].shape.find("vector") != std::string::npos ? " << " : " = ");
     EXPECT_EQ(lines[i].rfind(lhs, 0), 0u) << lines[i];
   }
   EXPECT_NE(cpp.find("  c.safety.u_max = S(24);  // [V]\n"), std::string::npos) << cpp;

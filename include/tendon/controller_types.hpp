@@ -135,6 +135,36 @@ struct TensionLoopSettings {
   Scalar integral_limit = Scalar(0);  ///< bound on each tendon's integral voltage [V]
 };
 
+/// Sheath friction: the capstan between a tendon's load cell and the finger.
+/// Reeling in, the cell reads up to e^(mu theta) times the tension that
+/// reaches the finger; paying out, down to e^(-mu theta) times; between, the
+/// sheath sticks. A loop closed on the raw readings asks a stuck joint for
+/// up to e^(2 mu theta) times the tension spread before it moves. In
+/// stiffness mode the controller reads each tension as the finger's side,
+/// f_i e^(-mu_i s_i), s_i in [-1, 1] the direction tendon i must move to take
+/// out the joint error: (R^T (q_d - q))_i over direction_band times the sum
+/// of the tendon's |R_ji|, clamped (+1 reeling in); or, while its actuator
+/// reads faster than slide_velocity (an impact dragging the finger, a
+/// tendon reeled in after it), the direction it moves. The law then holds the
+/// finger's tensions at f_d and a stuck joint moves as a free one would
+/// (docs/api.md, "Sheath friction"). Torque mode reads the cells as they are
+/// (no motion is intended). Off by default (friction zero).
+template <int N, class Scalar = double>
+struct SheathSettings {
+  /// mu theta of each tendon's sheath (the friction coefficient times the
+  /// angle it wraps), as identified; 0: none.
+  Eigen::Matrix<Scalar, N + 1, 1> friction = Eigen::Matrix<Scalar, N + 1, 1>::Zero();
+  /// The joint error over which a tendon's direction turns from paying out
+  /// to reeling in [rad]: above the joint sensors' noise, below the error a
+  /// finger may be left with.
+  Scalar direction_band = Scalar(0.0087);
+  /// An actuator read moving faster than this slides its sheath the way it
+  /// moves, whatever the joint error asks [m/s]: above the velocity
+  /// readings' quantisation (R2: 0.11 mm/s), below a tendon's speed when
+  /// the finger is pushed. 0: the joint error's direction alone.
+  Scalar slide_velocity = Scalar(0.001);
+};
+
 /// Everything a controller is configured with: its law's gains, the shared
 /// blocks and the period.
 template <class Gains, int N, class Scalar = double>
@@ -145,6 +175,9 @@ struct ControllerConfig {
   FloorSettings<Scalar> floor{};          ///< the margin above f_min (off by default)
   TensionLoopSettings<Scalar> tension{};  ///< feedforward and integral on the tension error (off by default)
   Scalar dt = Scalar(0.001);              ///< controller period [s]
+  /// The sheath friction the readings are corrected for (off by default);
+  /// after dt, so that a configuration braced in 2.0's order still builds.
+  SheathSettings<N, Scalar> sheath{};
 
   /// The table of every field: the law's (Gains::fields()) and then the
   /// shared blocks' (shared_fields()). for_each_field() walks it; create()
@@ -178,6 +211,9 @@ struct ControllerConfig {
         field("tension", "feedforward", "V/N", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.tension.feedforward; }),
         field("tension", "ki", "V/(N·s)", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.tension.ki; }),
         field("tension", "integral_limit", "V", R::non_negative, S::bad_fault_limits, [](auto& c) -> auto& { return c.tension.integral_limit; }),
+        field("sheath", "friction", "1", R::non_negative, S::negative_gain, [](auto& c) -> auto& { return c.sheath.friction; }),
+        field("sheath", "direction_band", "rad", R::positive, S::bad_fault_limits, [](auto& c) -> auto& { return c.sheath.direction_band; }),
+        field("sheath", "slide_velocity", "m/s", R::non_negative, S::bad_fault_limits, [](auto& c) -> auto& { return c.sheath.slide_velocity; }),
         field("", "dt", "s", R::positive, S::bad_period, [](auto& c) -> auto& { return c.dt; }));
     // clang-format on
   }
@@ -192,13 +228,14 @@ template <class Gains, int N, class Scalar>
 constexpr bool table_complete() noexcept {
   using Config = ControllerConfig<Gains, N, Scalar>;
   constexpr auto table = Config::fields();
-  // gains, stiffness, safety, floor, tension; the other members are top-level fields
-  constexpr std::size_t kBlocks = 5;
+  // gains, stiffness, safety, floor, tension, sheath; the other members are top-level fields
+  constexpr std::size_t kBlocks = 6;
   return member_count<Gains>() == rows_in(table, "gains") &&
          member_count<StiffnessSettings<N, Scalar>>() == rows_in(table, "stiffness") &&
          member_count<SafetySettings<Scalar>>() == rows_in(table, "safety") &&
          member_count<FloorSettings<Scalar>>() == rows_in(table, "floor") &&
          member_count<TensionLoopSettings<Scalar>>() == rows_in(table, "tension") &&
+         member_count<SheathSettings<N, Scalar>>() == rows_in(table, "sheath") &&
          member_count<Config>() == kBlocks + rows_in(table, "");
 }
 

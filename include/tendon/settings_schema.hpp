@@ -30,9 +30,10 @@ enum class FieldRule {
 
 /// What a field holds; it follows from the member's type (shape_of).
 enum class FieldShape {
-  scalar,  ///< one Scalar
-  joints,  ///< one Scalar per joint, an N-vector
-  choice,  ///< an enum, written by its to_string() name
+  scalar,   ///< one Scalar
+  joints,   ///< one Scalar per joint, an N-vector
+  choice,   ///< an enum, written by its to_string() name
+  tendons,  ///< one Scalar per tendon, an (N+1)-vector (shape_of<T, N>())
 };
 
 /// One field of a settings block.
@@ -74,6 +75,16 @@ constexpr FieldShape shape_of() noexcept {
   }
 }
 
+/// The shape of a member of type T in the configuration of an N-joint
+/// finger: shape_of<T>(), with a vector of N + 1 told apart as per tendon.
+template <class T, int N>
+constexpr FieldShape shape_of() noexcept {
+  if constexpr (!std::is_enum_v<T> && !std::is_arithmetic_v<T>) {
+    if constexpr (T::RowsAtCompileTime == N + 1) return FieldShape::tendons;
+  }
+  return shape_of<T>();
+}
+
 /// The table of Config's fields as a constant (in read-only memory on the
 /// target, not built at run time).
 template <class Config>
@@ -103,6 +114,7 @@ constexpr const char* to_string(FieldShape s) noexcept {
     case FieldShape::scalar: return "scalar";
     case FieldShape::joints: return "N-vector";
     case FieldShape::choice: return "choice";
+    case FieldShape::tendons: return "(N+1)-vector";
   }
   return "unknown";
 }

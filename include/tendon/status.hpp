@@ -44,11 +44,12 @@ enum class ControllerConfigStatus {
   not_finite,                ///< a gain or setting is NaN or infinite
   kp_not_positive,           ///< a torque (joint space) or tension (tendon space) gain k_p <= 0: that loop would be off
   kp_internal_not_positive,  ///< joint space: k_pi <= 0, nothing would hold the internal tension
-  negative_gain,             ///< k_d, K, k_i, the lock gain or the slack-guard gain below zero
+  negative_gain,             ///< k_d, K, k_i, the lock gain, the slack-guard gain or a sheath friction below zero
   bad_voltage_limit,         ///< u_max <= 0, or drive_limit or back_emf < 0
   bad_period,                ///< dt <= 0
-  bad_fault_limits,          ///< a reading limit or the fault decay time <= 0, or the integrator limit < 0
-  floor_offset_refused,      ///< the tension floor's f_min + offset leaves limits the TDA refuses (create() only)
+  bad_fault_limits,  ///< a reading limit, the fault decay time or the sheath direction band <= 0, or an integral limit
+                     ///< < 0
+  floor_offset_refused,  ///< the tension floor's f_min + offset leaves limits the TDA refuses (create() only)
 };
 
 /// Why design_gains() refused its inputs (gain_design.hpp), the first bad

@@ -60,6 +60,8 @@ void set_shared_settings(Config& c) noexcept {
   c.tension.feedforward = S(0.006290709213118393);  // [V/N]
   c.tension.ki = S(0);  // [V/(N·s)]
   c.tension.integral_limit = S(0);  // [V]
+  c.sheath.friction << S(0), S(0), S(0);  // [1]
+  c.sheath.direction_band = S(0.0086999999999999994);  // [rad]
   c.dt = S(0.001);  // [s]
 }
 

@@ -176,6 +176,32 @@ class ControllerCore {
     return tau;
   }
 
+  /// The sheath's correction of a normal stiffness-mode tick's tension
+  /// readings (SheathSettings): f_i e^(-mu_i s_i), s_i the direction tendon
+  /// i must move to take out q_d - q on moment arms R, or the way its
+  /// actuator moves while it reads faster than slide_velocity. A tendon
+  /// without friction, or with no moment arm, keeps its reading.
+  template <class Gains, class RMatrix>
+  static void correct_sheath(const Config<Gains>& c, const RMatrix& R, const Reference& ref, Tick tick,
+                             Input& in) noexcept {
+    if (tick != Tick::normal || ref.mode != ControlMode::stiffness) return;
+    const SheathSettings<N, Scalar>& sh = c.sheath;
+    for (int i = 0; i < N + 1; ++i) {
+      if (!(sh.friction(i) > Scalar(0))) continue;
+      Scalar travel = Scalar(0), scale = Scalar(0);
+      for (int j = 0; j < N; ++j) {
+        travel += R(j, i) * (ref.q_d(j) - in.joint_angle(j));
+        scale += std::abs(R(j, i));
+      }
+      scale *= sh.direction_band;
+      if (!(scale > Scalar(0))) continue;
+      Scalar s = std::min(Scalar(1), std::max(Scalar(-1), travel / scale));
+      const Scalar v = in.actuator_velocity(i);
+      if (sh.slide_velocity > Scalar(0) && std::abs(v) > sh.slide_velocity) s = v > Scalar(0) ? Scalar(1) : Scalar(-1);
+      in.tension(i) *= std::exp(-sh.friction(i) * s);
+    }
+  }
+
   /// The tensions the law asks for: the TDA's f, with a capped paper
   /// iterate clamped into [f_min, f_max], so no tick requests a tension
   /// outside them.

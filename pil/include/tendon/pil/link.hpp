@@ -93,7 +93,7 @@ inline int cobs_decode(const std::uint8_t* in, std::size_t n, std::uint8_t* out,
 }
 
 /// Largest payload a frame carries [bytes].
-inline constexpr std::size_t kMaxPayload = 240;
+inline constexpr std::size_t kMaxPayload = 264;
 /// Largest frame on the wire, its delimiter included [bytes].
 inline constexpr std::size_t kMaxFrame = cobs_max_encoded(kMaxPayload + 2) + 1;
 

@@ -82,8 +82,8 @@ constexpr const char* to_string(ConfigStatus s) noexcept {
 /// Values a Config's settings hold at most: the law's table
 /// (tendon::ControllerConfig::fields()) with every per-joint field at
 /// kMaxJoints, for either law (controller.hpp checks the bound); at most
-/// 36 fit a frame (link::kMaxPayload) beside a map of kMaxJoints.
-inline constexpr int kMaxSettings = 36;
+/// 42 fit a frame (link::kMaxPayload) beside a map of kMaxJoints.
+inline constexpr int kMaxSettings = 42;
 
 /// The highest degree of a moment arm's polynomial in its joint's angle
 /// that the link carries (the finger file's, tendon-sim's).

@@ -102,11 +102,13 @@ void read_settings(const nlohmann::json& j, Config& config, const std::string& w
       if (!given->is_number()) throw Error(name + ": not a number");
       v = static_cast<T>(given->template get<double>());
     } else {
+      const std::string want = std::to_string(v.size()) + " numbers (one per " +
+                               (v.size() == config.stiffness.k.size() + 1 ? "tendon" : "joint") + ")";
       if (!given->is_array() || given->size() != static_cast<std::size_t>(v.size()))
-        throw Error(name + ": not " + std::to_string(v.size()) + " numbers (one per joint)");
+        throw Error(name + ": not " + want);
       for (Eigen::Index i = 0; i < v.size(); ++i) {
         const nlohmann::json& e = (*given)[static_cast<std::size_t>(i)];
-        if (!e.is_number()) throw Error(name + ": not " + std::to_string(v.size()) + " numbers (one per joint)");
+        if (!e.is_number()) throw Error(name + ": not " + want);
         v(i) = static_cast<typename T::Scalar>(e.template get<double>());
       }
     }
