@@ -124,6 +124,8 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   s.watchdog = 0.02;
   s.hold_tension = false;
   s.integrator = false;
+  s.sheath_compensation = false;
+  s.sheath_error = 0.1;
   s.shard = 2;
   s.shards = 3;
   const auto r = tendon::experiments::campaign_record(s, "my.json", "lat.hist");
@@ -137,6 +139,8 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   EXPECT_EQ(back.watchdog, 0.02);
   EXPECT_FALSE(back.hold_tension);
   EXPECT_FALSE(back.integrator);
+  EXPECT_FALSE(back.sheath_compensation);
+  EXPECT_EQ(back.sheath_error, 0.1);
   const auto empty = nlohmann::json::object().get<tendon::experiments::CampaignRecord>();
   const tendon::experiments::CampaignPlan plan;
   EXPECT_EQ(empty.runs, plan.runs);
@@ -145,10 +149,12 @@ TEST(CampaignRecord, RoundTripsAndTakesItsDefaults) {
   EXPECT_EQ(empty.watchdog, plan.watchdog);
   EXPECT_TRUE(empty.integrator);
   EXPECT_TRUE(empty.hold_tension);
+  EXPECT_TRUE(empty.sheath_compensation);
+  EXPECT_EQ(empty.sheath_error, plan.sheath_error);
   EXPECT_EQ(tendon::experiments::replay_options(empty), "");
-  EXPECT_EQ(
-      tendon::experiments::replay_options(back),
-      " --finger my.json --duration 1.5 --settle 1 --watchdog 0.02 --hold-position --no-integrator --latency lat.hist");
+  EXPECT_EQ(tendon::experiments::replay_options(back),
+            " --finger my.json --duration 1.5 --settle 1 --watchdog 0.02 --hold-position --no-integrator "
+            "--no-sheath-compensation --sheath-error 0.1 --latency lat.hist");
 }
 
 // The two runs of the 10,000 (docs/campaign.md) whose tendon went slack
@@ -206,6 +212,31 @@ TEST(Campaign, TheFloorPlansForTheSheathAndTheLightImpactsKeepTheirTendonsTaut) 
   }
 }
 
+// The two runs of the 10,000 left the farthest from the reference by the
+// sheath (22.6 and 20.6 deg at the end, mu theta 0.30 and 0.29, no fault)
+// while the controller read the load cells as they are: with the readings
+// corrected for the sheath, mu theta known to +-25% (the default) or to
+// +-50%, both recover, their other draws the same; without, neither does.
+TEST(Campaign, TheSheathCorrectionFreesTheJointsTheSheathHeld) {
+  for (const std::uint64_t seed : {1877567306104344152ull, 14984310196436591576ull}) {
+    SCOPED_TRACE(seed);
+    CampaignSettings s;
+    const CampaignRow corrected = tendon::experiments::run_campaign_seed(s, 0, seed);
+    s.sheath_error = 0.5;
+    const CampaignRow rough = tendon::experiments::run_campaign_seed(s, 0, seed);
+    s.sheath_compensation = false;
+    const CampaignRow raw = tendon::experiments::run_campaign_seed(s, 0, seed);
+    EXPECT_GT(raw.sheath_friction, 0.28);
+    EXPECT_EQ(corrected.sheath_friction, raw.sheath_friction);
+    EXPECT_EQ(corrected.fault, raw.fault);
+    EXPECT_GT(raw.final_error_deg, 15.0);
+    EXPECT_FALSE(raw.recovered);
+    EXPECT_TRUE(corrected.recovered);
+    EXPECT_LT(corrected.final_error_deg, 1.0);
+    EXPECT_TRUE(rough.recovered);
+  }
+}
+
 // Writes slice k of m of small() to dir as the program does.
 void write_slice(const std::string& dir, CampaignSettings s, int k, int m) {
   s.shard = k;
@@ -251,7 +282,8 @@ TEST(CampaignMerge, JoinsTheSlicesIntoTheWholeAndRefusesWhatIsNotOneCampaign) {
   EXPECT_NE(bad.find("summary-2-of-2.json: settings:"), std::string::npos) << bad;
   EXPECT_NE(refusal({root + "/none"}).find("not a folder"), std::string::npos);
   // Summaries written before a setting was recorded ran without what it now
-  // turns on by default: 2 s of settling, the hold of position, no integrator.
+  // turns on by default: 2 s of settling, the hold of position, no integrator,
+  // the readings not corrected for the sheath.
   CampaignSettings legacy = small();
   legacy.duration = 2.5;
   legacy.settle = 2.0;
@@ -263,11 +295,13 @@ TEST(CampaignMerge, JoinsTheSlicesIntoTheWholeAndRefusesWhatIsNotOneCampaign) {
   old["settings"].erase("settle");
   old["settings"].erase("hold_tension");
   old["settings"].erase("integrator");
+  old["settings"].erase("sheath_compensation");
   std::ofstream(root + "/d/summary-1-of-1.json") << old.dump(2);
   const tendon::experiments::CampaignRecord legacy_record = tendon::experiments::merge_campaign({root + "/d"}).record;
   EXPECT_EQ(legacy_record.settle, 2.0);
   EXPECT_FALSE(legacy_record.hold_tension);
   EXPECT_FALSE(legacy_record.integrator);
+  EXPECT_FALSE(legacy_record.sheath_compensation);
   std::filesystem::remove_all(root);
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -323,6 +324,32 @@ TEST(TorqueRamp, WithSheathFrictionTheTensionErrorGrowsWithTension) {
   EXPECT_LT(high, 36.0 * (1.0 - std::exp(-0.3)) + 1.0);
   EXPECT_LT(error_at(without, 30.0, 36.0), 0.5 * high);
   RecordProperty("finger_tension_error_N", std::to_string(low) + " at 5-10 N, " + std::to_string(high) + " at 30-36 N");
+}
+
+// The step with sheath friction mu theta = 0.3 on every tendon. Read as they
+// are, the load cells leave the joints held by the sheath far from the
+// response (35); with the readings corrected for it (tendon::SheathSettings,
+// the friction known), each stepped joint keeps within twice the deviation
+// from (35) of the finger without friction (3.4 and 6.8 deg against 2.4
+// and 4.3; 39 and 46 deg read as they are).
+TEST(JointSpaceStep, WithTheSheathCorrectedTheJointsFollow35ThroughFriction) {
+  tendon::experiments::StepSettings s;
+  s.ideal_sensors = true;
+  s.friction = 0.3;
+  const tendon::experiments::StepRun held = tendon::experiments::run_step(s);
+  s.correct_sheath = true;
+  const tendon::experiments::StepRun freed = tendon::experiments::run_step(s);
+  for (int j = 0; j < 3; ++j) {
+    if (joint_run().settings.target(j) == 0.0) continue;
+    SCOPED_TRACE(j);
+    const double free = max_deviation(joint_run(), j);
+    EXPECT_GT(max_deviation(held, j), 3.0 * kDeg);
+    EXPECT_LT(max_deviation(freed, j), 2.0 * free);
+    EXPECT_LT(max_deviation(freed, j), 0.2 * max_deviation(held, j));
+    RecordProperty("joint_" + std::to_string(j) + "_deg", std::to_string(max_deviation(held, j) / kDeg) + " held, " +
+                                                              std::to_string(max_deviation(freed, j) / kDeg) +
+                                                              " corrected, " + std::to_string(free / kDeg) + " free");
+  }
 }
 
 TEST(TendonSpaceStep, TheProximalJointFirstMovesTheWrongWayAsIn27) {

@@ -133,6 +133,14 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
                 "The stiffness law's designed integrator (see step --help): on by default, so that model error "
                 "leaves no offset; --no-integrator runs the law (22) as written")
       ->capture_default_str();
+  cmd->add_flag("--sheath-compensation,!--no-sheath-compensation", a->s.sheath_compensation,
+                "The controller reads each tension as the finger's side of its sheath (tendon::SheathSettings, "
+                "docs/api.md), with each tendon's mu theta known to --sheath-error: on by default; "
+                "--no-sheath-compensation reads the load cells as they are");
+  cmd->add_option("--sheath-error", a->s.sheath_error,
+                  "How well the controller knows each tendon's mu theta: its value is the drawn one times a "
+                  "factor uniform within 1 +- this (0 to below 1)")
+      ->capture_default_str();
   cmd->add_option("--latency", a->latency, "Wake-up latency histogram (cyclictest --histfile); default: the built-in");
   cmd->add_option("--replay", a->replay,
                   "Rerun the one run of this seed (a run's own seed, as the worst runs list them) and write its "
@@ -227,11 +235,15 @@ void add_campaign_command(CLI::App& app, int& exit_code) {
     }
     std::cerr << "tendon-sim: wrote " << csv << ", summary" << tag << ".json\n";
     if (!a->no_plots && !sliced) {
-      char title[160];
+      char sheath[64] = "off";
+      if (a->s.sheath_compensation)
+        std::snprintf(sheath, sizeof sheath, "on (mu theta +-%g%%)", 100 * a->s.sheath_error);
+      char title[256];
       std::snprintf(title, sizeof title,
-                    "%s: %lld runs of %g s (the last %g settling), seed %llu, stiffness integrator %s",
+                    "%s: %lld runs of %g s (the last %g settling), seed %llu, stiffness integrator %s, sheath "
+                    "correction %s",
                     a->s.finger.name.c_str(), static_cast<long long>(a->s.runs), a->s.duration, a->s.settle,
-                    static_cast<unsigned long long>(a->s.seed), a->s.integrator ? "on" : "off");
+                    static_cast<unsigned long long>(a->s.seed), a->s.integrator ? "on" : "off", sheath);
       plot_campaign(csv, a->out, record.f_min, title);
     }
     exit_code = 0;

@@ -113,6 +113,10 @@ void add_step_options(CLI::App& cmd, StepSettings& s, std::string& target, std::
                  "away (tendon::sim::PlantConfig::sheath_friction)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd.add_flag("--correct-sheath", s.correct_sheath,
+               "The controller reads each tension as the finger's side of its sheath, with --friction known "
+               "exactly (tendon::SheathSettings, docs/api.md): a joint the sheath holds moves as a free one "
+               "would (default: off, the load cells read as they are)");
 }
 
 // A number for a table whose header gives the unit; a settling time of -1

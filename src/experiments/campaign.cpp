@@ -29,6 +29,8 @@ void check(const CampaignSettings& s) {
   if (!(s.duration >= 1.0)) throw Error("campaign: --duration must be at least 1 s");
   if (!(s.settle >= 0.5))
     throw Error("campaign: --settle must be at least 0.5 s (recovery is judged over the last 0.5 s)");
+  if (!(s.sheath_error >= 0.0 && s.sheath_error < 1.0))
+    throw Error("campaign: --sheath-error must be at least 0 and below 1 (a fraction of each tendon's mu theta)");
   if (!(s.settle <= s.duration - 0.2)) {
     char b[200];
     std::snprintf(b, sizeof b,

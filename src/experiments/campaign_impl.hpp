@@ -156,6 +156,18 @@ Draws<N> draw(const CampaignSettings& s, const SetupT<N>& nominal, std::uint64_t
   return d;
 }
 
+// The controller's configuration with its sheath correction: each tendon's
+// drawn mu theta times a factor within 1 +- sheath_error, from a stream of
+// its own (CampaignPlan::sheath_compensation).
+template <class Config, class PlantConfig>
+Config sheath_corrected(const CampaignSettings& s, Config c, const PlantConfig& plant, std::uint64_t seed) {
+  if (!s.sheath_compensation) return c;
+  std::mt19937_64 g(seed ^ 0x9e3779b97f4a7c15ULL);
+  for (Eigen::Index i = 0; i < c.sheath.friction.size(); ++i)
+    c.sheath.friction(i) = plant.sheath_friction(i) * uni(g, 1.0 - s.sheath_error, 1.0 + s.sheath_error);
+  return c;
+}
+
 // The controller (on the arms at the measured pose where they change with
 // it), with one motor driven at full voltage over [from, to): the oracle
 // that classifies slack.
@@ -197,7 +209,7 @@ Outcome simulate(const CampaignSettings& s, const SetupT<N>& nominal, const Faul
   double now = 0;
   double u_max = 1e300;
   for (const auto& m : nominal.plant.motors) u_max = std::min(u_max, m.rated_voltage);
-  Controller ctl{*Inner::create(nominal.tda, nominal.joint_config),
+  Controller ctl{*Inner::create(nominal.tda, sheath_corrected(s, nominal.joint_config, d.plant, seed)),
                  oracle.tendon,
                  oracle.from,
                  oracle.to,

@@ -42,6 +42,12 @@ std::string replay_options(const CampaignRecord& r) {
   }
   if (r.hold_tension != defaults.hold_tension) o += " --hold-position";
   if (r.integrator != defaults.integrator) o += r.integrator ? " --integrator" : " --no-integrator";
+  if (r.sheath_compensation != defaults.sheath_compensation)
+    o += r.sheath_compensation ? " --sheath-compensation" : " --no-sheath-compensation";
+  if (r.sheath_error != defaults.sheath_error) {
+    std::snprintf(b, sizeof b, " --sheath-error %g", r.sheath_error);
+    o += b;
+  }
   if (!r.latency_arg.empty()) o += " --latency " + r.latency_arg;
   return o;
 }
@@ -126,11 +132,13 @@ CampaignRecord read_record(const std::filesystem::path& path) {
     CampaignRecord r = j.at("settings").get<CampaignRecord>();
     // Summaries written before a setting was recorded ran without what it
     // now turns on by default: 2 s of settling, the drive's hold of
-    // position, the law without its integrator.
+    // position, the law without its integrator, the readings not corrected
+    // for the sheath.
     const nlohmann::json& set = j.at("settings");
     if (!set.contains("settle")) r.settle = 2.0;
     if (!set.contains("hold_tension")) r.hold_tension = false;
     if (!set.contains("integrator")) r.integrator = false;
+    if (!set.contains("sheath_compensation")) r.sheath_compensation = false;
     return r;
   } catch (const nlohmann::json::exception& e) {
     throw Error(path.string() + ": settings: " + e.what());

@@ -418,6 +418,10 @@ auto with_step_controller(const StepSettings& st, Fn&& fn) {
   if (st.integrator) with_integrator(s);
   apply_plant<N>(st.plant, st.finger, s.plant);
   s.plant.sheath_friction.setConstant(st.friction);
+  if (st.correct_sheath) {
+    s.joint_config.sheath.friction.setConstant(st.friction);
+    s.tendon_config.sheath.friction.setConstant(st.friction);
+  }
   if (st.law == Law::tendon_space) {
     auto c = controller_or_throw<tendon::TendonSpaceController<N, double>>(s.tda, s.tendon_config);
     LoopModel m = s.model;

@@ -39,6 +39,14 @@ struct CampaignPlan {
   double watchdog = 0.05;    // the drive's watchdog [s] (tendon::sim::LateTicks); 0: off
   bool hold_tension = true;  // the watchdog's hold keeps the tendons taut (FaultSettings::hold_tension)
   bool integrator = true;    // the stiffness law's designed integrator (with_integrator()); false: (22) as written
+  // The controller corrects its tension readings for each tendon's sheath
+  // (tendon::SheathSettings) with mu theta as identified: the drawn value
+  // times a factor uniform in [1 - sheath_error, 1 + sheath_error] per
+  // tendon (0 where the run draws no friction). The factors come from a
+  // stream of their own, so the run's other draws do not depend on these
+  // two settings. false: the readings as they are, the law as written.
+  bool sheath_compensation = true;
+  double sheath_error = 0.25;
 };
 
 struct CampaignSettings : CampaignPlan {

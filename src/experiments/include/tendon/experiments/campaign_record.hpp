@@ -26,8 +26,8 @@ struct CampaignRecord : CampaignPlan {
   int merged_from = 1;                  // the number of slices a merged campaign was joined from
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(CampaignRecord, finger, finger_arg, runs, seed, duration, settle, shard,
-                                                shards, watchdog, hold_tension, integrator, f_min, f_max, latency,
-                                                latency_arg, merged_from)
+                                                shards, watchdog, hold_tension, integrator, sheath_compensation,
+                                                sheath_error, f_min, f_max, latency, latency_arg, merged_from)
 
 /// The record of a campaign about to run on `s`; `finger_arg` and
 /// `latency_arg` are what the user named them by (a replay repeats them).

@@ -200,8 +200,10 @@ struct StepSettings {
   bool integrator = false;     // the stiffness law's designed integrator (with_integrator()); false: (22) as written
   PlantChoice plant;           // --plant native | reference | mujoco | mujoco-serial, or --mjcf
   double friction = 0;         // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
-  Progress progress;           // called as the run goes, (simulated s, of s); empty: nothing
-  Notice notice;               // a line to show before the run starts (a plant much slower than usual); empty: nothing
+  bool correct_sheath =
+      false;          // the controller corrects its readings for `friction`, known exactly (tendon::SheathSettings)
+  Progress progress;  // called as the run goes, (simulated s, of s); empty: nothing
+  Notice notice;      // a line to show before the run starts (a plant much slower than usual); empty: nothing
 };
 
 /// One controller tick of a logged run.
