@@ -47,9 +47,10 @@ enum class ControllerConfigStatus {
   negative_gain,             ///< k_d, K, k_i, the lock gain, the slack-guard gain or a sheath friction below zero
   bad_voltage_limit,         ///< u_max <= 0, or drive_limit or back_emf < 0
   bad_period,                ///< dt <= 0
-  bad_fault_limits,  ///< a reading limit, the fault decay time or the sheath direction band <= 0, or an integral limit
-                     ///< < 0
-  floor_offset_refused,  ///< the tension floor's f_min + offset leaves limits the TDA refuses (create() only)
+  /// A reading limit, the fault decay time or the sheath's direction band
+  /// <= 0, or an integral limit or the sheath's slide velocity < 0.
+  bad_fault_limits,
+  floor_offset_refused,      ///< the tension floor's f_min + offset leaves limits the TDA refuses (create() only)
 };
 
 /// Why design_gains() refused its inputs (gain_design.hpp), the first bad

@@ -60,6 +60,7 @@ void set_shared_settings(Config& c) noexcept {
   c.tension.integral_limit = S(0);  // [V]
   c.sheath.friction << S(0), S(0), S(0), S(0), S(0);  // [1]
   c.sheath.direction_band = S(0.0086999999999999994);  // [rad]
+  c.sheath.slide_velocity = S(0.001);  // [m/s]
   c.dt = S(0.001);  // [s]
 }
 
