@@ -45,8 +45,8 @@ C make(const typename C::Config& c) {
 // (q_d - q)_j, over the band times sum_j |R_ji|, clamped to [-1, 1]; the
 // sign of its actuator's velocity where that is beyond slide_velocity.
 template <class C>
-typename C::Input corrected(const typename C::Map::RMatrix& R, const typename C::Config& c,
-                            typename C::Input in, const typename C::Reference& ref) {
+typename C::Input corrected(const typename C::Map::RMatrix& R, const typename C::Config& c, typename C::Input in,
+                            const typename C::Reference& ref) {
   for (int i = 0; i <= C::kJoints; ++i) {
     double travel = 0, width = 0;
     for (int j = 0; j < C::kJoints; ++j) {
@@ -56,7 +56,8 @@ typename C::Input corrected(const typename C::Map::RMatrix& R, const typename C:
     double s = std::clamp(travel / width, -1.0, 1.0);
     const double v = double(in.actuator_velocity(i));
     if (std::abs(v) > double(c.sheath.slide_velocity)) s = v > 0 ? 1.0 : -1.0;
-    in.tension(i) = static_cast<typename C::Scalar>(double(in.tension(i)) * std::exp(-double(c.sheath.friction(i)) * s));
+    in.tension(i) =
+        static_cast<typename C::Scalar>(double(in.tension(i)) * std::exp(-double(c.sheath.friction(i)) * s));
   }
   return in;
 }

@@ -50,7 +50,7 @@ enum class ControllerConfigStatus {
   /// A reading limit, the fault decay time or the sheath's direction band
   /// <= 0, or an integral limit or the sheath's slide velocity < 0.
   bad_fault_limits,
-  floor_offset_refused,      ///< the tension floor's f_min + offset leaves limits the TDA refuses (create() only)
+  floor_offset_refused,  ///< the tension floor's f_min + offset leaves limits the TDA refuses (create() only)
 };
 
 /// Why design_gains() refused its inputs (gain_design.hpp), the first bad
