@@ -18,6 +18,7 @@
 #include <tendon/tendon.hpp>
 
 #include "alloc_probe.hpp"
+#include "valid_config.hpp"
 #include <tendon/experiments/settings_io.hpp>
 
 namespace {
@@ -27,21 +28,7 @@ using tendon::FieldInfo;
 using tendon::FieldRule;
 using tendon::FieldShape;
 
-template <class C>
-typename C::Config valid_config() {
-  using S = typename C::Scalar;
-  typename C::Config c;
-  if constexpr (std::is_same_v<typename C::Gains, tendon::JointSpaceGains<C::kJoints, S>>) {
-    c.gains.kp.setConstant(S(30));
-    c.gains.kp_internal = S(0.05);
-  } else {
-    c.gains.kp = S(30);
-  }
-  c.gains.kd = S(20);
-  c.stiffness.k.setConstant(S(0.2));
-  c.safety.u_max = S(24);
-  return c;
-}
+using tendon_test::valid_config;
 
 std::string path(const FieldInfo& f) { return *f.block ? std::string(f.block) + "." + f.name : std::string(f.name); }
 

@@ -14,24 +14,11 @@
 #include <tendon/tendon.hpp>
 
 #include "alloc_probe.hpp"
+#include "valid_config.hpp"
 
 namespace {
 
-template <class C>
-typename C::Config config() {
-  using S = typename C::Scalar;
-  typename C::Config c;
-  if constexpr (std::is_same_v<typename C::Gains, tendon::JointSpaceGains<C::kJoints, S>>) {
-    c.gains.kp.setConstant(S(30));
-    c.gains.kp_internal = S(0.05);
-  } else {
-    c.gains.kp = S(30);
-  }
-  c.gains.kd = S(20);
-  c.stiffness.k.setConstant(S(0.2));
-  c.safety.u_max = S(24);
-  return c;
-}
+using tendon_test::valid_config;
 
 template <class C>
 C make(const typename C::Config& c) {
@@ -65,7 +52,7 @@ typename C::Input corrected(const typename C::Map::RMatrix& R, const typename C:
 template <class C>
 void reads_the_fingers_side() {
   using S = typename C::Scalar;
-  typename C::Config with = config<C>();
+  typename C::Config with = valid_config<C>();
   with.sheath.friction << S(0.3), S(0.1), S(0), S(0.2);
   with.sheath.direction_band = S(0.01);
   typename C::Input in;
@@ -82,7 +69,7 @@ void reads_the_fingers_side() {
     SCOPED_TRACE(sliding);
     in.actuator_velocity << S(sliding ? 5e-4 : 0), S(0), S(0), S(sliding ? 2e-3 : 0);
     C a = make<C>(with);
-    C b = make<C>(config<C>());
+    C b = make<C>(valid_config<C>());
     const typename C::Input fixed = corrected<C>(a.tda().map().R(), with, in, ref);
     ASSERT_LT(fixed.tension(0), in.tension(0) * S(0.75));
     if (sliding) {
@@ -101,7 +88,7 @@ void reads_the_fingers_side() {
       EXPECT_LT((oa.f_d - ob.f_d).cwiseAbs().maxCoeff(), S(tol) * ob.f_d.maxCoeff());
     }
     // Without the correction the command differs: the test can tell.
-    C c = make<C>(config<C>());
+    C c = make<C>(valid_config<C>());
     typename C::Output oc;
     (void)c.update(in, ref, oc);
     EXPECT_GT((oc.u - ob.u).cwiseAbs().maxCoeff(), S(1e-3));
@@ -109,7 +96,7 @@ void reads_the_fingers_side() {
   // Torque mode reads the cells as they are.
   ref.mode = tendon::ControlMode::torque;
   ref.tau_d << S(0.01), S(-0.02), S(0.005);
-  C ta = make<C>(with), tb = make<C>(config<C>());
+  C ta = make<C>(with), tb = make<C>(valid_config<C>());
   typename C::Output oa, ob;
   ASSERT_EQ(ta.update(in, ref, oa), tb.update(in, ref, ob));
   EXPECT_EQ(oa.u, ob.u);
@@ -124,9 +111,9 @@ TEST(Sheath, TheControllerReadsEachTensionAsTheFingersSide) {
 
 TEST(Sheath, WithoutFrictionTheCommandIsTheLawsBitForBit) {
   using C = tendon::JointSpaceController<3, double>;
-  C::Config other = config<C>();
+  C::Config other = valid_config<C>();
   other.sheath.direction_band = 0.5;  // a band alone changes nothing
-  C a = make<C>(other), b = make<C>(config<C>());
+  C a = make<C>(other), b = make<C>(valid_config<C>());
   C::Input in;
   in.tension << 20, 14, 17, 25;
   in.joint_angle << 0.1, 0.4, 0.2;
@@ -141,7 +128,7 @@ TEST(Sheath, WithoutFrictionTheCommandIsTheLawsBitForBit) {
 
 TEST(Sheath, ACorrectedTickAllocatesNothing) {
   using C = tendon::JointSpaceController<3, float>;
-  C::Config c = config<C>();
+  C::Config c = valid_config<C>();
   c.sheath.friction.setConstant(0.3F);
   C a = make<C>(c);
   C::Input in;
@@ -155,12 +142,12 @@ TEST(Sheath, ACorrectedTickAllocatesNothing) {
 
 TEST(Sheath, ANegativeOrNonFiniteFrictionAndAnEmptyBandAreRefused) {
   using C = tendon::JointSpaceController<3, double>;
-  C::Config c = config<C>();
+  C::Config c = valid_config<C>();
   c.sheath.friction(2) = -0.1;
   EXPECT_EQ(C::check(c), tendon::ControllerConfigStatus::negative_gain);
   c.sheath.friction(2) = std::nan("");
   EXPECT_EQ(C::check(c), tendon::ControllerConfigStatus::not_finite);
-  c = config<C>();
+  c = valid_config<C>();
   c.sheath.direction_band = 0.0;
   EXPECT_EQ(C::check(c), tendon::ControllerConfigStatus::bad_fault_limits);
 }
