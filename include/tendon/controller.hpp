@@ -134,7 +134,7 @@ class Controller {
     Input in;  // the readings the law uses, a bad one replaced (docs/faults.md)
     const Tick tick = core_.accept(config_, reading, ref, in, out);
     if (tick == Tick::held) return core_.fault_status();
-    Core::correct_sheath(config_, tda_.map().R(), ref, tick, in);
+    core_.correct_sheath(config_, tda_.map().R(), ref, tick, in);
     out.tau_d = core_.desired_torque(config_, in, ref, tick);
     const SolveStatus solve = tda_.solve(out.tau_d, out.tda);
     out.f_d = Core::requested_tensions(out.tda, solve, tda_.limits());

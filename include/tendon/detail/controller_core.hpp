@@ -38,7 +38,8 @@ class ControllerCore {
       : hold_decay_(std::exp(-c.dt / c.safety.fault_decay_time)),
         step_(c.dt),
         decay_(hold_decay_),
-        responds_(c.stiffness.response_pole.maxCoeff() > Scalar(0)) {}
+        responds_(c.stiffness.response_pole.maxCoeff() > Scalar(0)),
+        sheath_(c.sheath.friction.maxCoeff() > Scalar(0)) {}
 
   /// A measured interval counts for at most this many periods (1 s at
   /// 1 kHz): the integrator's step and the lock's displacement stay bounded.
@@ -180,11 +181,12 @@ class ControllerCore {
   /// readings (SheathSettings): f_i e^(-mu_i s_i), s_i the direction tendon
   /// i must move to take out q_d - q on moment arms R, or the way its
   /// actuator moves while it reads faster than slide_velocity. A tendon
-  /// without friction, or with no moment arm, keeps its reading.
+  /// without friction, or with no moment arm, keeps its reading; without
+  /// friction on any tendon (the default) the tick pays one test.
   template <class Gains, class RMatrix>
-  static void correct_sheath(const Config<Gains>& c, const RMatrix& R, const Reference& ref, Tick tick,
-                             Input& in) noexcept {
-    if (tick != Tick::normal || ref.mode != ControlMode::stiffness) return;
+  void correct_sheath(const Config<Gains>& c, const RMatrix& R, const Reference& ref, Tick tick,
+                      Input& in) const noexcept {
+    if (!sheath_ || tick != Tick::normal || ref.mode != ControlMode::stiffness) return;
     const SheathSettings<N, Scalar>& sh = c.sheath;
     for (int i = 0; i < N + 1; ++i) {
       if (!(sh.friction(i) > Scalar(0))) continue;
@@ -360,6 +362,7 @@ class ControllerCore {
   JointVector response_ = JointVector::Zero();  // q_m, the designed response the integrator compares with [rad]
   bool modelled_ = false;                       // response_ holds q_m (false: restart it at the measured pose)
   bool responds_;                               // some joint's StiffnessSettings::response_pole > 0
+  bool sheath_;                                 // some tendon's SheathSettings::friction > 0
   TendonVector tension_integral_ = TendonVector::Zero();  // the tension loop's integral [V]
   TendonVector last_u_ = TendonVector::Zero();
   JointVector last_tau_d_ = JointVector::Zero();
