@@ -192,18 +192,17 @@ struct StepSettings {
   double f_min = -1.0;      // [N]; negative: the finger's (R2: 8.9 N, section 5.2)
   double f_max = -1.0;      // [N]; negative: the finger's (R2: 178 N)
   GainRule rule = GainRule::fastest_pole;
-  double rule_value = 4.0;     // [rad/s], the gain rule's target (see GainRule)
-  bool realtime = false;       // run on the wall clock
-  bool ideal_sensors = false;  // no noise or quantisation
-  bool floor = true;           // the tension floor's margin (tendon::FloorSettings); false: the law as written
-  bool feedforward = true;     // the tension loop's feedforward r f_d (tendon::TensionLoopSettings); false: none
-  bool integrator = false;     // the stiffness law's designed integrator (with_integrator()); false: (22) as written
-  PlantChoice plant;           // --plant native | reference | mujoco | mujoco-serial, or --mjcf
-  double friction = 0;         // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
-  bool correct_sheath =
-      false;          // the controller corrects its readings for `friction`, known exactly (tendon::SheathSettings)
-  Progress progress;  // called as the run goes, (simulated s, of s); empty: nothing
-  Notice notice;      // a line to show before the run starts (a plant much slower than usual); empty: nothing
+  double rule_value = 4.0;      // [rad/s], the gain rule's target (see GainRule)
+  bool realtime = false;        // run on the wall clock
+  bool ideal_sensors = false;   // no noise or quantisation
+  bool floor = true;            // the tension floor's margin (tendon::FloorSettings); false: the law as written
+  bool feedforward = true;      // the tension loop's feedforward r f_d (tendon::TensionLoopSettings); false: none
+  bool integrator = false;      // the stiffness law's designed integrator (with_integrator()); false: (22) as written
+  PlantChoice plant;            // --plant native | reference | mujoco | mujoco-serial, or --mjcf
+  double friction = 0;          // sheath friction mu theta on every tendon (PlantConfig::sheath_friction)
+  bool correct_sheath = false;  // the readings corrected for `friction`, known (tendon::SheathSettings)
+  Progress progress;            // called as the run goes, (simulated s, of s); empty: nothing
+  Notice notice;                // a line to show before the run starts (a plant much slower than usual); empty: nothing
 };
 
 /// One controller tick of a logged run.
